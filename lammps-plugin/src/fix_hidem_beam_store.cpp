@@ -1,0 +1,358 @@
+/* ----------------------------------------------------------------------
+   pyhidem LAMMPS plugin. SPDX-License-Identifier: GPL-2.0-or-later
+
+   Per-bond reference store, break counter and break log of
+   bond_style hidem/beam. See fix_hidem_beam_store.h.
+------------------------------------------------------------------------- */
+
+#include "fix_hidem_beam_store.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "modify.h"
+#include "update.h"
+
+#include <algorithm>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+/* ---------------------------------------------------------------------- */
+
+FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), nslot(0), nmax_alloc(0), ref(nullptr), logfp(nullptr), logevery(100), last_flush(-1)
+{
+  if (narg != 3) error->all(FLERR, "Illegal fix {} command: it takes no arguments", style);
+  if (!atom->molecular) error->all(FLERR, "Fix {} requires an atom style with bonds", style);
+
+  restart_global = 1;
+  restart_peratom = 1;
+  create_attribute = 1;
+  scalar_flag = 1;
+  vector_flag = 1;
+  size_vector = 6;
+  global_freq = 1;
+  extscalar = 1;
+  extvector = 1;
+  nevery = 1;
+
+  nbreak[0] = nbreak[1] = nbreak[2] = 0;
+  nlocal_new[0] = nlocal_new[1] = nlocal_new[2] = 0;
+  nstep_breaks = 0;
+
+  nslot = atom->bond_per_atom;
+  grow_arrays(atom->nmax);
+  atom->add_callback(Atom::GROW);
+  atom->add_callback(Atom::RESTART);
+
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixHidemBeamStore::~FixHidemBeamStore()
+{
+  if (modify->get_fix_by_id(id)) {
+    atom->delete_callback(id, Atom::GROW);
+    atom->delete_callback(id, Atom::RESTART);
+  }
+  memory->destroy(ref);
+  if (logfp) fclose(logfp);
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixHidemBeamStore::setmask()
+{
+  return END_OF_STEP | POST_RUN;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::init()
+{
+  // more bonds per atom than when the store was made (extra/bond/per/atom,
+  // a second read_data ...): widen every atom's slots, keeping their data
+  if (atom->bond_per_atom != nslot) resize_slots(atom->bond_per_atom);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::setup(int)
+{
+  nstep_breaks = 0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::resize_slots(int newslot)
+{
+  if (newslot < nslot)
+    error->all(FLERR, "Fix {}: bonds per atom decreased from {} to {}", style, nslot, newslot);
+  const int nmax = atom->nmax;
+  double **old = ref;
+  ref = nullptr;
+  memory->create(ref, nmax, newslot * NDATA, "hidem/beam:ref");
+  for (int i = 0; i < nmax; i++) {
+    std::fill(ref[i], ref[i] + newslot * NDATA, 0.0);
+    if (old) std::memcpy(ref[i], old[i], sizeof(double) * nslot * NDATA);
+  }
+  memory->destroy(old);
+  nslot = newslot;
+  nmax_alloc = nmax;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::record_break(const double *rec, int tension_dominated)
+{
+  nlocal_new[0]++;
+  nlocal_new[tension_dominated ? 1 : 2]++;
+  if (!logfile.empty())
+    records.insert(records.end(), rec, rec + NRECORD);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::sync_counts()
+{
+  bigint all[3];
+  MPI_Allreduce(nlocal_new, all, 3, MPI_LMP_BIGINT, MPI_SUM, world);
+  for (int k = 0; k < 3; k++) {
+    nbreak[k] += all[k];
+    nlocal_new[k] = 0;
+  }
+  nstep_breaks = all[0];
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::end_of_step()
+{
+  sync_counts();
+  if (!logfile.empty() && update->ntimestep - last_flush >= logevery) flush_log();
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::post_run()
+{
+  sync_counts();
+  if (!logfile.empty()) flush_log();
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::open_log(const std::string &file, int every)
+{
+  if (file.empty()) return;
+  const bool append = (file.rfind("+", 0) == 0);
+  const std::string name = append ? file.substr(1) : file;
+  logevery = std::max(1, every);
+  if (name == logfile) return;
+  if (comm->me == 0) {
+    if (logfp) fclose(logfp);
+    logfp = fopen(name.c_str(), append ? "a" : "w");
+    if (!logfp) error->one(FLERR, "Bond hidem/beam cannot open break log file {}", name);
+    if (!append || ftell(logfp) == 0)
+      fprintf(logfp,
+              "# hidem/beam break log (SI when units si)\n"
+              "# step time tag_lo tag_hi x y z strain dtheta_rad tension_term rotation_term "
+              "type dominant\n"
+              "# tension_term, rotation_term: max(dL,0) and alpha*dtheta over eps_c*L0; "
+              "dominant: t = tension, r = rotation\n");
+  }
+  logfile = name;
+  last_flush = update->ntimestep;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::flush_log()
+{
+  last_flush = update->ntimestep;
+  int nlocal_rec = static_cast<int>(records.size());
+  std::vector<int> counts(comm->nprocs), displs(comm->nprocs);
+  MPI_Gather(&nlocal_rec, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, world);
+  std::vector<double> all;
+  int total = 0;
+  if (comm->me == 0) {
+    for (int p = 0; p < comm->nprocs; p++) {
+      displs[p] = total;
+      total += counts[p];
+    }
+    all.resize(std::max(total, 1));
+  }
+  MPI_Gatherv(records.data(), nlocal_rec, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
+              MPI_DOUBLE, 0, world);
+  records.clear();
+  if (comm->me != 0 || !logfp || total == 0) return;
+
+  const int nrec = total / NRECORD;
+  std::vector<int> order(nrec);
+  for (int k = 0; k < nrec; k++) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    const double *ra = &all[a * NRECORD], *rb = &all[b * NRECORD];
+    if (ra[0] != rb[0]) return ra[0] < rb[0];
+    if (ra[1] != rb[1]) return ra[1] < rb[1];
+    return ra[2] < rb[2];
+  });
+  const double dt = update->dt;
+  for (int k : order) {
+    const double *r = &all[k * NRECORD];
+    const auto step = static_cast<bigint>(r[0]);
+    // time is the run's time at that step when the time step has not changed
+    const double time = update->atime + (step - update->atimestep) * dt;
+    fprintf(logfp, "%lld %.10g %lld %lld %.10g %.10g %.10g %.6e %.6e %.6e %.6e %d %c\n",
+            (long long) step, time, (long long) r[1], (long long) r[2], r[3], r[4], r[5], r[6],
+            r[7], r[8], r[9], static_cast<int>(r[10]), r[8] >= r[9] ? 't' : 'r');
+  }
+  fflush(logfp);
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixHidemBeamStore::compute_scalar()
+{
+  return static_cast<double>(nbreak[0]);
+}
+
+/* ----------------------------------------------------------------------
+   1 = breaks so far, 2 = tension-dominated, 3 = rotation-dominated,
+   4 = breaks in the last step, 5 = intact bonds, 6 = all bonds (intact + broken)
+------------------------------------------------------------------------- */
+
+double FixHidemBeamStore::compute_vector(int n)
+{
+  if (n < 3) return static_cast<double>(nbreak[n]);
+  if (n == 3) return static_cast<double>(nstep_breaks);
+  // bond counts: every bond sits on one atom with newton_bond on, on both without
+  bigint count[2] = {0, 0}, all[2];
+  const int nlocal = atom->nlocal;
+  for (int i = 0; i < nlocal; i++)
+    for (int m = 0; m < atom->num_bond[i]; m++) {
+      const int t = atom->bond_type[i][m];
+      if (t > 0) count[0]++;
+      if (t >= 0) count[1]++;
+    }
+  MPI_Allreduce(count, all, 2, MPI_LMP_BIGINT, MPI_SUM, world);
+  const double scale = force->newton_bond ? 1.0 : 0.5;
+  return scale * static_cast<double>(n == 4 ? all[0] : all[1]);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::grow_arrays(int nmax)
+{
+  // new rows start zeroed: a zero rest length marks a bond without reference yet
+  const int old = ref ? nmax_alloc : 0;
+  memory->grow(ref, nmax, nslot * NDATA, "hidem/beam:ref");
+  for (int i = old; i < nmax; i++) std::fill(ref[i], ref[i] + nslot * NDATA, 0.0);
+  nmax_alloc = nmax;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::copy_arrays(int i, int j, int /*delflag*/)
+{
+  std::memcpy(ref[j], ref[i], sizeof(double) * nslot * NDATA);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::set_arrays(int i)
+{
+  std::fill(ref[i], ref[i] + nslot * NDATA, 0.0);
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixHidemBeamStore::pack_exchange(int i, double *buf)
+{
+  const int nb = atom->num_bond[i];
+  buf[0] = nb;
+  std::memcpy(&buf[1], ref[i], sizeof(double) * nb * NDATA);
+  return 1 + nb * NDATA;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixHidemBeamStore::unpack_exchange(int nlocal, double *buf)
+{
+  const int nb = static_cast<int>(buf[0]);
+  set_arrays(nlocal);
+  std::memcpy(ref[nlocal], &buf[1], sizeof(double) * std::min(nb, nslot) * NDATA);
+  return 1 + nb * NDATA;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixHidemBeamStore::pack_restart(int i, double *buf)
+{
+  const int nb = atom->num_bond[i];
+  // LAMMPS convention: first value is the length of this fix's chunk
+  buf[0] = 2 + nb * NDATA;
+  buf[1] = nb;
+  std::memcpy(&buf[2], ref[i], sizeof(double) * nb * NDATA);
+  return 2 + nb * NDATA;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::unpack_restart(int nlocal, int nth)
+{
+  double **extra = atom->extra;
+  int m = 0;
+  for (int k = 0; k < nth; k++) m += static_cast<int>(extra[nlocal][m]);
+  const int nb = static_cast<int>(extra[nlocal][m + 1]);
+  set_arrays(nlocal);
+  std::memcpy(ref[nlocal], &extra[nlocal][m + 2], sizeof(double) * std::min(nb, nslot) * NDATA);
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixHidemBeamStore::size_restart(int i)
+{
+  return 2 + atom->num_bond[i] * NDATA;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixHidemBeamStore::maxsize_restart()
+{
+  return 2 + nslot * NDATA;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::write_restart(FILE *fp)
+{
+  // counts were summed at the end of the last step (end_of_step)
+  if (comm->me == 0) {
+    double list[4] = {3.0, static_cast<double>(nbreak[0]), static_cast<double>(nbreak[1]),
+                      static_cast<double>(nbreak[2])};
+    int size = 4 * sizeof(double);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(list, sizeof(double), 4, fp);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::restart(char *buf)
+{
+  auto list = reinterpret_cast<double *>(buf);
+  const int n = static_cast<int>(list[0]);
+  for (int k = 0; k < 3 && k < n; k++) nbreak[k] = static_cast<bigint>(list[k + 1]);
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixHidemBeamStore::memory_usage()
+{
+  return static_cast<double>(atom->nmax) * nslot * NDATA * sizeof(double) +
+      records.capacity() * sizeof(double);
+}

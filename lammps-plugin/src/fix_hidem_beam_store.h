@@ -1,0 +1,83 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   pyhidem LAMMPS plugin. SPDX-License-Identifier: GPL-2.0-or-later
+
+   Internal fix created by bond_style hidem/beam (ID "hidem_beam").
+   It owns the per-bond reference state (rest length and the reference
+   orientation of the bond in the body frame of each end particle), which
+   travels with the atom that stores the bond, and it counts and logs the
+   breaks. Users read it as f_hidem_beam[1..6] (see doc/bond_hidem_beam.rst).
+------------------------------------------------------------------------- */
+
+#ifndef LMP_FIX_HIDEM_BEAM_STORE_H
+#define LMP_FIX_HIDEM_BEAM_STORE_H
+
+#include "fix.h"
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace LAMMPS_NS {
+
+class FixHidemBeamStore : public Fix {
+ public:
+  // layout of one bond slot: rest length (0 = not initialised yet), partner
+  // tag, then the quaternions taking the body frames of the lower-tag and the
+  // higher-tag particle into the bond's reference frame
+  static constexpr int NDATA = 10;
+  static constexpr int R0 = 0, PARTNER = 1, QLO = 2, QHI = 6;
+  // one break record: step, tag_lo, tag_hi, x, y, z, strain, dtheta,
+  // tension term / (eps_c L0), rotation term / (eps_c L0), bond type
+  static constexpr int NRECORD = 11;
+
+  FixHidemBeamStore(class LAMMPS *, int, char **);
+  ~FixHidemBeamStore() override;
+  int setmask() override;
+  void init() override;
+  void setup(int) override;
+  void end_of_step() override;
+  void post_run() override;
+
+  void grow_arrays(int) override;
+  void copy_arrays(int, int, int) override;
+  void set_arrays(int) override;
+  int pack_exchange(int, double *) override;
+  int unpack_exchange(int, double *) override;
+  int pack_restart(int, double *) override;
+  void unpack_restart(int, int) override;
+  int size_restart(int) override;
+  int maxsize_restart() override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
+
+  double compute_scalar() override;
+  double compute_vector(int) override;
+  double memory_usage() override;
+
+  // used by BondHidemBeam
+  double *slot(int i, int m) { return &ref[i][m * NDATA]; }
+  int nslot_per_atom() const { return nslot; }
+  void record_break(const double *rec, int tension_dominated);
+  void open_log(const std::string &file, int every);
+
+ private:
+  int nslot;            // bond slots per atom (atom->bond_per_atom)
+  int nmax_alloc;       // rows allocated in ref
+  double **ref;         // per-atom reference data, nslot * NDATA per atom
+  bigint nbreak[3];     // global: all, tension-dominated, rotation-dominated
+  bigint nlocal_new[3]; // local breaks not yet summed into nbreak
+  bigint nstep_breaks;  // global breaks in the last completed step
+  std::vector<double> records;    // local break records not yet written
+  FILE *logfp;
+  std::string logfile;
+  int logevery;
+  bigint last_flush;
+
+  void sync_counts();
+  void flush_log();
+  void resize_slots(int);
+};
+
+}    // namespace LAMMPS_NS
+
+#endif

@@ -1,0 +1,124 @@
+"""Shared helpers for the pyhidem test suite.
+
+Two ways to drive LAMMPS:
+
+* :func:`lmp_instance` -- the ``lammps`` Python module in this process (fast, gives
+  numpy views of forces and torques); the plugin comes through the
+  ``lammps.plugins`` entry point exactly as for ``lmp``.
+* :func:`run_lmp` -- the ``lmp`` console script in a subprocess (serial or under
+  ``mpiexec -n N``), for MPI and end-to-end checks.
+
+``HIDEM_PLUGIN_DIR`` (a folder with ``hidemplugin.so``) overrides the installed
+plugin, for working on the C++ without reinstalling.
+"""
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+VENV_BIN = Path(sys.executable).parent
+
+
+def _env() -> dict:
+    env = dict(os.environ)
+    extra = env.get("HIDEM_PLUGIN_DIR")
+    if extra:
+        old = env.get("LAMMPS_PLUGIN_PATH", "")
+        env["LAMMPS_PLUGIN_PATH"] = extra + (":" + old if old else "")
+    env.setdefault("OMP_NUM_THREADS", "1")
+    return env
+
+
+if os.environ.get("HIDEM_PLUGIN_DIR"):
+    os.environ.update(_env())
+
+
+def lmp_exe() -> str:
+    exe = VENV_BIN / "lmp"
+    return str(exe) if exe.exists() else (shutil.which("lmp") or "lmp")
+
+
+def mpiexec_exe() -> str:
+    exe = VENV_BIN / "mpiexec"
+    return str(exe) if exe.exists() else (shutil.which("mpiexec") or "mpiexec")
+
+
+class LammpsFailed(RuntimeError):
+    pass
+
+
+def run_lmp(deck: str, cwd: Path, np_: int = 1, name: str = "in.lammps",
+            timeout: float = 600.0, check: bool = True) -> subprocess.CompletedProcess:
+    """Write ``deck`` to ``cwd/name`` and run it with ``lmp`` (``mpiexec -n np_``)."""
+    cwd = Path(cwd)
+    (cwd / name).write_text(deck)
+    cmd = [lmp_exe(), "-in", name, "-log", "log.lammps"]
+    if np_ > 1:
+        cmd = [mpiexec_exe(), "-n", str(np_)] + cmd
+    proc = subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True,
+                          timeout=timeout)
+    if check and proc.returncode != 0:
+        raise LammpsFailed(f"lmp failed (rc={proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-2000:]}")
+    return proc
+
+
+def lammps_error(output: str) -> str | None:
+    """The first ``ERROR...`` line LAMMPS printed, or None."""
+    m = re.search(r"^ERROR.*$", output, re.M)
+    return m.group(0) if m else None
+
+
+def read_thermo(log_text: str) -> list[dict[str, np.ndarray]]:
+    """Thermo blocks of a LAMMPS log as dicts of column arrays."""
+    blocks = []
+    lines = log_text.splitlines()
+    i = 0
+    while i < len(lines):
+        if lines[i].split()[:1] == ["Step"] or (lines[i].strip().startswith("Step ")):
+            cols = lines[i].split()
+            rows = []
+            i += 1
+            while i < len(lines):
+                parts = lines[i].split()
+                if len(parts) != len(cols):
+                    break
+                try:
+                    rows.append([float(p) for p in parts])
+                except ValueError:
+                    break
+                i += 1
+            arr = np.array(rows) if rows else np.zeros((0, len(cols)))
+            blocks.append({c: arr[:, k] for k, c in enumerate(cols)})
+        else:
+            i += 1
+    return blocks
+
+
+def lmp_instance(*cmds: str):
+    """A ``lammps.lammps`` object with screen and log off; run ``cmds`` in it."""
+    from lammps import lammps
+    lmp = lammps(cmdargs=["-screen", "none", "-log", "none", "-nocite"])
+    for c in cmds:
+        lmp.commands_string(c)
+    return lmp
+
+
+@pytest.fixture
+def lmp_factory():
+    made = []
+
+    def make(*cmds: str):
+        lmp = lmp_instance(*cmds)
+        made.append(lmp)
+        return lmp
+
+    yield make
+    for lmp in made:
+        lmp.close()
