@@ -103,7 +103,8 @@ def read_thermo(log_text: str) -> list[dict[str, np.ndarray]]:
 
 def lmp_instance(*cmds: str):
     """A ``lammps.lammps`` object with screen and log off; run ``cmds`` in it."""
-    from lammps import lammps
+    from pyhidem.engine import load_lammps
+    lammps = load_lammps()
     lmp = lammps(cmdargs=["-screen", "none", "-log", "none", "-nocite"])
     for c in cmds:
         lmp.commands_string(c)
