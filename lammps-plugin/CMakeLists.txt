@@ -31,7 +31,11 @@ if(LAMMPS_SOURCE_DIR)
   set(_lmp_inc "${LAMMPS_SOURCE_DIR}")
   message(STATUS "LAMMPS headers from the source tree ${_lmp_inc}")
 else()
-  find_package(LAMMPS CONFIG QUIET)
+  # an installed LAMMPS only when asked for: the wheel's own LAMMPSConfig.cmake
+  # wants an MPI that CMake cannot find, and the wheel is handled below
+  if(LAMMPS_DIR)
+    find_package(LAMMPS CONFIG REQUIRED)
+  endif()
   if(LAMMPS_FOUND AND LAMMPS_INCLUDE_DIR)
     foreach(_d ${LAMMPS_INCLUDE_DIR})
       if(EXISTS "${_d}/lammps/bond.h")

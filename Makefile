@@ -1,0 +1,45 @@
+# pyhidem -- the two commands: `make demo` and `make test` (both install first).
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(VENV)/bin/pip
+STAMP := $(VENV)/.pyhidem-installed
+SOURCES := $(shell find lammps-plugin pyhidem -type f \( -name '*.cpp' -o -name '*.h' -o -name '*.py' -o -name 'CMakeLists.txt' \) 2>/dev/null) pyproject.toml
+export OMP_NUM_THREADS ?= 1
+
+.PHONY: install test demo bench clean plugin help
+
+help:
+	@echo "make install  - .venv with LAMMPS (PyPI wheel + MPICH), the plugin and pyhidem"
+	@echo "make test     - install if needed, then run the test suite"
+	@echo "make demo     - install if needed, then run the demo scene"
+	@echo "make bench    - benchmarks, results in bench/RESULTS.md"
+	@echo "make clean    - remove builds and the venv"
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PIP) install --quiet --upgrade pip
+
+# the build dependencies go in first so that the plugin builds without isolation
+# (against the very LAMMPS wheel it will be loaded by)
+$(STAMP): $(PY) $(SOURCES)
+	$(PIP) install --quiet "scikit-build-core>=0.10" "lammps[mpi]==2025.7.22.*" "numpy>=1.22" "scipy>=1.8" "pytest>=7"
+	$(PIP) install --quiet --no-build-isolation ".[test]"
+	@touch $(STAMP)
+
+install: $(STAMP)
+
+plugin: $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest -q tests
+
+demo: $(STAMP)
+	$(PY) -m pyhidem.demo
+
+bench: $(STAMP)
+	$(PY) bench/run_all.py
+
+clean:
+	rm -rf build $(VENV) *.egg-info .pytest_cache bench/out
