@@ -48,6 +48,7 @@ region box block {lo} {nx * a - lo} {lo} {ny * a - lo} {lo} {nz * a - lo} units 
 region ice block 0 {nx * a - 0.01 * a} 0 {ny * a - 0.01 * a} 0 {nz * a - 0.01 * a} units box
 create_box 1 box bond/types 1 extra/bond/per/atom 14 extra/special/per/atom 60
 create_atoms 1 region ice
+reset_atoms id sort yes
 set type 1 diameter {d0}
 set type 1 density {RHO_ICE}
 comm_modify vel yes

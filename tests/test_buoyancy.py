@@ -560,7 +560,9 @@ run 0
         wd = tmp_path / f"np{np_}"
         wd.mkdir()
         run_lmp(mixed_deck(tail), wd, np_=np_)
-        res[np_] = (read_dump(wd / "forces.dump"), read_thermo((wd / "log.lammps").read_text())[-1])
+        log = (wd / "log.lammps").read_text()
+        assert f"on {np_} procs for 100 steps with 400 atoms" in log
+        res[np_] = (read_dump(wd / "forces.dump"), read_thermo(log)[-1])
     d1, d2 = res[1][0], res[2][0]
     err = relerr(d2[:, 4:], d1[:, 4:])
     assert d1.shape == d2.shape and err < 1e-12
@@ -590,12 +592,13 @@ timestep 1e-3
 
     def last(path):
         txt = Path(path).read_text().split("ITEM: TIMESTEP")[-1]
+        assert txt.split()[0] == "200"
         p = tmp_path / (Path(path).name + ".last")
         p.write_text("ITEM: TIMESTEP" + txt)
         return read_dump(p)
 
     a, b = last(tmp_path / "a.dump"), last(tmp_path / "b.dump")
-    assert a.shape == b.shape
+    assert a.shape == b.shape == (400, 13)
     diff = np.max(np.abs(a - b))
     assert diff == 0.0, diff
 

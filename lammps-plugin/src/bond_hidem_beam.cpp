@@ -361,6 +361,17 @@ void BondHidemBeam::compute(int eflag, int vflag)
         s[FixHidemBeamStore::PARTNER] != static_cast<double>(tag[i2])) {
       init_reference(s, ilo, ihi);
       s[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i2]);
+      // newton_bond off keeps a copy of the bond on each end; when both ends
+      // are here, only i1's is in the bond list: give the other one the same
+      // reference now, before the atoms may part to different ranks
+      if (!newton_bond && i2 < nlocal) {
+        const int m2 = find_slot(i2, i1, type);
+        if (m2 >= 0) {
+          double *s2 = store->slot(i2, m2);
+          for (int k = 0; k < FixHidemBeamStore::NDATA; k++) s2[k] = s[k];
+          s2[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i1]);
+        }
+      }
     }
 
     evaluate(type, s, ilo, ihi, ev, 2);
