@@ -165,11 +165,13 @@ def main(argv=None):
                     help="folder with hidemplugin.so (default: $HIDEM_PLUGIN_DIR, else the installed one)")
     args = ap.parse_args(argv)
 
-    if args.plugin_dir:
-        old = os.environ.get("LAMMPS_PLUGIN_PATH", "")
-        os.environ["LAMMPS_PLUGIN_PATH"] = args.plugin_dir + (":" + old if old else "")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     lammps = load_lammps()
+    if args.plugin_dir:
+        # `import lammps` puts the installed plugin's folder first on LAMMPS_PLUGIN_PATH,
+        # and LAMMPS keeps the first plugin of a name it loads: put ours in front after it
+        rest = [p for p in os.environ.get("LAMMPS_PLUGIN_PATH", "").split(":") if p and p != args.plugin_dir]
+        os.environ["LAMMPS_PLUGIN_PATH"] = ":".join([args.plugin_dir] + rest)
 
     tmp = Path(tempfile.mkdtemp(prefix="bench_buoyancy_"))
     logfile = tmp / "log.lammps"
@@ -249,6 +251,7 @@ def main(argv=None):
     lines.append(f"- machine: {platform.node()}, {cpu_model()}, {os.cpu_count()} cores, {platform.platform()}")
     lines.append(f"- LAMMPS: version {version} (Python module {sys.modules['lammps'].__version__}), "
                  f"{nprocs} MPI rank(s), OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS')}")
+    lines.append(f"- plugin: {args.plugin_dir or 'installed pyhidem_lammps'}")
     lines.append(f"- system: FCC slab {NX}x{NY}x{NZ} cells, {natoms} particles, d0 = {D0} m, "
                  f"rho_w = {RHO_W}, rho_i = {RHO_I}, z_w = {Z_W}; fix nve/sphere + fix gravity in every run")
     lines.append(f"- timing: {args.rounds} interleaved rounds of `run {steps}` per variant, median; "
