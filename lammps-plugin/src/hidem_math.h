@@ -104,10 +104,23 @@ inline void quat_from_columns(const double *c1, const double *c2, const double *
   qnormalize(q);
 }
 
-// rotation angle (0..pi) of unit quaternion q, accurate for small angles
+// rotation angle (0..pi) of unit quaternion q, accurate for small angles.
+// Below 11.5 degrees (|sin(theta/2)| < 0.1) a series for 2 asin(s) is used
+// (truncation < 3e-13 relative), which is exact enough and avoids atan2 in
+// the hot loop: bonds break far below that angle.
 inline double qangle(const double *q)
 {
-  const double s = std::sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  const double s2 = q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+  const double s = std::sqrt(s2);
+  if (s2 < 0.01 && std::fabs(q[0]) > 0.99) {
+    const double nrm2 = s2 + q[0] * q[0];    // 1 for a unit quaternion
+    const double x2 = s2 / nrm2;
+    const double x = s / std::sqrt(nrm2);
+    // asin(x) = x (1 + x^2/6 + 3x^4/40 + 5x^6/112 + 35x^8/1152 + 63x^10/2816)
+    const double p = 1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0 +
+                     x2 * (35.0 / 1152.0 + x2 * (63.0 / 2816.0)))));
+    return 2.0 * x * p;
+  }
   return 2.0 * std::atan2(s, std::fabs(q[0]));
 }
 
