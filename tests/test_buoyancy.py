@@ -7,7 +7,6 @@ Measured errors are printed (``pytest -s``) so they can be reported.
 from __future__ import annotations
 
 import math
-import os
 import re
 from pathlib import Path
 
@@ -20,19 +19,6 @@ from conftest import lammps_error, read_thermo, run_lmp
 RHO_W = 1025.0
 RHO_I = 900.0
 G = 9.81
-
-
-def plugin_preamble() -> str:
-    """With HIDEM_PLUGIN_DIR set, make sure fix buoyancy comes from that build.
-
-    LAMMPS keeps the first plugin of a given name it loads, and both ``import
-    lammps`` and ``lmp`` put the installed plugin's folder first on
-    LAMMPS_PLUGIN_PATH, so an installed pyhidem would otherwise win."""
-    d = os.environ.get("HIDEM_PLUGIN_DIR")
-    so = Path(d) / "hidemplugin.so" if d else None
-    if not so or not so.exists():
-        return ""
-    return f"plugin unload fix buoyancy\nplugin load {so}\n"
 
 
 # ---------------------------------------------------------------- analytic model
@@ -71,7 +57,7 @@ fix {name} all addforce 0.0 0.0 v_bfz energy v_bu
 
 
 def box_commands(style="sphere", zlo=-20.0, zhi=20.0, half=10.0, boundary="p p f"):
-    return plugin_preamble() + f"""
+    return f"""
 units si
 atom_style {style}
 atom_modify map array
@@ -283,7 +269,7 @@ def slab_commands(nx, ny, nz, d0=1.0, z_bottom=-3.3, E=1e8, c_lin=3000.0, extra=
     hidem/beam (no breaking); each particle stands for the FCC volume d0^3/sqrt2."""
     a = d0 * math.sqrt(2.0)
     rho_set = RHO_I * (d0**3 / math.sqrt(2.0)) / (math.pi / 6.0 * d0**3)
-    return plugin_preamble() + f"""
+    return f"""
 units si
 atom_style bpm/sphere
 atom_modify map array
@@ -593,7 +579,7 @@ dump_modify d format float %.17g sort id
 """
     run_lmp(mixed_deck("run 100\nwrite_restart mid.restart\n" + dump.format(name="a.dump") + "run 100\n"),
             tmp_path, name="in.a")
-    restart = plugin_preamble() + f"""
+    restart = f"""
 units si
 read_restart mid.restart
 variable zw equal 0.1+0.2*sin(time)
