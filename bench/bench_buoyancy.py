@@ -198,7 +198,6 @@ def main(argv=None):
 
     results = {}
     checks = {}
-    run_index = 0
     order = []     # (case, variant) of each timed run, in log order
     for case, drag in (("buoyancy", False), ("buoyancy+drag", True)):
         # --- agreement of the forces (same positions and velocities) -------------------
@@ -217,7 +216,6 @@ def main(argv=None):
         err_add = float(np.max(np.abs(add_fix - add_rec)) / np.max(np.abs(add_rec)))
         err_tot = float(np.max(np.abs(f_fix - f_rec) / np.maximum(np.abs(f_rec), 1e-300)))
         err_e = abs(e_fix - e_rec) / abs(e_rec)
-        run_index += 3
         checks[case] = (err_add, err_tot, err_e)
 
         # --- timing, interleaved -------------------------------------------------------

@@ -210,7 +210,7 @@ run 123
 
 # ---------------------------------------------------------------- physics
 
-def sphere_deck(z0, extra="", R=0.5, rho_set=900.0, rho_i=RHO_I, dt=1e-3, zlo=-20.0, zhi=20.0):
+def sphere_deck(z0, extra="", R=0.5, rho_set=900.0, dt=1e-3, zlo=-20.0, zhi=20.0):
     return box_commands(zlo=zlo, zhi=zhi) + f"""
 create_atoms 1 single 0 0 {z0!r} units box
 set atom 1 diameter {2 * R!r} density {rho_set!r}
@@ -221,7 +221,7 @@ timestep {dt}
 """
 
 
-def test_free_sphere_settles_at_density_ratio(lmp_factory, tmp_path):
+def test_free_sphere_settles_at_density_ratio(lmp_factory):
     """Damped, a free sphere floats with submerged volume fraction rho_i/rho_w.
     Here m = 700 * sphere volume but rho_i = 900: V = m/rho_i, not the sphere."""
     R, rho_set = 0.5, 700.0
