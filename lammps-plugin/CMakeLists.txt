@@ -22,6 +22,7 @@ set(LAMMPS_SOURCE_DIR "" CACHE PATH "LAMMPS src/ folder (optional)")
 set(LAMMPS_INTEGER_SIZES "LAMMPS_SMALLBIG" CACHE STRING
     "LAMMPS integer sizes: LAMMPS_SMALLBIG, LAMMPS_BIGBIG or LAMMPS_SMALLSMALL")
 option(HIDEM_USE_MPI "Compile against MPI headers (off only for a serial STUBS LAMMPS)" ON)
+option(HIDEM_NATIVE "Optimise for the CPU that builds the plugin (-march=native); off for a portable build" ON)
 
 set(_lmp_inc "")
 if(LAMMPS_SOURCE_DIR)
@@ -76,8 +77,26 @@ add_library(hidemplugin MODULE
   src/fix_buoyancy.cpp)
 target_include_directories(hidemplugin PRIVATE "${_lmp_inc}")
 target_compile_definitions(hidemplugin PRIVATE ${LAMMPS_INTEGER_SIZES} LAMMPS_PLUGIN_BUILD)
-set_target_properties(hidemplugin PROPERTIES PREFIX "" SUFFIX ".so")
+# only lammpsplugin_init is exported: two builds loaded into one process (an
+# installed and a development copy) must not resolve each other's symbols
+set_target_properties(hidemplugin PROPERTIES PREFIX "" SUFFIX ".so"
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_compile_options(hidemplugin PRIVATE -Wall -Wextra -Wno-unused-parameter)
+
+# the beam kernel is written for the vectoriser (#pragma omp simd, no OpenMP runtime)
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-fopenmp-simd HIDEM_HAS_OMP_SIMD)
+if(HIDEM_HAS_OMP_SIMD)
+  target_compile_options(hidemplugin PRIVATE -fopenmp-simd -fno-math-errno)
+  target_compile_definitions(hidemplugin PRIVATE HIDEM_OMP_SIMD)
+endif()
+if(HIDEM_NATIVE)
+  check_cxx_compiler_flag(-march=native HIDEM_HAS_MARCH_NATIVE)
+  if(HIDEM_HAS_MARCH_NATIVE)
+    target_compile_options(hidemplugin PRIVATE -march=native)
+    message(STATUS "hidemplugin: optimised for this CPU (-march=native); -D HIDEM_NATIVE=OFF for a portable build")
+  endif()
+endif()
 
 if(HIDEM_USE_MPI)
   if(MPI_CXX_HEADER_DIR)

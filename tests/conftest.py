@@ -27,17 +27,11 @@ VENV_BIN = Path(sys.executable).parent
 
 
 def _env() -> dict:
+    # HIDEM_PLUGIN_DIR reaches LAMMPS through the `lammps.plugins` entry point
+    # (pyhidem_lammps.plugin_dir honours it), ahead of the installed plugin
     env = dict(os.environ)
-    extra = env.get("HIDEM_PLUGIN_DIR")
-    if extra:
-        old = env.get("LAMMPS_PLUGIN_PATH", "")
-        env["LAMMPS_PLUGIN_PATH"] = extra + (":" + old if old else "")
     env.setdefault("OMP_NUM_THREADS", "1")
     return env
-
-
-if os.environ.get("HIDEM_PLUGIN_DIR"):
-    os.environ.update(_env())
 
 
 def lmp_exe() -> str:

@@ -10,7 +10,15 @@ __all__ = ["plugin_dir", "plugin_path"]
 
 
 def plugin_dir() -> str:
-    """Directory holding ``hidemplugin.so``."""
+    """Directory holding ``hidemplugin.so``.
+
+    ``HIDEM_PLUGIN_DIR`` overrides it (a development build of the plugin):
+    LAMMPS keeps the first plugin of a name that it loads, so the override must
+    come through here, ahead of the installed copy.
+    """
+    override = os.environ.get("HIDEM_PLUGIN_DIR")
+    if override:
+        return os.path.abspath(override)
     return os.path.dirname(os.path.abspath(__file__))
 
 

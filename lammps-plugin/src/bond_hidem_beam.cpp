@@ -44,16 +44,15 @@ using namespace HidemMath;
 
 static constexpr double SAINT_VENANT_J = 0.1406;    // J/w^4 of a square section
 
-struct BondHidemBeam::Eval {
-  double r[3];          // x_hi - x_lo
-  double L, L0;
-  double strain;        // (L - L0)/L0
-  double dtheta;        // rotation measure (rad)
-  double tension;       // max(L - L0, 0)
-  double energy;        // elastic energy
-  double f_hi[3];       // force on hi (force on lo is -f_hi)
-  double t_lo[3], t_hi[3];
-};
+// body-to-space rotation matrix of a unit quaternion, row-major
+static inline void quat_rowmajor(const double *q, double *R)
+{
+  double c1[3], c2[3], c3[3];
+  qcolumns(q, c1, c2, c3);
+  R[0] = c1[0], R[1] = c2[0], R[2] = c3[0];
+  R[3] = c1[1], R[4] = c2[1], R[5] = c3[1];
+  R[6] = c1[2], R[7] = c2[2], R[8] = c3[2];
+}
 
 /* ---------------------------------------------------------------------- */
 
@@ -61,7 +60,8 @@ BondHidemBeam::BondHidemBeam(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), width(nullptr), eps_crit(nullptr),
     alpha(nullptr), gamma_n(nullptr), gamma_s(nullptr), gamma_r(nullptr), gamma_t(nullptr),
     breakable(nullptr), rotmode(nullptr), torsion(nullptr), ea(nullptr), ei(nullptr), gj(nullptr),
-    store(nullptr), slotmap(nullptr), maxslotmap(0), logevery(100), r0max(0.0)
+    store(nullptr), slotmap(nullptr), maxslotmap(0), rotcache(nullptr), maxrot(0), logevery(100),
+    r0max(0.0)
 {
   partial_flag = 1;    // broken bonds are kept with type 0
   writedata = 1;
@@ -76,6 +76,7 @@ BondHidemBeam::~BondHidemBeam()
 {
   delete[] svector;
   memory->destroy(slotmap);
+  memory->destroy(rotcache);
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(youngs);
@@ -137,7 +138,9 @@ int BondHidemBeam::find_slot(int i1, int i2, int type)
 }
 
 /* ----------------------------------------------------------------------
-   reference state of a new bond from the current configuration
+   reference state of a new bond from the current configuration: the rest
+   length and, for each end, the bond frame's first two axes (the chord e and
+   a perpendicular t) expressed in that particle's body frame
 ------------------------------------------------------------------------- */
 
 void BondHidemBeam::init_reference(double *s, int ilo, int ihi)
@@ -150,161 +153,237 @@ void BondHidemBeam::init_reference(double *s, int ilo, int ihi)
     error->one(FLERR, "Bond hidem/beam: bond {}-{} has length {} when it forms", atom->tag[ilo],
                atom->tag[ihi], L);
 
-  // bond frame: e along the chord, t2 and t3 any right-handed perpendiculars
+  // bond frame: e along the chord, t any perpendicular (no singular direction)
   double e[3] = {r[0] / L, r[1] / L, r[2] / L};
   int k = 0;
   if (std::fabs(e[1]) < std::fabs(e[k])) k = 1;
   if (std::fabs(e[2]) < std::fabs(e[k])) k = 2;
-  double t2[3] = {-e[k] * e[0], -e[k] * e[1], -e[k] * e[2]};
-  t2[k] += 1.0;
-  const double n2 = 1.0 / std::sqrt(dot3(t2, t2));
-  t2[0] *= n2;
-  t2[1] *= n2;
-  t2[2] *= n2;
-  double t3[3];
-  cross3(e, t2, t3);
-  double qframe[4];
-  quat_from_columns(e, t2, t3, qframe);
+  double t[3] = {-e[k] * e[0], -e[k] * e[1], -e[k] * e[2]};
+  t[k] += 1.0;
+  const double nt = 1.0 / std::sqrt(dot3(t, t));
+  t[0] *= nt;
+  t[1] *= nt;
+  t[2] *= nt;
 
-  double qlo[4] = {quat[ilo][0], quat[ilo][1], quat[ilo][2], quat[ilo][3]};
-  double qhi[4] = {quat[ihi][0], quat[ihi][1], quat[ihi][2], quat[ihi][3]};
-  qnormalize(qlo);
-  qnormalize(qhi);
+  const int ends[2] = {ilo, ihi};
+  for (int end = 0; end < 2; end++) {
+    double q[4] = {quat[ends[end]][0], quat[ends[end]][1], quat[ends[end]][2], quat[ends[end]][3]};
+    qnormalize(q);
+    double R[9];
+    quat_rowmajor(q, R);
+    double *abody = &s[end ? FixHidemBeamStore::AHI : FixHidemBeamStore::ALO];
+    double *bbody = abody + 3;
+    // body = R^T space
+    for (int d = 0; d < 3; d++) {
+      abody[d] = R[d] * e[0] + R[3 + d] * e[1] + R[6 + d] * e[2];
+      bbody[d] = R[d] * t[0] + R[3 + d] * t[1] + R[6 + d] * t[2];
+    }
+  }
   s[FixHidemBeamStore::R0] = L;
-  qconjmul(qlo, qframe, &s[FixHidemBeamStore::QLO]);
-  qconjmul(qhi, qframe, &s[FixHidemBeamStore::QHI]);
   if (L > r0max) r0max = L;
 }
 
 /* ----------------------------------------------------------------------
-   elastic (and, with want_forces > 1, damping) response of one bond
+   the beam for nb bonds at once, written for the vectoriser: no branches,
+   no calls, every output per bond in its own array. For bond k, ends lo[k]
+   and hi[k] index xb/vb/wb (stride 3) and rot (stride 9, body-to-space,
+   row-major); sp[k] is its reference slot and tp[k] its type.
 ------------------------------------------------------------------------- */
 
-void BondHidemBeam::evaluate(int type, const double *s, int ilo, int ihi, Eval &ev,
-                             int want_forces)
+void BondHidemBeam::kernel(int nb, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
+                           const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT rot,
+                           int damping)
 {
-  double **x = atom->x;
-  double **quat = atom->quat;
+  if (damping)
+    kernel_t<1>(nb, xb, vb, wb, rot);
+  else
+    kernel_t<0>(nb, xb, vb, wb, rot);
+}
 
-  ev.r[0] = x[ihi][0] - x[ilo][0];
-  ev.r[1] = x[ihi][1] - x[ilo][1];
-  ev.r[2] = x[ihi][2] - x[ilo][2];
-  const double L = std::sqrt(dot3(ev.r, ev.r));
-  const double L0 = s[FixHidemBeamStore::R0];
-  const double rinv = 1.0 / L;
-  const double e[3] = {ev.r[0] * rinv, ev.r[1] * rinv, ev.r[2] * rinv};
-  ev.L = L;
-  ev.L0 = L0;
-  const double dL = L - L0;
-  ev.strain = dL / L0;
-  ev.tension = dL > 0.0 ? dL : 0.0;
+template <int DAMPING>
+void BondHidemBeam::kernel_t(int nb, const double *HIDEM_RESTRICT xb,
+                             const double *HIDEM_RESTRICT vb, const double *HIDEM_RESTRICT wb,
+                             const double *HIDEM_RESTRICT rot)
+{
+  const int *lo = blo, *hi = bhi, *tp = btype, *so = bsoff;
+  const double *HIDEM_RESTRICT sb = slotbase;
+  Block &o = out;
+  const double *ea_ = ea, *ei_ = ei, *gj_ = gj;
+  const double *gn_ = gamma_n, *gs_ = gamma_s, *gr_ = gamma_r, *gt_ = gamma_t;
 
-  // nodal triads of both ends
-  double Qlo[4], Qhi[4];
-  qmul(quat[ilo], &s[FixHidemBeamStore::QLO], Qlo);
-  qmul(quat[ihi], &s[FixHidemBeamStore::QHI], Qhi);
+#if defined(_OPENMP) || defined(HIDEM_OMP_SIMD)
+#pragma omp simd
+#endif
+  for (int k = 0; k < nb; k++) {
+    const int i = lo[k], j = hi[k], t = tp[k];
+    const int so_k = so[k];    // explicit indices (not derived pointers) let GCC vectorise
+    const double rx = xb[3 * j] - xb[3 * i];
+    const double ry = xb[3 * j + 1] - xb[3 * i + 1];
+    const double rz = xb[3 * j + 2] - xb[3 * i + 2];
+    const double L = std::sqrt(rx * rx + ry * ry + rz * rz);
+    const double rinv = 1.0 / L;
+    const double ex = rx * rinv, ey = ry * rinv, ez = rz * rinv;
+    const double L0 = sb[so_k + FixHidemBeamStore::R0];
+    const double L0inv = 1.0 / L0;
+    const double ka = ea_[t] * L0inv, kb = ei_[t] * L0inv, kt = gj_[t] * L0inv;
 
-  // relative rotation since the bond formed: Qlo^* Qhi
-  double qrel[4];
-  qconjmul(Qlo, Qhi, qrel);
-  if (rotmode[type] == ROT_ANGLE) {
-    ev.dtheta = qangle(qrel);
-  } else {
-    // HiDEM: largest space-frame component of the relative rotation vector
-    const double sn = std::sqrt(qrel[1] * qrel[1] + qrel[2] * qrel[2] + qrel[3] * qrel[3]);
-    const double th = 2.0 * std::atan2(sn, std::fabs(qrel[0]));
-    const double sc = (sn > 0.0 ? th / sn : 2.0) * (qrel[0] < 0.0 ? -1.0 : 1.0);
-    double a[3], b[3], c[3];
-    qcolumns(Qlo, a, b, c);
-    double rv[3];
-    for (int d = 0; d < 3; d++) rv[d] = sc * (qrel[1] * a[d] + qrel[2] * b[d] + qrel[3] * c[d]);
-    ev.dtheta = std::fmax(std::fabs(rv[0]), std::fmax(std::fabs(rv[1]), std::fabs(rv[2])));
+    // nodal triads (a = material bond axis, b, c = a x b) of both ends
+    const int ri = 9 * i, rj = 9 * j;
+    const int al0 = so_k + FixHidemBeamStore::ALO, ah0 = so_k + FixHidemBeamStore::AHI;
+    const double alx = rot[ri + 0] * sb[al0 + 0] + rot[ri + 1] * sb[al0 + 1] + rot[ri + 2] * sb[al0 + 2];
+    const double aly = rot[ri + 3] * sb[al0 + 0] + rot[ri + 4] * sb[al0 + 1] + rot[ri + 5] * sb[al0 + 2];
+    const double alz = rot[ri + 6] * sb[al0 + 0] + rot[ri + 7] * sb[al0 + 1] + rot[ri + 8] * sb[al0 + 2];
+    const double blx = rot[ri + 0] * sb[al0 + 3] + rot[ri + 1] * sb[al0 + 4] + rot[ri + 2] * sb[al0 + 5];
+    const double bly = rot[ri + 3] * sb[al0 + 3] + rot[ri + 4] * sb[al0 + 4] + rot[ri + 5] * sb[al0 + 5];
+    const double blz = rot[ri + 6] * sb[al0 + 3] + rot[ri + 7] * sb[al0 + 4] + rot[ri + 8] * sb[al0 + 5];
+    const double clx = aly * blz - alz * bly, cly = alz * blx - alx * blz,
+                 clz = alx * bly - aly * blx;
+    const double ahx = rot[rj + 0] * sb[ah0 + 0] + rot[rj + 1] * sb[ah0 + 1] + rot[rj + 2] * sb[ah0 + 2];
+    const double ahy = rot[rj + 3] * sb[ah0 + 0] + rot[rj + 4] * sb[ah0 + 1] + rot[rj + 5] * sb[ah0 + 2];
+    const double ahz = rot[rj + 6] * sb[ah0 + 0] + rot[rj + 7] * sb[ah0 + 1] + rot[rj + 8] * sb[ah0 + 2];
+    const double bhx = rot[rj + 0] * sb[ah0 + 3] + rot[rj + 1] * sb[ah0 + 4] + rot[rj + 2] * sb[ah0 + 5];
+    const double bhy = rot[rj + 3] * sb[ah0 + 3] + rot[rj + 4] * sb[ah0 + 4] + rot[rj + 5] * sb[ah0 + 5];
+    const double bhz = rot[rj + 6] * sb[ah0 + 3] + rot[rj + 7] * sb[ah0 + 4] + rot[rj + 8] * sb[ah0 + 5];
+    const double chx = ahy * bhz - ahz * bhy, chy = ahz * bhx - ahx * bhz,
+                 chz = ahx * bhy - ahy * bhx;
+
+    // axial
+    const double dL = L - L0;
+    const double fax = ka * dL;
+    double en = 0.5 * ka * dL * dL;
+
+    // bending: u = e x a, g = dU/du, torque -a x (g x e) = -(g (a.e) - e (a.g))
+    const double ulx = ey * alz - ez * aly, uly = ez * alx - ex * alz, ulz = ex * aly - ey * alx;
+    const double uhx = ey * ahz - ez * ahy, uhy = ez * ahx - ex * ahz, uhz = ex * ahy - ey * ahx;
+    const double glx = kb * (4.0 * ulx + 2.0 * uhx), gly = kb * (4.0 * uly + 2.0 * uhy),
+                 glz = kb * (4.0 * ulz + 2.0 * uhz);
+    const double ghx = kb * (2.0 * ulx + 4.0 * uhx), ghy = kb * (2.0 * uly + 4.0 * uhy),
+                 ghz = kb * (2.0 * ulz + 4.0 * uhz);
+    en += 2.0 * kb *
+        (ulx * ulx + uly * uly + ulz * ulz + ulx * uhx + uly * uhy + ulz * uhz + uhx * uhx +
+         uhy * uhy + uhz * uhz);
+    const double ael = alx * ex + aly * ey + alz * ez, agl = alx * glx + aly * gly + alz * glz;
+    const double aeh = ahx * ex + ahy * ey + ahz * ez, agh = ahx * ghx + ahy * ghy + ahz * ghz;
+    double tlx = -(glx * ael - ex * agl), tly = -(gly * ael - ey * agl),
+           tlz = -(glz * ael - ez * agl);
+    double thx = -(ghx * aeh - ex * agh), thy = -(ghy * aeh - ey * agh),
+           thz = -(ghz * aeh - ez * agh);
+    // chord force from bending: -(I - e e^T)(a_lo x g_lo + a_hi x g_hi)/L on hi
+    const double hx = (aly * glz - alz * gly) + (ahy * ghz - ahz * ghy);
+    const double hy = (alz * glx - alx * glz) + (ahz * ghx - ahx * ghz);
+    const double hz = (alx * gly - aly * glx) + (ahx * ghy - ahy * ghx);
+    const double he = hx * ex + hy * ey + hz * ez;
+    double fhx = -fax * ex - (hx - he * ex) * rinv;
+    double fhy = -fax * ey - (hy - he * ey) * rinv;
+    double fhz = -fax * ez - (hz - he * ez) * rinv;
+
+    // relative rotation N_lo^T N_hi: sin(theta) n from its skew part, cos from the trace
+    const double m32 = clx * bhx + cly * bhy + clz * bhz, m23 = blx * chx + bly * chy + blz * chz;
+    const double m13 = alx * chx + aly * chy + alz * chz, m31 = clx * ahx + cly * ahy + clz * ahz;
+    const double m21 = blx * ahx + bly * ahy + blz * ahz, m12 = alx * bhx + aly * bhy + alz * bhz;
+    const double tr = alx * ahx + aly * ahy + alz * ahz + blx * bhx + bly * bhy + blz * bhz +
+        clx * chx + cly * chy + clz * chz;
+    const double s1 = 0.5 * (m32 - m23), s2 = 0.5 * (m13 - m31), s3 = 0.5 * (m21 - m12);
+    const double sn = std::sqrt(s1 * s1 + s2 * s2 + s3 * s3);
+    const double cs = 0.5 * (tr - 1.0);
+    const double x2 = sn * sn;
+    // asin series, used while cos(theta) > 0.99 (theta < 8.1 deg): error < 1e-12 rad
+    const double ths = sn *
+        (1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0 + x2 * (35.0 / 1152.0 +
+         x2 * (63.0 / 2816.0 + x2 * (231.0 / 13312.0 + x2 * (143.0 / 10240.0))))))));
+
+    // twist: s = (c_lo.b_hi - b_lo.c_hi)/2 = s1, ds = (dw_lo - dw_hi).tw
+    const double ct = kt * s1;
+    en += 0.5 * kt * s1 * s1;
+    const double twx = 0.5 * ((cly * bhz - clz * bhy) - (bly * chz - blz * chy));
+    const double twy = 0.5 * ((clz * bhx - clx * bhz) - (blz * chx - blx * chz));
+    const double twz = 0.5 * ((clx * bhy - cly * bhx) - (blx * chy - bly * chx));
+    tlx -= ct * twx;
+    tly -= ct * twy;
+    tlz -= ct * twz;
+    thx += ct * twx;
+    thy += ct * twy;
+    thz += ct * twz;
+
+    if (DAMPING) {
+      // normal, shear (rigid rotation removed), rolling and twisting damping;
+      // each conserves linear and angular momentum and only dissipates
+      const double gn = gn_[t], gs = gs_[t], gr = gr_[t], gt = gt_[t];
+      const double vx = vb[3 * j] - vb[3 * i], vy = vb[3 * j + 1] - vb[3 * i + 1],
+                   vz = vb[3 * j + 2] - vb[3 * i + 2];
+      const double wax = 0.5 * (wb[3 * j] + wb[3 * i]), way = 0.5 * (wb[3 * j + 1] + wb[3 * i + 1]),
+                   waz = 0.5 * (wb[3 * j + 2] + wb[3 * i + 2]);
+      const double wrx = wb[3 * j] - wb[3 * i], wry = wb[3 * j + 1] - wb[3 * i + 1],
+                   wrz = wb[3 * j + 2] - wb[3 * i + 2];
+      const double vn = vx * ex + vy * ey + vz * ez;
+      const double vtx = vx - vn * ex - (way * rz - waz * ry);
+      const double vty = vy - vn * ey - (waz * rx - wax * rz);
+      const double vtz = vz - vn * ez - (wax * ry - way * rx);
+      const double fsx = -gs * vtx, fsy = -gs * vty, fsz = -gs * vtz;
+      const double rfx = ry * fsz - rz * fsy, rfy = rz * fsx - rx * fsz, rfz = rx * fsy - ry * fsx;
+      const double wt = wrx * ex + wry * ey + wrz * ez;
+      const double trx = gr * (wrx - wt * ex) + gt * wt * ex;
+      const double try_ = gr * (wry - wt * ey) + gt * wt * ey;
+      const double trz = gr * (wrz - wt * ez) + gt * wt * ez;
+      fhx += -gn * vn * ex + fsx;
+      fhy += -gn * vn * ey + fsy;
+      fhz += -gn * vn * ez + fsz;
+      tlx += -0.5 * rfx + trx;
+      tly += -0.5 * rfy + try_;
+      tlz += -0.5 * rfz + trz;
+      thx += -0.5 * rfx - trx;
+      thy += -0.5 * rfy - try_;
+      thz += -0.5 * rfz - trz;
+    }
+
+    o.fh[0][k] = fhx;
+    o.fh[1][k] = fhy;
+    o.fh[2][k] = fhz;
+    o.tl[0][k] = tlx;
+    o.tl[1][k] = tly;
+    o.tl[2][k] = tlz;
+    o.th[0][k] = thx;
+    o.th[1][k] = thy;
+    o.th[2][k] = thz;
+    o.r[0][k] = rx;
+    o.r[1][k] = ry;
+    o.r[2][k] = rz;
+    o.en[k] = en;
+    o.dl[k] = dL;
+    o.l0[k] = L0;
+    o.sn[k] = sn;
+    o.cs[k] = cs;
+    o.ths[k] = ths;
+    o.s1[k] = s1;
+    o.s2[k] = s2;
+    o.s3[k] = s3;
   }
-  if (!want_forces) return;
+}
 
-  double alo[3], blo[3], clo[3], ahi[3], bhi[3], chi[3];
-  qcolumns(Qlo, alo, blo, clo);
-  qcolumns(Qhi, ahi, bhi, chi);
+/* ----------------------------------------------------------------------
+   rotation measure of bond k of the last kernel call (rad)
+------------------------------------------------------------------------- */
 
-  const double L0inv = 1.0 / L0;
-  const double ka = ea[type] * L0inv;
-  const double kb = ei[type] * L0inv;
-  const double kt = gj[type] * L0inv;
-
-  // axial
-  const double fax = ka * dL;
-  double energy = 0.5 * ka * dL * dL;
-
-  // bending: u = e x a, g = dU/du
-  double ulo[3], uhi[3];
-  cross3(e, alo, ulo);
-  cross3(e, ahi, uhi);
-  double glo[3], ghi[3];
+double BondHidemBeam::block_dtheta(int k, int type, const double *rot)
+{
+  const double theta = (out.cs[k] > 0.99) ? out.ths[k] : std::atan2(out.sn[k], out.cs[k]);
+  if (rotmode[type] == ROT_ANGLE) return theta;
+  // HiDEM: the largest space-frame component of the relative rotation vector
+  // theta n, with n in the lo end's nodal frame turned into space by N_lo
+  const double sc = (out.sn[k] > 0.0) ? theta / out.sn[k] : 1.0;
+  const double v1 = sc * out.s1[k], v2 = sc * out.s2[k], v3 = sc * out.s3[k];
+  const double *s = slotbase + bsoff[k];
+  const double *R = rot + 9 * blo[k];
+  const double *a0 = s + FixHidemBeamStore::ALO;
+  double a[3], b[3], c[3];
   for (int d = 0; d < 3; d++) {
-    glo[d] = kb * (4.0 * ulo[d] + 2.0 * uhi[d]);
-    ghi[d] = kb * (2.0 * ulo[d] + 4.0 * uhi[d]);
+    a[d] = R[3 * d] * a0[0] + R[3 * d + 1] * a0[1] + R[3 * d + 2] * a0[2];
+    b[d] = R[3 * d] * a0[3] + R[3 * d + 1] * a0[4] + R[3 * d + 2] * a0[5];
   }
-  energy += kb * 2.0 * (dot3(ulo, ulo) + dot3(ulo, uhi) + dot3(uhi, uhi));
-
-  // torque on an end from bending: -a x (g x e)
-  double tmp[3], tlo[3], thi[3];
-  cross3(glo, e, tmp);
-  cross3(alo, tmp, tlo);
-  cross3(ghi, e, tmp);
-  cross3(ahi, tmp, thi);
-  // chord force from bending: -(I - e e^T)(a_lo x g_lo + a_hi x g_hi)/L on hi
-  double h[3], h2[3];
-  cross3(alo, glo, h);
-  cross3(ahi, ghi, h2);
-  for (int d = 0; d < 3; d++) h[d] += h2[d];
-  const double he = dot3(h, e);
-
-  // twist: s = (c_lo.b_hi - b_lo.c_hi)/2, ds = (dw_lo - dw_hi).tw
-  const double stw = 0.5 * (dot3(clo, bhi) - dot3(blo, chi));
-  double tw[3], tw2[3];
-  cross3(clo, bhi, tw);
-  cross3(blo, chi, tw2);
-  const double ct = kt * stw * 0.5;
-  energy += 0.5 * kt * stw * stw;
-
-  for (int d = 0; d < 3; d++) {
-    const double twd = ct * (tw[d] - tw2[d]);
-    ev.f_hi[d] = -fax * e[d] - (h[d] - he * e[d]) * rinv;
-    ev.t_lo[d] = -tlo[d] - twd;
-    ev.t_hi[d] = -thi[d] + twd;
-  }
-  ev.energy = energy;
-
-  if (want_forces < 2) return;
-
-  // damping of relative motion: normal, shear (rigid rotation removed),
-  // rolling and twisting; each conserves linear and angular momentum
-  const double gn = gamma_n[type], gs = gamma_s[type], gr = gamma_r[type], gt = gamma_t[type];
-  if (gn == 0.0 && gs == 0.0 && gr == 0.0 && gt == 0.0) return;
-  double **v = atom->v;
-  double **omega = atom->omega;
-  double vrel[3], wavg[3], wrel[3];
-  for (int d = 0; d < 3; d++) {
-    vrel[d] = v[ihi][d] - v[ilo][d];
-    wavg[d] = 0.5 * (omega[ihi][d] + omega[ilo][d]);
-    wrel[d] = omega[ihi][d] - omega[ilo][d];
-  }
-  const double vn = dot3(vrel, e);
-  double wr[3], vt[3];
-  cross3(wavg, ev.r, wr);
-  double fs[3], rxfs[3];
-  for (int d = 0; d < 3; d++) {
-    vt[d] = vrel[d] - vn * e[d] - wr[d];
-    fs[d] = -gs * vt[d];
-  }
-  cross3(ev.r, fs, rxfs);
-  const double wt = dot3(wrel, e);
-  for (int d = 0; d < 3; d++) {
-    ev.f_hi[d] += -gn * vn * e[d] + fs[d];
-    const double troll = gr * (wrel[d] - wt * e[d]) + gt * wt * e[d];
-    ev.t_lo[d] += -0.5 * rxfs[d] + troll;
-    ev.t_hi[d] += -0.5 * rxfs[d] - troll;
-  }
+  cross3(a, b, c);
+  double m = 0.0;
+  for (int d = 0; d < 3; d++) m = std::fmax(m, std::fabs(v1 * a[d] + v2 * b[d] + v3 * c[d]));
+  return m;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -317,11 +396,13 @@ void BondHidemBeam::compute(int eflag, int vflag)
   double **x = atom->x;
   double **f = atom->f;
   double **torque = atom->torque;
+  double **quat = atom->quat;
   tagint *tag = atom->tag;
   int *num_bond = atom->num_bond;
   tagint **bond_atom = atom->bond_atom;
   int **bond_type = atom->bond_type;
   const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
   const int newton_bond = force->newton_bond;
   const int can_break = (update->setupflag == 0);
 
@@ -334,107 +415,149 @@ void BondHidemBeam::compute(int eflag, int vflag)
     for (int n = 0; n < maxslotmap; n++) slotmap[n] = -1;
   }
 
-  Eval ev;
-  for (int n = 0; n < nbondlist; n++) {
-    const int type = bondlist[n][2];
-    if (type <= 0) continue;
-    const int i1 = bondlist[n][0];
-    const int i2 = bondlist[n][1];
+  // rotation matrix of every particle, once per step (each is used by ~12 bond ends)
+  if (nall > maxrot) {
+    maxrot = nall + nall / 4 + 16;
+    memory->destroy(rotcache);
+    memory->create(rotcache, 9 * maxrot, "hidem/beam:rot");
+  }
+  for (int i = 0; i < nall; i++) quat_rowmajor(quat[i], &rotcache[9 * i]);
 
-    // slot of this bond in i1's bond list: cached, checked, searched if stale
-    int m = slotmap[n];
-    if (m < 0 || m >= num_bond[i1] || bond_atom[i1][m] != tag[i2] || bond_type[i1][m] != type) {
-      m = find_slot(i1, i2, type);
-      if (m < 0)
-        error->one(FLERR, "Bond hidem/beam: bond {}-{} of type {} is not in the bond list of atom {}",
-                   tag[i1], tag[i2], type, tag[i1]);
-      slotmap[n] = m;
-    }
-    double *s = store->slot(i1, m);
+  int damping = 0;
+  for (int t = 1; t <= atom->nbondtypes; t++)
+    if (setflag[t] && (gamma_n[t] != 0.0 || gamma_s[t] != 0.0 || gamma_r[t] != 0.0 || gamma_t[t] != 0.0))
+      damping = 1;
+  slotbase = store->base();
+  if (static_cast<double>(atom->nmax) * store->nslot_per_atom() * FixHidemBeamStore::NDATA > 2.0e9)
+    error->one(FLERR, "Bond hidem/beam: too many atoms on one rank ({}) for the bond store", atom->nmax);
+  const double *xb = x[0];
+  const double *vb = damping ? atom->v[0] : xb;
+  const double *wb = damping ? atom->omega[0] : xb;
 
-    int ilo = i1, ihi = i2;
-    if (tag[i2] < tag[i1]) {
-      ilo = i2;
-      ihi = i1;
-    }
-    if (!(s[FixHidemBeamStore::R0] > 0.0) ||
-        s[FixHidemBeamStore::PARTNER] != static_cast<double>(tag[i2])) {
-      init_reference(s, ilo, ihi);
-      s[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i2]);
-      // newton_bond off keeps a copy of the bond on each end; when both ends
-      // are here, only i1's is in the bond list: give the other one the same
-      // reference now, before the atoms may part to different ranks
-      if (!newton_bond && i2 < nlocal) {
-        const int m2 = find_slot(i2, i1, type);
-        if (m2 >= 0) {
-          double *s2 = store->slot(i2, m2);
-          for (int k = 0; k < FixHidemBeamStore::NDATA; k++) s2[k] = s[k];
-          s2[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i1]);
+  for (int n0 = 0; n0 < nbondlist; n0 += BLOCK) {
+    const int n1 = (n0 + BLOCK < nbondlist) ? n0 + BLOCK : nbondlist;
+
+    // gather: slot of each bond in its owner's list (cached, checked,
+    // searched if stale), lazy reference, canonical lo/hi order by tag
+    int nb = 0;
+    for (int n = n0; n < n1; n++) {
+      const int type = bondlist[n][2];
+      if (type <= 0) continue;
+      const int i1 = bondlist[n][0];
+      const int i2 = bondlist[n][1];
+      int m = slotmap[n];
+      if (m < 0 || m >= num_bond[i1] || bond_atom[i1][m] != tag[i2] || bond_type[i1][m] != type) {
+        m = find_slot(i1, i2, type);
+        if (m < 0)
+          error->one(FLERR,
+                     "Bond hidem/beam: bond {}-{} of type {} is not in the bond list of atom {}",
+                     tag[i1], tag[i2], type, tag[i1]);
+        slotmap[n] = m;
+      }
+      double *s = store->slot(i1, m);
+      int ilo = i1, ihi = i2;
+      if (tag[i2] < tag[i1]) {
+        ilo = i2;
+        ihi = i1;
+      }
+      if (!(s[FixHidemBeamStore::R0] > 0.0) ||
+          s[FixHidemBeamStore::PARTNER] != static_cast<double>(tag[i2])) {
+        init_reference(s, ilo, ihi);
+        s[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i2]);
+        // newton_bond off keeps a copy of the bond on each end; when both ends
+        // are here, only i1's is in the bond list: give the other one the same
+        // reference now, before the atoms may part to different ranks
+        if (!newton_bond && i2 < nlocal) {
+          const int m2 = find_slot(i2, i1, type);
+          if (m2 >= 0) {
+            double *s2 = store->slot(i2, m2);
+            for (int k = 0; k < FixHidemBeamStore::NDATA; k++) s2[k] = s[k];
+            s2[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i1]);
+          }
         }
       }
+      bn[nb] = n;
+      bm[nb] = m;
+      blo[nb] = ilo;
+      bhi[nb] = ihi;
+      btype[nb] = type;
+      bsoff[nb] = static_cast<int>(s - slotbase);
+      nb++;
     }
 
-    evaluate(type, s, ilo, ihi, ev, 2);
+    kernel(nb, xb, vb, wb, rotcache, damping);
 
-    // fracture: max(dL,0) + alpha |dtheta| > eps_c L0, in the step it happens
-    const double limit = eps_crit[type] * ev.L0;
-    const double rot_term = alpha[type] * ev.dtheta;
-    if (can_break && breakable[type] && ev.tension + rot_term > limit) {
-      bondlist[n][2] = 0;
-      bond_type[i1][m] = 0;
-      if (i2 < nlocal) {
-        const int m2 = find_slot(i2, i1, type);
-        if (m2 >= 0) bond_type[i2][m2] = 0;
+    // scatter: fracture, checks, forces, tallies
+    for (int k = 0; k < nb; k++) {
+      const int n = bn[k], type = btype[k], ilo = blo[k], ihi = bhi[k];
+      const int i1 = bondlist[n][0], i2 = bondlist[n][1];
+      const double L0 = out.l0[k];
+
+      // fracture: max(dL,0) + alpha |dtheta| > eps_c L0, in the step it happens
+      if (can_break && breakable[type]) {
+        const double dtheta = block_dtheta(k, type, rotcache);
+        const double tension = out.dl[k] > 0.0 ? out.dl[k] : 0.0;
+        const double limit = eps_crit[type] * L0;
+        const double rot_term = alpha[type] * dtheta;
+        if (tension + rot_term > limit) {
+          bondlist[n][2] = 0;
+          bond_type[i1][bm[k]] = 0;
+          if (i2 < nlocal) {
+            const int m2 = find_slot(i2, i1, type);
+            if (m2 >= 0) bond_type[i2][m2] = 0;
+          }
+          // count once: the owner with newton_bond on, the lower tag without
+          if (newton_bond || i2 < nlocal || tag[i1] < tag[i2]) {
+            const double rec[FixHidemBeamStore::NRECORD] = {
+                static_cast<double>(update->ntimestep),
+                static_cast<double>(tag[ilo]),
+                static_cast<double>(tag[ihi]),
+                x[ilo][0] + 0.5 * out.r[0][k],
+                x[ilo][1] + 0.5 * out.r[1][k],
+                x[ilo][2] + 0.5 * out.r[2][k],
+                out.dl[k] / L0,
+                dtheta,
+                tension / limit,
+                rot_term / limit,
+                static_cast<double>(type)};
+            store->record_break(rec, tension >= rot_term);
+          }
+          continue;
+        }
       }
-      // count once: the owner with newton_bond on, the lower tag without
-      if (newton_bond || i2 < nlocal || tag[i1] < tag[i2]) {
-        const double rec[FixHidemBeamStore::NRECORD] = {
-            static_cast<double>(update->ntimestep),
-            static_cast<double>(tag[ilo]),
-            static_cast<double>(tag[ihi]),
-            x[ilo][0] + 0.5 * ev.r[0],
-            x[ilo][1] + 0.5 * ev.r[1],
-            x[ilo][2] + 0.5 * ev.r[2],
-            ev.strain,
-            ev.dtheta,
-            ev.tension / limit,
-            rot_term / limit,
-            static_cast<double>(type)};
-        store->record_break(rec, ev.tension >= rot_term);
+
+      const double check = out.fh[0][k] + out.fh[1][k] + out.fh[2][k] + out.tl[0][k] +
+          out.tl[1][k] + out.tl[2][k] + out.th[0][k] + out.th[1][k] + out.th[2][k] + out.en[k];
+      if (!std::isfinite(check))
+        error->one(FLERR,
+                   "Bond hidem/beam: non-finite force on bond {}-{} (type {}) at step {}: "
+                   "length {} m, rest length {}; the time step is likely too large",
+                   tag[ilo], tag[ihi], type, update->ntimestep, L0 + out.dl[k], L0);
+
+      if (newton_bond || ilo < nlocal) {
+        f[ilo][0] -= out.fh[0][k];
+        f[ilo][1] -= out.fh[1][k];
+        f[ilo][2] -= out.fh[2][k];
+        torque[ilo][0] += out.tl[0][k];
+        torque[ilo][1] += out.tl[1][k];
+        torque[ilo][2] += out.tl[2][k];
       }
-      continue;
-    }
+      if (newton_bond || ihi < nlocal) {
+        f[ihi][0] += out.fh[0][k];
+        f[ihi][1] += out.fh[1][k];
+        f[ihi][2] += out.fh[2][k];
+        torque[ihi][0] += out.th[0][k];
+        torque[ihi][1] += out.th[1][k];
+        torque[ihi][2] += out.th[2][k];
+      }
 
-    const double check = ev.f_hi[0] + ev.f_hi[1] + ev.f_hi[2] + ev.t_lo[0] + ev.t_lo[1] +
-        ev.t_lo[2] + ev.t_hi[0] + ev.t_hi[1] + ev.t_hi[2] + ev.energy;
-    if (!std::isfinite(check))
-      error->one(FLERR,
-                 "Bond hidem/beam: non-finite force on bond {}-{} (type {}) at step {}: "
-                 "length {} m, rest length {}; the time step is likely too large",
-                 tag[ilo], tag[ihi], type, update->ntimestep, ev.L, ev.L0);
-
-    if (newton_bond || ilo < nlocal) {
-      f[ilo][0] -= ev.f_hi[0];
-      f[ilo][1] -= ev.f_hi[1];
-      f[ilo][2] -= ev.f_hi[2];
-      torque[ilo][0] += ev.t_lo[0];
-      torque[ilo][1] += ev.t_lo[1];
-      torque[ilo][2] += ev.t_lo[2];
-    }
-    if (newton_bond || ihi < nlocal) {
-      f[ihi][0] += ev.f_hi[0];
-      f[ihi][1] += ev.f_hi[1];
-      f[ihi][2] += ev.f_hi[2];
-      torque[ihi][0] += ev.t_hi[0];
-      torque[ihi][1] += ev.t_hi[1];
-      torque[ihi][2] += ev.t_hi[2];
-    }
-
-    if (evflag) {
-      // force on i1 and del = x_i1 - x_i2, as ev_tally_xyz expects
-      const double sgn = (i1 == ilo) ? -1.0 : 1.0;
-      ev_tally_xyz(i1, i2, nlocal, newton_bond, ev.energy, sgn * ev.f_hi[0], sgn * ev.f_hi[1],
-                   sgn * ev.f_hi[2], sgn * ev.r[0], sgn * ev.r[1], sgn * ev.r[2]);
+      if (evflag) {
+        // force on i1 and del = x_i1 - x_i2, as ev_tally_xyz expects
+        const double sgn = (i1 == ilo) ? -1.0 : 1.0;
+        ev_tally_xyz(i1, i2, nlocal, newton_bond, out.en[k], sgn * out.fh[0][k],
+                     sgn * out.fh[1][k], sgn * out.fh[2][k], sgn * out.r[0][k], sgn * out.r[1][k],
+                     sgn * out.r[2][k]);
+      }
     }
   }
 }
@@ -736,7 +859,7 @@ double BondHidemBeam::single(int type, double /*rsq*/, int i, int j, double &ffo
     m = find_slot(j, i, type);
   }
   if (m < 0) return 0.0;
-  const double *s = store->slot(owner, m);
+  double *s = store->slot(owner, m);
   if (!(s[FixHidemBeamStore::R0] > 0.0) ||
       s[FixHidemBeamStore::PARTNER] != static_cast<double>(atom->tag[partner]))
     return 0.0;
@@ -746,17 +869,36 @@ double BondHidemBeam::single(int type, double /*rsq*/, int i, int j, double &ffo
     ilo = j;
     ihi = i;
   }
-  Eval ev;
-  evaluate(type, s, ilo, ihi, ev, 1);
-  const double L2 = ev.L * ev.L;
-  fforce = dot3(ev.f_hi, ev.r) / L2;
+  // the kernel on a block of one bond, on copies of the two particles
+  double xb[6], zero[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, rot[18];
+  for (int d = 0; d < 3; d++) {
+    xb[d] = atom->x[ilo][d];
+    xb[3 + d] = atom->x[ihi][d];
+  }
+  quat_rowmajor(atom->quat[ilo], rot);
+  quat_rowmajor(atom->quat[ihi], rot + 9);
+  blo[0] = 0;
+  bhi[0] = 1;
+  btype[0] = type;
+  const double *saved = slotbase;
+  slotbase = s;
+  bsoff[0] = 0;
+  kernel(1, xb, zero, zero, rot, 0);
+
+  const double L = out.l0[0] + out.dl[0];
+  const double dtheta = block_dtheta(0, type, rot);
+  slotbase = saved;
+  double fh[3] = {out.fh[0][0], out.fh[1][0], out.fh[2][0]};
+  double r[3] = {out.r[0][0], out.r[1][0], out.r[2][0]};
+  fforce = dot3(fh, r) / (L * L);
   double fsh[3];
-  for (int d = 0; d < 3; d++) fsh[d] = ev.f_hi[d] - fforce * ev.r[d];
-  svector[0] = ev.strain;
-  svector[1] = ev.dtheta;
-  svector[2] = (ev.tension + alpha[type] * ev.dtheta) / (eps_crit[type] * ev.L0);
+  for (int d = 0; d < 3; d++) fsh[d] = fh[d] - fforce * r[d];
+  const double tension = out.dl[0] > 0.0 ? out.dl[0] : 0.0;
+  svector[0] = out.dl[0] / out.l0[0];
+  svector[1] = dtheta;
+  svector[2] = (tension + alpha[type] * dtheta) / (eps_crit[type] * out.l0[0]);
   svector[3] = std::sqrt(dot3(fsh, fsh));
-  return ev.energy;
+  return out.en[0];
 }
 
 /* ---------------------------------------------------------------------- */
@@ -778,5 +920,6 @@ double BondHidemBeam::memory_usage()
 {
   double bytes = Bond::memory_usage();
   bytes += static_cast<double>(maxslotmap) * sizeof(int);
+  bytes += static_cast<double>(maxrot) * 9 * sizeof(double);
   return bytes;
 }

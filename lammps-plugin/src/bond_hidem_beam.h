@@ -15,6 +15,12 @@
 
 #include "bond.h"
 
+#if defined(__GNUC__) || defined(__clang__)
+#define HIDEM_RESTRICT __restrict__
+#else
+#define HIDEM_RESTRICT
+#endif
+
 #include <string>
 
 namespace LAMMPS_NS {
@@ -53,6 +59,20 @@ class BondHidemBeam : public Bond {
   FixHidemBeamStore *store;
   int *slotmap;    // bondlist index -> slot in the owner's bond list (cache)
   int maxslotmap;
+  double *rotcache;    // body-to-space rotation matrix of every particle, this step
+  int maxrot;
+
+  // bonds are evaluated in blocks: gathered, computed by a vectorisable
+  // kernel into per-bond arrays, then scattered
+  static constexpr int BLOCK = 128;
+  int bn[BLOCK], bm[BLOCK], blo[BLOCK], bhi[BLOCK], btype[BLOCK];
+  int bsoff[BLOCK];       // offset of the bond's slot from slotbase
+  const double *slotbase;
+  struct Block {
+    double fh[3][BLOCK], tl[3][BLOCK], th[3][BLOCK], r[3][BLOCK];
+    double en[BLOCK], dl[BLOCK], l0[BLOCK], sn[BLOCK], cs[BLOCK], ths[BLOCK];
+    double s1[BLOCK], s2[BLOCK], s3[BLOCK];
+  } out;
 
   std::string logfile;    // break log, "" = none; settings keyword "log"
   int logevery;
@@ -62,8 +82,12 @@ class BondHidemBeam : public Bond {
   void make_store();
   int find_slot(int i1, int i2, int type);
   void init_reference(double *s, int ilo, int ihi);
-  struct Eval;
-  void evaluate(int type, const double *s, int ilo, int ihi, Eval &ev, int want_forces);
+  void kernel(int nb, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
+              const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT rot, int damping);
+  template <int DAMPING>
+  void kernel_t(int nb, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
+                const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT rot);
+  double block_dtheta(int k, int type, const double *rot);
 };
 
 }    // namespace LAMMPS_NS

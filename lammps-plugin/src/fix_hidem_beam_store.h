@@ -22,10 +22,10 @@ namespace LAMMPS_NS {
 class FixHidemBeamStore : public Fix {
  public:
   // layout of one bond slot: rest length (0 = not initialised yet), partner
-  // tag, then the quaternions taking the body frames of the lower-tag and the
-  // higher-tag particle into the bond's reference frame
-  static constexpr int NDATA = 10;
-  static constexpr int R0 = 0, PARTNER = 1, QLO = 2, QHI = 6;
+  // tag, then for the lower-tag and the higher-tag end the bond frame's
+  // first two axes (chord a, perpendicular b) in that particle's body frame
+  static constexpr int NDATA = 14;
+  static constexpr int R0 = 0, PARTNER = 1, ALO = 2, AHI = 8;
   // one break record: step, tag_lo, tag_hi, x, y, z, strain, dtheta,
   // tension term / (eps_c L0), rotation term / (eps_c L0), bond type
   static constexpr int NRECORD = 11;
@@ -56,6 +56,7 @@ class FixHidemBeamStore : public Fix {
 
   // used by BondHidemBeam
   double *slot(int i, int m) { return &ref[i][m * NDATA]; }
+  const double *base() const { return ref ? ref[0] : nullptr; }    // rows are contiguous
   int nslot_per_atom() const { return nslot; }
   void record_break(const double *rec, int tension_dominated);
   void open_log(const std::string &file, int every);

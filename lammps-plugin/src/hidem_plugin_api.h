@@ -29,7 +29,8 @@ struct hidem_plugin_t {
 
 typedef void (*hidem_regfunc)(hidem_plugin_t *, void *);
 
-void lammpsplugin_init(void *lmp, void *handle, void *regfunc);
+__attribute__((visibility("default"))) void lammpsplugin_init(void *lmp, void *handle,
+                                                            void *regfunc);
 }
 
 #endif
