@@ -60,7 +60,8 @@ BondHidemBeam::BondHidemBeam(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), width(nullptr), eps_crit(nullptr),
     alpha(nullptr), gamma_n(nullptr), gamma_s(nullptr), gamma_r(nullptr), gamma_t(nullptr),
     breakable(nullptr), rotmode(nullptr), torsion(nullptr), ea(nullptr), ei(nullptr), gj(nullptr),
-    store(nullptr), slotmap(nullptr), maxslotmap(0), rotcache(nullptr), maxrot(0), logevery(100),
+    store(nullptr), liststore(nullptr), listmeta(nullptr), maxlist(0), last_ncalls(-1),
+    last_nbondlist(-1), last_bondlist(nullptr), rotcache(nullptr), maxrot(0), logevery(100),
     r0max(0.0)
 {
   partial_flag = 1;    // broken bonds are kept with type 0
@@ -75,7 +76,8 @@ BondHidemBeam::BondHidemBeam(LAMMPS *_lmp) :
 BondHidemBeam::~BondHidemBeam()
 {
   delete[] svector;
-  memory->destroy(slotmap);
+  memory->destroy(liststore);
+  memory->destroy(listmeta);
   memory->destroy(rotcache);
   if (allocated) {
     memory->destroy(setflag);
@@ -210,6 +212,8 @@ void BondHidemBeam::kernel_t(int nb, const double *HIDEM_RESTRICT xb,
   Block &o = out;
   const double *ea_ = ea, *ei_ = ei, *gj_ = gj;
   const double *gn_ = gamma_n, *gs_ = gamma_s, *gr_ = gamma_r, *gt_ = gamma_t;
+  const double *al_ = alpha, *ec_ = eps_crit;
+  const int *brk_ = breakable;
 
 #if defined(_OPENMP) || defined(HIDEM_OMP_SIMD)
 #pragma omp simd
@@ -357,6 +361,12 @@ void BondHidemBeam::kernel_t(int nb, const double *HIDEM_RESTRICT xb,
     o.s1[k] = s1;
     o.s2[k] = s2;
     o.s3[k] = s3;
+    // 1 if the bond may break (criterion crossed on the series angle, or an
+    // angle too large for the series): the scatter loop then decides exactly
+    const double crit = (dL > 0.0 ? dL : 0.0) + al_[t] * ths - ec_[t] * L0;
+    o.brk[k] = (brk_[t] != 0) & ((crit > 0.0) | (cs <= 0.99));
+    // any NaN or Inf in the bond's output makes this non-finite
+    o.chk[k] = fhx + fhy + fhz + tlx + tly + tlz + thx + thy + thz + en;
   }
 }
 
@@ -386,6 +396,56 @@ double BondHidemBeam::block_dtheta(int k, int type, const double *rot)
   return m;
 }
 
+/* ----------------------------------------------------------------------
+   copy the reference of bondlist entry n from its owner's bond slot into
+   the bondlist-ordered store, giving the slot a reference if it has none
+------------------------------------------------------------------------- */
+
+void BondHidemBeam::fill_list_entry(int n)
+{
+  int **bondlist = neighbor->bondlist;
+  tagint *tag = atom->tag;
+  int *meta = &listmeta[3 * n];
+  double *dst = &liststore[static_cast<bigint>(n) * FixHidemBeamStore::NDATA];
+  const int type = bondlist[n][2];
+  const int i1 = bondlist[n][0];
+  const int i2 = bondlist[n][1];
+  meta[0] = i1;
+  meta[1] = -1;
+  meta[2] = type;
+  dst[FixHidemBeamStore::PARTNER] = -1.0;
+  if (type <= 0) return;
+
+  const int m = find_slot(i1, i2, type);
+  if (m < 0)
+    error->one(FLERR, "Bond hidem/beam: bond {}-{} of type {} is not in the bond list of atom {}",
+               tag[i1], tag[i2], type, tag[i1]);
+  double *s = store->slot(i1, m);
+  if (!(s[FixHidemBeamStore::R0] > 0.0) ||
+      s[FixHidemBeamStore::PARTNER] != static_cast<double>(tag[i2])) {
+    int ilo = i1, ihi = i2;
+    if (tag[i2] < tag[i1]) {
+      ilo = i2;
+      ihi = i1;
+    }
+    init_reference(s, ilo, ihi);
+    s[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i2]);
+    // newton_bond off keeps a copy of the bond on each end; when both ends
+    // are here, only i1's is in the bond list: give the other one the same
+    // reference now, before the atoms may part to different ranks
+    if (!force->newton_bond && i2 < atom->nlocal) {
+      const int m2 = find_slot(i2, i1, type);
+      if (m2 >= 0) {
+        double *s2 = store->slot(i2, m2);
+        for (int k = 0; k < FixHidemBeamStore::NDATA; k++) s2[k] = s[k];
+        s2[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i1]);
+      }
+    }
+  }
+  for (int k = 0; k < FixHidemBeamStore::NDATA; k++) dst[k] = s[k];
+  meta[1] = m;
+}
+
 /* ---------------------------------------------------------------------- */
 
 void BondHidemBeam::compute(int eflag, int vflag)
@@ -398,8 +458,6 @@ void BondHidemBeam::compute(int eflag, int vflag)
   double **torque = atom->torque;
   double **quat = atom->quat;
   tagint *tag = atom->tag;
-  int *num_bond = atom->num_bond;
-  tagint **bond_atom = atom->bond_atom;
   int **bond_type = atom->bond_type;
   const int nlocal = atom->nlocal;
   const int nall = nlocal + atom->nghost;
@@ -408,11 +466,23 @@ void BondHidemBeam::compute(int eflag, int vflag)
 
   int **bondlist = neighbor->bondlist;
   const int nbondlist = neighbor->nbondlist;
-  if (nbondlist > maxslotmap) {
-    maxslotmap = nbondlist + nbondlist / 4 + 16;
-    memory->destroy(slotmap);
-    memory->create(slotmap, maxslotmap, "hidem/beam:slotmap");
-    for (int n = 0; n < maxslotmap; n++) slotmap[n] = -1;
+
+  // reference data in bondlist order (contiguous, streamed by the kernel),
+  // refreshed whenever LAMMPS rebuilds the bond list
+  if (nbondlist > maxlist) {
+    maxlist = nbondlist + nbondlist / 4 + 16;
+    memory->destroy(liststore);
+    memory->destroy(listmeta);
+    memory->create(liststore, static_cast<bigint>(maxlist) * FixHidemBeamStore::NDATA,
+                   "hidem/beam:liststore");
+    memory->create(listmeta, 3 * maxlist, "hidem/beam:listmeta");
+    last_ncalls = -1;
+  }
+  if (neighbor->ncalls != last_ncalls || nbondlist != last_nbondlist || bondlist != last_bondlist) {
+    for (int n = 0; n < nbondlist; n++) fill_list_entry(n);
+    last_ncalls = neighbor->ncalls;
+    last_nbondlist = nbondlist;
+    last_bondlist = bondlist;
   }
 
   // rotation matrix of every particle, once per step (each is used by ~12 bond ends)
@@ -427,9 +497,7 @@ void BondHidemBeam::compute(int eflag, int vflag)
   for (int t = 1; t <= atom->nbondtypes; t++)
     if (setflag[t] && (gamma_n[t] != 0.0 || gamma_s[t] != 0.0 || gamma_r[t] != 0.0 || gamma_t[t] != 0.0))
       damping = 1;
-  slotbase = store->base();
-  if (static_cast<double>(atom->nmax) * store->nslot_per_atom() * FixHidemBeamStore::NDATA > 2.0e9)
-    error->one(FLERR, "Bond hidem/beam: too many atoms on one rank ({}) for the bond store", atom->nmax);
+  slotbase = liststore;
   const double *xb = x[0];
   const double *vb = damping ? atom->v[0] : xb;
   const double *wb = damping ? atom->omega[0] : xb;
@@ -437,51 +505,30 @@ void BondHidemBeam::compute(int eflag, int vflag)
   for (int n0 = 0; n0 < nbondlist; n0 += BLOCK) {
     const int n1 = (n0 + BLOCK < nbondlist) ? n0 + BLOCK : nbondlist;
 
-    // gather: slot of each bond in its owner's list (cached, checked,
-    // searched if stale), lazy reference, canonical lo/hi order by tag
+    // gather: check that list entry n still describes bond n (other commands
+    // may rebuild the bond list between neighbor builds), lo/hi by tag
     int nb = 0;
     for (int n = n0; n < n1; n++) {
       const int type = bondlist[n][2];
       if (type <= 0) continue;
       const int i1 = bondlist[n][0];
       const int i2 = bondlist[n][1];
-      int m = slotmap[n];
-      if (m < 0 || m >= num_bond[i1] || bond_atom[i1][m] != tag[i2] || bond_type[i1][m] != type) {
-        m = find_slot(i1, i2, type);
-        if (m < 0)
-          error->one(FLERR,
-                     "Bond hidem/beam: bond {}-{} of type {} is not in the bond list of atom {}",
-                     tag[i1], tag[i2], type, tag[i1]);
-        slotmap[n] = m;
-      }
-      double *s = store->slot(i1, m);
+      const int *meta = &listmeta[3 * n];
+      if (meta[0] != i1 || meta[2] != type ||
+          liststore[static_cast<bigint>(n) * FixHidemBeamStore::NDATA + FixHidemBeamStore::PARTNER] !=
+              static_cast<double>(tag[i2]))
+        fill_list_entry(n);
       int ilo = i1, ihi = i2;
       if (tag[i2] < tag[i1]) {
         ilo = i2;
         ihi = i1;
       }
-      if (!(s[FixHidemBeamStore::R0] > 0.0) ||
-          s[FixHidemBeamStore::PARTNER] != static_cast<double>(tag[i2])) {
-        init_reference(s, ilo, ihi);
-        s[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i2]);
-        // newton_bond off keeps a copy of the bond on each end; when both ends
-        // are here, only i1's is in the bond list: give the other one the same
-        // reference now, before the atoms may part to different ranks
-        if (!newton_bond && i2 < nlocal) {
-          const int m2 = find_slot(i2, i1, type);
-          if (m2 >= 0) {
-            double *s2 = store->slot(i2, m2);
-            for (int k = 0; k < FixHidemBeamStore::NDATA; k++) s2[k] = s[k];
-            s2[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i1]);
-          }
-        }
-      }
       bn[nb] = n;
-      bm[nb] = m;
+      bm[nb] = meta[1];
       blo[nb] = ilo;
       bhi[nb] = ihi;
       btype[nb] = type;
-      bsoff[nb] = static_cast<int>(s - slotbase);
+      bsoff[nb] = n * FixHidemBeamStore::NDATA;
       nb++;
     }
 
@@ -494,7 +541,7 @@ void BondHidemBeam::compute(int eflag, int vflag)
       const double L0 = out.l0[k];
 
       // fracture: max(dL,0) + alpha |dtheta| > eps_c L0, in the step it happens
-      if (can_break && breakable[type]) {
+      if (can_break && out.brk[k]) {
         const double dtheta = block_dtheta(k, type, rotcache);
         const double tension = out.dl[k] > 0.0 ? out.dl[k] : 0.0;
         const double limit = eps_crit[type] * L0;
@@ -526,9 +573,7 @@ void BondHidemBeam::compute(int eflag, int vflag)
         }
       }
 
-      const double check = out.fh[0][k] + out.fh[1][k] + out.fh[2][k] + out.tl[0][k] +
-          out.tl[1][k] + out.tl[2][k] + out.th[0][k] + out.th[1][k] + out.th[2][k] + out.en[k];
-      if (!std::isfinite(check))
+      if (!std::isfinite(out.chk[k]))
         error->one(FLERR,
                    "Bond hidem/beam: non-finite force on bond {}-{} (type {}) at step {}: "
                    "length {} m, rest length {}; the time step is likely too large",
@@ -919,7 +964,7 @@ void *BondHidemBeam::extract(const char *str, int &dim)
 double BondHidemBeam::memory_usage()
 {
   double bytes = Bond::memory_usage();
-  bytes += static_cast<double>(maxslotmap) * sizeof(int);
+  bytes += static_cast<double>(maxlist) * (FixHidemBeamStore::NDATA * sizeof(double) + 3 * sizeof(int));
   bytes += static_cast<double>(maxrot) * 9 * sizeof(double);
   return bytes;
 }

@@ -57,8 +57,14 @@ class BondHidemBeam : public Bond {
   double *ea, *ei, *gj;
 
   FixHidemBeamStore *store;
-  int *slotmap;    // bondlist index -> slot in the owner's bond list (cache)
-  int maxslotmap;
+  // the reference of every bondlist entry, in bondlist order, and per entry
+  // (owner atom, slot in its bond list, type) to check it still matches
+  double *liststore;
+  int *listmeta;
+  int maxlist;
+  bigint last_ncalls;
+  int last_nbondlist;
+  int **last_bondlist;
   double *rotcache;    // body-to-space rotation matrix of every particle, this step
   int maxrot;
 
@@ -71,7 +77,8 @@ class BondHidemBeam : public Bond {
   struct Block {
     double fh[3][BLOCK], tl[3][BLOCK], th[3][BLOCK], r[3][BLOCK];
     double en[BLOCK], dl[BLOCK], l0[BLOCK], sn[BLOCK], cs[BLOCK], ths[BLOCK];
-    double s1[BLOCK], s2[BLOCK], s3[BLOCK];
+    double s1[BLOCK], s2[BLOCK], s3[BLOCK], chk[BLOCK];
+    int brk[BLOCK];
   } out;
 
   std::string logfile;    // break log, "" = none; settings keyword "log"
@@ -81,6 +88,7 @@ class BondHidemBeam : public Bond {
   void allocate();
   void make_store();
   int find_slot(int i1, int i2, int type);
+  void fill_list_entry(int n);
   void init_reference(double *s, int ilo, int ihi);
   void kernel(int nb, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
               const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT rot, int damping);
