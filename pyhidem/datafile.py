@@ -28,10 +28,18 @@ with ``newton_bond off``, where both atoms store each bond; with
 most 12). Nothing is needed for reading; ``extra_bond_per_atom`` and
 ``extra_special_per_atom`` write the header lines ``N extra bond per atom`` /
 ``N extra special per atom`` that reserve room for bonds created later in the
-run (``create_bonds``, ``fix bond/create``). 1-3 and 1-4 special lists of a
-12-bonded lattice are long (up to about 130 entries); set
-``special_bonds lj 0 1 1`` (BPM's setting) before ``read_data`` so that LAMMPS
-builds only the 1-2 list.
+run (``create_bonds``, ``fix bond/create``).
+
+Special lists: with LAMMPS's default weights ``read_data`` also builds 1-3 and
+1-4 lists, which for a 12-bonded lattice are long (146 special neighbours per
+interior atom, measured on a 15 x 15 x 10 m slab). ``special_bonds lj 0 1 1 coul 1 1 1`` (BPM's setting) before
+``read_data`` leaves only the 1-2 list (12 per atom); ``lj 0 1 1`` alone does
+not, as the coul weights stay 0.
+
+Ghost atoms: on more than one MPI rank the ghost cutoff (pair cutoff, or
+``comm_modify cutoff``) must exceed the longest bond, about 1.2 d0 with the
+largest perturbation; a deck with no pair style fails with "Bond atoms ...
+missing" otherwise.
 """
 from __future__ import annotations
 

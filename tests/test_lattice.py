@@ -287,13 +287,14 @@ def test_python_round_trip(tmp_path):
     assert np.all(d.bond_types == 1)
 
 
-def _lammps_deck(data: str, newton: str, dump: str) -> str:
+def _lammps_deck(data: str, newton: str, dump: str, d0: float = 1.0) -> str:
     return f"""
 units si
 atom_style bpm/sphere
 boundary f f f
 newton on {newton}
 special_bonds lj 0 1 1 coul 1 1 1
+comm_modify cutoff {2.0 * d0}
 read_data {data}
 bond_style zero
 bond_coeff *
@@ -329,6 +330,8 @@ def test_lammps_read_data_round_trip(tmp_path, newton):
         assert re.search(rf"^\s+{b.n_particles} atoms$", out, re.M)
         assert re.search(rf"^\s+{b.n_bonds} bonds$", out, re.M)
         assert re.search(r"^\s+12 = max bonds/atom$", out, re.M) or newton == "on"
+        # special_bonds lj 0 1 1 coul 1 1 1: only the 1-2 list is built
+        assert re.search(r"^\s+12 = max # of special neighbors$", out, re.M)
         row = re.search(r"^\s+0\s+(\d+)\s+(\d+)\s+(\S+)\s+(\S+)\s*$", out, re.M)
         assert int(row.group(1)) == b.n_particles and int(row.group(2)) == b.n_bonds
         assert float(row.group(4)) == pytest.approx(b.total_mass, rel=1e-12)
@@ -351,7 +354,7 @@ def test_lammps_reads_a_raster_body(tmp_path):
     s, base = _raster()
     b = RasterBody(s, base, dx=5.0, d0=3.0, porosity=0.1).build()
     write_data(tmp_path / "shelf.data", b, margin=[10.0, 10.0, 50.0])
-    proc = run_lmp(_lammps_deck("shelf.data", "off", "shelf.dump"), tmp_path)
+    proc = run_lmp(_lammps_deck("shelf.data", "off", "shelf.dump", d0=3.0), tmp_path)
     assert re.search(rf"^\s+{b.n_particles} atoms$", proc.stdout, re.M)
     assert re.search(rf"^\s+{b.n_bonds} bonds$", proc.stdout, re.M)
     nb = _read_dump(tmp_path / "shelf.dump")[:, 1].astype(int)
@@ -375,3 +378,15 @@ def test_mdanalysis_reads_the_data_file(tmp_path):
     pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
     np.testing.assert_array_equal(pairs, b.bonds)
     np.testing.assert_allclose(u.dimensions[:3], info.box[:, 1] - info.box[:, 0], rtol=1e-6)
+
+
+@pytest.mark.mpi
+def test_lammps_read_data_on_2_ranks(tmp_path):
+    """The same counts and bonds per atom when 2 MPI ranks read the file."""
+    b = Slab(lx=8.0, ly=5.0, thickness=3.0, d0=1.0, perturbation=0.03, porosity=0.1).build()
+    write_data(tmp_path / "s.data", b)
+    proc = run_lmp(_lammps_deck("s.data", "off", "s.dump"), tmp_path, np_=2)
+    assert re.search(rf"^\s+{b.n_particles} atoms$", proc.stdout, re.M)
+    assert re.search(rf"^\s+{b.n_bonds} bonds$", proc.stdout, re.M)
+    dump = _read_dump(tmp_path / "s.dump")
+    np.testing.assert_array_equal(dump[:, 1].astype(int), b.bonds_per_particle())
