@@ -223,7 +223,7 @@ def break_bonds(bonds: np.ndarray, porosity: float, rng: np.random.Generator):
 # the result
 
 
-@dataclass
+@dataclass(eq=False)
 class IceBody:
     """Particles and bonds of an FCC ice body, ready for a data file.
 
@@ -433,7 +433,7 @@ class Slab:
                        self.seed, bounds, info)
 
 
-@dataclass
+@dataclass(eq=False)
 class RasterBody:
     """An FCC body between a base and a surface elevation raster (ice shelf).
 
