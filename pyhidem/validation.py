@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 from .timestep import beam_critical_dt
 
-__all__ = ["Cantilever"]
+__all__ = ["Cantilever", "PullTest", "read_break_log"]
 
 
 @dataclass
@@ -124,3 +124,79 @@ thermo          {max(1, steps // 10)}
 run             {steps}
 print           "TIP_DEFLECTION_M $(-v_dz:%.12g)"
 """
+
+
+@dataclass
+class PullTest:
+    """Two particles joined by one beam; one end held, the other pulled along
+    the bond at constant speed until the bond breaks.
+
+    The bond must break in the first step whose strain exceeds ``eps_c``:
+    ``eps_c < strain_at_break <= eps_c + speed*dt/d0``.
+    """
+
+    d0: float = 1.0
+    E: float = 1.0e9
+    nu: float = 0.0
+    w: float | None = None
+    eps_c: float = 2.0e-4
+    alpha: float = 0.35
+    speed: float = 0.013        # m/s
+    dt: float = 1.0e-4          # s
+    log: str = "breaks.txt"
+
+    def __post_init__(self):
+        if self.w is None:
+            self.w = 0.6 * self.d0
+        if not (self.speed > 0 and self.dt > 0 and self.eps_c > 0):
+            raise ValueError("speed, dt and eps_c must be > 0")
+
+    @property
+    def strain_per_step(self) -> float:
+        return self.speed * self.dt / self.d0
+
+    def steps(self) -> int:
+        return int(math.ceil(1.5 * self.eps_c / self.strain_per_step))
+
+    def deck(self) -> str:
+        d0 = self.d0
+        return f"""# Pull test: one hidem/beam bond pulled at {self.speed} m/s until it breaks (eps_c = {self.eps_c})
+units           si
+atom_style      bpm/sphere
+boundary        f f f
+region          box block {-2 * d0} {3 * d0} {-2 * d0} {2 * d0} {-2 * d0} {2 * d0}
+create_box      1 box bond/types 1 extra/bond/per/atom 1 extra/special/per/atom 2
+create_atoms    1 single 0 0 0
+create_atoms    1 single {d0} 0 0
+set             type 1 diameter {d0}
+set             type 1 density 917
+comm_modify     vel yes
+special_bonds   lj 0 1 1
+bond_style      hidem/beam log {self.log} log/every 1
+bond_coeff      1 {self.E} {self.nu} {self.w} {self.eps_c} {self.alpha}
+create_bonds    single/bond 1 1 2
+special_bonds   lj 1 1 1
+group           tip id 2
+fix             pull tip move linear {self.speed} 0 0 units box
+timestep        {self.dt}
+thermo_style    custom step time ebond f_hidem_beam[1]
+thermo          {max(1, self.steps() // 10)}
+run             {self.steps()}
+"""
+
+
+def read_break_log(path) -> list[dict]:
+    """Rows of a hidem/beam break log (``bond_style hidem/beam log FILE``)."""
+    names = ["step", "time", "tag_lo", "tag_hi", "x", "y", "z", "strain", "dtheta",
+             "tension_term", "rotation_term", "type", "dominant"]
+    rows = []
+    with open(path) as fh:
+        for line in fh:
+            if not line.strip() or line.startswith("#"):
+                continue
+            parts = line.split()
+            row = dict(zip(names, parts))
+            for k in names[:-1]:
+                row[k] = float(row[k]) if k not in ("step", "tag_lo", "tag_hi", "type") else int(row[k])
+            rows.append(row)
+    return rows
