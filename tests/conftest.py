@@ -80,6 +80,9 @@ def read_thermo(log_text: str) -> list[dict[str, np.ndarray]]:
             rows = []
             i += 1
             while i < len(lines):
+                if lines[i].startswith("WARNING") or lines[i].startswith("For more information"):
+                    i += 1
+                    continue
                 parts = lines[i].split()
                 if len(parts) != len(cols):
                     break

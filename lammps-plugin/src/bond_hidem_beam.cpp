@@ -573,6 +573,15 @@ void BondHidemBeam::compute(int eflag, int vflag)
         }
       }
 
+      // an intact beam stretched to 3x or squeezed to 1/3 of its rest length
+      // is not ice any more: the integration has gone unstable
+      const double L = L0 + out.dl[k];
+      if (L > 3.0 * L0 || L < L0 / 3.0)
+        error->one(FLERR,
+                   "Bond hidem/beam: bond {}-{} (type {}) at {} of its rest length {} at step {}: "
+                   "the run is unstable (time step too large for the stiffness, or overlapping "
+                   "particles)",
+                   tag[ilo], tag[ihi], type, L / L0, L0, update->ntimestep);
       if (!std::isfinite(out.chk[k]))
         error->one(FLERR,
                    "Bond hidem/beam: non-finite force on bond {}-{} (type {}) at step {}: "
@@ -776,8 +785,20 @@ void BondHidemBeam::make_store()
 
 double BondHidemBeam::equilibrium_distance(int /*type*/)
 {
-  // rest lengths are per bond; the longest seen so far on this rank
-  return r0max;
+  // rest lengths are per bond: the longest seen so far on this rank. LAMMPS
+  // wants ghosts out to 1.5x this value; a beam breaks long before stretching
+  // that far, so give the length a breakable beam can reach, over 1.5
+  double stretch = 1.0;
+  int any_unbreakable = 0;
+  for (int t = 1; t <= atom->nbondtypes; t++) {
+    if (!allocated || !setflag[t]) continue;
+    if (breakable[t])
+      stretch = std::fmax(stretch, 1.0 + eps_crit[t]);
+    else
+      any_unbreakable = 1;
+  }
+  if (any_unbreakable) stretch = 1.5;
+  return r0max * stretch / 1.5;
 }
 
 /* ---------------------------------------------------------------------- */
