@@ -1,0 +1,64 @@
+"""``make bench``: run every benchmark and collect their tables in bench/RESULTS.md.
+
+Each benchmark writes its own markdown table under bench/out/ (ignored by git);
+this script runs them one after the other (so that they do not compete for the
+two cores) and concatenates the tables, with the machine and the date.
+"""
+from __future__ import annotations
+
+import datetime
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+BENCHES = [
+    ("bench_bonds.py", ["--ranks", "1", "2"], "bonds.md"),
+    ("bench_buoyancy.py", [], "buoyancy.md"),
+    ("bench_lattice.py", [], "lattice.md"),
+]
+
+
+def cpu_model() -> str:
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def main() -> int:
+    out = HERE / "out"
+    out.mkdir(exist_ok=True)
+    parts = [
+        "# pyhidem benchmarks",
+        "",
+        f"Written by `make bench` on {datetime.datetime.now().isoformat(timespec='minutes')}, "
+        f"{cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+        "LAMMPS 22Jul2025 (PyPI wheel, MPICH). Ratios are measured side by side in one run; "
+        "absolute times are for this machine only.",
+        "",
+    ]
+    failed = []
+    for script, args, table in BENCHES:
+        t0 = time.perf_counter()
+        print(f"== {script} {' '.join(args)}", flush=True)
+        proc = subprocess.run([sys.executable, str(HERE / script)] + args, cwd=HERE.parent)
+        dt = time.perf_counter() - t0
+        if proc.returncode != 0 or not (out / table).exists():
+            failed.append(script)
+            parts += [f"## {script}", "", f"FAILED (exit {proc.returncode}).", ""]
+            continue
+        parts += [(out / table).read_text().rstrip(), "", f"_({script}: {dt:.0f} s)_", ""]
+    (HERE / "RESULTS.md").write_text("\n".join(parts) + "\n")
+    print(f"wrote {HERE / 'RESULTS.md'}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
