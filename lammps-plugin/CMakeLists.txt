@@ -115,6 +115,9 @@ if(DEFINED SKBUILD_PLATLIB_DIR)
   install(TARGETS hidemplugin LIBRARY DESTINATION "${SKBUILD_PLATLIB_DIR}/pyhidem_lammps")
   install(FILES "${CMAKE_CURRENT_SOURCE_DIR}/python/__init__.py"
           DESTINATION "${SKBUILD_PLATLIB_DIR}/pyhidem_lammps")
+  # the deck templates travel inside the Python package
+  install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/../decks/"
+          DESTINATION "${SKBUILD_PLATLIB_DIR}/pyhidem/decks" FILES_MATCHING PATTERN "*.lammps")
 else()
   include(GNUInstallDirs)
   install(TARGETS hidemplugin LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}/lammps/plugins")

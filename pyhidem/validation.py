@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .deck import render
 from .timestep import beam_critical_dt
 
 __all__ = ["Cantilever", "PullTest", "read_break_log"]
@@ -87,43 +88,15 @@ class Cantilever:
         gamma = 2.0 * self.mass * omega1
         dt = self.timestep()
         steps = int(math.ceil(25.0 / omega1 / dt))
-        L = self.length
-        return f"""# Cantilever: {self.n_beams} hidem/beam bonds, clamped at atom 1, tip load {self.load:.6g} N
-# analytic tip deflection F L^3/(3EI) = {self.expected():.9g} m
-units           si
-atom_style      bpm/sphere
-boundary        f f f
-region          box block {-self.d0} {L + self.d0} {-L} {L} {-L} {L}
-create_box      1 box bond/types 1 extra/bond/per/atom 2 extra/special/per/atom 4
-lattice         sc {self.d0}
-region          chain block {-0.1 * self.d0} {L + 0.1 * self.d0} {-0.1 * self.d0} {0.1 * self.d0} {-0.1 * self.d0} {0.1 * self.d0} units box
-create_atoms    1 region chain
-set             type 1 diameter {self.d0}
-set             type 1 density {self.rho}
-comm_modify     vel yes
-special_bonds   lj 0 1 1
-bond_style      hidem/beam
-bond_coeff      1 {self.E} {self.nu} {self.w} 1.0 0.0 break no
-pair_style      zero {1.1 * self.d0}
-pair_coeff      * *
-create_bonds    many all all 1 {0.99 * self.d0} {1.01 * self.d0}
-special_bonds   lj 1 1 1
-group           root id 1
-group           free subtract all root
-region          tipr block {L - 0.1 * self.d0} INF INF INF INF INF units box
-group           tip region tipr
-fix             1 free nve/bpm/sphere
-# critical damping of the first bending mode (omega1 = {omega1:.6g} rad/s)
-fix             2 free viscous {gamma:.6g}
-fix             3 tip addforce 0 0 {-self.load:.9g}
-timestep        {dt:.6g}
-variable        dz equal z[{self.n_beams + 1}]
-thermo_style    custom step time ebond v_dz
-thermo_modify   format float %.12g
-thermo          {max(1, steps // 10)}
-run             {steps}
-print           "TIP_DEFLECTION_M $(-v_dz:%.12g)"
-"""
+        L, d0 = self.length, self.d0
+        return render("cantilever", n_beams=self.n_beams, load=f"{self.load:.6g}",
+                      expected=f"{self.expected():.9g}", box_xlo=-d0, box_xhi=L + d0,
+                      box_lo=-L, box_hi=L, d0=d0, chain_xlo=-0.1 * d0, chain_xhi=L + 0.1 * d0,
+                      chain_lo=-0.1 * d0, chain_hi=0.1 * d0, rho=self.rho, E=self.E, nu=self.nu,
+                      w=self.w, pair_cut=1.1 * d0, bond_min=0.99 * d0, bond_max=1.01 * d0,
+                      tip_x=L - 0.1 * d0, omega1=f"{omega1:.6g}", gamma=f"{gamma:.6g}",
+                      fz=f"{-self.load:.9g}", dt=f"{dt:.6g}", safety=self.safety,
+                      tip_id=self.n_beams + 1, thermo=max(1, steps // 10), steps=steps)
 
 
 @dataclass
@@ -160,29 +133,11 @@ class PullTest:
 
     def deck(self) -> str:
         d0 = self.d0
-        return f"""# Pull test: one hidem/beam bond pulled at {self.speed} m/s until it breaks (eps_c = {self.eps_c})
-units           si
-atom_style      bpm/sphere
-boundary        f f f
-region          box block {-2 * d0} {3 * d0} {-2 * d0} {2 * d0} {-2 * d0} {2 * d0}
-create_box      1 box bond/types 1 extra/bond/per/atom 1 extra/special/per/atom 2
-create_atoms    1 single 0 0 0
-create_atoms    1 single {d0} 0 0
-set             type 1 diameter {d0}
-set             type 1 density 917
-comm_modify     vel yes
-special_bonds   lj 0 1 1
-bond_style      hidem/beam log {self.log} log/every 1
-bond_coeff      1 {self.E} {self.nu} {self.w} {self.eps_c} {self.alpha}
-create_bonds    single/bond 1 1 2
-special_bonds   lj 1 1 1
-group           tip id 2
-fix             pull tip move linear {self.speed} 0 0 units box
-timestep        {self.dt}
-thermo_style    custom step time ebond f_hidem_beam[1]
-thermo          {max(1, self.steps() // 10)}
-run             {self.steps()}
-"""
+        return render("pull", speed=self.speed, strain_per_step=f"{self.strain_per_step:.3g}",
+                      eps_c=self.eps_c, box_xlo=-2 * d0, box_xhi=3 * d0, box_lo=-2 * d0,
+                      box_hi=2 * d0, d0=d0, log=self.log, E=self.E, nu=self.nu, w=self.w,
+                      alpha=self.alpha, dt=self.dt, thermo=max(1, self.steps() // 10),
+                      steps=self.steps())
 
 
 def read_break_log(path) -> list[dict]:
