@@ -1,4 +1,13 @@
-"""The ``pyhidem`` console script."""
+"""The ``pyhidem`` console script.
+
+::
+
+    pyhidem deck <preset> --size <tiny|demo|paper> --out DIR [--set name=value ...]
+    pyhidem run DIR [--np N] [--launcher "mpiexec" | "srun"]
+    pyhidem presets
+    pyhidem plugin
+    pyhidem demo
+"""
 from __future__ import annotations
 
 import argparse
@@ -7,13 +16,89 @@ import sys
 from . import __version__
 
 
+def _cmd_deck(args) -> int:
+    from .deck import estimate, write_scene
+    from .scene import ParameterError, preset
+
+    try:
+        scene = preset(args.preset, args.size).with_settings(args.set or [])
+    except ParameterError as exc:
+        print(f"pyhidem deck: {exc}", file=sys.stderr)
+        return 2
+    est = estimate(scene)
+    print(f"{scene.preset} / {scene.size}: about {est['particles']:,} particles, {est['bonds']:,} beams, "
+          f"{est['steps']:,} steps of {est['dt_s']:.3g} s ({est['simulated_s']:.3g} s simulated)")
+    print(f"  time step: {est['dt_reason']}")
+    print(f"  estimated cost: {est['core_hours']:.3g} core-hours at 1e6 atom-steps per core-second; "
+          f"data file about {est['data_file_GB']:.3g} GB")
+    if est["particles"] > 5_000_000 and not args.yes:
+        print("  this is a cluster run: add --yes to build and write it "
+              f"(needs about {est['memory_GB']:.3g} GB of memory here)")
+        return 0
+    info = write_scene(scene, args.out)
+    print(f"wrote {info.deck} ({info.n_atoms:,} particles, {info.n_bonds:,} beams, "
+          f"{info.total_steps:,} steps); run it with: pyhidem run {args.out}  "
+          f"or  cd {args.out} && lmp -in {info.deck.name}")
+    return 0
+
+
+def _cmd_run(args) -> int:
+    from .run import LammpsError
+    try:
+        from .runner import run
+    except ImportError:          # pragma: no cover - the runner module is part of the package
+        run = None
+    try:
+        if run is not None:
+            result = run(args.dir, np=args.np, launcher=args.launcher, progress=not args.quiet,
+                         resume=not args.fresh)
+            print(f"done: {result.steps_done} steps in {result.wall_s:.1f} s; log {result.log_path}")
+        else:
+            from .run import run_deck
+            run_deck(None, args.dir, np=args.np)
+    except LammpsError as exc:
+        print(f"pyhidem run: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_presets(args) -> int:
+    from .scene import PRESETS, preset
+    for name, sizes in PRESETS.items():
+        for size in sizes:
+            s = preset(name, size)
+            print(f"{name:9s} {size:5s}  {s.lx:g} x {s.ly:g} m, {s.thickness:g} m thick, d0 = {s.d0:g} m, "
+                  f"strain rate {s.strain_rate:g} 1/s to {s.strain_max:g}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="pyhidem",
-                                 description="First-principles ice fracture in stock LAMMPS.")
+                                 description="First-principles ice fracture in stock LAMMPS (SI units).")
     ap.add_argument("--version", action="version", version=f"pyhidem {__version__}")
     sub = ap.add_subparsers(dest="command", metavar="command")
+
+    d = sub.add_parser("deck", help="build a scene and write its data file and LAMMPS decks")
+    d.add_argument("preset", help="sea-ice or ice-shelf")
+    d.add_argument("--size", default="tiny", choices=["tiny", "demo", "paper"])
+    d.add_argument("--out", required=True, help="folder to write (DIR/in.lammps is the main deck)")
+    d.add_argument("--set", action="append", metavar="name=value",
+                   help="override a scene parameter (repeatable), e.g. --set strain_rate=0.005")
+    d.add_argument("--yes", action="store_true", help="build even a cluster-size scene here")
+    d.set_defaults(func=_cmd_deck)
+
+    r = sub.add_parser("run", help="run DIR/in.lammps with lmp (resuming from its last restart)")
+    r.add_argument("dir")
+    r.add_argument("--np", type=int, default=1, help="MPI ranks")
+    r.add_argument("--launcher", default="mpiexec", help='"mpiexec" (default) or "srun ..."')
+    r.add_argument("--fresh", action="store_true", help="start over even if restart files exist")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(func=_cmd_run)
+
+    sub.add_parser("presets", help="list the presets and sizes").set_defaults(func=_cmd_presets)
     sub.add_parser("plugin", help="print the folder of the LAMMPS plugin (for LAMMPS_PLUGIN_PATH)")
     sub.add_parser("demo", help="run the demo scene and print what it measured", add_help=False)
+
     args, rest = ap.parse_known_args(argv)
     if args.command == "plugin":
         from .engine import plugin_dir
@@ -22,8 +107,12 @@ def main(argv=None) -> int:
     if args.command == "demo":
         from .demo import main as demo_main
         return demo_main(rest)
-    ap.print_help()
-    return 0 if args.command is None else 2
+    if rest:
+        ap.error(f"unrecognised arguments: {' '.join(rest)}")
+    if args.command is None:
+        ap.print_help()
+        return 0
+    return args.func(args)
 
 
 if __name__ == "__main__":

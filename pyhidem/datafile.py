@@ -195,7 +195,7 @@ def write_data(path, body: IceBody, *, margin=None, box=None, mol=1, atom_type: 
                bond_type: int = 1, n_atom_types: int | None = None,
                n_bond_types: int | None = None, extra_bond_per_atom: int = 0,
                extra_special_per_atom: int = 0, title: str | None = None,
-               chunk: int = _CHUNK) -> DataFileInfo:
+               chunk: int = _CHUNK, diameter: float | None = None) -> DataFileInfo:
     """Write ``body`` as a LAMMPS data file for ``atom_style bpm/sphere``.
 
     Parameters
@@ -224,6 +224,12 @@ def write_data(path, body: IceBody, *, margin=None, box=None, mol=1, atom_type: 
         Start of the first line; pyhidem's ``key=value`` record follows it.
     chunk : int
         Lines formatted per write.
+    diameter : float or None
+        Sphere diameter written for every particle, m (default ``d0``): the
+        radius contacts and buoyancy see. A perturbed lattice has nearest pairs
+        closer than d0; a diameter of ``d0 (1 - 2 perturbation)`` keeps them
+        from touching at the start. The density column is set so that the mass
+        stays ``rho d0^3/sqrt(2)`` whatever the diameter.
 
     Returns
     -------
@@ -274,8 +280,12 @@ def write_data(path, body: IceBody, *, margin=None, box=None, mol=1, atom_type: 
     nb = bonds.shape[0]
     max_bpa = int(np.bincount(bonds.ravel(), minlength=n).max()) if nb else 0
 
-    diam = _fmt_float(body.d0)
-    dens = _fmt_float(body.density_eff)
+    if diameter is None:
+        diameter = body.d0
+    if not (np.isfinite(diameter) and 0.0 < diameter <= 1.5 * body.d0):
+        raise ValueError(f"diameter must be in (0, 1.5 d0] = (0, {1.5 * body.d0}], got {diameter!r}")
+    diam = _fmt_float(float(diameter))
+    dens = _fmt_float(body.particle_mass / (math.pi / 6.0 * float(diameter) ** 3))
     lines = [_title(body, title), "",
              f"{n} atoms", f"{n_atom_types} atom types",
              f"{nb} bonds", f"{n_bond_types} bond types"]

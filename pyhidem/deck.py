@@ -10,7 +10,9 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-__all__ = ["DECKS_DIR", "render", "template_names"]
+import numpy as np
+
+__all__ = ["DECKS_DIR", "DeckInfo", "render", "template_names", "write_scene"]
 
 _HERE = Path(__file__).resolve().parent
 # decks/ of the source tree; the wheel ships a copy inside the package
@@ -23,7 +25,12 @@ def template_names() -> list[str]:
 
 
 def _fmt(value) -> str:
-    if isinstance(value, float):
+    if isinstance(value, (bool, np.bool_)):
+        return str(bool(value))
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
         return repr(value) if abs(value) >= 1e-3 or value == 0.0 else f"{value:.12g}"
     return str(value)
 
@@ -42,3 +49,151 @@ def render(name: str, **values) -> str:
     if unused:
         raise KeyError(f"deck template {name!r} has no placeholder for {sorted(unused)}")
     return _PLACEHOLDER.sub(lambda m: _fmt(values[m.group(1)]), text)
+
+
+# --------------------------------------------------------------------------
+# the compression protocol
+
+import json  # noqa: E402
+import math  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+
+
+
+@dataclass
+class DeckInfo:
+    """What :func:`write_scene` wrote (paths) and decided (counts, steps, dt)."""
+
+    folder: Path
+    deck: Path
+    resume_deck: Path
+    data_file: Path
+    n_atoms: int
+    n_bonds: int
+    n_bonds_left_out: int
+    dt: float
+    dt_reason: str
+    settle_steps: int
+    load_steps: int
+    total_steps: int
+
+    def core_hours(self, atom_steps_per_core_s: float = 1.0e6) -> float:
+        """Rough cost, assuming ``atom_steps_per_core_s`` atom-steps per core-second."""
+        return self.n_atoms * self.total_steps / atom_steps_per_core_s / 3600.0
+
+
+def _beam_coeff(scene) -> str:
+    gn, gs, gr, gt = scene.beam_damping_coefficients()
+    return (f"{scene.E!r} {scene.nu!r} {scene.w!r} {scene.eps_c!r} {scene.alpha!r} "
+            f"damp {gn:.6g} {gs:.6g} {gr:.6g} {gt:.6g}")
+
+
+def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
+    """Write the compression run of ``scene`` into folder ``out``: the data file
+    ``ice.data``, the deck ``in.lammps`` (``cd out && lmp -in in.lammps``), the
+    deck ``in.resume.lammps`` that continues from a restart file, ``run.json``
+    (what ``pyhidem run`` needs) and ``scene.json`` (every parameter)."""
+    from .datafile import write_data
+    from .lattice import Slab
+    from .timestep import choose_timestep
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "restart").mkdir(exist_ok=True)
+    (out / "checkpoints").mkdir(exist_ok=True)
+    p = scene.perturbation
+
+    slab = Slab(lx=scene.lx, ly=scene.ly, thickness=scene.thickness, d0=scene.d0, rho=scene.rho_i,
+                perturbation=p, porosity=scene.porosity, seed=scene.seed)
+    body = slab.build()
+    H = slab.thickness_eff
+    # float at equilibrium: draft rho_i/rho_w of the thickness, water level at z = 0
+    body.positions[:, 2] -= scene.rho_i / scene.rho_w * H
+    pos = body.positions
+    margin = np.array([[0.3 * scene.lx + 2 * scene.d0] * 2, [2 * scene.d0] * 2,
+                       [max(H, 5 * scene.d0)] * 2])
+    info = write_data(out / "ice.data", body, margin=margin, diameter=scene.d0 * (1 - 2 * p))
+
+    h = slab.h
+    xmin, xmax = pos[:, 0].min(), pos[:, 0].max()
+    ymin, ymax = pos[:, 1].min(), pos[:, 1].max()
+    y_plo, y_phi = ymin + 0.5 * h, ymax - 0.5 * h
+    x_elo, x_ehi = xmin + 0.5 * h, xmax - 0.5 * h
+    plo, phi = pos[:, 1] < y_plo, pos[:, 1] > y_phi
+    elo, ehi = pos[:, 0] < x_elo, pos[:, 0] > x_ehi
+    Ly0 = pos[phi, 1].mean() - pos[plo, 1].mean()
+    Wx0 = pos[ehi, 0].mean() - pos[elo, 0].mean()
+
+    dt, _, reason = choose_timestep(scene)
+    settle = int(math.ceil(scene.settle_seconds() / dt))
+    load = int(math.ceil(scene.strain_max / scene.strain_rate / dt))
+    total = settle + load
+    thermo = scene.thermo_every or max(1, total // 200)
+    restart_every = scene.restart_every or max(thermo, total // 10)
+    dumps = ""
+    if scene.dump_every:
+        dumps = ("compute         nb all nbond/atom\n"
+                 f"dump            atoms all custom {scene.dump_every} dumps/atoms.*.txt id mol x y z vx vy vz c_nb\n"
+                 "dump_modify     atoms sort id format float %.9g\n")
+        (out / "dumps").mkdir(exist_ok=True)
+    physics = render("compression_physics", contact_E=scene.contact_modulus,
+                     restitution=scene.restitution, contact_nu=scene.contact_nu,
+                     friction=scene.friction, skin=0.1 * scene.d0, dt=dt, g=scene.g,
+                     rho_w=scene.rho_w, rho_i=scene.rho_i, water_drag=scene.water_drag)
+    coeff = _beam_coeff(scene)
+    begin = render("compression_begin", break_log="breaks.txt", thermo=thermo, data_file="ice.data",
+                   y_plo=y_plo, y_phi=y_phi, x_elo=x_elo, x_ehi=x_ehi, physics=physics.rstrip(),
+                   beam_coeff=coeff, settle_steps=settle)
+    resume = render("compression_resume", break_log="breaks.txt", thermo=thermo, beam_coeff=coeff,
+                    physics=physics.rstrip())
+    common = dict(preset=scene.preset, size=scene.size, S=scene.boundary_stiffness,
+                  comm_cutoff=1.25 * scene.d0 + 0.1 * scene.d0,
+                  strain_rate=scene.strain_rate, P=scene.confining_pressure, rho_w=scene.rho_w,
+                  rho_i=scene.rho_i, n_atoms=info.n_atoms, d0=scene.d0, n_bonds=info.n_bonds,
+                  n_bonds_left_out=info.n_bonds_left_out, lx=slab.lx_eff, ly=slab.ly_eff,
+                  thickness=H, dt=dt, dt_reason=reason, dt_vs_hidem=f"{dt / 1e-4:.2f}",
+                  settle_steps=settle, load_steps=load, strain_max=scene.strain_max,
+                  t_load=settle * dt, Ly0=Ly0, Wx0=Wx0, area_y=slab.lx_eff * H,
+                  area_x=slab.ly_eff * H, n_phi=int(phi.sum()), n_plo=int(plo.sum()),
+                  face=scene.d0**2, x_lo=xmin - 0.25 * h, x_hi=xmax + 0.25 * h, thermo=thermo,
+                  restart_every=restart_every, dumps=dumps.rstrip(),
+                  levels=" ".join(f"{c:g}" for c in sorted(scene.checkpoints, reverse=True)),
+                  halt_every=thermo, total_steps=total)
+    deck = out / deck_name
+    deck.write_text(render("compression", deck_name=deck_name, begin=begin.rstrip(), **common))
+    resume_deck = out / "in.resume.lammps"
+    resume_deck.write_text(render("compression", deck_name="in.resume.lammps -var restart_file FILE",
+                                  begin=resume.rstrip(), **common))
+    run = {"deck": deck_name, "total_steps": total, "dt_s": dt, "settle_steps": settle,
+           "load_steps": load, "n_atoms": info.n_atoms, "n_bonds": info.n_bonds,
+           "n_bonds_left_out": info.n_bonds_left_out,
+           "thermo_columns": {"step": "Step", "time": "Time", "damage": "v_damage",
+                              "sigma_x": "v_sigx", "sigma_y": "v_sigy", "eps_x": "v_epsx",
+                              "eps_y": "v_epsy", "breaks": "f_hidem_beam[1]"},
+           "units": {"time": "s", "sigma_x": "Pa", "sigma_y": "Pa", "eps_x": "1", "eps_y": "1",
+                     "damage": "1"},
+           "restart_glob": "restart/restart.*.restart", "resume_deck": "in.resume.lammps",
+           "checkpoint_glob": "checkpoints/ckpt.d*.restart", "break_log": "breaks.txt"}
+    (out / "run.json").write_text(json.dumps(run, indent=1) + "\n")
+    (out / "scene.json").write_text(json.dumps(scene.to_dict(), indent=1) + "\n")
+    return DeckInfo(folder=out, deck=deck, resume_deck=resume_deck, data_file=out / "ice.data",
+                    n_atoms=info.n_atoms, n_bonds=info.n_bonds,
+                    n_bonds_left_out=info.n_bonds_left_out, dt=dt, dt_reason=reason,
+                    settle_steps=settle, load_steps=load, total_steps=total)
+
+
+def estimate(scene, atom_steps_per_core_s: float = 1.0e6) -> dict:
+    """Particle count, steps and cost of ``scene`` without building it.
+
+    The cost assumes ``atom_steps_per_core_s`` atom-steps per core-second for
+    the whole scene (beams, contacts, integration; see bench/RESULTS.md)."""
+    from .lattice import particle_volume
+    from .timestep import choose_timestep
+
+    n = scene.lx * scene.ly * scene.thickness / particle_volume(scene.d0)
+    dt, _, reason = choose_timestep(scene)
+    steps = math.ceil(scene.settle_seconds() / dt) + math.ceil(scene.strain_max / scene.strain_rate / dt)
+    core_hours = n * steps / atom_steps_per_core_s / 3600.0
+    return {"particles": int(round(n)), "bonds": int(round(6 * n)), "steps": int(steps), "dt_s": dt,
+            "dt_reason": reason, "simulated_s": steps * dt, "core_hours": core_hours,
+            "data_file_GB": n * 250e-9, "memory_GB": n * 2.5e-6}

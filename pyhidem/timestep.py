@@ -40,3 +40,38 @@ def beam_omega_max(E: float, nu: float, w: float, L: float, mass: float, radius:
 def beam_critical_dt(*args, **kwargs) -> float:
     """``2/omega_max`` (s): the Verlet stability limit from :func:`beam_omega_max`."""
     return 2.0 / beam_omega_max(*args, **kwargs)
+
+
+def hertz_omega(E: float, nu: float, radius: float, mass: float, overlap: float) -> float:
+    """rad/s of two equal spheres in Hertz contact at ``overlap`` (m):
+    F = 4/3 E* sqrt(R*) delta^1.5 with E* = E/(2(1-nu^2)), R* = R/2; k = dF/ddelta
+    against the reduced mass m/2."""
+    e_star = E / (2.0 * (1.0 - nu * nu))
+    k = 2.0 * e_star * math.sqrt(0.5 * radius * overlap)
+    return math.sqrt(2.0 * k / mass)
+
+
+def choose_timestep(scene) -> tuple[float, dict, str]:
+    """Time step (s) for a :class:`pyhidem.scene.Scene`: ``safety`` times the
+    smallest Verlet bound 2/omega of the modes present -- beams (Gershgorin bound
+    for 12 beams), contacts (Hertz at an overlap of 5 % of d0), heave (buoyancy).
+
+    Returns ``(dt, {mode: bound_s}, reason)``; a given ``scene.dt`` is kept, and
+    the reason then says how it compares with the bound.
+    """
+    m = scene.particle_mass
+    r = 0.5 * scene.d0
+    bounds = {
+        "beams": 2.0 / beam_omega_max(scene.E, scene.nu, scene.w, scene.d0, m, r, n_bonds=12),
+        "contacts": 2.0 / hertz_omega(scene.contact_modulus, scene.contact_nu, r, m, 0.05 * scene.d0),
+        "heave": 2.0 / math.sqrt(scene.rho_w * scene.g * math.pi * r * r / m),
+    }
+    stiffest = min(bounds, key=bounds.get)
+    limit = bounds[stiffest]
+    detail = ", ".join(f"{k} {v:.3g} s" for k, v in bounds.items())
+    if scene.dt is not None:
+        return scene.dt, bounds, (f"given; {scene.dt / limit:.2f} x the smallest stability bound "
+                                  f"2/omega ({stiffest}; {detail})")
+    dt = scene.safety * limit
+    return dt, bounds, (f"{scene.safety} x the smallest stability bound 2/omega, from the {stiffest} "
+                        f"({detail})")

@@ -1,0 +1,284 @@
+"""Scenes: an ice body and a loading protocol, with presets (SI units).
+
+A :class:`Scene` holds every parameter of a compression run by name, so that
+``pyhidem deck sea-ice --size tiny --set strain_rate=0.005`` can override any of
+them. :func:`preset` gives the ``sea-ice`` and ``ice-shelf`` scenes in sizes
+``tiny`` (a test, under a minute here), ``demo`` (under 10 minutes on 2 cores)
+and ``paper`` (10 km x 10 km, for a cluster).
+
+Example
+-------
+>>> from pyhidem.scene import preset
+>>> s = preset("sea-ice", "tiny", strain_rate=0.01)
+>>> s.thickness, s.d0
+(10.0, 2.0)
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields
+
+from .lattice import MAX_PERTURBATION, particle_volume
+
+__all__ = ["Scene", "preset", "PRESETS", "SIZES", "ParameterError"]
+
+
+class ParameterError(ValueError):
+    """A scene parameter is out of its allowed range; the message names it."""
+
+
+@dataclass
+class Scene:
+    """Every parameter of a compression run (SI units).
+
+    Geometry
+        ``lx``, ``ly`` (m): footprint of the slab (y is the loading axis);
+        ``thickness`` (m); ``d0`` (m): particle diameter and beam length;
+        ``perturbation``: random displacement of the lattice sites, a fraction
+        of d0 (< 0.1036); ``porosity``: fraction of beams broken from the start;
+        ``seed``.
+    Beams (``bond_style hidem/beam``)
+        ``E`` (Pa), ``nu``, ``width_ratio`` (beam side w = width_ratio d0),
+        ``eps_c``, ``alpha`` (m), ``beam_damping``: damping ratio of a beam's
+        own modes (dimensionless).
+    Ice and water
+        ``rho_i``, ``rho_w`` (kg/m^3), ``g`` (m/s^2), ``water_drag`` (linear
+        drag, Pa s/m per unit cross-section; ``fix buoyancy linear``).
+    Contacts (``pair_style granular``, Hertz + Mindlin)
+        ``contact_E`` (Pa, default E), ``contact_nu``, ``friction``,
+        ``restitution``.
+    Loading (SPEC.md section 4)
+        ``strain_rate`` (1/s): rate at which the y boundary's rest position
+        moves in; ``strain_max``: the loading stops there; ``boundary_stiffness``
+        S (Pa); ``confining_pressure`` (Pa) in x; ``settle_time`` (s) before the
+        load, with fracture off.
+    Time and output
+        ``dt`` (s, None = chosen from the stiffest mode), ``safety`` (fraction of
+        the stability bound), ``thermo_every``, ``restart_every``, ``dump_every``
+        (None = no per-atom dumps), ``checkpoints``: damage levels at which the
+        slow run writes restart files for the probes.
+    """
+
+    preset: str = "sea-ice"
+    size: str = "tiny"
+    # geometry
+    lx: float = 24.0
+    ly: float = 24.0
+    thickness: float = 10.0
+    d0: float = 2.0
+    perturbation: float = 0.02
+    porosity: float = 0.0
+    seed: int = 1
+    # beams
+    E: float = 1.0e9
+    nu: float = 0.0
+    width_ratio: float = 0.6
+    eps_c: float = 2.0e-4
+    alpha: float = 0.35
+    beam_damping: float = 0.1
+    # ice and water
+    rho_i: float = 917.0
+    rho_w: float = 1025.0
+    g: float = 9.81
+    water_drag: float = 10.0
+    # contacts
+    contact_E: float | None = None
+    contact_nu: float = 0.3
+    friction: float = 0.4
+    restitution: float = 0.5
+    # loading
+    strain_rate: float = 0.01
+    strain_max: float = 0.03
+    boundary_stiffness: float = 1.0e10
+    confining_pressure: float = 1.0e4
+    settle_time: float | None = None
+    # time and output
+    dt: float | None = None
+    safety: float = 0.5
+    thermo_every: int | None = None
+    restart_every: int | None = None
+    dump_every: int | None = None
+    checkpoints: tuple = (0.99, 0.97, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.6, 0.5)
+
+    def __post_init__(self):
+        self.checkpoints = tuple(float(c) for c in self.checkpoints)
+        self.validate()
+
+    # -- derived quantities ------------------------------------------------
+    @property
+    def w(self) -> float:
+        """Beam width, m."""
+        return self.width_ratio * self.d0
+
+    @property
+    def particle_mass(self) -> float:
+        """kg: rho_i times the volume an FCC particle stands for."""
+        return self.rho_i * particle_volume(self.d0)
+
+    @property
+    def wave_speed(self) -> float:
+        """sqrt(E/rho_i), m/s."""
+        return math.sqrt(self.E / self.rho_i)
+
+    @property
+    def contact_modulus(self) -> float:
+        return self.E if self.contact_E is None else self.contact_E
+
+    def beam_damping_coefficients(self) -> tuple[float, float, float, float]:
+        """(gamma_n, gamma_s, gamma_r, gamma_t) of ``bond_coeff ... damp``: the
+        damping ratio ``beam_damping`` of each mode of one beam between two
+        particles (reduced mass m/2, reduced inertia I/2)."""
+        m = self.particle_mass
+        inertia = 0.4 * m * (0.5 * self.d0) ** 2
+        L, w, E = self.d0, self.w, self.E
+        G = E / (2 * (1 + self.nu))
+        ka = E * w * w / L
+        ks = 12 * E * w**4 / 12 / L**3
+        kr = 4 * E * w**4 / 12 / L
+        kt = G * w**4 / 6 / L
+        z = self.beam_damping
+        return (2 * z * math.sqrt(ka * m / 2), 2 * z * math.sqrt(ks * m / 2),
+                2 * z * math.sqrt(kr * inertia / 2), 2 * z * math.sqrt(kt * inertia / 2))
+
+    def settle_seconds(self) -> float:
+        """Settling time, s: the given one, else 20 crossings of the thickness by
+        an elastic wave (the slab starts at its floating draft; settling only
+        lets gravity and buoyancy load the beams)."""
+        if self.settle_time is not None:
+            return self.settle_time
+        return 20.0 * self.thickness / self.wave_speed
+
+    # -- validation -----------------------------------------------------------
+    def validate(self) -> None:
+        def positive(name):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
+
+        for name in ("lx", "ly", "thickness", "d0", "E", "width_ratio", "eps_c", "rho_i", "rho_w",
+                     "g", "strain_rate", "strain_max", "boundary_stiffness", "safety"):
+            positive(name)
+        if self.d0 > self.thickness:
+            raise ParameterError(f"d0 = {self.d0} m must not exceed thickness = {self.thickness} m "
+                                 "(at least one particle layer through the ice)")
+        for name in ("lx", "ly"):
+            if getattr(self, name) < 4 * self.d0:
+                raise ParameterError(f"{name} = {getattr(self, name)} m must be >= 4 d0 = {4 * self.d0} m")
+        if not -1.0 < self.nu < 0.5:
+            raise ParameterError(f"nu must be in (-1, 0.5), got {self.nu}")
+        if not 0.0 <= self.perturbation < MAX_PERTURBATION:
+            raise ParameterError(f"perturbation must be in [0, {MAX_PERTURBATION:.4f}) (fraction of d0), "
+                                 f"got {self.perturbation}")
+        if not 0.0 <= self.porosity < 1.0:
+            raise ParameterError(f"porosity must be in [0, 1), got {self.porosity}")
+        if self.alpha < 0:
+            raise ParameterError(f"alpha must be >= 0 (m), got {self.alpha}")
+        if self.rho_i >= self.rho_w:
+            raise ParameterError(f"rho_i = {self.rho_i} must be < rho_w = {self.rho_w} kg/m^3 for "
+                                 "floating ice")
+        for name in ("beam_damping", "water_drag", "confining_pressure", "friction"):
+            if getattr(self, name) < 0:
+                raise ParameterError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if not 0.0 < self.restitution <= 1.0:
+            raise ParameterError(f"restitution must be in (0, 1], got {self.restitution}")
+        if self.contact_E is not None and not self.contact_E > 0:
+            raise ParameterError(f"contact_E must be > 0 (Pa) or None, got {self.contact_E}")
+        if not -1.0 < self.contact_nu < 0.5:
+            raise ParameterError(f"contact_nu must be in (-1, 0.5), got {self.contact_nu}")
+        if self.safety > 1.0:
+            raise ParameterError(f"safety must be in (0, 1], got {self.safety}")
+        if self.dt is not None and not self.dt > 0:
+            raise ParameterError(f"dt must be > 0 (s) or None, got {self.dt}")
+        if self.settle_time is not None and self.settle_time < 0:
+            raise ParameterError(f"settle_time must be >= 0 (s) or None, got {self.settle_time}")
+        if self.strain_max >= 0.5:
+            raise ParameterError(f"strain_max must be < 0.5, got {self.strain_max}")
+        # quasi-static: the loading must be slow against the elastic wave transit
+        transit = max(self.lx, self.ly) / self.wave_speed
+        if self.strain_rate * transit > 1e-3:
+            raise ParameterError(
+                f"strain_rate = {self.strain_rate} 1/s is not quasi-static for this scene: the "
+                f"strain added while an elastic wave crosses it ({transit:.3g} s) must be < 1e-3; "
+                f"use strain_rate <= {1e-3 / transit:.3g} 1/s")
+        for c in self.checkpoints:
+            if not 0.0 < c < 1.0:
+                raise ParameterError(f"checkpoints must be damage levels in (0, 1), got {c}")
+        for name in ("thermo_every", "restart_every", "dump_every"):
+            v = getattr(self, name)
+            if v is not None and (not isinstance(v, int) or v < 1):
+                raise ParameterError(f"{name} must be an integer >= 1 or None, got {v!r}")
+
+    # -- overrides --------------------------------------------------------------
+    def replace(self, **changes) -> "Scene":
+        """A copy with ``changes`` applied (names checked)."""
+        names = {f.name for f in fields(self)}
+        unknown = sorted(set(changes) - names)
+        if unknown:
+            raise ParameterError(f"unknown scene parameter(s) {unknown}; known: {sorted(names)}")
+        return dataclasses.replace(self, **changes)
+
+    def with_settings(self, settings: list[str]) -> "Scene":
+        """Apply ``name=value`` strings (from ``--set``), parsed by field type."""
+        changes = {}
+        types = {f.name: f.type for f in fields(self)}
+        for item in settings:
+            if "=" not in item:
+                raise ParameterError(f"--set expects name=value, got {item!r}")
+            name, value = (s.strip() for s in item.split("=", 1))
+            if name not in types:
+                raise ParameterError(f"unknown scene parameter {name!r}; known: {sorted(types)}")
+            changes[name] = _parse(name, value, str(types[name]))
+        return self.replace(**changes)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def _parse(name: str, value: str, typ: str):
+    v = value.strip()
+    if "None" in typ and v.lower() in ("none", "auto", ""):
+        return None
+    try:
+        if typ.startswith("int") or typ == "int | None":
+            return int(v)
+        if typ.startswith("float") or "float" in typ:
+            return float(v)
+        if typ.startswith("tuple"):
+            return tuple(float(x) for x in v.replace(",", " ").split())
+    except ValueError:
+        raise ParameterError(f"{name} = {value!r} is not a valid {typ}") from None
+    return v
+
+
+SIZES = ("tiny", "demo", "paper")
+
+# per preset and size: footprint, thickness, d0 and what differs (SI)
+PRESETS: dict[str, dict[str, dict]] = {
+    "sea-ice": {
+        "tiny": dict(lx=24.0, ly=24.0, thickness=10.0, d0=2.0, strain_rate=0.02, strain_max=0.02,
+                     checkpoints=(0.99, 0.95, 0.9, 0.8, 0.7)),
+        "demo": dict(lx=100.0, ly=100.0, thickness=10.0, d0=2.0, strain_rate=0.005, strain_max=0.05),
+        "paper": dict(lx=10000.0, ly=10000.0, thickness=10.0, d0=2.0, strain_rate=2.8e-5,
+                      strain_max=0.10),
+    },
+    "ice-shelf": {
+        "tiny": dict(lx=240.0, ly=240.0, thickness=100.0, d0=20.0, strain_rate=0.002, strain_max=0.02,
+                     alpha=3.5, checkpoints=(0.99, 0.95, 0.9, 0.8, 0.7)),
+        "demo": dict(lx=1000.0, ly=1000.0, thickness=100.0, d0=20.0, strain_rate=5e-4, strain_max=0.05,
+                     alpha=3.5),
+        "paper": dict(lx=10000.0, ly=10000.0, thickness=100.0, d0=10.0, strain_rate=2.8e-5,
+                      strain_max=0.10, alpha=1.75),
+    },
+}
+
+
+def preset(name: str, size: str = "tiny", **overrides) -> Scene:
+    """The scene of preset ``name`` (``sea-ice``, ``ice-shelf``) in ``size``."""
+    if name not in PRESETS:
+        raise ParameterError(f"unknown preset {name!r}; known: {sorted(PRESETS)}")
+    if size not in SIZES:
+        raise ParameterError(f"unknown size {size!r}; known: {list(SIZES)}")
+    values = dict(PRESETS[name][size])
+    values.update(overrides)
+    return Scene(preset=name, size=size, **values)
