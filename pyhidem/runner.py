@@ -284,6 +284,10 @@ class _Progress:
         self.sim_time: float | None = None
         self.damage: float | None = None
         self.t0 = _time.monotonic()
+        # read_restart does not restore LAMMPS's accumulated time (Time starts
+        # at 0 again): a resumed run shifts Time to step * dt_s at its first row
+        self.resumed = False
+        self.time_offset = 0.0
 
     def update(self, row: Mapping[str, float]) -> bool:
         step_col = self.columns.get("step", "Step")
@@ -292,11 +296,16 @@ class _Progress:
             return False
         self.step = int(step)
         now = _time.monotonic()
+        t = row.get(self.columns.get("time", "Time"))
         if self.first_step is None:
             self.first_step, self.first_wall = self.step, now
-        t = row.get(self.columns.get("time", "Time"))
-        if t is None and self.dt_s is not None:
-            t = self.step * self.dt_s
+            if self.resumed and t is not None and self.dt_s is not None:
+                self.time_offset = self.step * self.dt_s - t
+        if t is None:
+            if self.dt_s is not None:
+                t = self.step * self.dt_s
+        else:
+            t += self.time_offset
         self.sim_time = t
         self.damage = row.get(self.columns.get("damage", "v_damage"))
         return True
@@ -362,8 +371,8 @@ class _Lines(_Progress):
             return
         now = _time.monotonic()
         due = (self.last_shown is None or now - self.last_shown >= LINE_INTERVAL_S)
-        if final and self.step == self.last_step_shown:
-            return
+        if self.step == self.last_step_shown:
+            return  # (a new run command repeats the last step)
         if due or final:
             out = self._out()
             print(self.line(), file=out)
@@ -410,11 +419,8 @@ class _Bar(_Progress):
 
 
 def _have_tqdm() -> bool:
-    try:
-        import tqdm  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    import importlib.util
+    return importlib.util.find_spec("tqdm") is not None
 
 
 def _make_progress(progress, total, dt_s, columns) -> _Progress:
@@ -563,6 +569,10 @@ def _terminate(proc: subprocess.Popen, grace: float) -> None:
     except subprocess.TimeoutExpired:
         send(signal.SIGKILL)
         proc.wait()
+    except KeyboardInterrupt:  # a second Ctrl-C: no more grace
+        send(signal.SIGKILL)
+        proc.wait()
+        raise
     # the group may outlive its leader (MPI ranks): make sure it is gone
     if hasattr(os, "killpg"):
         send(signal.SIGKILL)
@@ -603,7 +613,10 @@ def run(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
         tqdm is installed, else plain progress lines on stderr (at most every
         :data:`LINE_INTERVAL_S` seconds, plus the first and the last state).
         False / ``"lines"``: always the plain lines.  ``"bar"``: always the
-        bar.  None / ``"none"``: nothing.
+        bar.  None / ``"none"``: nothing.  Progress shows the step against
+        run.json's ``total_steps``, the simulated time (the thermo time
+        column, shifted after a resume since ``read_restart`` starts LAMMPS's
+        time at 0 again; else step * ``dt_s``), the damage column and the ETA.
     resume : bool
         Resume from the newest restart file when possible.  False starts from
         ``in.lammps`` and first deletes restart files left by an earlier run
@@ -669,6 +682,7 @@ def run(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
         args = ["-in", cfg["resume_deck"], "-log", LOG,
                 "-var", "restart_file", restart.relative_to(d).as_posix()]
         deck_path = resume_deck
+        bar.resumed = True
     else:
         if not resume:
             for p in _restart_files(d, restart_glob):
@@ -682,7 +696,7 @@ def run(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
 
     parser = ThermoParser(cfg["thermo_columns"].get("step", "Step"))
     tail: deque[str] = deque(maxlen=400)
-    error_seen = False
+    error_lines: list[str] = []  # the first ERROR line and the few after it
     t0 = _time.monotonic()
     deadline = t0 + timeout if timeout is not None else None
     proc = subprocess.Popen(cmd, cwd=d, env=full_env, stdin=subprocess.DEVNULL,
@@ -707,8 +721,10 @@ def run(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
             if line is None:
                 break
             tail.append(line)
-            if not error_seen and line.lstrip().startswith("ERROR"):
-                error_seen = True
+            if error_lines and len(error_lines) < 4:
+                error_lines.append(line)
+            elif not error_lines and line.lstrip().startswith("ERROR"):
+                error_lines.append(line)
             row = parser.feed(line)
             if row is not None and bar.update(row):
                 bar.show()
@@ -724,8 +740,9 @@ def run(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
             proc.stdout.close()
     wall = _time.monotonic() - t0
     _close_quietly(bar)
-    out = "".join(tail)
-    if rc != 0 or error_seen:
+    if rc != 0 or error_lines:
+        # the ERROR block first (it may have scrolled out of the tail), then the tail
+        out = "".join(error_lines) + "".join(tail)
         raise LammpsError.from_output(out, rc, log_path=d / LOG, deck_path=deck_path)
     return RunResult(returncode=rc, log_path=d / LOG,
                      steps_done=bar.step if bar.step is not None else 0,
