@@ -152,6 +152,9 @@ def read_run_json(dir) -> dict:
         if not isinstance(v, str):
             raise ValueError(f"{path}: {key} must be a string, got {v!r}")
         out[key] = v
+    if Path(out["restart_glob"]).is_absolute() or ".." in Path(out["restart_glob"]).parts:
+        raise ValueError(f"{path}: restart_glob must be relative to the run folder, "
+                         f"got {out['restart_glob']!r}")
     return out
 
 
@@ -242,7 +245,7 @@ class ThermoParser:
         parts = line.split()
         if not parts:
             return None
-        if parts[0] in (self.step_col, "Step") and len(parts) >= 1:
+        if parts[0] in (self.step_col, "Step"):
             try:
                 float(parts[-1])
             except ValueError:

@@ -494,6 +494,9 @@ def test_run_bad_run_json(tmp_path):
     (d / "run.json").write_text(json.dumps({"total_steps": "many"}))
     with pytest.raises(ValueError, match="total_steps"):
         run(d)
+    (d / "run.json").write_text(json.dumps({"restart_glob": "/abs/*.restart"}))
+    with pytest.raises(ValueError, match="restart_glob"):
+        run(d)
 
 
 def test_run_missing_executables(tmp_path):
