@@ -126,7 +126,8 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
 
     dt, _, reason = choose_timestep(scene)
     settle = int(math.ceil(scene.settle_seconds() / dt))
-    load = int(math.ceil(scene.strain_max / scene.strain_rate / dt))
+    t_ramp = 5.0 * scene.ly / scene.wave_speed
+    load = int(math.ceil((scene.strain_max / scene.strain_rate + 0.5 * t_ramp) / dt))
     total = settle + load
     thermo = scene.thermo_every or max(1, total // 200)
     restart_every = scene.restart_every or max(thermo, total // 10)
@@ -153,7 +154,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                   n_bonds_left_out=info.n_bonds_left_out, lx=slab.lx_eff, ly=slab.ly_eff,
                   thickness=H, dt=dt, dt_reason=reason, dt_vs_hidem=f"{dt / 1e-4:.2f}",
                   settle_steps=settle, load_steps=load, strain_max=scene.strain_max,
-                  t_load=settle * dt, Ly0=Ly0, Wx0=Wx0, area_y=slab.lx_eff * H,
+                  t_load=settle * dt, t_ramp=t_ramp, Ly0=Ly0, Wx0=Wx0, area_y=slab.lx_eff * H,
                   area_x=slab.ly_eff * H, n_phi=int(phi.sum()), n_plo=int(plo.sum()),
                   face=scene.d0**2, x_lo=xmin - 0.25 * h, x_hi=xmax + 0.25 * h, thermo=thermo,
                   restart_every=restart_every, dumps=dumps.rstrip(),
@@ -167,7 +168,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     run = {"deck": deck_name, "total_steps": total, "dt_s": dt, "settle_steps": settle,
            "load_steps": load, "n_atoms": info.n_atoms, "n_bonds": info.n_bonds,
            "n_bonds_left_out": info.n_bonds_left_out,
-           "thermo_columns": {"step": "Step", "time": "Time", "damage": "v_damage",
+           "thermo_columns": {"step": "Step", "time": "v_simt", "damage": "v_damage",
                               "sigma_x": "v_sigx", "sigma_y": "v_sigy", "eps_x": "v_epsx",
                               "eps_y": "v_epsy", "breaks": "f_hidem_beam[1]"},
            "units": {"time": "s", "sigma_x": "Pa", "sigma_y": "Pa", "eps_x": "1", "eps_y": "1",

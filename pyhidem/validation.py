@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from .deck import render
 from .timestep import beam_critical_dt
 
-__all__ = ["Cantilever", "PullTest", "read_break_log"]
+__all__ = ["Cantilever", "FloatingSlab", "PullTest", "read_break_log"]
 
 
 @dataclass
@@ -155,3 +155,59 @@ def read_break_log(path) -> list[dict]:
                 row[k] = float(row[k]) if k not in ("step", "tag_lo", "tag_hi", "type") else int(row[k])
             rows.append(row)
     return rows
+
+
+@dataclass
+class FloatingSlab:
+    """A bonded FCC slab dropped slightly above its floating position, with
+    gravity, ``fix buoyancy`` and viscous damping, run until it rests. Its
+    draft must be ``rho_i/rho_w`` of its thickness (the thickness of the volume
+    its particles stand for: ``n_layers d0/sqrt(2)``)."""
+
+    lx: float = 16.0
+    ly: float = 16.0
+    thickness: float = 10.0
+    d0: float = 2.0
+    rho_i: float = 917.0
+    rho_w: float = 1025.0
+    g: float = 9.81
+    E: float = 1.0e9
+    drop: float = 0.3
+    water_drag: float = 10.0
+    safety: float = 0.5
+
+    def expected(self, thickness_eff: float) -> float:
+        return self.rho_i / self.rho_w * thickness_eff
+
+    def write(self, folder) -> tuple[str, float]:
+        """Write ``ice.data`` into ``folder``; return the deck and the expected draft (m)."""
+        from pathlib import Path
+
+        from .datafile import write_data
+        from .lattice import Slab, particle_volume
+        from .timestep import beam_critical_dt
+
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        slab = Slab(lx=self.lx, ly=self.ly, thickness=self.thickness, d0=self.d0, rho=self.rho_i)
+        body = slab.build()
+        H = slab.thickness_eff
+        expected = self.expected(H)
+        body.positions[:, 2] += -expected + self.drop
+        write_data(folder / "ice.data", body, margin=(self.d0, self.d0, H))
+        m = self.rho_i * particle_volume(self.d0)
+        w = 0.6 * self.d0
+        dt = self.safety * beam_critical_dt(self.E, 0.0, w, self.d0, m, 0.5 * self.d0, n_bonds=12)
+        # heave of the whole slab: stiffness rho_w g lx ly against its mass
+        M = m * body.n_particles
+        omega = math.sqrt(self.rho_w * self.g * slab.lx_eff * slab.ly_eff / M)
+        gamma = 2.0 * m * omega             # per particle: critical for the slab's heave
+        steps = int(math.ceil(12.0 / omega / dt))
+        deck = render("floating_slab", n_atoms=body.n_particles, d0=self.d0, thickness=H,
+                      drop=self.drop, expected=f"{expected:.9g}", comm_cutoff=1.4 * self.d0,
+                      data_file="ice.data",
+                      beam_coeff=f"{self.E!r} 0.0 {w!r} 1.0 0.0 damp 0 0 0 0", pair_cut=1.2 * self.d0,
+                      dt=dt, g=self.g, rho_w=self.rho_w, rho_i=self.rho_i,
+                      water_drag=self.water_drag, omega_heave=f"{omega:.6g}", gamma=f"{gamma:.6g}",
+                      half_cell=0.5 * slab.h, thermo=max(1, steps // 10), steps=steps)
+        return deck, expected

@@ -60,7 +60,7 @@ BondHidemBeam::BondHidemBeam(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), width(nullptr), eps_crit(nullptr),
     alpha(nullptr), gamma_n(nullptr), gamma_s(nullptr), gamma_r(nullptr), gamma_t(nullptr),
     breakable(nullptr), rotmode(nullptr), torsion(nullptr), ea(nullptr), ei(nullptr), gj(nullptr),
-    store(nullptr), liststore(nullptr), listmeta(nullptr), maxlist(0), last_ncalls(-1),
+    store(nullptr), liststore(nullptr), listmeta(nullptr), listowner(nullptr), maxlist(0), last_ncalls(-1),
     last_nbondlist(-1), last_bondlist(nullptr), rotcache(nullptr), maxrot(0), logevery(100),
     r0max(0.0)
 {
@@ -78,6 +78,7 @@ BondHidemBeam::~BondHidemBeam()
   delete[] svector;
   memory->destroy(liststore);
   memory->destroy(listmeta);
+  memory->destroy(listowner);
   memory->destroy(rotcache);
   if (allocated) {
     memory->destroy(setflag);
@@ -413,6 +414,7 @@ void BondHidemBeam::fill_list_entry(int n)
   meta[0] = i1;
   meta[1] = -1;
   meta[2] = type;
+  listowner[n] = tag[i1];
   dst[FixHidemBeamStore::PARTNER] = -1.0;
   if (type <= 0) return;
 
@@ -473,6 +475,8 @@ void BondHidemBeam::compute(int eflag, int vflag)
     maxlist = nbondlist + nbondlist / 4 + 16;
     memory->destroy(liststore);
     memory->destroy(listmeta);
+    memory->destroy(listowner);
+    memory->create(listowner, maxlist, "hidem/beam:listowner");
     memory->create(liststore, static_cast<bigint>(maxlist) * FixHidemBeamStore::NDATA,
                    "hidem/beam:liststore");
     memory->create(listmeta, 3 * maxlist, "hidem/beam:listmeta");
@@ -514,7 +518,7 @@ void BondHidemBeam::compute(int eflag, int vflag)
       const int i1 = bondlist[n][0];
       const int i2 = bondlist[n][1];
       const int *meta = &listmeta[3 * n];
-      if (meta[0] != i1 || meta[2] != type ||
+      if (meta[0] != i1 || meta[2] != type || listowner[n] != tag[i1] ||
           liststore[static_cast<bigint>(n) * FixHidemBeamStore::NDATA + FixHidemBeamStore::PARTNER] !=
               static_cast<double>(tag[i2]))
         fill_list_entry(n);
@@ -548,7 +552,8 @@ void BondHidemBeam::compute(int eflag, int vflag)
         const double rot_term = alpha[type] * dtheta;
         if (tension + rot_term > limit) {
           bondlist[n][2] = 0;
-          bond_type[i1][bm[k]] = 0;
+          const int m1 = find_slot(i1, i2, type);    // rare: look the slot up afresh
+          if (m1 >= 0) bond_type[i1][m1] = 0;
           if (i2 < nlocal) {
             const int m2 = find_slot(i2, i1, type);
             if (m2 >= 0) bond_type[i2][m2] = 0;

@@ -61,6 +61,7 @@ class BondHidemBeam : public Bond {
   // (owner atom, slot in its bond list, type) to check it still matches
   double *liststore;
   int *listmeta;
+  tagint *listowner;    // tag of the owner: local indices alone are reused after sorting
   int maxlist;
   bigint last_ncalls;
   int last_nbondlist;

@@ -45,6 +45,7 @@ FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
   nstep_breaks = 0;
 
   nslot = atom->bond_per_atom;
+  maxexchange = 1 + nslot * NDATA;    // Comm sizes its exchange buffers from this
   grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
   atom->add_callback(Atom::RESTART);
@@ -103,6 +104,7 @@ void FixHidemBeamStore::resize_slots(int newslot)
   memory->destroy(old);
   nslot = newslot;
   nmax_alloc = nmax;
+  maxexchange = 1 + nslot * NDATA;
 }
 
 /* ---------------------------------------------------------------------- */

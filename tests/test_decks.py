@@ -1,0 +1,147 @@
+"""Scenes and decks: presets, validation, the compression protocol end to end,
+the floating slab, resume from restart."""
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import read_thermo, run_lmp
+from pyhidem.deck import estimate, write_scene
+from pyhidem.scene import ParameterError, Scene, preset
+from pyhidem.timestep import choose_timestep
+from pyhidem.validation import FloatingSlab
+
+
+def _loading_block(log_text: str) -> dict:
+    blocks = [b for b in read_thermo(log_text) if "v_sigy" in b]
+    out = {k: np.concatenate([b[k] for b in blocks]) for k in blocks[0]}
+    # the checkpoint loop repeats the last line of each run: keep the first of equal steps
+    _, first = np.unique(out["Step"], return_index=True)
+    return {k: v[first] for k, v in out.items()}
+
+
+def _check_compression_run(folder: Path, screen: str):
+    assert "DONE step" in screen
+    th = _loading_block((folder / "log.lammps").read_text())
+    d, eps, sig, nb = th["v_damage"], th["v_epsy"], th["v_sigy"], th["f_hidem_beam[1]"]
+    run = json.loads((folder / "run.json").read_text())
+    assert th["Step"][-1] == run["total_steps"]
+    # before the first break: strain grows, stress grows with it (1e-9 relative slack)
+    pre = np.nonzero(nb > 0)[0][0]
+    assert pre > 5
+    assert np.all(np.diff(eps[:pre]) > 0)
+    assert np.all(np.diff(sig[1:pre]) > -1e-9 * np.abs(sig[:pre]).max())
+    assert sig[pre - 1] > 0
+    # then the ice fractures: damage falls, never rises
+    assert np.all(np.diff(d) <= 1e-12) and d[-1] < 0.5
+    ckpts = sorted((folder / "checkpoints").glob("ckpt.d*.restart"))
+    assert len(ckpts) >= 3
+    breaks = [ln for ln in open(folder / "breaks.txt") if not ln.startswith("#")]
+    assert len(breaks) == int(nb[-1])
+    return th
+
+
+@pytest.mark.parametrize("np_", [1, pytest.param(2, marks=pytest.mark.mpi)])
+def test_tiny_compression_end_to_end(tmp_path, np_):
+    """`pyhidem deck sea-ice --size tiny` then `lmp -in in.lammps` (1 and 2 ranks):
+    the run reaches its last step, sigma_y rises monotonically with eps_y before
+    the first break, the ice then fractures (d < 0.5), checkpoints are written at
+    the damage levels and every break is logged."""
+    info = write_scene(preset("sea-ice", "tiny"), tmp_path)
+    proc = run_lmp(None if False else info.deck.read_text(), tmp_path, np_=np_)
+    th = _check_compression_run(tmp_path, proc.stdout)
+    # the lattice's small-strain modulus along y is of the order of E times the
+    # beam area fraction (here within a factor 3 of E A/d0^2 = 3.6e8 Pa)
+    pre = np.nonzero(th["f_hidem_beam[1]"] > 0)[0][0]
+    k = pre // 2
+    modulus = th["v_sigy"][k] / th["v_epsy"][k]
+    assert 1.2e8 < modulus < 1.1e9
+
+
+def test_resume_deck_continues_from_a_restart(tmp_path):
+    info = write_scene(preset("sea-ice", "tiny"), tmp_path)
+    run_lmp(info.deck.read_text(), tmp_path)
+    restarts = sorted((tmp_path / "restart").glob("restart.*.restart"),
+                      key=lambda p: int(p.name.split(".")[1]))
+    mid = restarts[len(restarts) // 2]
+    cmd = [str(Path(sys.executable).parent / "lmp"), "-in", "in.resume.lammps", "-var",
+           "restart_file", str(mid.relative_to(tmp_path)), "-log", "log.resume"]
+    out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, check=True).stdout
+    assert "DONE step" in out
+    total = json.loads((tmp_path / "run.json").read_text())["total_steps"]
+    assert f"DONE step {total} " in out
+
+
+def test_floating_slab_reaches_its_draft(tmp_path):
+    """A bonded slab dropped 0.3 m above its floating position rests with draft
+    rho_i/rho_w H within 2 % (measured: about 0.2 %)."""
+    slab = FloatingSlab()
+    deck, expected = slab.write(tmp_path)
+    proc = run_lmp(deck, tmp_path)
+    got = float(re.search(r"DRAFT_M (\S+)", proc.stdout).group(1))
+    assert got == pytest.approx(expected, rel=0.02)
+    assert got == pytest.approx(expected, rel=0.005)
+
+
+def test_time_step_far_above_hidem():
+    """The chosen step comes from the stiffest mode (the beams) with safety 0.5,
+    and is several times HiDEM's fixed 1e-4 s for both presets."""
+    for name in ("sea-ice", "ice-shelf"):
+        s = preset(name, "demo")
+        dt, bounds, reason = choose_timestep(s)
+        assert dt == pytest.approx(0.5 * min(bounds.values()))
+        assert min(bounds, key=bounds.get) == "beams" and "beams" in reason
+        assert dt > 4e-4
+
+
+def test_deck_holds_only_what_the_scene_needs(tmp_path):
+    info = write_scene(preset("sea-ice", "tiny"), tmp_path)
+    text = info.deck.read_text()
+    assert "dump " not in text                      # no dumps unless asked for
+    assert "fix             float all buoyancy" in text and "pair_style      granular" in text
+    info2 = write_scene(preset("sea-ice", "tiny", dump_every=100), tmp_path / "dumps")
+    assert "dump            atoms all custom 100" in info2.deck.read_text()
+
+
+def test_paper_size_is_estimated_not_built(tmp_path):
+    est = estimate(preset("sea-ice", "paper"))
+    assert est["particles"] > 1e8 and est["core_hours"] > 1e4
+    out = subprocess.run([str(Path(sys.executable).parent / "pyhidem"), "deck", "sea-ice", "--size",
+                          "paper", "--out", str(tmp_path / "paper")], capture_output=True, text=True,
+                         check=True).stdout
+    assert "core-hours" in out and "add --yes" in out and not (tmp_path / "paper" / "ice.data").exists()
+
+
+@pytest.mark.parametrize("changes,needle", [
+    (dict(thickness=-1.0), "thickness must be a finite number > 0"),
+    (dict(d0=12.0), "d0 = 12.0 m must not exceed thickness"),
+    (dict(strain_rate=10.0), "is not quasi-static"),
+    (dict(porosity=1.2), "porosity must be in [0, 1)"),
+    (dict(perturbation=0.3), "perturbation must be in [0, 0.1036)"),
+    (dict(rho_i=1100.0), "must be < rho_w"),
+    (dict(nu=0.5), "nu must be in (-1, 0.5)"),
+    (dict(lx=4.0), "lx = 4.0 m must be >= 4 d0"),
+    (dict(checkpoints=(0.9, 1.5)), "checkpoints must be damage levels in (0, 1)"),
+])
+def test_scene_validation_names_the_parameter(changes, needle):
+    with pytest.raises(ParameterError) as info:
+        preset("sea-ice", "tiny", **changes)
+    assert needle in str(info.value)
+
+
+def test_set_overrides_by_name_and_rejects_unknown():
+    s = preset("sea-ice", "tiny").with_settings(["strain_rate=0.01", "dt=auto", "checkpoints=0.9,0.8"])
+    assert s.strain_rate == 0.01 and s.dt is None and s.checkpoints == (0.9, 0.8)
+    with pytest.raises(ParameterError, match="unknown scene parameter 'colour'"):
+        preset("sea-ice", "tiny").with_settings(["colour=red"])
+    with pytest.raises(ParameterError, match="is not a valid"):
+        preset("sea-ice", "tiny").with_settings(["strain_rate=fast"])
+    proc = subprocess.run([str(Path(sys.executable).parent / "pyhidem"), "deck", "sea-ice", "--out",
+                           "/nonexistent/x", "--set", "thickness=-3"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "thickness must be a finite number > 0" in proc.stderr
