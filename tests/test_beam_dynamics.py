@@ -224,3 +224,36 @@ write_dump all custom cont.dump id xu yu zu modify sort id format float %.17g
     assert [(r[0], r[2], r[3]) for r in after] == [(r[0], r[2], r[3]) for r in rows_cont]
     th = read_thermo((tmp_path / "log.lammps").read_text())
     assert th[-1]["f_hidem_beam[1]"][-1] == len(rows_full)
+
+
+@pytest.mark.parametrize("np_", [1, pytest.param(2, marks=pytest.mark.mpi)])
+def test_references_follow_atoms_through_migration_and_sorting(tmp_path, np_):
+    """Beam references stay attached to their bonds when LAMMPS reorders atoms:
+    (a) a slab translating rigidly across the rank boundary, atoms re-sorted
+    every 10 steps, carries no beam energy at any time; (b) a vibrating slab
+    run, then `run 0` (whose setup re-sorts atoms and rebuilds the ghosts
+    without a neighbor build in between) gives the same beam energy before
+    and after. A reference attached to the wrong bond shows as a huge energy."""
+    deck = fcc_commands(4, 3, 2, d0=1.0, E=1e9, nu=0.0, boundary="f f f", pad=8.0, extra="break no")
+    deck += """
+atom_modify sort 10 0.4
+velocity all set 20.0 5.0 0.0
+fix 1 all nve/bpm/sphere
+timestep 1e-4
+thermo_style custom step ebond
+thermo_modify format float %.12g
+thermo 50
+run 500
+run 0
+velocity all create 1e23 5531 loop geom
+run 300
+run 0
+run 0
+"""
+    run_lmp(deck, tmp_path, np_=np_)
+    blocks = [b for b in read_thermo((tmp_path / "log.lammps").read_text()) if "E_bond" in b]
+    for block in blocks[:2]:
+        assert np.abs(block["E_bond"]).max() < 1e-6, block["E_bond"]
+    vib, after, again = blocks[2]["E_bond"][-1], blocks[3]["E_bond"][0], blocks[4]["E_bond"][0]
+    assert vib > 1.0
+    assert after == pytest.approx(vib, rel=1e-9) and again == pytest.approx(vib, rel=1e-9)

@@ -145,3 +145,36 @@ def test_set_overrides_by_name_and_rejects_unknown():
     proc = subprocess.run([str(Path(sys.executable).parent / "pyhidem"), "deck", "sea-ice", "--out",
                            "/nonexistent/x", "--set", "thickness=-3"], capture_output=True, text=True)
     assert proc.returncode == 2 and "thickness must be a finite number > 0" in proc.stderr
+
+
+@pytest.mark.mpi
+def test_second_run_keeps_beam_energy_on_two_ranks(tmp_path):
+    """Regression: the setup of a second run re-sorts atoms and rebuilds ghosts
+    on every rank; the beams' energy must be the same before and after (it once
+    jumped by 8 orders of magnitude when references stuck to old atom indices)."""
+    info = write_scene(preset("sea-ice", "tiny"), tmp_path)
+    text = info.deck.read_text()
+    cut = text.index("# --- loading")
+    deck = text[:cut].replace("bond_coeff      1", "thermo_style custom step ebond\n"
+                              "thermo_modify format float %.12g\nbond_coeff      1", 1) + "run 0\nrun 0\n"
+    run_lmp(deck, tmp_path, np_=2, name="in.two")
+    blocks = [b for b in read_thermo((tmp_path / "log.lammps").read_text()) if "E_bond" in b]
+    e1, e2, e3 = blocks[-3]["E_bond"][-1], blocks[-2]["E_bond"][0], blocks[-1]["E_bond"][0]
+    assert e2 == pytest.approx(e1, rel=1e-9) and e3 == pytest.approx(e1, rel=1e-9)
+    assert 0 < e1 < 1e4        # gravity and buoyancy load the beams a little
+
+
+def test_pyhidem_run_equals_running_by_hand(tmp_path):
+    """`pyhidem run DIR` and `cd DIR && lmp -in in.lammps` give the same final
+    state (serial runs are deterministic)."""
+    bin_ = Path(sys.executable).parent
+    a, b = tmp_path / "a", tmp_path / "b"
+    for d in (a, b):
+        subprocess.run([str(bin_ / "pyhidem"), "deck", "sea-ice", "--size", "tiny", "--out", str(d)],
+                       check=True, capture_output=True)
+    subprocess.run([str(bin_ / "pyhidem"), "run", str(a), "--quiet"], check=True, capture_output=True)
+    out = subprocess.run([str(bin_ / "lmp"), "-in", "in.lammps"], cwd=b, check=True,
+                         capture_output=True, text=True).stdout
+    done_b = re.search(r"DONE .*", out).group(0)
+    done_a = re.search(r"DONE .*", (a / "log.lammps").read_text()).group(0)
+    assert done_a == done_b

@@ -60,8 +60,7 @@ BondHidemBeam::BondHidemBeam(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), width(nullptr), eps_crit(nullptr),
     alpha(nullptr), gamma_n(nullptr), gamma_s(nullptr), gamma_r(nullptr), gamma_t(nullptr),
     breakable(nullptr), rotmode(nullptr), torsion(nullptr), ea(nullptr), ei(nullptr), gj(nullptr),
-    store(nullptr), liststore(nullptr), listmeta(nullptr), listowner(nullptr), maxlist(0), last_ncalls(-1),
-    last_nbondlist(-1), last_bondlist(nullptr), rotcache(nullptr), maxrot(0), logevery(100),
+    store(nullptr), liststore(nullptr), listmeta(nullptr), listowner(nullptr), maxlist(0), last_nbondlist(-1), last_bondlist(nullptr), rotcache(nullptr), maxrot(0), logevery(100),
     r0max(0.0)
 {
   partial_flag = 1;    // broken bonds are kept with type 0
@@ -480,11 +479,12 @@ void BondHidemBeam::compute(int eflag, int vflag)
     memory->create(liststore, static_cast<bigint>(maxlist) * FixHidemBeamStore::NDATA,
                    "hidem/beam:liststore");
     memory->create(listmeta, 3 * maxlist, "hidem/beam:listmeta");
-    last_ncalls = -1;
+    last_nbondlist = -1;
   }
-  if (neighbor->ncalls != last_ncalls || nbondlist != last_nbondlist || bondlist != last_bondlist) {
+  // (neighbor->ago is 0 in the step of a neighbor build, setups included; the
+  // per-entry check in the gather below catches any other change of the list)
+  if (neighbor->ago == 0 || nbondlist != last_nbondlist || bondlist != last_bondlist) {
     for (int n = 0; n < nbondlist; n++) fill_list_entry(n);
-    last_ncalls = neighbor->ncalls;
     last_nbondlist = nbondlist;
     last_bondlist = bondlist;
   }

@@ -63,7 +63,6 @@ class BondHidemBeam : public Bond {
   int *listmeta;
   tagint *listowner;    // tag of the owner: local indices alone are reused after sorting
   int maxlist;
-  bigint last_ncalls;
   int last_nbondlist;
   int **last_bondlist;
   double *rotcache;    // body-to-space rotation matrix of every particle, this step
