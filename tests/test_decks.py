@@ -176,5 +176,5 @@ def test_pyhidem_run_equals_running_by_hand(tmp_path):
     out = subprocess.run([str(bin_ / "lmp"), "-in", "in.lammps"], cwd=b, check=True,
                          capture_output=True, text=True).stdout
     done_b = re.search(r"DONE .*", out).group(0)
-    done_a = re.search(r"DONE .*", (a / "log.lammps").read_text()).group(0)
+    done_a = re.findall(r"^DONE step \d.*", (a / "log.lammps").read_text(), re.M)[-1]
     assert done_a == done_b
