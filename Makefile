@@ -24,7 +24,7 @@ $(PY):
 # the build dependencies go in first so that the plugin builds without isolation
 # (against the very LAMMPS wheel it will be loaded by)
 $(STAMP): $(PY) $(SOURCES)
-	$(PIP) install --quiet "scikit-build-core>=0.10" "lammps[mpi]==2025.7.22.*" "numpy>=1.22" "scipy>=1.8" "pytest>=7" "MDAnalysis>=2.5"
+	$(PIP) install --quiet "scikit-build-core>=0.10" "lammps[mpi]==2025.7.22.*" "numpy>=1.22" "scipy>=1.8" "pytest>=7" "MDAnalysis>=2.5" "matplotlib>=3.5" "powerlaw>=1.5" "tqdm>=4"
 	$(PIP) install --quiet --no-build-isolation ".[test]"
 	@touch $(STAMP)
 
