@@ -4,6 +4,9 @@
 
     pyhidem deck <preset> --size <tiny|demo|paper> --out DIR [--set name=value ...]
     pyhidem run DIR [--np N] [--launcher "mpiexec" | "srun"]
+    pyhidem probe DIR [--np N]      # G and eta probes from every checkpoint
+    pyhidem analyze DIR             # rheology.csv / rheology.json
+    pyhidem slurm DIR --ntasks N    # a SLURM batch script
     pyhidem presets
     pyhidem plugin
     pyhidem demo
@@ -62,6 +65,41 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_probe(args) -> int:
+    from .rheology import run_probes
+    from .run import LammpsError
+    try:
+        logs = run_probes(args.dir, np=args.np, levels=args.level or None,
+                          progress=(None if args.quiet else lambda m: print(m, flush=True)))
+    except LammpsError as exc:
+        print(f"pyhidem probe: {exc}", file=sys.stderr)
+        return 1
+    print(f"{len(logs)} probe logs in {args.dir}/probes")
+    return 0
+
+
+def _cmd_analyze(args) -> int:
+    from .rheology import analyze
+    try:
+        rows = analyze(args.dir)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"pyhidem analyze: {exc}", file=sys.stderr)
+        return 1
+    print(f"{'d':>8s} {'G (Pa)':>12s} {'eta (Pa s)':>12s} {'tau (s)':>10s}")
+    for r in rows:
+        print(f"{r.d:8.4f} {r.G_Pa:12.4g} {r.eta_Pa_s:12.4g} {r.tau_s:10.4g}")
+    print(f"wrote {args.dir}/rheology.csv and rheology.json")
+    return 0
+
+
+def _cmd_slurm(args) -> int:
+    from .runner import write_slurm
+    path = write_slurm(args.dir, args.ntasks, time=args.time, partition=args.partition,
+                       account=args.account)
+    print(f"wrote {path}; submit it from {args.dir} with: sbatch {path.name}")
+    return 0
+
+
 def _cmd_presets(args) -> int:
     from .scene import PRESETS, preset
     for name, sizes in PRESETS.items():
@@ -94,6 +132,25 @@ def main(argv=None) -> int:
     r.add_argument("--fresh", action="store_true", help="start over even if restart files exist")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("probe", help="run the G and eta probes from every checkpoint of a run")
+    p.add_argument("dir")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks")
+    p.add_argument("--level", action="append", help="only this checkpoint, e.g. d0.9 (repeatable)")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_probe)
+
+    a = sub.add_parser("analyze", help="G(d), eta(d), tau(d) from the probes: rheology.csv/json")
+    a.add_argument("dir")
+    a.set_defaults(func=_cmd_analyze)
+
+    b = sub.add_parser("slurm", help="write a SLURM batch script (DIR/job.slurm) for a run")
+    b.add_argument("dir")
+    b.add_argument("--ntasks", type=int, required=True)
+    b.add_argument("--time", default="24:00:00")
+    b.add_argument("--partition")
+    b.add_argument("--account")
+    b.set_defaults(func=_cmd_slurm)
 
     sub.add_parser("presets", help="list the presets and sizes").set_defaults(func=_cmd_presets)
     sub.add_parser("plugin", help="print the folder of the LAMMPS plugin (for LAMMPS_PLUGIN_PATH)")

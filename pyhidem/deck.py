@@ -154,17 +154,64 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                   n_bonds_left_out=info.n_bonds_left_out, lx=slab.lx_eff, ly=slab.ly_eff,
                   thickness=H, dt=dt, dt_reason=reason, dt_vs_hidem=f"{dt / 1e-4:.2f}",
                   settle_steps=settle, load_steps=load, strain_max=scene.strain_max,
-                  t_load=settle * dt, t_ramp=t_ramp, Ly0=Ly0, Wx0=Wx0, area_y=slab.lx_eff * H,
+                  t_load=settle * dt, Ly0=Ly0, Wx0=Wx0, area_y=slab.lx_eff * H,
                   area_x=slab.ly_eff * H, n_phi=int(phi.sum()), n_plo=int(plo.sum()),
                   face=scene.d0**2, x_lo=xmin - 0.25 * h, x_hi=xmax + 0.25 * h, thermo=thermo,
                   restart_every=restart_every, dumps=dumps.rstrip(),
                   levels=" ".join(f"{c:g}" for c in sorted(scene.checkpoints, reverse=True)),
                   halt_every=thermo, total_steps=total)
+    load_keys = ("strain_rate", "S", "t_load", "Ly0", "Wx0", "area_y", "area_x", "dt", "n_phi",
+                 "n_plo", "P", "face", "x_lo", "x_hi", "thermo")
+    load_vals = {k: common[k] for k in load_keys}
+    loading = render("loading", t_ramp=t_ramp, rest="variable        rest equal v_restmain",
+                     **load_vals)
+    deck_vals = {k: v for k, v in common.items() if k not in ("strain_rate", "S", "t_load", "Ly0", "Wx0",
+                                                            "area_y", "area_x", "n_phi", "n_plo", "face",
+                                                            "x_lo", "x_hi", "thermo")}
+    deck_vals.update(strain_rate=scene.strain_rate, S=scene.boundary_stiffness, P=scene.confining_pressure,
+                     t_ramp=t_ramp)
     deck = out / deck_name
-    deck.write_text(render("compression", deck_name=deck_name, begin=begin.rstrip(), **common))
+    deck.write_text(render("compression", deck_name=deck_name, begin=begin.rstrip(),
+                           loading=loading.rstrip(), **deck_vals))
     resume_deck = out / "in.resume.lammps"
     resume_deck.write_text(render("compression", deck_name="in.resume.lammps -var restart_file FILE",
-                                  begin=resume.rstrip(), **common))
+                                  begin=resume.rstrip(), loading=loading.rstrip(), **deck_vals))
+    # probes: G (fast, then hold) and eta (slow), each continuing a checkpoint
+    (out / "probes").mkdir(exist_ok=True)
+    transit = max(scene.lx, scene.ly) / scene.wave_speed
+    probes = {}
+    for kind in ("G", "eta"):
+        if kind == "G":
+            # unloading: the damaged ice answers elastically and breaks no more beams
+            rate = -scene.probe_fast_factor * scene.strain_rate
+            strain = scene.probe_fast_strain
+            hold_steps = int(math.ceil(scene.probe_hold_transits * transit / dt))
+            purpose = (f"G: the boundary moves back (unloads) by {strain:g} at {-rate:g} 1/s, then holds "
+                       f"for {hold_steps} steps ({scene.probe_hold_transits:g} elastic transits); "
+                       "G = delta(sigma_y - sigma_x)/delta(eps_y - eps_x), the damaged ice's elastic "
+                       "stiffness (unloading breaks no beams)")
+        else:
+            rate = scene.probe_slow_factor * scene.strain_rate
+            strain = scene.probe_slow_strain
+            hold_steps = 0
+            purpose = (f"eta: the boundary moves on by {strain:g} at {rate:g} 1/s; eta = (sigma_y - "
+                       "sigma_x)/(d/dt)(eps_y - eps_x) over the second half")
+        t_move = strain / abs(rate)
+        ramp_steps = int(math.ceil(t_move / dt))
+        rest = (f"variable        tck equal $(step*{dt!r})\n"
+                "variable        rest0 equal $(v_restmain)\n"
+                f"variable        rest equal v_rest0+{rate!r}*ternary(v_simt-v_tck<{t_move!r},v_simt-v_tck,{t_move!r})")
+        probe_thermo = max(1, (ramp_steps + hold_steps) // 100)
+        ploading = render("loading", t_ramp=t_ramp, rest=rest,
+                          **{**load_vals, "thermo": probe_thermo})
+        name = f"probe_{kind}.lammps"
+        (out / name).write_text(render(
+            "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
+            dt=dt, comm_cutoff=common["comm_cutoff"], beam_coeff=coeff, physics=physics.rstrip(),
+            loading=ploading.rstrip(), thermo=probe_thermo, steps_ramp=ramp_steps,
+            hold=(f"run             {hold_steps}" if hold_steps else "# (no hold)")))
+        probes[kind] = {"deck": name, "rate_1_per_s": rate, "strain": strain, "ramp_steps": ramp_steps,
+                        "hold_steps": hold_steps}
     run = {"deck": deck_name, "total_steps": total, "dt_s": dt, "settle_steps": settle,
            "load_steps": load, "n_atoms": info.n_atoms, "n_bonds": info.n_bonds,
            "n_bonds_left_out": info.n_bonds_left_out,
@@ -174,7 +221,8 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
            "units": {"time": "s", "sigma_x": "Pa", "sigma_y": "Pa", "eps_x": "1", "eps_y": "1",
                      "damage": "1"},
            "restart_glob": "restart/restart.*.restart", "resume_deck": "in.resume.lammps",
-           "checkpoint_glob": "checkpoints/ckpt.d*.restart", "break_log": "breaks.txt"}
+           "checkpoint_glob": "checkpoints/ckpt.d*.restart", "break_log": "breaks.txt",
+           "probes": probes}
     (out / "run.json").write_text(json.dumps(run, indent=1) + "\n")
     (out / "scene.json").write_text(json.dumps(scene.to_dict(), indent=1) + "\n")
     return DeckInfo(folder=out, deck=deck, resume_deck=resume_deck, data_file=out / "ice.data",

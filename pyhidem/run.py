@@ -91,7 +91,7 @@ class LammpsError(RuntimeError):
                    deck_path=deck_path, output_tail=tail)
 
 
-def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps",
+def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *, variables=None,
              log: str = "log.lammps", timeout: float | None = None) -> str:
     """Write ``deck`` (unless None) to ``workdir/name`` and run it with ``lmp``.
 
@@ -103,6 +103,8 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps",
     if deck is not None:
         (workdir / name).write_text(deck)
     cmd = [lmp_executable(), "-in", name, "-log", log]
+    for key, value in (variables or {}).items():
+        cmd += ["-var", str(key), str(value)]
     if np > 1:
         cmd = [mpiexec_executable(), "-n", str(np)] + cmd
     env = dict(os.environ)

@@ -58,6 +58,13 @@ class Scene:
         the stability bound), ``thermo_every``, ``restart_every``, ``dump_every``
         (None = no per-atom dumps), ``checkpoints``: damage levels at which the
         slow run writes restart files for the probes.
+    Probes (from each checkpoint, ``pyhidem probe``)
+        G: the boundary moves back (unloads) by ``probe_fast_strain`` at
+        ``probe_fast_factor`` x ``strain_rate``, then holds for
+        ``probe_hold_transits`` elastic transit times: G = delta(sigma_y -
+        sigma_x) / delta(eps_y - eps_x). eta: it moves on by
+        ``probe_slow_strain`` at ``probe_slow_factor`` x ``strain_rate``:
+        eta = (sigma_y - sigma_x) / (d/dt)(eps_y - eps_x) over the second half.
     """
 
     preset: str = "sea-ice"
@@ -100,6 +107,12 @@ class Scene:
     restart_every: int | None = None
     dump_every: int | None = None
     checkpoints: tuple = (0.99, 0.97, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.6, 0.5)
+    # probes from each checkpoint
+    probe_fast_factor: float = 2.0
+    probe_fast_strain: float = 1.0e-4
+    probe_hold_transits: float = 5.0
+    probe_slow_factor: float = 1.0
+    probe_slow_strain: float = 1.0e-3
 
     def __post_init__(self):
         self.checkpoints = tuple(float(c) for c in self.checkpoints)
@@ -204,6 +217,9 @@ class Scene:
         for c in self.checkpoints:
             if not 0.0 < c < 1.0:
                 raise ParameterError(f"checkpoints must be damage levels in (0, 1), got {c}")
+        for name in ("probe_fast_factor", "probe_fast_strain", "probe_hold_transits",
+                     "probe_slow_factor", "probe_slow_strain"):
+            positive(name)
         for name in ("thermo_every", "restart_every", "dump_every"):
             v = getattr(self, name)
             if v is not None and (not isinstance(v, int) or v < 1):

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from .deck import render
 from .timestep import beam_critical_dt
 
-__all__ = ["Cantilever", "FloatingSlab", "PullTest", "read_break_log"]
+__all__ = ["Cantilever", "FloatingSlab", "PullTest", "TensionBar", "read_break_log"]
 
 
 @dataclass
@@ -211,3 +211,52 @@ class FloatingSlab:
                       water_drag=self.water_drag, omega_heave=f"{omega:.6g}", gamma=f"{gamma:.6g}",
                       half_cell=0.5 * slab.h, thermo=max(1, steps // 10), steps=steps)
         return deck, expected
+
+
+@dataclass
+class TensionBar:
+    """An FCC bar along x (cube axes along x, y, z), its end layers pulled apart
+    slowly. Before the first break the stress rises linearly with the strain
+    (slope: the lattice's Young's modulus along [100]); the beams make 45
+    degrees with the load, so far from the ends an affine stretch eps_x strains
+    them by about eps_x/2, while next to the pulled layers the strain
+    concentrates: the first beams break there, between eps_c and 3 eps_c of bar
+    strain, and the bar then comes apart."""
+
+    lx: float = 16.0
+    ly: float = 4.0
+    lz: float = 4.0
+    d0: float = 1.0
+    E: float = 1.0e9
+    eps_c: float = 2.0e-4
+    alpha: float = 0.35
+    rho: float = 917.0
+    rate: float = 0.005         # 1/s (quasi-static: rate x transit time << eps_c)
+    safety: float = 0.5
+
+    def write(self, folder) -> str:
+        from pathlib import Path
+
+        from .datafile import write_data
+        from .lattice import Slab, particle_volume
+        from .timestep import beam_critical_dt
+
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        slab = Slab(lx=self.lx, ly=self.ly, thickness=self.lz, d0=self.d0, rho=self.rho)
+        body = slab.build()
+        write_data(folder / "ice.data", body, margin=(2 * self.d0, self.d0, self.d0))
+        x = body.positions[:, 0]
+        h = slab.h
+        x_lo, x_hi = x.min() + 0.5 * h, x.max() - 0.5 * h
+        L0 = x[x > x_hi].mean() - x[x < x_lo].mean()
+        m = self.rho * particle_volume(self.d0)
+        w = 0.6 * self.d0
+        dt = self.safety * beam_critical_dt(self.E, 0.0, w, self.d0, m, 0.5 * self.d0, n_bonds=12)
+        speed = 0.5 * self.rate * L0
+        steps = int(math.ceil(5.0 * self.eps_c / self.rate / dt))
+        return render("tension_bar", lx=slab.lx_eff, ly=slab.ly_eff, lz=slab.thickness_eff, d0=self.d0,
+                      speed=speed, rate=self.rate, comm_cutoff=1.4 * self.d0, data_file="ice.data",
+                      beam_coeff=f"{self.E!r} 0.0 {w!r} {self.eps_c!r} {self.alpha!r}",
+                      pair_cut=1.2 * self.d0, dt=dt, x_lo=x_lo, x_hi=x_hi, L0=L0,
+                      area=slab.ly_eff * slab.thickness_eff, thermo=max(1, steps // 200), steps=steps)

@@ -178,3 +178,24 @@ def test_pyhidem_run_equals_running_by_hand(tmp_path):
     done_b = re.search(r"DONE .*", out).group(0)
     done_a = re.findall(r"^DONE step \d.*", (a / "log.lammps").read_text(), re.M)[-1]
     assert done_a == done_b
+
+
+def test_tension_bar_validation_scene(tmp_path):
+    """The uniaxial tension bar: stress linear in strain before the first break
+    (fit residual < 25 % of the stress scale: elastic waves ride on it), a
+    lattice modulus between 1e8 and 1e9 Pa, first break between eps_c and 3 eps_c,
+    no stress left once the bar has come apart, every break logged."""
+    from pyhidem.validation import TensionBar
+    bar = TensionBar()
+    run_lmp(bar.write(tmp_path), tmp_path)
+    th = read_thermo((tmp_path / "log.lammps").read_text())[-1]
+    eps, sig, nb = th["v_strain"], th["v_stress"], th["f_hidem_beam[1]"]
+    first = np.nonzero(nb > 0)[0][0]
+    slope, icpt = np.polyfit(eps[:first], sig[:first], 1)
+    resid = sig[:first] - (slope * eps[:first] + icpt)
+    assert 1e8 < slope < 1e9
+    assert np.abs(resid).max() < 0.25 * np.abs(sig[:first]).max()
+    assert bar.eps_c < eps[first] < 3 * bar.eps_c
+    assert abs(sig[-1]) < 1e-3 * np.abs(sig[:first]).max()
+    breaks = [ln for ln in open(tmp_path / "breaks.txt") if not ln.startswith("#")]
+    assert len(breaks) == int(nb[-1])

@@ -1,0 +1,193 @@
+"""Effective rheology from the probes: G(d), eta(d) and the relaxation time.
+
+From every checkpoint of a compression run (a restart file written when the
+damage d first fell below a level) two probes continue the run
+(``decks/probe.lammps``):
+
+* **G** -- the boundary moves back by a small strain (unloading: the damaged
+  ice answers elastically and breaks no more beams), fast, then holds for a few
+  elastic transit times; ``G = delta(sigma_y - sigma_x) / delta(eps_y - eps_x)``
+  between the start and the end of the hold (mean of its last fifth);
+* **eta** -- the boundary moves on slowly; ``eta = (sigma_y - sigma_x) /
+  (d/dt)(eps_y - eps_x)`` over the second half (mean stress, fitted rate).
+
+``analyze(folder)`` writes ``rheology.csv`` (columns ``d``, ``G_Pa``,
+``eta_Pa_s``, ``tau_s``, one row per probed damage level) and ``rheology.json``
+(the same with units, the probes' settings and the theory fit).
+"""
+from __future__ import annotations
+
+import csv
+import glob
+import json
+import re
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .run import run_deck
+
+__all__ = ["ProbeResult", "probe_G", "probe_eta", "run_probes", "analyze", "read_rheology"]
+
+_COLS = ("v_simt", "v_sigx", "v_sigy", "v_epsx", "v_epsy", "v_damage")
+
+
+def _probe_table(log_path) -> dict[str, np.ndarray]:
+    """Thermo rows of a probe log (the blocks after its ``run 0``), columns of _COLS."""
+    text = Path(log_path).read_text()
+    rows, cols = [], None
+    for line in text.splitlines():
+        parts = line.split()
+        if parts[:1] == ["Step"]:
+            cols = parts
+            continue
+        if cols is None or len(parts) != len(cols):
+            if cols is not None and not line.startswith("WARNING"):
+                cols = None if not parts or not _is_number(parts[0]) else cols
+            continue
+        if all(_is_number(p) for p in parts):
+            rows.append(dict(zip(cols, map(float, parts))))
+    if not rows or any(c not in rows[0] for c in _COLS):
+        raise ValueError(f"{log_path}: no probe thermo rows with columns {_COLS}")
+    steps = np.array([r["Step"] for r in rows])
+    _, first = np.unique(steps, return_index=True)
+    return {c: np.array([rows[i][c] for i in first]) for c in ("Step",) + _COLS}
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False
+
+
+@dataclass
+class ProbeResult:
+    """One probed damage level (SI units)."""
+
+    level: str          # the checkpoint's level, e.g. "d0.9"
+    d: float            # damage at the checkpoint (fraction of intact beams)
+    d_end: float        # damage at the end of the probes (the lower of the two)
+    G_Pa: float
+    eta_Pa_s: float
+
+    @property
+    def tau_s(self) -> float:
+        return self.eta_Pa_s / self.G_Pa if self.G_Pa else float("nan")
+
+
+def probe_G(log_path) -> tuple[float, float, float]:
+    """(G in Pa, d at start, d at end) from a G-probe log."""
+    t = _probe_table(log_path)
+    sig = t["v_sigy"] - t["v_sigx"]
+    eps = t["v_epsy"] - t["v_epsx"]
+    n = len(sig)
+    tail = slice(max(1, n - max(1, n // 5)), n)
+    dsig = sig[tail].mean() - sig[0]
+    deps = eps[tail].mean() - eps[0]
+    if deps == 0:
+        raise ValueError(f"{log_path}: the strain did not change during the G probe")
+    return float(dsig / deps), float(t["v_damage"][0]), float(t["v_damage"][-1])
+
+
+def probe_eta(log_path) -> tuple[float, float, float]:
+    """(eta in Pa s, d at start, d at end) from an eta-probe log."""
+    t = _probe_table(log_path)
+    sig = t["v_sigy"] - t["v_sigx"]
+    eps = t["v_epsy"] - t["v_epsx"]
+    time = t["v_simt"]
+    half = slice(len(time) // 2, len(time))
+    if len(time[half]) < 3:
+        raise ValueError(f"{log_path}: too few thermo rows for the eta probe")
+    rate = np.polyfit(time[half], eps[half], 1)[0]
+    if rate <= 0:
+        raise ValueError(f"{log_path}: the strain rate during the eta probe is {rate:g} 1/s (<= 0)")
+    return float(sig[half].mean() / rate), float(t["v_damage"][0]), float(t["v_damage"][-1])
+
+
+def _checkpoints(folder: Path) -> list[tuple[str, Path]]:
+    run = json.loads((folder / "run.json").read_text())
+    out = []
+    for path in glob.glob(str(folder / run.get("checkpoint_glob", "checkpoints/ckpt.d*.restart"))):
+        m = re.search(r"ckpt\.(d[0-9.]+?)\.restart$", path)
+        if m:
+            out.append((m.group(1), Path(path)))
+    return sorted(out, key=lambda x: -float(x[0][1:]))
+
+
+def run_probes(folder, np: int = 1, levels=None, progress=print) -> list[Path]:
+    """Run the G and eta probes from every checkpoint of the run in ``folder``
+    (or the checkpoints named in ``levels``, e.g. ``["d0.9"]``); return the logs."""
+    folder = Path(folder)
+    logs = []
+    (folder / "probes").mkdir(exist_ok=True)
+    for tag, ckpt in _checkpoints(folder):
+        if levels is not None and tag not in levels:
+            continue
+        for kind in ("G", "eta"):
+            log = f"probes/{kind}.{tag}.log"
+            if progress:
+                progress(f"probe {kind} from {ckpt.name}")
+            run_deck(None, folder, np=np, name=f"probe_{kind}.lammps", log=log,
+                     variables={"ckpt": ckpt.relative_to(folder), "tag": tag})
+            logs.append(folder / log)
+    return logs
+
+
+def analyze(folder, fit: bool = True) -> list[ProbeResult]:
+    """Measure G, eta and tau at every probed checkpoint of ``folder``; write
+    ``rheology.csv`` and ``rheology.json`` there; return the rows (d descending)."""
+    folder = Path(folder)
+    results = []
+    for tag, _ in _checkpoints(folder):
+        gl, el = folder / "probes" / f"G.{tag}.log", folder / "probes" / f"eta.{tag}.log"
+        if not (gl.exists() and el.exists()):
+            continue
+        G, d0, d1 = probe_G(gl)
+        eta, _, d2 = probe_eta(el)
+        results.append(ProbeResult(level=tag, d=d0, d_end=min(d1, d2), G_Pa=G, eta_Pa_s=eta))
+    if not results:
+        raise FileNotFoundError(f"{folder}: no probe logs (run `pyhidem probe {folder}` first)")
+    with open(folder / "rheology.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["d", "G_Pa", "eta_Pa_s", "tau_s"])
+        for r in results:
+            w.writerow([f"{r.d:.6g}", f"{r.G_Pa:.6g}", f"{r.eta_Pa_s:.6g}", f"{r.tau_s:.6g}"])
+    doc = {
+        "units": {"d": "1 (fraction of intact beams)", "G_Pa": "Pa", "eta_Pa_s": "Pa s", "tau_s": "s"},
+        "rows": [{**asdict(r), "tau_s": r.tau_s} for r in results],
+        "run": json.loads((folder / "run.json").read_text()),
+        "method": __doc__.strip().split("\n\n")[1],
+    }
+    if fit:
+        doc["fit"] = _fit(results)
+    (folder / "rheology.json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
+    return results
+
+
+def _fit(results) -> dict:
+    """The theory fit (pyhidem.theory) when there are enough points; else why not."""
+    try:
+        from . import theory
+    except ImportError as exc:          # pragma: no cover
+        return {"status": f"theory module not available: {exc}"}
+    d = np.array([r.d for r in results])
+    G = np.array([r.G_Pa for r in results])
+    eta = np.array([r.eta_Pa_s for r in results])
+    ok = (G > 0) & (eta > 0) & np.isfinite(G) & np.isfinite(eta)
+    fitter = getattr(theory, "fit_rheology", None)
+    if fitter is None:
+        return {"status": "pyhidem.theory has no fit_rheology"}
+    try:
+        res = fitter(d[ok], G[ok], eta[ok])
+    except Exception as exc:            # too few or degenerate points: say so, don't fail
+        return {"status": f"not fitted: {exc}"}
+    return res.to_dict() if hasattr(res, "to_dict") else res
+
+
+def read_rheology(folder) -> dict[str, np.ndarray]:
+    """Columns of ``folder/rheology.csv`` as arrays."""
+    data = np.genfromtxt(Path(folder) / "rheology.csv", delimiter=",", names=True)
+    return {k: np.atleast_1d(data[k]) for k in data.dtype.names}
