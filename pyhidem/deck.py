@@ -198,20 +198,42 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                        "sigma_x)/(d/dt)(eps_y - eps_x) over the second half")
         t_move = strain / abs(rate)
         ramp_steps = int(math.ceil(t_move / dt))
+        t_hold = hold_steps * dt
+        if hold_steps:
+            # G: hold at the checkpoint's boundary position (the stress of the
+            # loading rate relaxes), move back, hold again; each hold lets the
+            # stress settle under viscous damping, critical for the slowest
+            # compression mode (omega = pi c / L), which removes the elastic
+            # waves without changing the static states it compares
+            gamma = 2.0 * scene.particle_mass * math.pi * scene.wave_speed / max(scene.lx, scene.ly)
+            settle_block = (f"fix             settle all viscous {gamma:.6g}\n"
+                            f"run             {hold_steps}\n"
+                            "unfix           settle\n"
+                            'print           "PROBE G held step $(step) t $(v_simt:%.10g) s sigx $(v_sigx:%.10g) '
+                            'sigy $(v_sigy:%.10g) epsx $(v_epsx:%.10g) epsy $(v_epsy:%.10g)"')
+            hold = (f"fix             settle all viscous {gamma:.6g}\n"
+                    f"run             {hold_steps}\n"
+                    "unfix           settle")
+            delay = t_hold
+        else:
+            settle_block = "# (no first hold)"
+            hold = "# (no hold)"
+            delay = 0.0
+        x = f"(v_simt-v_tck-{delay!r})"
         rest = (f"variable        tck equal $(step*{dt!r})\n"
                 "variable        rest0 equal $(v_restmain)\n"
-                f"variable        rest equal v_rest0+{rate!r}*ternary(v_simt-v_tck<{t_move!r},v_simt-v_tck,{t_move!r})")
-        probe_thermo = max(1, (ramp_steps + hold_steps) // 100)
+                f"variable        rest equal v_rest0+{rate!r}*ternary({x}<0,0,ternary({x}<{t_move!r},{x},{t_move!r}))")
+        probe_thermo = max(1, (ramp_steps + 2 * hold_steps) // 100)
         ploading = render("loading", t_ramp=t_ramp, rest=rest,
                           **{**load_vals, "thermo": probe_thermo})
         name = f"probe_{kind}.lammps"
         (out / name).write_text(render(
             "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
             dt=dt, comm_cutoff=common["comm_cutoff"], beam_coeff=coeff, physics=physics.rstrip(),
-            loading=ploading.rstrip(), thermo=probe_thermo, steps_ramp=ramp_steps,
-            hold=(f"run             {hold_steps}" if hold_steps else "# (no hold)")))
+            loading=ploading.rstrip(), thermo=probe_thermo, steps_ramp=ramp_steps, settle=settle_block,
+            hold=hold))
         probes[kind] = {"deck": name, "rate_1_per_s": rate, "strain": strain, "ramp_steps": ramp_steps,
-                        "hold_steps": hold_steps}
+                        "hold_steps": hold_steps, "hold_s": t_hold, "move_s": t_move}
     run = {"deck": deck_name, "total_steps": total, "dt_s": dt, "settle_steps": settle,
            "load_steps": load, "n_atoms": info.n_atoms, "n_bonds": info.n_bonds,
            "n_bonds_left_out": info.n_bonds_left_out,

@@ -4,10 +4,12 @@ From every checkpoint of a compression run (a restart file written when the
 damage d first fell below a level) two probes continue the run
 (``decks/probe.lammps``):
 
-* **G** -- the boundary moves back by a small strain (unloading: the damaged
-  ice answers elastically and breaks no more beams), fast, then holds for a few
-  elastic transit times; ``G = delta(sigma_y - sigma_x) / delta(eps_y - eps_x)``
-  between the start and the end of the hold (mean of its last fifth);
+* **G** -- the boundary holds still (the stress carried by the loading rate
+  relaxes), moves back by a small strain (unloading: the damaged ice answers
+  elastically and breaks no more beams), and holds again, each hold a few elastic
+  transit times under damping; ``G = delta(sigma_y - sigma_x) /
+  delta(eps_y - eps_x)`` between the ends of the two holds (means of their last
+  fifths);
 * **eta** -- the boundary moves on slowly; ``eta = (sigma_y - sigma_x) /
   (d/dt)(eps_y - eps_x)`` over the second half (mean stress, fitted rate).
 
@@ -78,15 +80,26 @@ class ProbeResult:
         return self.eta_Pa_s / self.G_Pa if self.G_Pa else float("nan")
 
 
-def probe_G(log_path) -> tuple[float, float, float]:
-    """(G in Pa, d at start, d at end) from a G-probe log."""
+def probe_G(log_path, hold_s: float | None = None) -> tuple[float, float, float]:
+    """(G in Pa, d at start, d at end) from a G-probe log: the states at the
+    ends of its two holds (means over the last fifth of each), before and after
+    the unloading step. ``hold_s`` is the hold time (s, from run.json); without
+    it the first state is the probe's start."""
     t = _probe_table(log_path)
     sig = t["v_sigy"] - t["v_sigx"]
     eps = t["v_epsy"] - t["v_epsx"]
+    time = t["v_simt"] - t["v_simt"][0]
     n = len(sig)
     tail = slice(max(1, n - max(1, n // 5)), n)
-    dsig = sig[tail].mean() - sig[0]
-    deps = eps[tail].mean() - eps[0]
+    if hold_s:
+        first = (time > 0.8 * hold_s) & (time <= hold_s * (1 + 1e-9))
+        if not first.any():
+            raise ValueError(f"{log_path}: no thermo rows at the end of the first hold")
+        s0, e0 = sig[first].mean(), eps[first].mean()
+    else:
+        s0, e0 = sig[0], eps[0]
+    dsig = sig[tail].mean() - s0
+    deps = eps[tail].mean() - e0
     if deps == 0:
         raise ValueError(f"{log_path}: the strain did not change during the G probe")
     return float(dsig / deps), float(t["v_damage"][0]), float(t["v_damage"][-1])
@@ -140,12 +153,13 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
     """Measure G, eta and tau at every probed checkpoint of ``folder``; write
     ``rheology.csv`` and ``rheology.json`` there; return the rows (d descending)."""
     folder = Path(folder)
+    hold_s = json.loads((folder / "run.json").read_text()).get("probes", {}).get("G", {}).get("hold_s")
     results = []
     for tag, _ in _checkpoints(folder):
         gl, el = folder / "probes" / f"G.{tag}.log", folder / "probes" / f"eta.{tag}.log"
         if not (gl.exists() and el.exists()):
             continue
-        G, d0, d1 = probe_G(gl)
+        G, d0, d1 = probe_G(gl, hold_s)
         eta, _, d2 = probe_eta(el)
         results.append(ProbeResult(level=tag, d=d0, d_end=min(d1, d2), G_Pa=G, eta_Pa_s=eta))
     if not results:
