@@ -525,7 +525,8 @@ class SequenceFit(_Result):
     rms_log10 : float
         RMS residual, decades.
     cov : list
-        Covariance of (ln S0, d_frac, l/L, log10 d_b_min, c).
+        Covariance of the fitted parameters (ln S0, d_end, l/L, log10 d_b_min,
+        c); ``d_frac`` and ``drop_orders`` are derived from them (delta method).
     stderr_method : str
         ``"covariance"`` or ``"bootstrap(N)"``.
     """
@@ -706,42 +707,106 @@ def _rms_log10(f: Callable, x: FloatArray, y: FloatArray, p: FloatArray) -> floa
 _LN_TINY = math.log(1e-300)
 
 
-def _ln_sequence(d: FloatArray, lnS0: float, d_frac: float, x: float, log10_dbm: float,
-                 c: float) -> FloatArray:
-    dbm = min(10.0 ** log10_dbm, d_frac)
-    d_frac = min(max(d_frac, 0.0), 1.0)
+def _seq_basis(d: FloatArray, d_frac: float, x: float, dbm: float,
+               ) -> tuple[FloatArray, FloatArray]:
+    """``ln S = ln S0 + g(d) + c h(d)``: returns (g, h) for the sequence model."""
+    d_frac = min(max(d_frac, 1e-300), 1.0)
     x = min(max(x, 0.0), 1.0)
+    dbm = min(max(dbm, 1e-300), d_frac)
     d_end = d_frac * (1.0 - x) + dbm * x
-    out = np.empty_like(d)
+    g = np.empty_like(d)
+    h = np.zeros_like(d)
     intact = d >= d_frac
     band = (~intact) & (d >= d_end)
     post = ~(intact | band)
-    with np.errstate(divide="ignore"):
-        out[intact] = lnS0 + np.log(d[intact])
-        if x > 0.0:
-            db = np.clip(d_frac - (d_frac - d[band]) / x, 0.0, 1.0)
-            # ln S = ln S0 - ln[x/d_b + (1-x)/d_frac]
-            out[band] = lnS0 - np.log(x / np.maximum(db, 1e-300) + (1.0 - x) / d_frac)
-            ln_end = lnS0 - math.log(x / max(dbm, 1e-300) + (1.0 - x) / d_frac)
-        else:
-            ln_end = lnS0 + math.log(max(d_frac, 1e-300))
-        out[post] = ln_end + c * (d[post] - d_end)
-    return np.maximum(out, _LN_TINY)
+    g[intact] = np.log(np.maximum(d[intact], 1e-300))
+    if x > 0.0:
+        db = np.clip(d_frac - (d_frac - d[band]) / x, 1e-300, 1.0)
+        # ln S - ln S0 = -ln[x/d_b + (1-x)/d_frac]
+        g[band] = -np.log(x / db + (1.0 - x) / d_frac)
+        g_end = -math.log(x / dbm + (1.0 - x) / d_frac)
+    else:
+        g_end = math.log(d_frac)
+    g[post] = g_end
+    h[post] = d[post] - d_end
+    return np.maximum(g, _LN_TINY), h
+
+
+def _dfrac_from_end(d_end: float, x: float, dbm: float) -> float:
+    """Invert ``d_end = d_frac (1 - x) + min(dbm, d_frac) x`` for d_frac (<= 1)."""
+    dbm = min(dbm, d_end)
+    return min((d_end - x * dbm) / (1.0 - x), 1.0)
+
+
+def _ln_sequence(d: FloatArray, lnS0: float, d_end: float, x: float, log10_dbm: float,
+                 c: float) -> FloatArray:
+    """Fit form of :func:`sequence_curve`, parametrised by the end of the band
+    collapse ``d_end`` (the sharp feature) instead of ``d_frac``."""
+    dbm = min(10.0 ** log10_dbm, d_end)
+    g, h = _seq_basis(d, _dfrac_from_end(d_end, x, dbm), x, dbm)
+    return lnS0 + g + c * h
+
+
+def _sequence_starts(d: FloatArray, y: FloatArray, w: FloatArray, n_keep: int,
+                     x_grid: Sequence[float]) -> list[tuple[float, list[float]]]:
+    """Coarse grid over (d_end, l/L, d_b_min); ln S0 and c by weighted linear
+    least squares at each node (variable projection). ``d_end`` is tried
+    inside the three gaps between neighbouring d values with the largest
+    rise of ln S (the bottom of the drop), at fractions 1e-6..0.9 of the gap
+    below its upper point. Returns the best nodes as (cost, p0)."""
+    order = np.argsort(d, kind="stable")
+    ds, ys = d[order], y[order]
+    rise = ys[1:] - ys[:-1]
+    gap = ds[1:] - ds[:-1]
+    rise = np.where(gap > 0, rise, -np.inf)
+    gaps = [int(j) for j in np.argsort(-rise)[:3] if np.isfinite(rise[j])]
+    ends = sorted({float(ds[j + 1] - f * gap[j]) for j in gaps
+                   for f in np.geomspace(1e-6, 0.9, 7)})
+    ldb_grid = np.linspace(-14.0, -0.5, 10)
+    nodes: list[tuple[float, list[float]]] = []
+    sw = w.sum()
+    for d_end in ends:
+        if not (1e-3 <= d_end <= 1.0):
+            continue
+        for x in x_grid:
+            for ldb in ldb_grid:
+                dbm = min(10.0 ** ldb, d_end)
+                g, h = _seq_basis(d, _dfrac_from_end(d_end, float(x), dbm), float(x), dbm)
+                r = y - g
+                swh, swhh = (w * h).sum(), (w * h * h).sum()
+                swr, swhr = (w * r).sum(), (w * h * r).sum()
+                det = sw * swhh - swh * swh
+                if swhh > 0 and det > 1e-12 * sw * swhh:
+                    c = min(max((sw * swhr - swh * swr) / det, 0.0), 200.0)
+                else:
+                    c = 3.0
+                lnS0 = (swr - c * swh) / sw
+                res = r - lnS0 - c * h
+                nodes.append((float((w * res * res).sum()),
+                              [lnS0, d_end, float(x), math.log10(dbm), c]))
+    nodes.sort(key=lambda t: t[0])
+    return nodes[:n_keep]
 
 
 def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
                  quantity: str = "eta", units: str | None = None,
                  d_range: tuple[float, float] = (0.0, 1.0),
-                 l_over_L_guesses: Sequence[float] = (0.003, 0.01, 0.03, 0.1, 0.3),
-                 n_boot: int = 0, seed: int | None = 0, max_nfev: int = 2000) -> SequenceFit:
+                 l_over_L_grid: Sequence[float] = tuple(np.geomspace(1e-3, 0.6, 12)),
+                 n_starts: int = 6, n_boot: int = 0, seed: int | None = 0,
+                 max_nfev: int = 2000) -> SequenceFit:
     """Fit eqs. (1)/(2) + (3) (mean field) with an exponential tail, in log space.
 
     The model is :func:`sequence_curve` ``(d, S0, d_frac, l_over_L, d_b_min, c)``:
-    five parameters, fitted as (ln S0, d_frac, l/L, log10 d_b_min, c) by
-    ``curve_fit`` (trf, bounds ``d_frac`` in [1e-3, 1], ``l/L`` in [1e-4, 1],
-    ``d_b_min`` in [1e-15, 1], ``c`` in [0, 200]) from several starts: the
-    three largest drops of ln S between neighbouring points (sorted by d) as
-    the transition, times ``l_over_L_guesses``; the best is kept.
+    five parameters, fitted as (ln S0, d_end, l/L, log10 d_b_min, c) by
+    ``curve_fit`` (trf; bounds ``d_end`` in [1e-3, 1], ``l/L`` in [1e-4, 0.999],
+    ``d_b_min`` in [1e-15, 1], ``c`` in [0, 200]), where
+    ``d_end = d_frac (1 - l/L) + d_b_min l/L`` is the sharp bottom of the drop
+    (with it as a parameter, changing l/L does not move the feature the data
+    pin down). Starts: a coarse grid over ``d_end`` (inside the three gaps
+    between neighbouring d values with the largest rise of ln S), ``l/L``
+    (``l_over_L_grid``) and ``log10 d_b_min`` (-14..-0.5), with ``ln S0`` and
+    ``c`` solved exactly at each node (they enter linearly); the best
+    ``n_starts`` nodes are refined and the best fit is kept.
 
     Parameters
     ----------
@@ -759,8 +824,10 @@ def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
         Units of S; default ``"Pa s"`` for eta, ``"Pa"`` otherwise.
     d_range : (float, float)
         Only points with ``d_range[0] <= d <= d_range[1]`` are used.
-    l_over_L_guesses : sequence of float
-        Starting values of l/L.
+    l_over_L_grid : sequence of float
+        Values of l/L in the start grid.
+    n_starts : int
+        Number of grid nodes refined by ``curve_fit``.
     n_boot : int
         If > 0, standard errors from this many bootstrap resamples (points with
         replacement, refit from the best parameters) instead of the covariance.
@@ -790,43 +857,22 @@ def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
     dd, y, sig, n_excl = _prepare(d, S, sigma, quantity, d_range[0], d_range[1])
     n_par = 5
     _need(dd.size, n_par + 2, f"fit_sequence({quantity})")
-    order = np.argsort(-dd, kind="stable")
-    ds, ys = dd[order], y[order]
-    jumps = ys[:-1] - ys[1:]
-    valid = ds[:-1] > ds[1:]
-    cand = [int(i) for i in np.argsort(-np.where(valid, jumps, -np.inf))[:3] if valid[i]]
-    if not cand:
-        cand = [0]
     ymax = float(np.max(y))
     lo = [ymax - 25.0, 1e-3, 1e-4, -15.0, 0.0]
-    hi = [ymax + 25.0, 1.0, 1.0, 0.0, 200.0]
+    hi = [ymax + 25.0, 1.0, 0.999, 0.0, 200.0]
+    w = np.ones_like(y) if sig is None else 1.0 / sig**2
+    starts = _sequence_starts(dd, y, w, n_starts, l_over_L_grid)
     best: tuple[FloatArray, FloatArray, float] | None = None
     errors: list[str] = []
-    for k in cand:
-        for df0 in (ds[k], 0.5 * (ds[k] + ds[k + 1])):
-            above = ds >= df0
-            lnS0 = float(np.median(ys[above] - np.log(np.maximum(ds[above], 1e-12)))) \
-                if above.any() else float(ys[0] - math.log(max(ds[0], 1e-12)))
-            below = ds < ds[k + 1] + 1e-15
-            if below.sum() >= 2 and np.ptp(ds[below]) > 0:
-                c0 = float(np.polyfit(ds[below], ys[below], 1)[0])
-            else:
-                c0 = 3.0
-            c0 = float(np.clip(c0, 0.1, 50.0))
-            S_after_rel = math.exp(ys[k + 1] - lnS0)   # S_after / S0
-            for x0 in l_over_L_guesses:
-                den = 1.0 / S_after_rel - (1.0 - x0) / max(df0, 1e-3)
-                dbm0 = x0 / den if den > 0 else 0.1 * df0
-                p0 = np.clip([lnS0, df0, x0, math.log10(max(min(dbm0, df0), 1e-15)), c0],
-                             np.array(lo) + 1e-9, np.array(hi) - 1e-9)
-                try:
-                    res = _curve_fit(_ln_sequence, dd, y, p0, sig, bounds=(lo, hi),
-                                     max_nfev=max_nfev)
-                except FitError as exc:
-                    errors.append(str(exc))
-                    continue
-                if best is None or res[2] < best[2]:
-                    best = res
+    for _, p0 in starts:
+        p0 = np.clip(p0, np.array(lo) + 1e-9, np.array(hi) - 1e-9)
+        try:
+            res = _curve_fit(_ln_sequence, dd, y, p0, sig, bounds=(lo, hi), max_nfev=max_nfev)
+        except FitError as exc:
+            errors.append(str(exc))
+            continue
+        if best is None or res[2] < best[2]:
+            best = res
     if best is None:
         raise FitError(f"fit_sequence({quantity}): no start converged ({'; '.join(errors[:2])})")
     popt, pcov, _ = best
@@ -849,24 +895,26 @@ def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
             pcov = np.cov(np.asarray(samples).T)
             method = f"bootstrap({len(samples)})"
     err = _stderr(pcov)
-    lnS0, df, x, ldb, c = popt
+    lnS0, d_end, x, ldb, c = popt
     S0 = math.exp(lnS0)
-    dbm = min(10.0 ** ldb, df)
-    steps = np.array([1e-6, 1e-7, 1e-7 * max(x, 1e-4), 1e-6, 1e-6])
+    dbm = min(10.0 ** ldb, d_end)
+    steps = 1e-7 * np.maximum(np.abs(popt), 1e-3)
 
-    def g_end(p: FloatArray) -> float:
-        return p[1] * (1 - p[2]) + min(10.0 ** p[3], p[1]) * p[2]
+    def g_frac(p: FloatArray) -> float:
+        return _dfrac_from_end(p[1], p[2], min(10.0 ** p[3], p[1]))
 
     def g_drop(p: FloatArray) -> float:
-        return math.log10(p[2] * p[1] / min(10.0 ** p[3], p[1]) + 1.0 - p[2])
+        df_ = g_frac(p)
+        return math.log10(p[2] * df_ / min(10.0 ** p[3], df_) + 1.0 - p[2])
 
+    df = g_frac(popt)
     return SequenceFit(
         S0=Estimate(S0, S0 * err[0], units),
-        d_frac=Estimate(df, err[1], UNITS_NONE),
+        d_frac=Estimate(df, _propagate(g_frac, popt, pcov, steps), UNITS_NONE),
         l_over_L=Estimate(x, err[2], UNITS_NONE),
         d_b_min=Estimate(dbm, dbm * math.log(10.0) * err[3], UNITS_NONE),
         c=Estimate(c, err[4], UNITS_NONE),
-        d_end=Estimate(g_end(popt), _propagate(g_end, popt, pcov, steps), UNITS_NONE),
+        d_end=Estimate(d_end, err[1], UNITS_NONE),
         drop_orders=Estimate(g_drop(popt), _propagate(g_drop, popt, pcov, steps), UNITS_NONE),
         quantity=quantity, n_points=int(dd.size), n_excluded=n_excl,
         rms_log10=_rms_log10(_ln_sequence, dd, y, popt), cov=pcov.tolist(),
@@ -1264,11 +1312,15 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         ok = fin & np.isfinite(v) & (v > 0)
         ax.plot(dd[ok], v[ok], "o", ms=4, mfc="none", color="k", label=label)
 
-    def draw(ax, f, dsel, style, label):
+    def draw(ax, f, dsel, style, label, data=None):
         if f is None or dsel.size == 0:
             return
         y = np.asarray(f(dsel), dtype=float)
         ok = np.isfinite(y) & (y > 0)
+        if data is not None:     # keep a diverging law inside the data's decades
+            v = data[fin & np.isfinite(data) & (data > 0)]
+            if v.size:
+                ok &= (y <= 3.0 * v.max()) & (y >= v.min() / 3.0)
         if ok.any():
             ax.plot(dsel[ok], y[ok], style, lw=1.5, label=label)
 
@@ -1290,7 +1342,7 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         cr = fit.eta_critical
         w0, w1 = cr.window
         sel = dense[(cr.d_frac.value - dense > max(w0, 1e-4)) & (cr.d_frac.value - dense <= w1)]
-        draw(axE, cr.curve, sel, "C1-.", f"(d_frac−d)^−γ, γ={cr.gamma.value:.3g}")
+        draw(axE, cr.curve, sel, "C1-.", f"A (d_frac−d)^−γ, γ={cr.gamma.value:.3g}", data=ee)
     if fit.eta_exponential is not None:
         draw(axE, fit.eta_exponential.curve, dense[dense < d_end], "C3--",
              f"exp(c d), c={fit.eta_exponential.c.value:.3g}")
