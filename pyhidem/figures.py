@@ -1,0 +1,340 @@
+"""Figures of the fragment statistics: the study's Figure 3 and damage/strain maps.
+
+Figures are built on :class:`matplotlib.figure.Figure` with the Agg canvas
+(no pyplot state, no display needed) and saved as PNG. Axes carry SI units.
+
+* :func:`figure3` -- four panels n(s), n(h), n(de), P(k), each with its
+  maximum-likelihood (or least-squares) fit and the observed law of SPEC.md
+  section 5 (:data:`pyhidem.fragments.OBSERVED`) drawn through the fit for
+  comparison. n(s), n(de), P(k) on log-log axes; n(h) on a log density axis
+  against linear depth, where an exponential is a straight line.
+* :func:`damage_map_figure` -- fraction of intact beams per cell (Fig. 2c).
+* :func:`strain_map_figure` -- a strain-change map (Fig. 2d): tension cracks
+  show as narrow lines, shear bands as broad diagonal bands.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from .fragments import (OBSERVED, ExponentialFit, Grid2D, PowerLawFit, SlopeFit, StrainField,
+                        binned_pdf, fit_exponential, fit_power_law, fit_spectrum_slope,
+                        log_binned_pdf)
+
+__all__ = ["figure3", "damage_map_figure", "strain_map_figure"]
+
+_FIT_STYLE = dict(color="C3", lw=2.0)
+_OBS_STYLE = dict(color="k", lw=1.5, ls="--")
+
+
+def _new_figure(figsize) -> Figure:
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, path, dpi: int) -> None:
+    if path is not None:
+        p = Path(path)
+        if p.parent and not p.parent.exists():
+            raise ValueError(f"path: folder {str(p.parent)!r} does not exist")
+        fig.savefig(p, dpi=dpi)
+
+
+def _no_data(ax, what: str) -> None:
+    ax.text(0.5, 0.5, f"no {what}", transform=ax.transAxes, ha="center", va="center",
+            color="0.4")
+
+
+def _note(ax, text: str) -> None:
+    ax.text(0.03, 0.03, text, transform=ax.transAxes, ha="left", va="bottom", fontsize=7.5,
+            color="0.2", bbox=dict(fc="white", ec="0.8", alpha=0.85, pad=2.0))
+
+
+def _power_panel(ax, data, fit, discrete: bool, unit_label: str, var: str, what: str,
+                 obs_alpha: float, n_bins: int, compare: bool, fit_unit: str):
+    v = np.asarray(data, dtype=np.float64) if data is not None else np.zeros(0)
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size == 0:
+        _no_data(ax, what)
+        return None
+    h = log_binned_pdf(v, n_bins=n_bins, discrete=discrete)
+    nz = h.pdf > 0
+    ax.loglog(h.centres[nz], h.pdf[nz], "o", ms=4, color="C0", label="model")
+    if fit is None:
+        try:
+            fit = fit_power_law(v, discrete=discrete, compare=compare, unit=fit_unit)
+        except ValueError as exc:
+            _note(ax, f"no fit: {exc}")
+            fit = None
+    if fit is not None and math.isfinite(fit.alpha):
+        hi = v.max() if fit.xmax is None else fit.xmax
+        xs = np.logspace(math.log10(fit.xmin), math.log10(max(hi, fit.xmin * 1.01)), 100)
+        xs[0], xs[-1] = fit.xmin, max(hi, fit.xmin * 1.01)
+        ys = fit.pdf(xs)
+        ax.loglog(xs, ys, **_FIT_STYLE,
+                  label=f"fit ${var}^{{-{fit.alpha:.2f}\\pm{fit.sigma:.2f}}}$")
+        # observed law through the fit at the geometric middle of the tail
+        xm = math.sqrt(fit.xmin * max(hi, fit.xmin))
+        ym = float(fit.pdf(np.array([xm]))[0])
+        if ym > 0:
+            ax.loglog(xs, ym * (xs / xm) ** (-obs_alpha), **_OBS_STYLE,
+                      label=f"observed ${var}^{{-{obs_alpha:g}}}$")
+        txt = f"$x_{{min}}$ = {fit.xmin:.3g} {fit_unit}".rstrip()
+        if math.isfinite(fit.R_lognormal):
+            txt += f"\nvs lognormal: R = {fit.R_lognormal:.2g}, p = {fit.p_lognormal:.2g}"
+        _note(ax, txt)
+    ax.set_xlabel(unit_label)
+    ax.legend(fontsize=8, loc="upper right")
+    return fit
+
+
+def figure3(path=None, *, sizes=None, keels=None, dstrain=None, spectrum=None,
+            size_fit: PowerLawFit | None = None, keel_fit: ExponentialFit | None = None,
+            strain_fit: PowerLawFit | None = None, spectrum_fit: SlopeFit | None = None,
+            size_unit: str = "particles", discrete_sizes: bool | None = None,
+            keel_threshold: float = 0.0, window_s: float | None = None,
+            observed: dict | None = None, compare: bool = True, n_bins: int = 20,
+            title: str | None = None, dpi: int = 150) -> Figure:
+    """The study's Figure 3: n(s), n(h), n(de), P(k) with fits and observations.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        PNG to write.
+    sizes : array_like, optional
+        Fragment sizes (particles, or areas in m^2 with ``size_unit='m2'``).
+    keels : array_like, optional
+        Keel depths below level ice, m.
+    dstrain : array_like, optional
+        Local strain changes over the window (dimensionless).
+    spectrum : (k, P) tuple of array_like, optional
+        From :func:`pyhidem.fragments.radial_power_spectrum` (rad/m, 1/m^2).
+    size_fit, keel_fit, strain_fit, spectrum_fit : optional
+        Precomputed fits; computed here when not given (default ranges).
+    size_unit : {'particles', 'm2'}
+    discrete_sizes : bool, optional
+        Fit sizes as integers; default True for ``size_unit='particles'``.
+    keel_threshold : float
+        Threshold of the exponential keel fit, m.
+    window_s : float, optional
+        Strain window, s (shown in the label).
+    observed : dict, optional
+        Observed values; default :data:`pyhidem.fragments.OBSERVED`
+        (``size_exponent``, ``keel_h0_m``, ``strain_exponent``,
+        ``spectrum_slope``).
+    compare : bool
+        Run the power-law/lognormal comparison for fits made here.
+    n_bins : int
+        Log bins per histogram.
+    title : str, optional
+    dpi : int
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig.fits`` holds the four fits (None where missing).
+    """
+    if size_unit not in ("particles", "m2"):
+        raise ValueError(f"size_unit must be 'particles' or 'm2', got {size_unit!r}")
+    obs = dict(OBSERVED)
+    if observed:
+        unknown = set(observed) - set(OBSERVED)
+        if unknown:
+            raise ValueError(f"observed: unknown keys {sorted(unknown)}; known {sorted(OBSERVED)}")
+        obs.update(observed)
+    if discrete_sizes is None:
+        discrete_sizes = size_unit == "particles"
+    if int(dpi) != dpi or dpi < 10:
+        raise ValueError(f"dpi must be an integer >= 10, got {dpi!r}")
+
+    fig = _new_figure((10.0, 8.4))
+    axs = fig.subplots(2, 2)
+    fits: dict = {}
+
+    # (a) fragment sizes
+    ax = axs[0, 0]
+    if size_unit == "particles":
+        xl, yl, fu = "fragment size $s$ (particles)", "$n(s)$ (1/particle)", "particles"
+    else:
+        xl, yl, fu = "fragment area $s$ (m$^2$)", "$n(s)$ (1/m$^2$)", "m2"
+    fits["size"] = _power_panel(ax, sizes, size_fit, discrete_sizes, xl, "s", "fragments",
+                                obs["size_exponent"], n_bins, compare, fu)
+    ax.set_ylabel(yl)
+    ax.set_title("(a) fragment sizes", fontsize=10)
+
+    # (b) keel depths
+    ax = axs[0, 1]
+    hv = np.asarray(keels, dtype=np.float64) if keels is not None else np.zeros(0)
+    hv = hv[np.isfinite(hv)]
+    kf = keel_fit
+    if hv.size == 0:
+        _no_data(ax, "keels")
+    else:
+        nb = max(5, min(n_bins, int(np.sqrt(hv.size)) + 1))
+        hb = binned_pdf(hv, bins=nb)
+        nz = hb.pdf > 0
+        ax.semilogy(hb.centres[nz], hb.pdf[nz], "o", ms=4, color="C0", label="model")
+        if kf is None:
+            try:
+                kf = fit_exponential(hv, threshold=keel_threshold)
+            except ValueError as exc:
+                _note(ax, f"no fit: {exc}")
+        if kf is not None:
+            hs = np.linspace(kf.threshold, max(hv.max(), kf.threshold + 1e-9), 100)
+            ax.semilogy(hs, kf.pdf(hs), **_FIT_STYLE,
+                        label=f"fit exp($-h$/{kf.h0:.2f} m), $\\pm${kf.sigma:.2f} m")
+            y0 = float(kf.pdf(np.array([kf.threshold]))[0])
+            h0o = obs["keel_h0_m"]
+            ax.semilogy(hs, y0 * np.exp(-(hs - kf.threshold) / h0o), **_OBS_STYLE,
+                        label=f"observed exp($-h$/{h0o:g} m)")
+            _note(ax, f"{kf.n} keels, threshold {kf.threshold:.3g} m")
+        ax.legend(fontsize=8, loc="upper right")
+    fits["keel"] = kf
+    ax.set_xlabel("keel depth $h$ below level ice (m)")
+    ax.set_ylabel("$n(h)$ (1/m)")
+    ax.set_title("(b) ridge keel depths", fontsize=10)
+
+    # (c) strain changes
+    ax = axs[1, 0]
+    win = f" over {window_s:.3g} s" if window_s is not None else ""
+    fits["strain"] = _power_panel(ax, dstrain, strain_fit, False,
+                                  f"local strain change $\\Delta\\varepsilon${win} (1)",
+                                  "\\Delta\\varepsilon", "strain data", obs["strain_exponent"],
+                                  n_bins, compare, "")
+    ax.set_ylabel("$n(\\Delta\\varepsilon)$ (1)")
+    ax.set_title("(c) local strain change", fontsize=10)
+
+    # (d) power spectrum
+    ax = axs[1, 1]
+    sf = spectrum_fit
+    if spectrum is None:
+        _no_data(ax, "spectrum")
+    else:
+        k, P = (np.asarray(a, dtype=np.float64) for a in spectrum)
+        if k.shape != P.shape:
+            raise ValueError(f"spectrum: k and P differ in length ({k.size}, {P.size})")
+        ok = np.isfinite(k) & np.isfinite(P) & (k > 0) & (P > 0)
+        if not ok.any():
+            _no_data(ax, "spectrum")
+        else:
+            ax.loglog(k[ok], P[ok], "o", ms=4, color="C0", label="model")
+            if sf is None:
+                try:
+                    sf = fit_spectrum_slope(k, P)
+                except ValueError as exc:
+                    _note(ax, f"no fit: {exc}")
+            if sf is not None:
+                ks = np.logspace(math.log10(sf.kmin), math.log10(sf.kmax), 50)
+                ax.loglog(ks, sf(ks), **_FIT_STYLE,
+                          label=f"fit $k^{{{sf.slope:.2f}\\pm{sf.stderr:.2f}}}$")
+                km = math.sqrt(sf.kmin * sf.kmax)
+                so = obs["spectrum_slope"]
+                ax.loglog(ks, float(sf(km)) * (ks / km) ** so, **_OBS_STYLE,
+                          label=f"observed $k^{{{so:g}}}$")
+                _note(ax, f"fit range {sf.kmin:.3g} - {sf.kmax:.3g} rad/m")
+            ax.legend(fontsize=8, loc="upper right")
+    fits["spectrum"] = sf
+    ax.set_xlabel("wavenumber $k$ (rad/m)")
+    ax.set_ylabel("$P(k)$ of broken-beam density (1/m$^2$)")
+    ax.set_title("(d) fracture-pattern power spectrum", fontsize=10)
+
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.fits = fits
+    _save(fig, path, dpi)
+    return fig
+
+
+def _map_axes(fig, grid: Grid2D, data: np.ndarray, cmap: str, label: str, vmin=None, vmax=None,
+              title: str | None = None):
+    ax = fig.add_subplot(1, 1, 1)
+    im = ax.imshow(np.ma.masked_invalid(data), origin="lower", extent=grid.extent,
+                   cmap=cmap, vmin=vmin, vmax=vmax, interpolation="nearest", aspect="equal")
+    cb = fig.colorbar(im, ax=ax)
+    cb.set_label(label)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    if title:
+        ax.set_title(title, fontsize=10)
+    return ax
+
+
+def damage_map_figure(dmap, grid: Grid2D, path=None, *, title: str | None = None,
+                      dpi: int = 150, figsize: Sequence[float] = (6.4, 5.2)) -> Figure:
+    """Map of the intact-beam fraction per cell (Fig. 2c).
+
+    Parameters
+    ----------
+    dmap : (ny, nx) array_like
+        From :func:`pyhidem.fragments.damage_map` (1 intact, 0 broken; NaN empty).
+    grid : Grid2D
+    path : str or Path, optional
+        PNG to write.
+    """
+    d = np.asarray(dmap, dtype=np.float64)
+    if not isinstance(grid, Grid2D):
+        raise ValueError(f"grid must be a Grid2D, got {type(grid).__name__}")
+    if d.shape != grid.shape:
+        raise ValueError(f"dmap has shape {d.shape}, grid {grid.shape}")
+    fig = _new_figure(tuple(figsize))
+    _map_axes(fig, grid, d, "magma", "intact beam fraction d (1)", 0.0, 1.0,
+              title or "damage: fraction of intact beams")
+    fig.tight_layout()
+    _save(fig, path, dpi)
+    return fig
+
+
+def strain_map_figure(field: StrainField, path=None, *, quantity: str = "shear",
+                      window_s: float | None = None, title: str | None = None,
+                      log: bool = True, dpi: int = 150,
+                      figsize: Sequence[float] = (6.4, 5.2)) -> Figure:
+    """Map of a strain change per cell (Fig. 2d).
+
+    Parameters
+    ----------
+    field : StrainField
+        From :func:`pyhidem.fragments.cell_strain`.
+    path : str or Path, optional
+        PNG to write.
+    quantity : {'shear', 'dilatation', 'exx', 'eyy', 'exy'}
+        Largest shear strain, dilatation, or a component (dimensionless).
+    window_s : float, optional
+        Window length for the label, s.
+    log : bool
+        Colour by log10 of the magnitude (shear only).
+    """
+    if not isinstance(field, StrainField):
+        raise ValueError(f"field must be a StrainField, got {type(field).__name__}")
+    options = {"shear": field.shear, "dilatation": field.dilatation, "exx": field.exx,
+               "eyy": field.eyy, "exy": field.exy}
+    if quantity not in options:
+        raise ValueError(f"quantity must be one of {sorted(options)}, got {quantity!r}")
+    v = np.asarray(options[quantity], dtype=np.float64)
+    win = f" over {window_s:.3g} s" if window_s is not None else ""
+    names = {"shear": "largest shear strain", "dilatation": "dilatation",
+             "exx": "$\\varepsilon_{xx}$", "eyy": "$\\varepsilon_{yy}$",
+             "exy": "$\\varepsilon_{xy}$"}
+    fig = _new_figure(tuple(figsize))
+    if quantity == "shear" and log:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lv = np.where(v > 0, np.log10(v), np.nan)
+        _map_axes(fig, field.grid, lv, "viridis",
+                  f"log$_{{10}}$ {names[quantity]} change{win} (1)", title=title or
+                  "strain change")
+    else:
+        fin = v[np.isfinite(v)]
+        lim = float(np.max(np.abs(fin))) if fin.size else 1.0
+        cmap = "viridis" if quantity == "shear" else "RdBu_r"
+        vmin = 0.0 if quantity == "shear" else -lim
+        _map_axes(fig, field.grid, v, cmap, f"{names[quantity]} change{win} (1)", vmin, lim or 1.0,
+                  title=title or "strain change")
+    fig.tight_layout()
+    _save(fig, path, dpi)
+    return fig
