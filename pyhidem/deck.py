@@ -94,7 +94,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     deck ``in.resume.lammps`` that continues from a restart file, ``run.json``
     (what ``pyhidem run`` needs) and ``scene.json`` (every parameter)."""
     from .datafile import write_data
-    from .lattice import Slab
+    from .lattice import RasterBody, Slab
     from .timestep import choose_timestep
 
     out = Path(out)
@@ -103,18 +103,35 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     (out / "checkpoints").mkdir(exist_ok=True)
     p = scene.perturbation
 
-    slab = Slab(lx=scene.lx, ly=scene.ly, thickness=scene.thickness, d0=scene.d0, rho=scene.rho_i,
-                perturbation=p, porosity=scene.porosity, seed=scene.seed)
-    body = slab.build()
-    H = slab.thickness_eff
-    # float at equilibrium: draft rho_i/rho_w of the thickness, water level at z = 0
-    body.positions[:, 2] -= scene.rho_i / scene.rho_w * H
+    frac = scene.rho_i / scene.rho_w
+    if scene.thickness_max is None:
+        slab = Slab(lx=scene.lx, ly=scene.ly, thickness=scene.thickness, d0=scene.d0, rho=scene.rho_i,
+                    perturbation=p, porosity=scene.porosity, seed=scene.seed)
+        body = slab.build()
+        H = slab.thickness_eff
+        lx_eff, ly_eff, h = slab.lx_eff, slab.ly_eff, slab.h
+        # float at equilibrium: draft rho_i/rho_w of the thickness, water level at z = 0
+        body.positions[:, 2] -= frac * H
+    else:
+        # ice shelf: thickness growing along x, surface and base in hydrostatic balance
+        nx = max(2, int(math.ceil(scene.lx / scene.d0)) + 1)
+        ny = max(2, int(math.ceil(scene.ly / scene.d0)) + 1)
+        xs = np.linspace(0.0, scene.lx, nx)
+        thick = scene.thickness + (scene.thickness_max - scene.thickness) * xs / scene.lx
+        Hgrid = np.tile(thick, (ny, 1))
+        raster = RasterBody(surface=(1 - frac) * Hgrid, base=-frac * Hgrid, dx=scene.lx / (nx - 1),
+                            dy=scene.ly / (ny - 1), d0=scene.d0, rho=scene.rho_i, perturbation=p,
+                            porosity=scene.porosity, seed=scene.seed)
+        body = raster.build()
+        h = raster.h
+        H = float(thick.mean())
+        lx_eff = float(np.ptp(body.positions[:, 0])) + h
+        ly_eff = float(np.ptp(body.positions[:, 1])) + h
     pos = body.positions
     margin = np.array([[0.3 * scene.lx + 2 * scene.d0] * 2, [2 * scene.d0] * 2,
                        [max(H, 5 * scene.d0)] * 2])
     info = write_data(out / "ice.data", body, margin=margin, diameter=scene.d0 * (1 - 2 * p))
 
-    h = slab.h
     xmin, xmax = pos[:, 0].min(), pos[:, 0].max()
     ymin, ymax = pos[:, 1].min(), pos[:, 1].max()
     y_plo, y_phi = ymin + 0.5 * h, ymax - 0.5 * h
@@ -151,11 +168,11 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                   comm_cutoff=1.25 * scene.d0 + 0.1 * scene.d0,
                   strain_rate=scene.strain_rate, P=scene.confining_pressure, rho_w=scene.rho_w,
                   rho_i=scene.rho_i, n_atoms=info.n_atoms, d0=scene.d0, n_bonds=info.n_bonds,
-                  n_bonds_left_out=info.n_bonds_left_out, lx=slab.lx_eff, ly=slab.ly_eff,
+                  n_bonds_left_out=info.n_bonds_left_out, lx=lx_eff, ly=ly_eff,
                   thickness=H, dt=dt, dt_reason=reason, dt_vs_hidem=f"{dt / 1e-4:.2f}",
                   settle_steps=settle, load_steps=load, strain_max=scene.strain_max,
-                  t_load=settle * dt, Ly0=Ly0, Wx0=Wx0, area_y=slab.lx_eff * H,
-                  area_x=slab.ly_eff * H, n_phi=int(phi.sum()), n_plo=int(plo.sum()),
+                  t_load=settle * dt, Ly0=Ly0, Wx0=Wx0, area_y=lx_eff * H,
+                  area_x=ly_eff * H, n_phi=int(phi.sum()), n_plo=int(plo.sum()),
                   face=scene.d0**2, x_lo=xmin - 0.25 * h, x_hi=xmax + 0.25 * h, thermo=thermo,
                   restart_every=restart_every, dumps=dumps.rstrip(),
                   levels=" ".join(f"{c:g}" for c in sorted(scene.checkpoints, reverse=True)),
@@ -261,7 +278,8 @@ def estimate(scene, atom_steps_per_core_s: float = 1.0e6) -> dict:
     from .lattice import particle_volume
     from .timestep import choose_timestep
 
-    n = scene.lx * scene.ly * scene.thickness / particle_volume(scene.d0)
+    mean_h = scene.thickness if scene.thickness_max is None else 0.5 * (scene.thickness + scene.thickness_max)
+    n = scene.lx * scene.ly * mean_h / particle_volume(scene.d0)
     dt, _, reason = choose_timestep(scene)
     steps = math.ceil(scene.settle_seconds() / dt) + math.ceil(scene.strain_max / scene.strain_rate / dt)
     core_hours = n * steps / atom_steps_per_core_s / 3600.0

@@ -589,7 +589,26 @@ def _reader(stream, q: queue.Queue) -> None:
         q.put(None)
 
 
-def run(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
+def run(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True, resume: bool = True,
+        lmp=None, env=None, timeout=None) -> RunResult:
+    """Run a folder's deck; see :func:`_run_once` for the parameters.
+
+    A restart file cut short (a run killed while writing it) makes the resumed
+    run fail in ``read_restart``; it is then renamed ``*.bad`` and the run
+    resumes from the next newest one.
+    """
+    while True:
+        try:
+            return _run_once(dir, np=np, launcher=launcher, progress=progress, resume=resume,
+                             lmp=lmp, env=env, timeout=timeout)
+        except LammpsError as exc:
+            bad = getattr(exc, "resumed_from", None)
+            if bad is None or "restart" not in str(exc).lower() or not Path(bad).exists():
+                raise
+            Path(bad).rename(Path(str(bad) + ".bad"))
+
+
+def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
         resume: bool = True, lmp: str | Sequence[str] | None = None,
         env: Mapping[str, str] | None = None, timeout: float | None = None) -> RunResult:
     """Run LAMMPS on a run folder, with progress, errors and resume.
@@ -746,7 +765,9 @@ def run(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
     if rc != 0 or error_lines:
         # the ERROR block first (it may have scrolled out of the tail), then the tail
         out = "".join(error_lines) + "".join(tail)
-        raise LammpsError.from_output(out, rc, log_path=d / LOG, deck_path=deck_path)
+        err = LammpsError.from_output(out, rc, log_path=d / LOG, deck_path=deck_path)
+        err.resumed_from = resumed_from
+        raise err
     return RunResult(returncode=rc, log_path=d / LOG,
                      steps_done=bar.step if bar.step is not None else 0,
                      wall_s=wall, resumed_from=resumed_from, command=cmd)

@@ -34,7 +34,10 @@ class Scene:
 
     Geometry
         ``lx``, ``ly`` (m): footprint of the slab (y is the loading axis);
-        ``thickness`` (m); ``d0`` (m): particle diameter and beam length;
+        ``thickness`` (m); ``thickness_max`` (m, None = a uniform slab): the
+        thickness then grows linearly along x from ``thickness`` to
+        ``thickness_max``, built from elevation rasters (an ice shelf floating
+        in equilibrium); ``d0`` (m): particle diameter and beam length;
         ``perturbation``: random displacement of the lattice sites, a fraction
         of d0 (< 0.1036); ``porosity``: fraction of beams broken from the start;
         ``seed``.
@@ -73,6 +76,7 @@ class Scene:
     lx: float = 24.0
     ly: float = 24.0
     thickness: float = 10.0
+    thickness_max: float | None = None
     d0: float = 2.0
     perturbation: float = 0.02
     porosity: float = 0.0
@@ -172,6 +176,9 @@ class Scene:
         for name in ("lx", "ly", "thickness", "d0", "E", "width_ratio", "eps_c", "rho_i", "rho_w",
                      "g", "strain_rate", "strain_max", "boundary_stiffness", "safety"):
             positive(name)
+        if self.thickness_max is not None and not self.thickness_max >= self.thickness:
+            raise ParameterError(f"thickness_max must be >= thickness = {self.thickness} m or None, "
+                                 f"got {self.thickness_max}")
         if self.d0 > self.thickness:
             raise ParameterError(f"d0 = {self.d0} m must not exceed thickness = {self.thickness} m "
                                  "(at least one particle layer through the ice)")
@@ -279,12 +286,13 @@ PRESETS: dict[str, dict[str, dict]] = {
                       strain_max=0.10),
     },
     "ice-shelf": {
-        "tiny": dict(lx=240.0, ly=240.0, thickness=100.0, d0=20.0, strain_rate=0.002, strain_max=0.02,
-                     alpha=3.5, checkpoints=(0.99, 0.95, 0.9, 0.8, 0.7)),
-        "demo": dict(lx=1000.0, ly=1000.0, thickness=100.0, d0=20.0, strain_rate=5e-4, strain_max=0.05,
-                     alpha=3.5),
-        "paper": dict(lx=10000.0, ly=10000.0, thickness=100.0, d0=10.0, strain_rate=2.8e-5,
-                      strain_max=0.10, alpha=1.75),
+        "tiny": dict(lx=240.0, ly=240.0, thickness=100.0, thickness_max=140.0, d0=20.0,
+                     strain_rate=0.002, strain_max=0.02, alpha=3.5,
+                     checkpoints=(0.99, 0.95, 0.9, 0.8, 0.7)),
+        "demo": dict(lx=1000.0, ly=1000.0, thickness=100.0, thickness_max=200.0, d0=20.0,
+                     strain_rate=5e-4, strain_max=0.05, alpha=3.5),
+        "paper": dict(lx=10000.0, ly=10000.0, thickness=100.0, thickness_max=200.0, d0=10.0,
+                      strain_rate=2.8e-5, strain_max=0.10, alpha=1.75),
     },
 }
 

@@ -351,7 +351,8 @@ def sequence_state(d: ArrayLike, d_frac: float, l_over_L: float, d_b_min: float 
         ``d_b = d_frac - (d_frac - d)/(l/L)``);
         :data:`BRANCH_POST` for ``d < d_end`` (the band stays at ``d_b_min``
         and ``d_d = (d - d_b_min l/L)/(1 - l/L)`` falls again -- the eqs. 1-3
-        continuation; with ``l/L = 1`` the block is all band and ``d_b = d``).
+        continuation; below ``d = d_b_min l/L``, ``d_d = 0`` and ``d_b = d/(l/L)``;
+        with ``l/L = 1`` the block is all band and ``d_b = d``).
     """
     df, x, dbm = _check_sequence_args(d_frac, l_over_L, d_b_min)
     dd = _as_float("d", d)
@@ -367,8 +368,10 @@ def sequence_state(d: ArrayLike, d_frac: float, l_over_L: float, d_b_min: float 
         d_d = np.where(band, df, d_d)
         d_b = np.where(band, np.clip(df - (df - dd) / x, 0.0, 1.0), d_b)
         if x < 1.0:
-            d_d = np.where(post, np.clip((dd - dbm * x) / (1.0 - x), 0.0, 1.0), d_d)
-            d_b = np.where(post, dbm, d_b)
+            dd_post = np.clip((dd - dbm * x) / (1.0 - x), 0.0, 1.0)
+            d_d = np.where(post, dd_post, d_d)
+            # below d = d_b_min l/L the diffuse part is gone and the band breaks on
+            d_b = np.where(post, np.where(dd_post > 0.0, dbm, np.clip(dd / x, 0.0, 1.0)), d_b)
     return d_d, d_b, branch.astype(int)
 
 

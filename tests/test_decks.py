@@ -26,7 +26,7 @@ def _loading_block(log_text: str) -> dict:
     return {k: v[first] for k, v in out.items()}
 
 
-def _check_compression_run(folder: Path, screen: str):
+def _check_compression_run(folder: Path, screen: str, min_pre: int = 5):
     assert "DONE step" in screen
     th = _loading_block((folder / "log.lammps").read_text())
     d, eps, sig, nb = th["v_damage"], th["v_epsy"], th["v_sigy"], th["f_hidem_beam[1]"]
@@ -34,7 +34,7 @@ def _check_compression_run(folder: Path, screen: str):
     assert th["Step"][-1] == run["total_steps"]
     # before the first break: strain grows, stress grows with it (1e-9 relative slack)
     pre = np.nonzero(nb > 0)[0][0]
-    assert pre > 5
+    assert pre > min_pre
     assert np.all(np.diff(eps[:pre]) > 0)
     assert np.all(np.diff(sig[1:pre]) > -1e-9 * np.abs(sig[:pre]).max())
     assert sig[pre - 1] > 0
@@ -199,3 +199,23 @@ def test_tension_bar_validation_scene(tmp_path):
     assert abs(sig[-1]) < 1e-3 * np.abs(sig[:first]).max()
     breaks = [ln for ln in open(tmp_path / "breaks.txt") if not ln.startswith("#")]
     assert len(breaks) == int(nb[-1])
+
+
+def test_ice_shelf_preset_is_a_raster_body_of_varying_thickness(tmp_path):
+    """ice-shelf: thickness growing along x from `thickness` to `thickness_max`,
+    floating in hydrostatic balance; the tiny run fractures end to end."""
+    s = preset("ice-shelf", "tiny")
+    assert s.thickness_max > s.thickness
+    info = write_scene(s, tmp_path)
+    from pyhidem.datafile import read_data
+    data = read_data(info.data_file)
+    x, z = data.positions[:, 0], data.positions[:, 2]
+    thin, thick = x < x.min() + 0.25 * np.ptp(x), x > x.max() - 0.25 * np.ptp(x)
+    assert np.ptp(z[thick]) > np.ptp(z[thin]) + s.d0     # thicker where x is larger
+    # hydrostatic: the base sits deeper where the ice is thicker, about rho_i/rho_w of the gain
+    assert z[thick].min() < z[thin].min() - 0.5 * s.rho_i / s.rho_w * (s.thickness_max - s.thickness) * 0.5
+    proc = run_lmp(info.deck.read_text(), tmp_path)
+    assert "DONE step" in proc.stdout
+    th = _loading_block((tmp_path / "log.lammps").read_text())
+    assert np.all(np.diff(th["v_damage"]) <= 1e-12) and th["v_damage"][-1] < 0.5
+    assert len(list((tmp_path / "checkpoints").glob("ckpt.d*.restart"))) >= 3

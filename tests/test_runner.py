@@ -297,6 +297,18 @@ def test_resume_picks_newest_restart(tmp_path, capsys, monkeypatch):
     assert "t=0.3 s" in lines[0] and "t=0.5 s" in lines[-1]
 
 
+def test_resume_skips_a_truncated_restart(tmp_path):
+    """A restart file cut short (a kill while LAMMPS wrote it) is renamed *.bad
+    and the run resumes from the next newest."""
+    d = interrupted_dir(tmp_path)
+    newest = d / "restart" / "restart.60.restart"
+    newest.write_bytes(newest.read_bytes()[:200])
+    res = run(d, progress=None)
+    assert res.resumed_from == d.resolve() / "restart" / "restart.40.restart"
+    assert (d / "restart" / "restart.60.restart.bad").exists()
+    assert res.steps_done == 100
+
+
 def test_resume_false_starts_fresh(tmp_path):
     d = interrupted_dir(tmp_path)
     res = run(d, progress=None, resume=False)
