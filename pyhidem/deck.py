@@ -176,15 +176,15 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                   face=scene.d0**2, x_lo=xmin - 0.25 * h, x_hi=xmax + 0.25 * h, thermo=thermo,
                   restart_every=restart_every, dumps=dumps.rstrip(),
                   levels=" ".join(f"{c:g}" for c in sorted(scene.checkpoints, reverse=True)),
-                  halt_every=thermo, total_steps=total)
+                  halt_every=thermo, total_steps=total, n_left_out=info.n_bonds_left_out)
     load_keys = ("strain_rate", "S", "t_load", "Ly0", "Wx0", "area_y", "area_x", "dt", "n_phi",
-                 "n_plo", "P", "face", "x_lo", "x_hi", "thermo")
+                 "n_plo", "P", "face", "x_lo", "x_hi", "thermo", "n_left_out")
     load_vals = {k: common[k] for k in load_keys}
     loading = render("loading", t_ramp=t_ramp, rest="variable        rest equal v_restmain",
                      **load_vals)
     deck_vals = {k: v for k, v in common.items() if k not in ("strain_rate", "S", "t_load", "Ly0", "Wx0",
                                                             "area_y", "area_x", "n_phi", "n_plo", "face",
-                                                            "x_lo", "x_hi", "thermo")}
+                                                            "x_lo", "x_hi", "thermo", "n_left_out")}
     deck_vals.update(strain_rate=scene.strain_rate, S=scene.boundary_stiffness, P=scene.confining_pressure,
                      t_ramp=t_ramp)
     deck = out / deck_name

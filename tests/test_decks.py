@@ -219,3 +219,15 @@ def test_ice_shelf_preset_is_a_raster_body_of_varying_thickness(tmp_path):
     th = _loading_block((tmp_path / "log.lammps").read_text())
     assert np.all(np.diff(th["v_damage"]) <= 1e-12) and th["v_damage"][-1] < 0.5
     assert len(list((tmp_path / "checkpoints").glob("ckpt.d*.restart"))) >= 3
+
+
+def test_damage_counts_the_beams_left_out_by_porosity(tmp_path):
+    """With porosity p the run starts at d = 1 - p (the beams left out of the
+    data file count as broken), to within the rounding of p times the count."""
+    s = preset("sea-ice", "tiny", porosity=0.2, strain_max=0.0005)
+    info = write_scene(s, tmp_path)
+    proc = run_lmp(info.deck.read_text(), tmp_path)
+    th = _loading_block((tmp_path / "log.lammps").read_text())
+    full = info.n_bonds + info.n_bonds_left_out
+    assert th["v_damage"][0] == pytest.approx(info.n_bonds / full, rel=1e-9)
+    assert th["v_damage"][0] == pytest.approx(0.8, abs=1e-3)
