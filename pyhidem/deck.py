@@ -88,6 +88,13 @@ def _beam_coeff(scene) -> str:
             f"damp {gn:.6g} {gs:.6g} {gr:.6g} {gt:.6g}")
 
 
+def _levels(scene, info) -> list[float]:
+    """Checkpoint damage levels: ``scene.checkpoints`` are fractions of the
+    starting damage (1 without porosity, else the fraction of beams written)."""
+    d_init = info.n_bonds / max(1, info.n_bonds + info.n_bonds_left_out)
+    return sorted({round(c * d_init, 4) for c in scene.checkpoints}, reverse=True)
+
+
 def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     """Write the compression run of ``scene`` into folder ``out``: the data file
     ``ice.data``, the deck ``in.lammps`` (``cd out && lmp -in in.lammps``), the
@@ -175,7 +182,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                   area_x=ly_eff * H, n_phi=int(phi.sum()), n_plo=int(plo.sum()),
                   face=scene.d0**2, x_lo=xmin - 0.25 * h, x_hi=xmax + 0.25 * h, thermo=thermo,
                   restart_every=restart_every, dumps=dumps.rstrip(),
-                  levels=" ".join(f"{c:g}" for c in sorted(scene.checkpoints, reverse=True)),
+                  levels=" ".join(f"{c:.4g}" for c in _levels(scene, info)),
                   halt_every=thermo, total_steps=total, n_left_out=info.n_bonds_left_out)
     load_keys = ("strain_rate", "S", "t_load", "Ly0", "Wx0", "area_y", "area_x", "dt", "n_phi",
                  "n_plo", "P", "face", "x_lo", "x_hi", "thermo", "n_left_out")

@@ -59,8 +59,9 @@ class Scene:
     Time and output
         ``dt`` (s, None = chosen from the stiffest mode), ``safety`` (fraction of
         the stability bound), ``thermo_every``, ``restart_every``, ``dump_every``
-        (None = no per-atom dumps), ``checkpoints``: damage levels at which the
-        slow run writes restart files for the probes.
+        (None = no per-atom dumps), ``checkpoints``: damage levels, as fractions
+        of the starting damage (1 - porosity), at which the slow run writes
+        restart files for the probes.
     Probes (from each checkpoint, ``pyhidem probe``)
         G: the boundary moves back (unloads) by ``probe_fast_strain`` at
         ``probe_fast_factor`` x ``strain_rate``, then holds for
