@@ -66,9 +66,8 @@ import glob as _glob
 import itertools
 import math
 import os
-import re
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Iterator, Sequence, Union
 
