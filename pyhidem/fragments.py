@@ -1178,6 +1178,10 @@ def bond_midpoints(positions, ids, bonds) -> np.ndarray:
 def damage_map(positions, ids, bonds, intact, grid: Grid2D) -> np.ndarray:
     """Fraction of beams intact per cell (damage d of SPEC.md: 1 intact, 0 broken).
 
+    Beams left out of the data file from the start (porosity) are not in
+    ``bonds`` and so not counted here; with porosity p the map reads about
+    ``d / (1 - p)`` of the deck's ``v_damage``.
+
     Parameters
     ----------
     positions : (N, 2|3) array_like
@@ -1221,7 +1225,8 @@ class RunStatistics:
     step0, time0 : int, float
         Start of the strain window.
     damage : float
-        Intact fraction of all beams at ``step``.
+        Intact fraction of all beams at ``step``, the beams left out of the
+        data file (porosity) counted as broken (as the decks' ``v_damage``).
     sizes : ndarray
         Fragment sizes, particles (largest first).
     areas : ndarray
@@ -1329,6 +1334,8 @@ def run_statistics(run_dir, *, step: int | None = None, window: float = 30.0,
     keel_cell = d0 if keel_cell is None else _finite_scalar("keel_cell", keel_cell, positive=True)
 
     ok = intact_mask(data.bonds, breaks, step=int(f1.step))
+    # beams left out of the data file (porosity) count as broken, as in the decks
+    n_full = len(data.bonds) + data.n_bonds_left_out
     sizes = fragment_sizes(data.bonds[ok], f1.ids)
     areas = fragment_area(sizes, d0, thickness)
 
@@ -1350,7 +1357,8 @@ def run_statistics(run_dir, *, step: int | None = None, window: float = 30.0,
         np.zeros(0), np.zeros(0))
     dmap = damage_map(pos1, f1.ids, data.bonds, ok, grid)
     return RunStatistics(step=int(f1.step), time=float(t1), step0=int(f0.step),
-                         time0=float(f0.step * dt), damage=float(ok.mean()) if ok.size else 1.0,
+                         time0=float(f0.step * dt),
+                         damage=float(ok.sum() / n_full) if n_full else 1.0,
                          sizes=sizes, areas=areas, keels=keels, level_draft=level,
                          strain=strain, dstrain=dstrain, k=k, P=P, grid=grid,
                          damage_map=dmap,

@@ -670,7 +670,8 @@ def test_readers_on_a_real_tiny_run(tiny_run, tmp_path):
     # the damage the thermo reports equals bonds minus the logged breaks at that step
     for i in np.linspace(0, len(merged["Step"]) - 1, 6).astype(int):
         ok = dumps.intact_mask(data.bonds, br, step=int(merged["Step"][i]))
-        assert ok.mean() == pytest.approx(merged["v_damage"][i], abs=1e-9)
+        d = ok.sum() / (len(ok) + data.n_bonds_left_out)
+        assert d == pytest.approx(merged["v_damage"][i], abs=1e-9)
         assert (~ok).sum() == merged["f_hidem_beam[1]"][i]
     # c_nb (bonds per atom) of a dump equals the count from the intact list
     fr = frames[1]
@@ -679,7 +680,10 @@ def test_readers_on_a_real_tiny_run(tiny_run, tmp_path):
     np.testing.assert_array_equal(nb, fr["c_nb"])
     st_ = F.run_statistics(tiny_run, step=fr.step)
     assert st_.sizes.sum() == len(data.ids)
-    assert st_.damage == pytest.approx(ok.mean())
+    assert st_.damage == pytest.approx(ok.sum() / (len(ok) + data.n_bonds_left_out))
+    row = np.flatnonzero(merged["Step"] <= fr.step)[-1]
+    if merged["Step"][row] == fr.step:
+        assert st_.damage == pytest.approx(merged["v_damage"][row], abs=1e-9)
     fig = figure3(tmp_path / "fig3.png", sizes=st_.sizes, keels=st_.keels, dstrain=st_.dstrain,
                   spectrum=(st_.k, st_.P), dpi=50)
     assert (tmp_path / "fig3.png").stat().st_size > 10_000 and len(fig.axes) == 4
