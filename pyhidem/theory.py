@@ -477,6 +477,10 @@ class Estimate:
     stderr: float
     units: str = UNITS_NONE
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "value", float(self.value))
+        object.__setattr__(self, "stderr", float(self.stderr))
+
     def to_dict(self) -> dict[str, Any]:
         """``{"value", "stderr", "units"}`` with non-finite numbers as ``None``."""
         return {"value": _jsonable(self.value), "stderr": _jsonable(self.stderr),
@@ -532,6 +536,24 @@ class SequenceFit(_Result):
         c); ``d_frac`` and ``drop_orders`` are derived from them (delta method).
     stderr_method : str
         ``"covariance"`` or ``"bootstrap(N)"``.
+    l_over_L_interval : (float, float)
+        Profile-likelihood range of l/L: where the cost, the other four
+        parameters refitted, stays within one residual variance of the best
+        (crossings interpolated in ln l/L on the scan grid; widened to at
+        least ``l_over_L ± stderr`` when ``n_in_drop >= 2``). An end at a
+        bound (1e-4 or 0.999) means unconstrained on that side; NaN when the
+        scan was skipped. Prefer it to ``l_over_L.stderr`` when
+        ``n_in_drop < 2``: the covariance is local and can be far too small
+        when the drop falls between two samples.
+    d_frac_interval : (float, float)
+        Range of ``d_frac`` over the acceptable refits (same threshold) of
+        the l/L scan and of a second scan of ``d_end`` across the gap between
+        the samples around it (widened to ``d_frac ± stderr`` when
+        ``n_in_drop >= 2``). Prefer it to ``d_frac.stderr`` likewise.
+    n_in_drop : int
+        Points of the fitted band branch that lie visibly inside the drop
+        (> 10 % below ``S0 d`` and > 10 % above the bottom). With fewer than
+        2 the data do not resolve the drop's width.
     """
 
     S0: Estimate
@@ -547,6 +569,9 @@ class SequenceFit(_Result):
     rms_log10: float
     cov: list = field(repr=False)
     stderr_method: str = "covariance"
+    l_over_L_interval: tuple = (math.nan, math.nan)
+    d_frac_interval: tuple = (math.nan, math.nan)
+    n_in_drop: int = 0
 
     def curve(self, d: ArrayLike) -> FloatArray | float:
         """The fitted :func:`sequence_curve` at ``d``."""
@@ -791,12 +816,33 @@ def _sequence_starts(d: FloatArray, y: FloatArray, w: FloatArray, n_keep: int,
     return nodes[:n_keep]
 
 
+def _profile_interval(lx: FloatArray, costs: FloatArray, threshold: float, lx_best: float,
+                      ) -> tuple[float, float]:
+    """Range of x = exp(lx) where the profile cost stays under ``threshold``,
+    walking out from the best point and interpolating the crossings linearly
+    in ln x; a side that never crosses ends at the grid end."""
+    if not np.any(costs <= threshold):
+        return (math.nan, math.nan)
+    k = int(np.argmin(np.abs(lx - lx_best)))
+    ends = []
+    for step in (-1, 1):
+        j = k
+        while 0 <= j + step < lx.size and costs[j + step] <= threshold:
+            j += step
+        if 0 <= j + step < lx.size and np.isfinite(costs[j + step]) and costs[j + step] > costs[j]:
+            t = (threshold - costs[j]) / (costs[j + step] - costs[j])
+            ends.append(lx[j] + max(0.0, min(1.0, t)) * (lx[j + step] - lx[j]))
+        else:
+            ends.append(lx[j])
+    return (float(math.exp(ends[0])), float(math.exp(ends[1])))
+
+
 def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
                  quantity: str = "eta", units: str | None = None,
                  d_range: tuple[float, float] = (0.0, 1.0),
                  l_over_L_grid: Sequence[float] = tuple(np.geomspace(1e-3, 0.6, 12)),
-                 n_starts: int = 6, n_boot: int = 0, seed: int | None = 0,
-                 max_nfev: int = 2000) -> SequenceFit:
+                 n_starts: int = 6, n_profile: int = 16, n_boot: int = 0,
+                 seed: int | None = 0, max_nfev: int = 2000) -> SequenceFit:
     """Fit eqs. (1)/(2) + (3) (mean field) with an exponential tail, in log space.
 
     The model is :func:`sequence_curve` ``(d, S0, d_frac, l_over_L, d_b_min, c)``:
@@ -831,6 +877,10 @@ def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
         Values of l/L in the start grid.
     n_starts : int
         Number of grid nodes refined by ``curve_fit``.
+    n_profile : int
+        Number of l/L values (log-spaced over the bounds) of the profile scan
+        that gives ``l_over_L_interval``; 0 skips it. A profile point with a
+        lower cost than the best fit restarts the fit there.
     n_boot : int
         If > 0, standard errors from this many bootstrap resamples (points with
         replacement, refit from the best parameters) instead of the covariance.
@@ -864,20 +914,82 @@ def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
     lo = [ymax - 25.0, 1e-3, 1e-4, -15.0, 0.0]
     hi = [ymax + 25.0, 1.0, 0.999, 0.0, 200.0]
     w = np.ones_like(y) if sig is None else 1.0 / sig**2
-    starts = _sequence_starts(dd, y, w, n_starts, l_over_L_grid)
-    best: tuple[FloatArray, FloatArray, float] | None = None
+    lo_a, hi_a = np.array(lo), np.array(hi)
     errors: list[str] = []
-    for _, p0 in starts:
-        p0 = np.clip(p0, np.array(lo) + 1e-9, np.array(hi) - 1e-9)
+
+    def refine(p0: Sequence[float], fixed: tuple[int, float] | None = None, nfev: int = max_nfev,
+               ) -> tuple[FloatArray, FloatArray, float] | None:
+        """curve_fit from p0, optionally with parameter fixed[0] held at fixed[1]."""
+        p0 = np.clip(np.asarray(p0, dtype=float), lo_a + 1e-9, hi_a - 1e-9)
         try:
-            res = _curve_fit(_ln_sequence, dd, y, p0, sig, bounds=(lo, hi), max_nfev=max_nfev)
+            if fixed is None:
+                return _curve_fit(_ln_sequence, dd, y, p0, sig, bounds=(lo, hi), max_nfev=nfev)
+            i_fix, v_fix = fixed
+            keep = [i for i in range(n_par) if i != i_fix]
+
+            def f4(dv: FloatArray, *q: float) -> FloatArray:
+                return _ln_sequence(dv, *np.insert(np.asarray(q), i_fix, v_fix))
+            p4, _, cost = _curve_fit(f4, dd, y, p0[keep], sig,
+                                     bounds=(lo_a[keep], hi_a[keep]), max_nfev=nfev)
+            return np.insert(p4, i_fix, v_fix), np.full((n_par, n_par), np.nan), cost
         except FitError as exc:
             errors.append(str(exc))
-            continue
-        if best is None or res[2] < best[2]:
+            return None
+
+    best: tuple[FloatArray, FloatArray, float] | None = None
+    for _, p0 in _sequence_starts(dd, y, w, n_starts, l_over_L_grid):
+        res = refine(p0)
+        if res is not None and (best is None or res[2] < best[2]):
             best = res
     if best is None:
         raise FitError(f"fit_sequence({quantity}): no start converged ({'; '.join(errors[:2])})")
+    # profile of the cost over l/L (the other four refitted): an interval that
+    # stays honest when the data do not resolve the width of the drop
+    interval: tuple[float, float] = (math.nan, math.nan)
+    df_interval: tuple[float, float] = (math.nan, math.nan)
+    if n_profile > 0:
+        for _attempt in range(2):
+            xs = np.unique(np.append(np.geomspace(lo[2], hi[2], n_profile), best[0][2]))
+            prof: list = []
+            extra: list = []
+            for xf in xs:
+                cands = [best[0].copy()] + [p for _, p in _sequence_starts(dd, y, w, 1, [xf])]
+                cands[0][2] = xf
+                r = [q for q in (refine(p, (2, float(xf)), 300) for p in cands) if q is not None]
+                prof.append(min(r, key=lambda q: q[2]) if r else None)
+                extra.append(r)
+            costs = np.array([np.inf if q is None else q[2] for q in prof])
+            k = int(np.argmin(costs))
+            if costs[k] < best[2] * (1.0 - 1e-6) - 1e-12:
+                res = refine(prof[k][0])           # a better basin: refit everything there
+                best = res if res is not None and res[2] < costs[k] else \
+                    (prof[k][0], np.full((5, 5), np.inf), costs[k])
+                continue
+            break
+        dof = max(dd.size - n_par, 1)
+        delta = 1.0 if sig is not None else best[2] / dof
+        interval = _profile_interval(np.log(xs), costs, best[2] + delta, math.log(best[0][2]))
+        accepted = [q[0] for r in extra for q in r if q[2] <= best[2] + delta]
+        # second scan, over d_end inside the gap between the data around it: at
+        # fixed l/L the bottom of the drop can still slide between two samples
+        e_best = float(best[0][1])
+        below, above = dd[dd < e_best], dd[dd >= e_best]
+        e_lo = float(below.max()) if below.size else lo[1]
+        e_hi = float(above.min()) if above.size else hi[1]
+        xs_ok = [x_ for x_ in interval if np.isfinite(x_)]
+        for fr in (1e-3, 0.01, 0.1, 0.3, 0.5, 0.7, 0.9, 0.99, 0.999):
+            ef = e_lo + fr * (e_hi - e_lo)
+            cands = []
+            for x_ in [best[0][2]] + xs_ok:
+                p = best[0].copy()
+                p[1], p[2] = ef, x_
+                cands.append(p)
+            # every acceptable refit counts: in a flat direction the minimum is arbitrary
+            accepted += [q[0] for q in (refine(p, (1, ef), 300) for p in cands)
+                         if q is not None and q[2] <= best[2] + delta]
+        dfs = [_dfrac_from_end(q[1], q[2], min(10.0 ** q[3], q[1])) for q in accepted]
+        if dfs:
+            df_interval = (float(min(dfs)), float(max(dfs)))
     popt, pcov, _ = best
     method = "covariance"
     if n_boot > 0:
@@ -911,9 +1023,24 @@ def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
         return math.log10(p[2] * df_ / min(10.0 ** p[3], df_) + 1.0 - p[2])
 
     df = g_frac(popt)
+    # points on the visible drop: inside the band branch, 10 % below the
+    # intact line and 10 % above the bottom
+    band = (dd < df) & (dd >= d_end)
+    ln_model = _ln_sequence(dd, *popt)
+    ln_bottom = _ln_sequence(np.array([d_end]), *popt)[0]
+    n_in = int(np.sum(band & (ln_model < lnS0 + np.log(np.maximum(dd, 1e-300)) - 0.1)
+                      & (ln_model > ln_bottom + 0.1)))
+    if n_in >= 2 and np.isfinite(interval[0]) and math.isfinite(err[2]):
+        # a resolved drop: the scan grid is coarse, the interval is at least ± stderr
+        interval = (max(min(interval[0], x - err[2]), lo[2]), min(max(interval[1], x + err[2]), hi[2]))
+    sdf = _propagate(g_frac, popt, pcov, steps)
+    if n_in >= 2 and np.isfinite(df_interval[0]) and math.isfinite(sdf):
+        df_interval = (min(df_interval[0], df - sdf), max(df_interval[1], df + sdf))
+    df_interval = (min(df_interval[0], df), max(df_interval[1], df)) \
+        if np.isfinite(df_interval[0]) else df_interval
     return SequenceFit(
         S0=Estimate(S0, S0 * err[0], units),
-        d_frac=Estimate(df, _propagate(g_frac, popt, pcov, steps), UNITS_NONE),
+        d_frac=Estimate(df, sdf, UNITS_NONE),
         l_over_L=Estimate(x, err[2], UNITS_NONE),
         d_b_min=Estimate(dbm, dbm * math.log(10.0) * err[3], UNITS_NONE),
         c=Estimate(c, err[4], UNITS_NONE),
@@ -921,7 +1048,8 @@ def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
         drop_orders=Estimate(g_drop(popt), _propagate(g_drop, popt, pcov, steps), UNITS_NONE),
         quantity=quantity, n_points=int(dd.size), n_excluded=n_excl,
         rms_log10=_rms_log10(_ln_sequence, dd, y, popt), cov=pcov.tolist(),
-        stderr_method=method)
+        stderr_method=method, l_over_L_interval=interval, d_frac_interval=df_interval,
+        n_in_drop=n_in)
 
 
 # --------------------------------------------------------------------------- simple fits
@@ -1220,6 +1348,9 @@ def fit_run(d: ArrayLike, G: ArrayLike, eta: ArrayLike, G_err: ArrayLike | None 
     notes: dict[str, str] = {}
     seq = fit_sequence(dd, ee, eta_err, quantity="eta", units=UNITS_ETA, n_boot=n_boot)
     df, d_end = seq.d_frac.value, seq.d_end.value
+    if seq.n_in_drop < 2:
+        notes["eta_sequence"] = (f"drop not resolved ({seq.n_in_drop} point(s) inside it): l/L and "
+                                 "d_frac are only bounded, see l_over_L_interval and d_frac_interval")
 
     def attempt(name: str, fn: Callable[[], Any]) -> Any:
         try:
@@ -1302,6 +1433,9 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         fit = fit_run(dd, GG, ee)
     seq = fit.eta_sequence
     df, d_end = seq.d_frac.value, seq.d_end.value
+    if seq.n_in_drop < 2:
+        notes["eta_sequence"] = (f"drop not resolved ({seq.n_in_drop} point(s) inside it): l/L and "
+                                 "d_frac are only bounded, see l_over_L_interval and d_frac_interval")
     fin = np.isfinite(dd)
     lo = max(0.0, float(np.min(dd[fin])) - 0.02) if fin.any() else 0.0
     dense = np.unique(np.concatenate([np.linspace(lo, 1.0, 600),

@@ -242,17 +242,40 @@ def test_fit_sequence_recovers(case, seed):
         assert err < SEQ_TOL[name], f"{name}: {est} vs {truth}"
         assert abs(est.value - truth) < 4.0 * est.stderr, f"{name}: {est} vs {truth}"
     assert fit.S0.units == "Pa s" and fit.d_frac.units == "1"
+    assert fit.n_in_drop >= 2
+    lo, hi = fit.l_over_L_interval
+    assert lo <= true["l_over_L"] <= hi and hi / lo < 1.5
+    lo, hi = fit.d_frac_interval
+    assert lo <= true["d_frac"] <= hi
     assert fit.rms_log10 < 2 * NOISE / math.log(10)
     # the fitted curve goes through the data
     np.testing.assert_allclose(np.log10(fit.curve(d)), np.log10(eta), atol=5 * NOISE)
+
+
+@pytest.mark.parametrize("step", [0.02, 0.005])
+def test_fit_sequence_unresolved_drop_is_flagged(step):
+    # checkpoints every `step` in d: the whole drop (0.0148 wide) falls between two
+    # samples or touches one; the local covariance of l/L means nothing then
+    true = SEQ_CASES["sea-ice"]
+    d = np.arange(1.0, 0.39, -step)
+    eta = noisy(T.sequence_curve(d, **true), 0)
+    fit = T.fit_sequence(d, eta)
+    assert fit.n_in_drop < 2
+    lo, hi = fit.l_over_L_interval
+    assert lo <= X_SEA <= hi and hi / lo > 10          # only bounded, and it says so
+    lo, hi = fit.d_frac_interval
+    assert lo <= D_FRAC <= hi
+    assert fit.drop_orders.value == pytest.approx(5.0, abs=0.1)   # the depth is measured
+    assert fit.c.value == pytest.approx(8.0, rel=0.05)
 
 
 def test_fit_sequence_with_sigma_and_bootstrap():
     true = SEQ_CASES["wide-band"]
     d = run_damage(true["d_frac"], true["l_over_L"], true["d_b_min"])
     eta = noisy(T.sequence_curve(d, **true), 7)
-    cov = T.fit_sequence(d, eta, sigma=NOISE * eta)
-    boot = T.fit_sequence(d, eta, n_boot=40, seed=3)
+    cov = T.fit_sequence(d, eta, sigma=NOISE * eta, n_profile=0)
+    boot = T.fit_sequence(d, eta, n_boot=40, seed=3, n_profile=0)
+    assert math.isnan(boot.l_over_L_interval[0])             # scan skipped
     assert cov.stderr_method == "covariance" and boot.stderr_method.startswith("bootstrap(")
     assert abs(cov.l_over_L.value - 0.1) < 4 * cov.l_over_L.stderr
     # the two error estimates agree within a factor of a few
@@ -265,7 +288,7 @@ def test_fit_sequence_excludes_bad_points_and_needs_enough():
     d = run_damage(true["d_frac"], true["l_over_L"], true["d_b_min"])
     eta = noisy(T.sequence_curve(d, **true), 4)
     eta[[0, 5]] = [np.nan, -1.0]
-    fit = T.fit_sequence(d, eta)
+    fit = T.fit_sequence(d, eta, n_profile=0)
     assert fit.n_excluded == 2 and fit.n_points == d.size - 2
     with pytest.raises(InsufficientDataError, match="need at least 7"):
         T.fit_sequence(d[:6], eta[1:7])
@@ -403,11 +426,11 @@ def test_fit_run_notes_missing_parts():
 
 def test_figure4_png(sea_ice_run, tmp_path):
     d, G, eta, fit = sea_ice_run
-    path = T.figure4(d, G, eta, fit, tmp_path / "sub" / "fig4.png", title="synthetic")
+    path = T.figure4(d, G, eta, fit, tmp_path / "sub" / "fig4.png", title="synthetic", dpi=100)
     raw = path.read_bytes()
     assert raw[:8] == b"\x89PNG\r\n\x1a\n" and len(raw) > 20_000
     import matplotlib.image as mpimg
     img = mpimg.imread(path)
     assert img.shape[0] > img.shape[1] > 500             # three stacked panels
-    two = T.figure4(d, G, eta, fit, tmp_path / "two.png", relaxation_panel=False)
+    two = T.figure4(d, G, eta, fit, tmp_path / "two.png", relaxation_panel=False, dpi=100)
     assert mpimg.imread(two).shape[0] < img.shape[0]
