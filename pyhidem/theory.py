@@ -962,8 +962,8 @@ def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
             k = int(np.argmin(costs))
             if costs[k] < best[2] * (1.0 - 1e-6) - 1e-12:
                 res = refine(prof[k][0])           # a better basin: refit everything there
-                best = res if res is not None and res[2] < costs[k] else \
-                    (prof[k][0], np.full((5, 5), np.inf), costs[k])
+                ok_res = res is not None and res[2] <= costs[k] * (1.0 + 1e-6) + 1e-12
+                best = res if ok_res else (prof[k][0], np.full((n_par, n_par), np.inf), costs[k])
                 continue
             break
         dof = max(dd.size - n_par, 1)

@@ -397,6 +397,9 @@ def test_fit_run(sea_ice_run, tmp_path):
     assert fit.eta_sequence.l_over_L.value == pytest.approx(X_SEA, rel=0.12)
     assert fit.eta_sequence.d_frac.value == pytest.approx(D_FRAC, abs=0.008)
     assert fit.G_sequence.drop_orders.value == pytest.approx(0.3, abs=0.05)
+    for part in (fit.eta_sequence, fit.G_sequence):
+        assert all(math.isfinite(getattr(part, k).stderr)
+                   for k in ("S0", "d_frac", "l_over_L", "d_b_min", "c", "drop_orders"))
     assert fit.eta_exponential.c.value == pytest.approx(8.0, rel=0.1)
     assert fit.G_exponential.c.value == pytest.approx(8.0, rel=0.1)
     assert fit.G_intact.S0.value == pytest.approx(G0, rel=0.03)
