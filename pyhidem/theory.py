@@ -840,7 +840,7 @@ def _profile_interval(lx: FloatArray, costs: FloatArray, threshold: float, lx_be
 def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
                  quantity: str = "eta", units: str | None = None,
                  d_range: tuple[float, float] = (0.0, 1.0),
-                 l_over_L_grid: Sequence[float] = tuple(np.geomspace(1e-3, 0.6, 12)),
+                 l_over_L_grid: Sequence[float] = tuple(float(v) for v in np.geomspace(1e-3, 0.6, 12)),
                  n_starts: int = 6, n_profile: int = 16, n_boot: int = 0,
                  seed: int | None = 0, max_nfev: int = 2000) -> SequenceFit:
     """Fit eqs. (1)/(2) + (3) (mean field) with an exponential tail, in log space.
