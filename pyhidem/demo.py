@@ -1,7 +1,11 @@
-"""``make demo``: a small beam scene, run with stock ``lmp`` and the plugin,
-with what it measured next to the analytic answers (SI units).
+"""``make demo``: the pipeline on a small default scene, with what it measured.
 
-Later issues grow this into the full pipeline (compression, probes, G(d), eta(d)).
+1. the beam's validation scenes with stock ``lmp`` (cantilever, pull test),
+   next to their analytic answers;
+2. the sea-ice compression protocol (preset ``sea-ice``, size ``demo`` by
+   default, porosity 0.1): deck, run, G and eta probes from every checkpoint,
+   analysis;
+3. the table of G(d), eta(d), tau(d) and the figures (SI units).
 """
 from __future__ import annotations
 
@@ -16,42 +20,94 @@ from .run import run_deck
 from .validation import Cantilever, PullTest, read_break_log
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="pyhidem demo", description=__doc__)
-    ap.add_argument("--out", default=None, help="folder for the runs (default: a temporary one)")
-    args = ap.parse_args(argv)
-    out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="pyhidem-demo-"))
+def validation(out: Path) -> bool:
     rows = []
-
-    t0 = time.perf_counter()
     c = Cantilever(n_beams=10)
     screen = run_deck(c.deck(), out / "cantilever")
     got = float(re.search(r"TIP_DEFLECTION_M (\S+)", screen).group(1))
-    rows.append(("cantilever tip deflection, 10 beams, F = %.4g N" % c.load, "m",
-                 c.expected(), got, abs(got / c.expected() - 1)))
-    t_cant = time.perf_counter() - t0
-
-    t0 = time.perf_counter()
+    rows.append((f"cantilever tip deflection, 10 beams, F = {c.load:.4g} N", "m", c.expected(), got))
     p = PullTest()
     run_deck(p.deck(), out / "pull")
     brk = read_break_log(out / "pull" / p.log)
     strain = brk[0]["strain"] if brk else float("nan")
-    rows.append(("pull test: strain at break (eps_c = %g)" % p.eps_c, "-", p.eps_c, strain,
-                 abs(strain / p.eps_c - 1)))
-    t_pull = time.perf_counter() - t0
-
-    print("\npyhidem demo: bond_style hidem/beam in stock LAMMPS (units si)\n")
+    rows.append((f"pull test: strain at break (eps_c = {p.eps_c:g}, {p.strain_per_step:.1e} per step)",
+                 "-", p.eps_c, strain))
     w = max(len(r[0]) for r in rows)
-    print(f"{'quantity':{w}s}  {'unit':4s}  {'analytic':>14s}  {'measured':>14s}  {'rel. error':>10s}")
-    for name, unit, ref, val, err in rows:
-        print(f"{name:{w}s}  {unit:4s}  {ref:14.8g}  {val:14.8g}  {err:10.2e}")
-    print(f"\npull test: one step adds a strain of {p.strain_per_step:.2e}; "
-          f"the bond broke in step {brk[0]['step'] if brk else '-'} "
-          f"(first step with strain > eps_c: {int(p.eps_c / p.strain_per_step) + 1})")
-    print(f"run times: cantilever {t_cant:.2f} s, pull test {t_pull:.2f} s; decks and logs in {out}")
-    ok = rows[0][4] < 5e-3 and p.eps_c < strain <= p.eps_c + p.strain_per_step * (1 + 1e-9)
-    print("demo", "OK" if ok else "FAILED")
-    return 0 if ok else 1
+    print(f"{'validation':{w}s}  {'unit':4s}  {'analytic':>12s}  {'measured':>12s}  {'rel. error':>10s}")
+    for name, unit, ref, val in rows:
+        print(f"{name:{w}s}  {unit:4s}  {ref:12.6g}  {val:12.6g}  {abs(val / ref - 1):10.2e}")
+    return (abs(rows[0][3] / rows[0][2] - 1) < 5e-3
+            and p.eps_c < strain <= p.eps_c + p.strain_per_step * (1 + 1e-9))
+
+
+def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
+    from .deck import write_scene
+    from .rheology import analyze, run_probes
+    from .runner import run
+    from .scene import preset
+
+    scene = preset("sea-ice", size, porosity=0.1).with_settings(settings)
+    t0 = time.perf_counter()
+    info = write_scene(scene, out)
+    print(f"\nscene sea-ice/{size}: {info.n_atoms:,} particles, {info.n_bonds:,} beams "
+          f"(+{info.n_bonds_left_out:,} broken from the start), {info.total_steps:,} steps of "
+          f"{info.dt:.3g} s; folder {out}")
+    res = run(out, np=np, progress=True)
+    t_run = time.perf_counter() - t0
+    logs = run_probes(out, np=np, progress=None)
+    t_probe = time.perf_counter() - t0 - t_run
+    rows = analyze(out)
+    print(f"run {t_run:.0f} s, {len(logs) // 2} checkpoints probed in {t_probe:.0f} s ({np} MPI ranks)\n")
+    print(f"{'d':>8s} {'G (Pa)':>12s} {'eta (Pa s)':>12s} {'tau (s)':>10s}")
+    for r in rows:
+        print(f"{r.d:8.4f} {r.G_Pa:12.4g} {r.eta_Pa_s:12.4g} {r.tau_s:10.4g}")
+    figs = _figures(out, rows)
+    print(f"\ntable: {out / 'rheology.csv'} (and rheology.json)")
+    for f in figs:
+        print(f"figure: {f}")
+    return 0 if res.returncode == 0 else 1
+
+
+def _figures(out: Path, rows) -> list[Path]:
+    """Figure 4 (G, eta, tau against d with the theory fit) of the probed levels."""
+    import numpy as np
+
+    from . import theory
+    d = np.array([r.d for r in rows])
+    G = np.array([r.G_Pa for r in rows])
+    eta = np.array([r.eta_Pa_s for r in rows])
+    ok = (G > 0) & (eta > 0) & np.isfinite(G) & np.isfinite(eta)
+    fit = None
+    if ok.sum() >= 4:
+        try:
+            fit = theory.fit_run(d[ok], G[ok], eta[ok])
+        except Exception as exc:        # too few or degenerate points: plot the points alone
+            print(f"(theory fit not possible: {exc})")
+    if ok.sum() < 1:
+        return []
+    path = theory.figure4(d[ok], G[ok], eta[ok], fit, out / "figure4.png",
+                          title="sea-ice demo: G(d), eta(d), tau(d)")
+    return [Path(path)]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="pyhidem demo", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default=None, help="folder for the runs (default: demo-out/)")
+    ap.add_argument("--size", default="demo", choices=["tiny", "demo"])
+    ap.add_argument("--np", type=int, default=2, help="MPI ranks for the compression run")
+    ap.add_argument("--set", action="append", default=[], metavar="name=value")
+    ap.add_argument("--validation-only", action="store_true")
+    args = ap.parse_args(argv)
+    out = Path(args.out) if args.out else Path("demo-out")
+    out.mkdir(parents=True, exist_ok=True)
+    print("pyhidem demo (units si)\n")
+    ok = validation(out / "validation")
+    if args.validation_only:
+        return 0 if ok else 1
+    rc = pipeline(out / f"sea-ice-{args.size}", args.size, args.np, args.set)
+    print("\ndemo", "OK" if ok and rc == 0 else "FAILED")
+    return 0 if ok and rc == 0 else 1
 
 
 if __name__ == "__main__":

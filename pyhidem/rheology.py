@@ -191,14 +191,13 @@ def _fit(results) -> dict:
     G = np.array([r.G_Pa for r in results])
     eta = np.array([r.eta_Pa_s for r in results])
     ok = (G > 0) & (eta > 0) & np.isfinite(G) & np.isfinite(eta)
-    fitter = getattr(theory, "fit_rheology", None)
-    if fitter is None:
-        return {"status": "pyhidem.theory has no fit_rheology"}
+    if ok.sum() < 2:
+        return {"status": f"not fitted: {int(ok.sum())} usable points"}
     try:
-        res = fitter(d[ok], G[ok], eta[ok])
+        res = theory.fit_run(d[ok], G[ok], eta[ok])
     except Exception as exc:            # too few or degenerate points: say so, don't fail
         return {"status": f"not fitted: {exc}"}
-    return res.to_dict() if hasattr(res, "to_dict") else res
+    return {"status": "fitted", **res.to_dict()}
 
 
 def read_rheology(folder) -> dict[str, np.ndarray]:

@@ -1391,6 +1391,13 @@ def fit_run(d: ArrayLike, G: ArrayLike, eta: ArrayLike, G_err: ArrayLike | None 
 
 
 # --------------------------------------------------------------------------- figure 4
+class _NoFit:
+    """Stands in for a RunFit when there are too few points to fit: no curves."""
+
+    G_sequence = G_intact = G_exponential = eta_sequence = None
+    eta_critical = eta_exponential = tau_post = None
+
+
 def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = None,
             path: str | Path = "figure4.png", *, title: str | None = None,
             relaxation_panel: bool = True, dpi: int = 150) -> Path:
@@ -1430,16 +1437,18 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
     GG = np.asarray(G, dtype=float).ravel()
     ee = np.asarray(eta, dtype=float).ravel()
     if fit is None:
-        fit = fit_run(dd, GG, ee)
-    seq = fit.eta_sequence
-    df, d_end = seq.d_frac.value, seq.d_end.value
-    if seq.n_in_drop < 2:
-        notes["eta_sequence"] = (f"drop not resolved ({seq.n_in_drop} point(s) inside it): l/L and "
-                                 "d_frac are only bounded, see l_over_L_interval and d_frac_interval")
+        try:
+            fit = fit_run(dd, GG, ee)
+        except TheoryError:         # too few points for the theory: draw the points alone
+            fit = None
+    seq = fit.eta_sequence if fit is not None else None
+    df, d_end = (seq.d_frac.value, seq.d_end.value) if seq is not None else (float("nan"), float("nan"))
     fin = np.isfinite(dd)
     lo = max(0.0, float(np.min(dd[fin])) - 0.02) if fin.any() else 0.0
-    dense = np.unique(np.concatenate([np.linspace(lo, 1.0, 600),
-                                      np.linspace(max(lo, d_end), df, 300)]))
+    parts = [np.linspace(lo, 1.0, 600)]
+    if seq is not None:
+        parts.append(np.linspace(max(lo, d_end), df, 300))
+    dense = np.unique(np.concatenate(parts))
     npan = 3 if relaxation_panel else 2
     fig = Figure(figsize=(6.4, 2.6 * npan + 0.4))
     FigureCanvasAgg(fig)
@@ -1463,6 +1472,8 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
 
     axG, axE = axes[0], axes[1]
     points(axG, GG, "G (run)")
+    if fit is None:
+        fit = _NoFit()
     if fit.G_sequence is not None:
         gs = fit.G_sequence
         draw(axG, gs.curve, dense, "C0-", f"eqs. 1+3: l/L={gs.l_over_L.value:.3g}")
@@ -1473,8 +1484,9 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
              f"exp(c d), c={fit.G_exponential.c.value:.3g}")
     axG.set_ylabel("G (Pa)")
     points(axE, ee, "η (run)")
-    draw(axE, seq.curve, dense, "C0-",
-         f"eqs. 2+3: l/L={seq.l_over_L.value:.3g}, d_frac={df:.3g}")
+    if seq is not None:
+        draw(axE, seq.curve, dense, "C0-",
+             f"eqs. 2+3: l/L={seq.l_over_L.value:.3g}, d_frac={df:.3g}")
     if fit.eta_critical is not None:
         cr = fit.eta_critical
         w0, w1 = cr.window
@@ -1488,7 +1500,7 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         axT = axes[2]
         with np.errstate(divide="ignore", invalid="ignore"):
             points(axT, ee / GG, "η/G (run)")
-        if fit.G_sequence is not None:
+        if fit.G_sequence is not None and seq is not None:
             draw(axT, lambda x: np.asarray(seq.curve(x)) / np.asarray(fit.G_sequence.curve(x)),
                  dense, "C0-", "model ratio")
         if fit.tau_post is not None:
@@ -1497,7 +1509,8 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         axT.set_ylabel("η/G (s)")
     for ax in axes:
         ax.set_yscale("log")
-        ax.axvline(df, color="0.5", ls="--", lw=0.8)
+        if np.isfinite(df):
+            ax.axvline(df, color="0.5", ls="--", lw=0.8)
         ax.legend(fontsize=7, loc="best")
         ax.grid(True, which="major", alpha=0.3)
     axes[-1].set_xlabel("damage d (1 = intact)")

@@ -437,3 +437,13 @@ def test_figure4_png(sea_ice_run, tmp_path):
     assert img.shape[0] > img.shape[1] > 500             # three stacked panels
     two = T.figure4(d, G, eta, fit, tmp_path / "two.png", relaxation_panel=False, dpi=100)
     assert mpimg.imread(two).shape[0] < img.shape[0]
+
+
+def test_figure4_draws_points_alone_when_too_few_to_fit(tmp_path):
+    """Four probed levels are too few for the sequence fit: figure4 still draws
+    the points (no curves) instead of failing."""
+    import numpy as np
+    from pyhidem.theory import figure4
+    d = np.array([0.88, 0.70, 0.52, 0.29])
+    path = figure4(d, 1e9 * d, 1e15 * d, None, tmp_path / "f4.png")
+    assert path.stat().st_size > 10_000
