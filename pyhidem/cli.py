@@ -79,7 +79,7 @@ def _cmd_probe(args) -> int:
 
 
 def _cmd_analyze(args) -> int:
-    from .rheology import analyze
+    from .rheology import analyze, figures
     try:
         rows = analyze(args.dir)
     except (FileNotFoundError, ValueError) as exc:
@@ -89,6 +89,9 @@ def _cmd_analyze(args) -> int:
     for r in rows:
         print(f"{r.d:8.4f} {r.G_Pa:12.4g} {r.eta_Pa_s:12.4g} {r.tau_s:10.4g}")
     print(f"wrote {args.dir}/rheology.csv and rheology.json")
+    if not args.no_figures:
+        for path in figures(args.dir, rows, log=lambda m: print(m)):
+            print(f"figure: {path}")
     return 0
 
 
@@ -142,6 +145,7 @@ def main(argv=None) -> int:
 
     a = sub.add_parser("analyze", help="G(d), eta(d), tau(d) from the probes: rheology.csv/json")
     a.add_argument("dir")
+    a.add_argument("--no-figures", action="store_true", help="only the table")
     a.set_defaults(func=_cmd_analyze)
 
     b = sub.add_parser("slurm", help="write a SLURM batch script (DIR/job.slurm) for a run")

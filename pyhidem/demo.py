@@ -46,7 +46,8 @@ def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
     from .runner import run
     from .scene import preset
 
-    scene = preset("sea-ice", size, porosity=0.1).with_settings(settings)
+    scene = preset("sea-ice", size, porosity=0.1, dump_every=2000 if size == "demo" else 500)
+    scene = scene.with_settings(settings)
     t0 = time.perf_counter()
     info = write_scene(scene, out)
     print(f"\nscene sea-ice/{size}: {info.n_atoms:,} particles, {info.n_bonds:,} beams "
@@ -61,33 +62,12 @@ def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
     print(f"{'d':>8s} {'G (Pa)':>12s} {'eta (Pa s)':>12s} {'tau (s)':>10s}")
     for r in rows:
         print(f"{r.d:8.4f} {r.G_Pa:12.4g} {r.eta_Pa_s:12.4g} {r.tau_s:10.4g}")
-    figs = _figures(out, rows)
+    from .rheology import figures
+    figs = figures(out, rows, log=print)
     print(f"\ntable: {out / 'rheology.csv'} (and rheology.json)")
     for f in figs:
         print(f"figure: {f}")
     return 0 if res.returncode == 0 else 1
-
-
-def _figures(out: Path, rows) -> list[Path]:
-    """Figure 4 (G, eta, tau against d with the theory fit) of the probed levels."""
-    import numpy as np
-
-    from . import theory
-    d = np.array([r.d for r in rows])
-    G = np.array([r.G_Pa for r in rows])
-    eta = np.array([r.eta_Pa_s for r in rows])
-    ok = (G > 0) & (eta > 0) & np.isfinite(G) & np.isfinite(eta)
-    fit = None
-    if ok.sum() >= 4:
-        try:
-            fit = theory.fit_run(d[ok], G[ok], eta[ok])
-        except Exception as exc:        # too few or degenerate points: plot the points alone
-            print(f"(theory fit not possible: {exc})")
-    if ok.sum() < 1:
-        return []
-    path = theory.figure4(d[ok], G[ok], eta[ok], fit, out / "figure4.png",
-                          title="sea-ice demo: G(d), eta(d), tau(d)")
-    return [Path(path)]
 
 
 def main(argv=None) -> int:

@@ -30,7 +30,7 @@ import numpy as np
 
 from .run import run_deck
 
-__all__ = ["ProbeResult", "probe_G", "probe_eta", "run_probes", "analyze", "read_rheology"]
+__all__ = ["ProbeResult", "probe_G", "probe_eta", "run_probes", "analyze", "figures", "read_rheology"]
 
 _COLS = ("v_simt", "v_sigx", "v_sigy", "v_epsx", "v_epsy", "v_damage")
 
@@ -198,6 +198,48 @@ def _fit(results) -> dict:
     except Exception as exc:            # too few or degenerate points: say so, don't fail
         return {"status": f"not fitted: {exc}"}
     return {"status": "fitted", **res.to_dict()}
+
+
+def figures(folder, results=None, log=print) -> list[Path]:
+    """The figures of a run folder (PNG, SI units): Figure 4 (G, eta, tau against
+    d with the theory) from the probes and, when the run wrote per-atom dumps,
+    Figure 3 (fragment sizes, keel depths, strain changes, spectrum) and the
+    damage and strain maps of its last dump. A part that cannot be made is said
+    through ``log`` and skipped."""
+    from . import theory
+
+    folder = Path(folder)
+    made = []
+    if results is None:
+        results = analyze(folder, fit=False)
+    d = np.array([r.d for r in results])
+    G = np.array([r.G_Pa for r in results])
+    eta = np.array([r.eta_Pa_s for r in results])
+    ok = (G > 0) & (eta > 0) & np.isfinite(G) & np.isfinite(eta)
+    if ok.any():
+        made.append(Path(theory.figure4(d[ok], G[ok], eta[ok], None, folder / "figure4.png",
+                                        title=f"{folder.name}: G(d), eta(d), tau(d)")))
+    if ok.sum() < len(ok) and log:
+        log(f"figure4: {int((~ok).sum())} probed level(s) with G or eta <= 0 left out")
+    if list((folder / "dumps").glob("atoms.*.txt")):
+        from .figures import damage_map_figure, figure3, strain_map_figure
+        from .fragments import run_statistics
+        try:
+            st = run_statistics(folder)
+        except Exception as exc:             # a statistic that cannot be computed here
+            if log:
+                log(f"figure3: not made ({exc})")
+            return made
+        figure3(folder / "figure3.png", sizes=st.sizes, keels=st.keels, dstrain=st.dstrain,
+                spectrum=(st.k, st.P), window_s=st.time - st.time0,
+                title=f"{folder.name}: step {st.step}, d = {st.damage:.3f}")
+        damage_map_figure(st.damage_map, st.grid, folder / "damage_map.png",
+                          title=f"intact beams per cell, t = {st.time:.3g} s")
+        strain_map_figure(st.strain, folder / "strain_map.png", window_s=st.time - st.time0)
+        made += [folder / "figure3.png", folder / "damage_map.png", folder / "strain_map.png"]
+    elif log:
+        log("figure3: the run wrote no per-atom dumps (deck option dump_every)")
+    return made
 
 
 def read_rheology(folder) -> dict[str, np.ndarray]:
