@@ -204,7 +204,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     (out / "probes").mkdir(exist_ok=True)
     transit = max(scene.lx, scene.ly) / scene.wave_speed
     probes = {}
-    for kind in ("G", "eta"):
+    for kind in ("G", "eta", "eta2"):
         if kind == "G":
             # unloading: the damaged ice answers elastically and breaks no more beams
             rate = -scene.probe_fast_factor * scene.strain_rate
@@ -215,11 +215,16 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                        "G = delta(sigma_y - sigma_x)/delta(eps_y - eps_x), the damaged ice's elastic "
                        "stiffness (unloading breaks no beams)")
         else:
+            # two slow probes over the same strain at two rates: the elastic part of
+            # the stress is the same in both, the difference is the viscous part
             rate = scene.probe_slow_factor * scene.strain_rate
+            if kind == "eta2":
+                rate *= scene.probe_slow_ratio
             strain = scene.probe_slow_strain
             hold_steps = 0
-            purpose = (f"eta: the boundary moves on by {strain:g} at {rate:g} 1/s; eta = (sigma_y - "
-                       "sigma_x)/(d/dt)(eps_y - eps_x) over the second half")
+            purpose = (f"{kind}: the boundary moves on by {strain:g} at {rate:g} 1/s; with the other eta "
+                       "probe (same strain, another rate) eta = delta(sigma_y - sigma_x)/"
+                       "delta((d/dt)(eps_y - eps_x)) over the second half")
         t_move = strain / abs(rate)
         ramp_steps = int(math.ceil(t_move / dt))
         t_hold = hold_steps * dt

@@ -10,8 +10,10 @@ damage d first fell below a level) two probes continue the run
   transit times under damping; ``G = delta(sigma_y - sigma_x) /
   delta(eps_y - eps_x)`` between the ends of the two holds (means of their last
   fifths);
-* **eta** -- the boundary moves on slowly; ``eta = (sigma_y - sigma_x) /
-  (d/dt)(eps_y - eps_x)`` over the second half (mean stress, fitted rate).
+* **eta** -- two probes move the boundary on by the same strain at two slow
+  rates; ``eta = delta(sigma_y - sigma_x) / delta((d/dt)(eps_y - eps_x))``
+  between them over their second halves (mean stresses, fitted rates): the
+  elastic stress, the same at equal strain, cancels.
 
 ``analyze(folder)`` writes ``rheology.csv`` (columns ``d``, ``G_Pa``,
 ``eta_Pa_s``, ``tau_s``, one row per probed damage level) and ``rheology.json``
@@ -105,8 +107,9 @@ def probe_G(log_path, hold_s: float | None = None) -> tuple[float, float, float]
     return float(dsig / deps), float(t["v_damage"][0]), float(t["v_damage"][-1])
 
 
-def probe_eta(log_path) -> tuple[float, float, float]:
-    """(eta in Pa s, d at start, d at end) from an eta-probe log."""
+def _slow_state(log_path) -> tuple[float, float, float, float]:
+    """(mean sigma_y - sigma_x in Pa, fitted rate of eps_y - eps_x in 1/s, d at
+    start, d at end) over the second half of a slow probe."""
     t = _probe_table(log_path)
     sig = t["v_sigy"] - t["v_sigx"]
     eps = t["v_epsy"] - t["v_epsx"]
@@ -114,10 +117,23 @@ def probe_eta(log_path) -> tuple[float, float, float]:
     half = slice(len(time) // 2, len(time))
     if len(time[half]) < 3:
         raise ValueError(f"{log_path}: too few thermo rows for the eta probe")
-    rate = np.polyfit(time[half], eps[half], 1)[0]
-    if rate <= 0:
-        raise ValueError(f"{log_path}: the strain rate during the eta probe is {rate:g} 1/s (<= 0)")
-    return float(sig[half].mean() / rate), float(t["v_damage"][0]), float(t["v_damage"][-1])
+    rate = np.polyfit(time[half] - time[half][0], eps[half], 1)[0]
+    return float(sig[half].mean()), float(rate), float(t["v_damage"][0]), float(t["v_damage"][-1])
+
+
+def probe_eta(log_path, log_path2=None) -> tuple[float, float, float]:
+    """(eta in Pa s, d at start, d at end) from the slow probes: with two logs
+    (same strain, two rates) eta = delta(stress)/delta(rate) between them; with
+    one, the apparent sigma/rate (which counts the elastic stress as viscous)."""
+    s1, r1, d0, d1 = _slow_state(log_path)
+    if log_path2 is None:
+        if r1 <= 0:
+            raise ValueError(f"{log_path}: the strain rate during the eta probe is {r1:g} 1/s (<= 0)")
+        return s1 / r1, d0, d1
+    s2, r2, _, d2 = _slow_state(log_path2)
+    if r1 == r2:
+        raise ValueError(f"{log_path}, {log_path2}: the two eta probes ran at the same rate")
+    return (s1 - s2) / (r1 - r2), d0, min(d1, d2)
 
 
 def _checkpoints(folder: Path) -> list[tuple[str, Path]]:
@@ -139,7 +155,7 @@ def run_probes(folder, np: int = 1, levels=None, progress=print) -> list[Path]:
     for tag, ckpt in _checkpoints(folder):
         if levels is not None and tag not in levels:
             continue
-        for kind in ("G", "eta"):
+        for kind in ("G", "eta", "eta2"):
             log = f"probes/{kind}.{tag}.log"
             if progress:
                 progress(f"probe {kind} from {ckpt.name}")
@@ -157,10 +173,11 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
     results = []
     for tag, _ in _checkpoints(folder):
         gl, el = folder / "probes" / f"G.{tag}.log", folder / "probes" / f"eta.{tag}.log"
+        el2 = folder / "probes" / f"eta2.{tag}.log"
         if not (gl.exists() and el.exists()):
             continue
         G, d0, d1 = probe_G(gl, hold_s)
-        eta, _, d2 = probe_eta(el)
+        eta, _, d2 = probe_eta(el, el2 if el2.exists() else None)
         results.append(ProbeResult(level=tag, d=d0, d_end=min(d1, d2), G_Pa=G, eta_Pa_s=eta))
     if not results:
         raise FileNotFoundError(f"{folder}: no probe logs (run `pyhidem probe {folder}` first)")

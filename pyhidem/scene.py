@@ -66,9 +66,11 @@ class Scene:
         G: the boundary moves back (unloads) by ``probe_fast_strain`` at
         ``probe_fast_factor`` x ``strain_rate``, then holds for
         ``probe_hold_transits`` elastic transit times: G = delta(sigma_y -
-        sigma_x) / delta(eps_y - eps_x). eta: it moves on by
-        ``probe_slow_strain`` at ``probe_slow_factor`` x ``strain_rate``:
-        eta = (sigma_y - sigma_x) / (d/dt)(eps_y - eps_x) over the second half.
+        sigma_x) / delta(eps_y - eps_x). eta: two probes move it on by
+        ``probe_slow_strain``, at ``probe_slow_factor`` x ``strain_rate`` and at
+        ``probe_slow_ratio`` times that: eta = delta(sigma_y - sigma_x) /
+        delta((d/dt)(eps_y - eps_x)) between them over their second halves (the
+        elastic stress, the same at equal strain, cancels).
     """
 
     preset: str = "sea-ice"
@@ -117,6 +119,7 @@ class Scene:
     probe_fast_strain: float = 1.0e-4
     probe_hold_transits: float = 5.0
     probe_slow_factor: float = 1.0
+    probe_slow_ratio: float = 0.25
     probe_slow_strain: float = 1.0e-3
 
     def __post_init__(self):
@@ -226,8 +229,10 @@ class Scene:
             if not 0.0 < c < 1.0:
                 raise ParameterError(f"checkpoints must be damage levels in (0, 1), got {c}")
         for name in ("probe_fast_factor", "probe_fast_strain", "probe_hold_transits",
-                     "probe_slow_factor", "probe_slow_strain"):
+                     "probe_slow_factor", "probe_slow_strain", "probe_slow_ratio"):
             positive(name)
+        if self.probe_slow_ratio == 1.0:
+            raise ParameterError("probe_slow_ratio must differ from 1 (two different rates)")
         for name in ("thermo_every", "restart_every", "dump_every"):
             v = getattr(self, name)
             if v is not None and (not isinstance(v, int) or v < 1):

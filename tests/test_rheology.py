@@ -62,3 +62,26 @@ def test_analyze_a_tiny_run_end_to_end(tmp_path):
     doc = json.loads((tmp_path / "rheology.json").read_text())
     assert doc["units"]["G_Pa"] == "Pa" and doc["units"]["eta_Pa_s"] == "Pa s"
     assert len(doc["rows"]) == n_ckpt
+
+
+def _fake_probe_log(path, t, eps, sig, damage=1.0):
+    lines = ["run 0", "   Step         v_simt         v_sigx         v_sigy         v_epsx         v_epsy        v_damage"]
+    for k, (ti, ei, si) in enumerate(zip(t, eps, sig)):
+        lines.append(f"{k} {ti:.12g} 0 {si:.12g} 0 {ei:.12g} {damage}")
+    lines.append("Loop time of 0.1 on 1 procs for 10 steps")
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_eta_from_two_rates_of_a_kelvin_voigt_solid(tmp_path):
+    """sigma = G eps + eta deps/dt: the two-rate eta probe recovers eta (1e-6)
+    whatever G, while the single-rate sigma/rate counts G eps as viscous."""
+    from pyhidem.rheology import probe_eta
+    G, eta, eps0, strain = 4e8, 3e7, 1e-3, 1e-3
+    for i, rate in enumerate((0.01, 0.0025)):
+        t = np.linspace(0.0, strain / rate, 201)
+        eps = eps0 + rate * t
+        _fake_probe_log(tmp_path / f"eta{i}.log", t, eps, G * eps + eta * rate)
+    got, d0, d1 = probe_eta(tmp_path / "eta0.log", tmp_path / "eta1.log")
+    assert got == pytest.approx(eta, rel=1e-6)
+    apparent, _, _ = probe_eta(tmp_path / "eta0.log")
+    assert apparent == pytest.approx(G * (eps0 + 0.75 * strain) / 0.01 + eta, rel=1e-3)  # elastic counted as viscous
