@@ -70,32 +70,9 @@ def lammps_error(output: str) -> str | None:
 
 
 def read_thermo(log_text: str) -> list[dict[str, np.ndarray]]:
-    """Thermo blocks of a LAMMPS log as dicts of column arrays."""
-    blocks = []
-    lines = log_text.splitlines()
-    i = 0
-    while i < len(lines):
-        if lines[i].split()[:1] == ["Step"] or (lines[i].strip().startswith("Step ")):
-            cols = lines[i].split()
-            rows = []
-            i += 1
-            while i < len(lines):
-                if lines[i].startswith("WARNING") or lines[i].startswith("For more information"):
-                    i += 1
-                    continue
-                parts = lines[i].split()
-                if len(parts) != len(cols):
-                    break
-                try:
-                    rows.append([float(p) for p in parts])
-                except ValueError:
-                    break
-                i += 1
-            arr = np.array(rows) if rows else np.zeros((0, len(cols)))
-            blocks.append({c: arr[:, k] for k, c in enumerate(cols)})
-        else:
-            i += 1
-    return blocks
+    """Thermo blocks of a LAMMPS log as dicts of column arrays (pyhidem's reader)."""
+    from pyhidem.dumps import parse_thermo
+    return parse_thermo(log_text)
 
 
 def lmp_instance(*cmds: str):
