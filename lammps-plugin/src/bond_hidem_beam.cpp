@@ -7,10 +7,12 @@
    higher-tag end "hi" so that both ranks of a bond shared across ranks
    compute it identically:
      r = x_hi - x_lo, L = |r|, e = r/L            chord
-     N = R(q_atom) R(qB)                          nodal triad of an end: its
-                                                  columns a (material bond
-                                                  axis), b, c; N_lo = N_hi = the
-                                                  bond frame when it formed
+     a = R(q_atom) a0, b = R(q_atom) b0, c = a x b
+                                                  nodal triad of an end: a0, b0
+                                                  are the bond frame's chord and
+                                                  a perpendicular in the end's
+                                                  body frame when it formed, so
+                                                  both triads coincide then
    Elastic energy (A = w^2, I = w^4/12, J per `torsion`, G = E/(2(1+nu))):
      U = EA/(2 L0) (L - L0)^2
        + EI/L0 (2 u_lo.u_lo + 2 u_lo.u_hi + 2 u_hi.u_hi),  u = e x a
@@ -20,6 +22,11 @@
    quadratic form of the 12x12 Euler-Bernoulli stiffness matrix (axial EA/L,
    transverse 12EI/L^3, coupling 6EI/L^2, bending 4EI/L and 2EI/L, torsion
    GJ/L). Forces and torques below are the exact gradients of U.
+
+   Layout of the work per step: a rotation matrix per particle (rotcache);
+   the references copied in bond-list order at every neighbor build
+   (liststore); bonds in blocks of BLOCK gathered, evaluated by kernel_t()
+   (branch-free, vectorised), then fracture, checks and forces scattered.
 ------------------------------------------------------------------------- */
 
 #include "bond_hidem_beam.h"
