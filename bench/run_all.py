@@ -19,6 +19,7 @@ BENCHES = [
     ("bench_bonds.py", ["--ranks", "1", "2"], "bonds.md"),
     ("bench_buoyancy.py", [], "buoyancy.md"),
     ("bench_lattice.py", [], "lattice.md"),
+    ("bench_timestep.py", [], "timestep.md"),
 ]
 
 
