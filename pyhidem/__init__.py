@@ -2,7 +2,37 @@
 
 The LAMMPS side is a plugin (``bond_style hidem/beam``, ``fix buoyancy``) that the
 PyPI ``lammps`` wheel loads by itself; this package builds scenes, runs ``lmp`` and
-turns the output into an effective rheology.
+turns the output into an effective rheology (SI units throughout).
+
+>>> import pyhidem as ph
+>>> scene = ph.preset("sea-ice", "tiny", porosity=0.1)      # doctest: +SKIP
+>>> ph.write_scene(scene, "run1")                          # doctest: +SKIP
+>>> ph.run("run1", np=2)                                   # doctest: +SKIP
+>>> ph.run_probes("run1"); ph.analyze("run1")              # doctest: +SKIP
+
+Modules: ``lattice`` (FCC ice bodies), ``datafile`` (LAMMPS data files),
+``scene`` (parameters and presets), ``deck`` (deck templates of ``decks/``),
+``timestep``, ``runner``/``run`` (running ``lmp``), ``rheology`` (probes, G, eta),
+``dumps``, ``fragments``, ``figures`` (statistics and figures), ``theory``
+(eqs. 1-3 and fits), ``validation`` (scenes with analytic answers).
 """
 
 __version__ = "0.1.0"
+
+_LAZY = {
+    "Scene": "scene", "preset": "scene", "PRESETS": "scene",
+    "write_scene": "deck", "estimate": "deck",
+    "run": "runner", "write_slurm": "runner",
+    "run_probes": "rheology", "analyze": "rheology", "figures": "rheology",
+    "Slab": "lattice", "RasterBody": "lattice",
+    "LammpsError": "run",
+}
+
+__all__ = sorted(_LAZY) + ["__version__"]
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module 'pyhidem' has no attribute {name!r}")
