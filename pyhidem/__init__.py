@@ -7,7 +7,7 @@ turns the output into an effective rheology (SI units throughout).
 >>> import pyhidem as ph
 >>> scene = ph.preset("sea-ice", "tiny", porosity=0.1)      # doctest: +SKIP
 >>> ph.write_scene(scene, "run1")                          # doctest: +SKIP
->>> ph.run("run1", np=2)                                   # doctest: +SKIP
+>>> ph.runner.run("run1", np=2)                            # doctest: +SKIP
 >>> ph.run_probes("run1"); ph.analyze("run1")              # doctest: +SKIP
 
 Modules: ``lattice`` (FCC ice bodies), ``datafile`` (LAMMPS data files),
@@ -22,7 +22,7 @@ __version__ = "0.1.0"
 _LAZY = {
     "Scene": "scene", "preset": "scene", "PRESETS": "scene",
     "write_scene": "deck", "estimate": "deck",
-    "run": "runner", "write_slurm": "runner",
+    "write_slurm": "runner",
     "run_probes": "rheology", "analyze": "rheology", "figures": "rheology",
     "Slab": "lattice", "RasterBody": "lattice",
     "LammpsError": "run",
@@ -32,6 +32,10 @@ __all__ = sorted(_LAZY) + ["__version__"]
 
 
 def __getattr__(name):
+    if name in ("runner", "rheology", "theory", "fragments", "figures", "dumps", "lattice",
+                "datafile", "scene", "deck", "timestep", "validation", "engine"):
+        import importlib
+        return importlib.import_module(f".{name}", __name__)
     if name in _LAZY:
         import importlib
         return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
