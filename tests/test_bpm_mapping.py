@@ -286,3 +286,61 @@ def test_break_thresholds(lmp_factory, case, expect_h, expect_b):
         lmp.command("run 1 post no")        # BPM breaks only in steps, not in setup
         res.append(int(round(lmp.numpy.extract_compute("nb", 1, 1)[_order(lmp)[0]])))
     assert res == [expect_h, expect_b]
+
+
+def _fcc_c11(lmp_factory, style, n=3, strain=1e-4):
+    """C11 of a periodic FCC block (nearest neighbours bonded, d0 = L0) from
+    an affine uniaxial x strain: -d(pxx)/d(strain).  By the cubic symmetry the
+    affine state is in equilibrium (no net force or torque on any particle),
+    so no relaxation is needed."""
+    a = float(L0 * np.sqrt(2.0))
+    if style == "bpm":
+        c = rotational_coefficients(E, NU, W, L0, EPS_C, ALPHA, breakable=False)
+        sw = f"special_bonds lj 0 1 1 coul 1 1 1\nbond_style bpm/rotational smooth no break no\n{bpm_bond_coeff(1, c)}"
+    else:
+        sw = f"special_bonds lj 1 1 1 coul 1 1 1\nbond_style hidem/beam\nbond_coeff 1 {E} {NU} {W} {EPS_C} {ALPHA} break no"
+    lmp = lmp_factory(f"""
+units si
+atom_style bpm/sphere
+boundary p p p
+newton on off
+lattice fcc {a!r}
+region box block 0 {n} 0 {n} 0 {n}
+create_box 1 box bond/types 1 extra/bond/per/atom 14 extra/special/per/atom 60
+create_atoms 1 box
+set type 1 diameter 1.0
+set type 1 density 900
+comm_modify vel yes
+pair_style zero 1.2
+pair_coeff * *
+special_bonds lj 0 1 1
+bond_style zero
+bond_coeff *
+create_bonds many all all 1 0.99 1.01
+{sw}
+thermo_style custom step pxx pyy pzz
+run 0 post no
+""")
+    p0 = lmp.get_thermo("pxx")
+    lmp.command(f"change_box all x scale {1 + strain!r} remap units box")
+    lmp.command("run 0 post no")
+    f = np.array(lmp.numpy.extract_atom("f")[:lmp.extract_global("nlocal")])
+    t = np.array(lmp.numpy.extract_atom("torque")[:lmp.extract_global("nlocal")])
+    return -(lmp.get_thermo("pxx") - p0) / strain, np.abs(f).max(), np.abs(t).max(), lmp.get_natoms()
+
+
+def test_fcc_lattice_modulus_agrees(lmp_factory):
+    """C11 of a periodic FCC block under a 1e-4 uniaxial x strain: bpm/rotational
+    with the mapped coefficients gives hidem/beam's value to 1e-4 (measured
+    ratio 1.0000265, i.e. O(strain): the second-order terms differ; the bonds at 45 degrees to x load their shear and
+    bending terms, which agree to first order).  The affine state is in
+    equilibrium for both (forces and torques below 1e-6 of one bond's axial
+    force)."""
+    ch, fh, th, n = _fcc_c11(lmp_factory, "hidem")
+    cb, fb, tb, _ = _fcc_c11(lmp_factory, "bpm")
+    fbond = E * W**2 * 1e-4
+    assert max(fh, fb, th, tb) < 1e-6 * fbond
+    assert ch > 0
+    assert cb / ch == pytest.approx(1.0, abs=1e-4), (cb, ch)
+    # bond shear/bending carry 26% of C11 (central springs alone: 2 EA/(L0 a))
+    assert ch / (2 * E * W**2 / L0 / (L0 * np.sqrt(2))) == pytest.approx(1.36, abs=0.01)
