@@ -43,3 +43,4 @@ bench: $(STAMP)
 
 clean:
 	rm -rf build $(VENV) *.egg-info .pytest_cache bench/out
+-include mk/lammps-openmpi.mk

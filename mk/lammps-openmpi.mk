@@ -1,0 +1,15 @@
+# make lammps-openmpi: LAMMPS 4Feb2025 (Debian trixie's source package) built
+# against Debian's Open MPI, with the hidem plugin built for it, in
+# .lammps-openmpi/ (bin/lmp, plugins/hidemplugin.so). Not part of `make test`;
+# tests/test_openmpi.py runs against it when it is there. About 6-7 min on 2 cores.
+# Included from the Makefile by `-include mk/lammps-openmpi.mk`.
+.PHONY: lammps-openmpi lammps-openmpi-clean
+
+LAMMPS_OPENMPI_JOBS ?= 2
+
+lammps-openmpi:
+	JOBS=$(LAMMPS_OPENMPI_JOBS) bash scripts/build_lammps_openmpi.sh
+
+lammps-openmpi-clean:
+	rm -rf .lammps-openmpi/build .lammps-openmpi/plugin-build .lammps-openmpi/bin \
+	       .lammps-openmpi/lib .lammps-openmpi/plugins

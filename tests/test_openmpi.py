@@ -1,0 +1,158 @@
+"""The plugin under an Open MPI LAMMPS 4Feb2025 (``make lammps-openmpi``).
+
+Skipped unless ``.lammps-openmpi/bin/lmp`` and
+``.lammps-openmpi/plugins/hidemplugin.so`` exist (built by
+``scripts/build_lammps_openmpi.sh``). Each check runs that ``lmp`` under
+``mpirun --allow-run-as-root -np 2`` with ``LAMMPS_PLUGIN_PATH`` pointing at the
+plugin folder: the other engine the plugin has to work with, besides the
+PyPI wheel (22Jul2025, MPICH) that the rest of the suite uses.
+"""
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from beamutil import fcc_commands
+from pyhidem.validation import Cantilever, PullTest, read_break_log
+
+ROOT = Path(__file__).resolve().parents[1]
+PREFIX = ROOT / ".lammps-openmpi"
+LMP = PREFIX / "bin" / "lmp"
+PLUGINS = PREFIX / "plugins"
+PLUGIN = PLUGINS / "hidemplugin.so"
+
+
+def _mpirun() -> str | None:
+    # Open MPI's own launcher, whatever `mpirun` the PATH (the venv: MPICH) has first
+    for cand in ("/usr/bin/mpirun.openmpi", "/usr/bin/mpirun"):
+        if os.access(cand, os.X_OK):
+            return cand
+    return shutil.which("mpirun.openmpi")
+
+
+MPIRUN = _mpirun()
+
+if not (LMP.exists() and PLUGIN.exists()):
+    pytest.skip(f"no Open MPI LAMMPS: {LMP.relative_to(ROOT)} or {PLUGIN.relative_to(ROOT)} is absent "
+                "(build them with `make lammps-openmpi`)", allow_module_level=True)
+if MPIRUN is None:
+    pytest.skip("Open MPI's mpirun (/usr/bin/mpirun.openmpi) not found (apt-get install openmpi-bin)",
+                allow_module_level=True)
+
+pytestmark = pytest.mark.mpi
+
+
+def _env() -> dict:
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("OMPI_", "PMIX_", "PMI_", "HYDRA_", "MPICH_", "I_MPI_"))}
+    env["LAMMPS_PLUGIN_PATH"] = str(PLUGINS)
+    env["OMP_NUM_THREADS"] = "1"
+    # containers: no CMA single-copy between ranks (ptrace is usually denied)
+    env["OMPI_MCA_btl_vader_single_copy_mechanism"] = "none"
+    env["OMPI_MCA_rmaps_base_oversubscribe"] = "1"
+    env.pop("HIDEM_PLUGIN_DIR", None)
+    return env
+
+
+def run_ompi(deck: str, cwd: Path, np_: int = 2, name: str = "in.lammps",
+             timeout: float = 120.0) -> str:
+    """Run ``deck`` with the Open MPI ``lmp`` on ``np_`` ranks; return stdout."""
+    cwd = Path(cwd)
+    (cwd / name).write_text(deck)
+    cmd = [MPIRUN, "--allow-run-as-root", "-np", str(np_), str(LMP), "-in", name,
+           "-log", f"log.{name}", "-nocite"]
+    proc = subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True, timeout=timeout)
+    if proc.returncode != 0:
+        raise AssertionError(f"{' '.join(cmd)} failed (rc={proc.returncode}):\n"
+                             f"{proc.stdout[-4000:]}\n{proc.stderr[-2000:]}")
+    return proc.stdout
+
+
+def _n_ranks(out: str) -> int:
+    m = re.findall(r"(\d+) by (\d+) by (\d+) MPI processor grid", out)
+    assert m, "no processor grid in the output"
+    a, b, c = map(int, m[-1])
+    return a * b * c
+
+
+def test_engine_is_4feb2025_open_mpi_with_the_plugin(tmp_path):
+    out = run_ompi("region b block 0 1 0 1 0 1\ncreate_box 1 b\ninfo communication\nplugin list\n", tmp_path)
+    assert "LAMMPS (4 Feb 2025" in out
+    assert re.search(r"MPI version: Open MPI", out), out[-3000:]
+    assert _n_ranks(out) == 2
+    assert f"Loaded 1 plugins from {PLUGINS}" in out
+    assert "bond style plugin hidem/beam" in out and "fix style plugin buoyancy" in out
+
+
+def test_pull_breaks_at_eps_c_within_one_step(tmp_path):
+    """The pull deck on 2 ranks: the two particles sit on different ranks (the
+    box splits at x = 0.5 d0), so the ghost cutoff must reach across the bond."""
+    p = PullTest()
+    deck = p.deck()
+    assert "comm_modify     vel yes" in deck
+    deck = deck.replace("comm_modify     vel yes", f"comm_modify     vel yes cutoff {2.0 * p.d0}")
+    out = run_ompi(deck, tmp_path, name="in.pull")
+    assert _n_ranks(out) == 2
+    brk = read_break_log(tmp_path / p.log)
+    assert len(brk) == 1, brk
+    strain = brk[0]["strain"]
+    print(f"\n[openmpi -np 2] pull: break strain {strain:.9g} vs eps_c {p.eps_c} "
+          f"(+ one step {p.strain_per_step:.3g})")
+    assert p.eps_c < strain <= p.eps_c + p.strain_per_step * (1 + 1e-9)
+
+
+def test_cantilever_tip_deflection(tmp_path):
+    c = Cantilever(n_beams=10)
+    out = run_ompi(c.deck(), tmp_path, name="in.cantilever")
+    assert _n_ranks(out) == 2
+    got = float(re.search(r"TIP_DEFLECTION_M (\S+)", out).group(1))
+    err = got / c.expected() - 1.0
+    print(f"\n[openmpi -np 2] cantilever: tip {got:.9g} m vs F L^3/3EI {c.expected():.9g} m, "
+          f"rel err {err:.2e}")
+    assert abs(err) < 5e-3
+
+
+def _read_dump(path: Path) -> np.ndarray:
+    lines = path.read_text().splitlines()
+    i = next(k for k, ln in enumerate(lines) if ln.startswith("ITEM: ATOMS"))
+    return np.array([[float(v) for v in ln.split()] for ln in lines[i + 1:]])
+
+
+def test_two_ranks_follow_the_one_rank_trajectory(tmp_path):
+    """A small vibrating slab, with gravity and fix buoyancy, run 400 steps on 1
+    and on 2 ranks: same positions (to 1e-9 d0) and same bond energy (1e-8)."""
+    deck = fcc_commands(4, 3, 2, d0=1.0, E=1e9, nu=0.0, boundary="f f f", pad=3.0, extra="break no")
+    deck += """
+velocity all create 1e23 5531 loop geom
+fix 1 all nve/bpm/sphere
+fix 2 all gravity 9.81 vector 0 0 -1
+fix 3 all buoyancy 1025 917 1.5 9.81 linear 10.0
+timestep 1e-4
+thermo_style custom step ebond ke
+thermo_modify format float %.15g
+thermo 400
+run 400
+write_dump all custom traj.dump id x y z vx vy vz modify sort id format float %.17g
+"""
+    res = {}
+    for np_ in (1, 2):
+        d = tmp_path / f"np{np_}"
+        d.mkdir()
+        out = run_ompi(deck, d, np_=np_, name="in.slab")
+        assert _n_ranks(out) == np_
+        ebond = [float(m.group(1)) for m in re.finditer(r"^\s*400\s+(\S+)\s+\S+\s*$", out, re.M)]
+        assert ebond, out[-3000:]
+        res[np_] = (_read_dump(d / "traj.dump"), ebond[-1])
+    (a, ea), (b, eb) = res[1], res[2]
+    assert np.array_equal(a[:, 0], b[:, 0])
+    dx = np.abs(a[:, 1:4] - b[:, 1:4]).max()
+    print(f"\n[openmpi] slab 1 vs 2 ranks: max |dx| {dx:.3e} m, E_bond {ea:.12g} vs {eb:.12g}")
+    assert ea > 0.0
+    assert dx < 1e-9
+    assert eb == pytest.approx(ea, rel=1e-8)
