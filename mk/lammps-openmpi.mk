@@ -1,7 +1,7 @@
 # make lammps-openmpi: LAMMPS 4Feb2025 (Debian trixie's source package) built
 # against Debian's Open MPI, with the hidem plugin built for it, in
 # .lammps-openmpi/ (bin/lmp, plugins/hidemplugin.so). Not part of `make test`;
-# tests/test_openmpi.py runs against it when it is there. About 6-7 min on 2 cores.
+# tests/test_openmpi.py runs against it when it is there. From scratch: 3.5 min measured on 2 cores (7.5 with the apt installs under load).
 # Included from the Makefile by `-include mk/lammps-openmpi.mk`.
 .PHONY: lammps-openmpi lammps-openmpi-clean
 

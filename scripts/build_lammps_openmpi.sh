@@ -108,7 +108,7 @@ else
     -D WITH_JPEG=off -D WITH_PNG=off -D WITH_FFMPEG=off -D WITH_CURL=off \
     -D PKG_BPM=on -D PKG_PLUGIN=on -D PKG_MOLECULE=on -D PKG_GRANULAR=on -D PKG_EXTRA-FIX=on \
     > "$PREFIX/cmake-lammps.log" 2>&1 || { tail -n 30 "$PREFIX/cmake-lammps.log"; die "LAMMPS configure failed (log: $PREFIX/cmake-lammps.log)"; }
-  say "building LAMMPS with $JOBS jobs (about 6-7 min on 2 cores; log: $PREFIX/build-lammps.log)"
+  say "building LAMMPS with $JOBS jobs (3.5-7.5 min measured on 2 cores; log: $PREFIX/build-lammps.log)"
   cmake --build "$BUILD" -j "$JOBS" > "$PREFIX/build-lammps.log" 2>&1 \
     || { tail -n 40 "$PREFIX/build-lammps.log"; die "LAMMPS build failed (log: $PREFIX/build-lammps.log)"; }
   cmake --install "$BUILD" > "$PREFIX/install-lammps.log" 2>&1 \
