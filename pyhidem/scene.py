@@ -263,6 +263,22 @@ class Scene:
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
 
+    def write(self, folder, deck_name: str = "in.lammps"):
+        """Write this scene's data file and decks into ``folder``
+        (:func:`pyhidem.deck.write_scene`); returns the :class:`~pyhidem.deck.DeckInfo`."""
+        from .deck import write_scene
+        return write_scene(self, folder, deck_name=deck_name)
+
+    def run(self, folder, np: int = 1, **kwargs):
+        """Write (unless ``folder`` already holds this scene's decks) and run it
+        with ``lmp`` (:func:`pyhidem.runner.run`); returns the run's result."""
+        from pathlib import Path
+
+        from .runner import run
+        if not (Path(folder) / "in.lammps").exists():
+            self.write(folder)
+        return run(folder, np=np, **kwargs)
+
 
 def _parse(name: str, value: str, typ: str):
     v = value.strip()

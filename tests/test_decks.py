@@ -231,3 +231,12 @@ def test_damage_counts_the_beams_left_out_by_porosity(tmp_path):
     full = info.n_bonds + info.n_bonds_left_out
     assert th["v_damage"][0] == pytest.approx(info.n_bonds / full, rel=1e-9)
     assert th["v_damage"][0] == pytest.approx(0.8, abs=1e-3)
+
+
+def test_python_api_write_and_run(tmp_path):
+    """The Python API reaches as far as the CLI: Scene.write() then Scene.run()."""
+    s = preset("sea-ice", "tiny", strain_max=0.0005)
+    info = s.write(tmp_path)
+    assert info.deck.exists() and info.n_atoms > 500
+    res = s.run(tmp_path, progress=None)
+    assert res.returncode == 0 and res.steps_done == info.total_steps
