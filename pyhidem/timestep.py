@@ -51,27 +51,43 @@ def hertz_omega(E: float, nu: float, radius: float, mass: float, overlap: float)
     return math.sqrt(2.0 * k / mass)
 
 
+def damping_factor(zeta: float) -> float:
+    """Verlet's stability limit of a damped oscillator relative to the undamped
+    one: omega dt < 2 (sqrt(1 + zeta^2) - zeta)."""
+    return math.sqrt(1.0 + zeta * zeta) - zeta
+
+
 def choose_timestep(scene) -> tuple[float, dict, str]:
     """Time step (s) for a :class:`pyhidem.scene.Scene`: ``safety`` times the
     smallest Verlet bound 2/omega of the modes present -- beams (Gershgorin bound
-    for 12 beams), contacts (Hertz at an overlap of 5 % of d0), heave (buoyancy).
+    for 12 beams, reduced for their damping), contacts (Hertz at an overlap of 5 %
+    of d0), heave (buoyancy).
+
+    The beams' damping is explicit: a particle held by n beams, each damped at
+    the ratio ``beam_damping`` of its own mode, has its stiffest mode damped at
+    about sqrt(n) times that ratio (the Gershgorin sums of the damping and of the
+    stiffness), which lowers Verlet's limit by ``damping_factor``.
 
     Returns ``(dt, {mode: bound_s}, reason)``; a given ``scene.dt`` is kept, and
     the reason then says how it compares with the bound.
     """
     m = scene.particle_mass
     r = 0.5 * scene.d0
+    zeta = math.sqrt(12.0) * scene.beam_damping
+    beams = 2.0 / beam_omega_max(scene.E, scene.nu, scene.w, scene.d0, m, r, n_bonds=12)
     bounds = {
-        "beams": 2.0 / beam_omega_max(scene.E, scene.nu, scene.w, scene.d0, m, r, n_bonds=12),
+        "beams": beams * damping_factor(zeta),
         "contacts": 2.0 / hertz_omega(scene.contact_modulus, scene.contact_nu, r, m, 0.05 * scene.d0),
         "heave": 2.0 / math.sqrt(scene.rho_w * scene.g * math.pi * r * r / m),
     }
     stiffest = min(bounds, key=bounds.get)
     limit = bounds[stiffest]
     detail = ", ".join(f"{k} {v:.3g} s" for k, v in bounds.items())
+    damp = (f"; the beams' bound includes their damping (ratio {zeta:.2g} of the stiffest mode: "
+            f"x{damping_factor(zeta):.3f})" if scene.beam_damping > 0 else "")
     if scene.dt is not None:
         return scene.dt, bounds, (f"given; {scene.dt / limit:.2f} x the smallest stability bound "
-                                  f"2/omega ({stiffest}; {detail})")
+                                  f"2/omega ({stiffest}; {detail}){damp}")
     dt = scene.safety * limit
     return dt, bounds, (f"{scene.safety} x the smallest stability bound 2/omega, from the {stiffest} "
-                        f"({detail})")
+                        f"({detail}){damp}")

@@ -97,7 +97,7 @@ def test_time_step_far_above_hidem():
         dt, bounds, reason = choose_timestep(s)
         assert dt == pytest.approx(0.5 * min(bounds.values()))
         assert min(bounds, key=bounds.get) == "beams" and "beams" in reason
-        assert dt > 4e-4
+        assert dt > 3e-4            # > 3x HiDEM (beams damped at ratio 0.1 lower the bound by 0.71)
 
 
 def test_deck_holds_only_what_the_scene_needs(tmp_path):
@@ -240,3 +240,14 @@ def test_python_api_write_and_run(tmp_path):
     assert info.deck.exists() and info.n_atoms > 500
     res = s.run(tmp_path, progress=None)
     assert res.returncode == 0 and res.steps_done == info.total_steps
+
+
+def test_strong_beam_damping_lowers_the_time_step_and_stays_stable(tmp_path):
+    """Explicit damping shrinks Verlet's stability region: with beam_damping 0.5
+    the chosen step is smaller (by sqrt(1+z^2)-z for the stiffest mode's ratio z)
+    and the run is stable (it went unstable at step 27 when damping was ignored)."""
+    weak, strong = preset("sea-ice", "tiny"), preset("sea-ice", "tiny", beam_damping=0.5, strain_max=0.002)
+    assert choose_timestep(strong)[0] < 0.5 * choose_timestep(weak)[0]
+    info = write_scene(strong, tmp_path)
+    proc = run_lmp(info.deck.read_text(), tmp_path)
+    assert "DONE step" in proc.stdout
