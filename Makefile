@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 STAMP := $(VENV)/.pyhidem-installed
-SOURCES := $(shell find lammps-plugin pyhidem -type f \( -name '*.cpp' -o -name '*.h' -o -name '*.py' -o -name 'CMakeLists.txt' \) 2>/dev/null) pyproject.toml
+SOURCES := $(shell find lammps-plugin pyhidem decks -type f \( -name '*.cpp' -o -name '*.h' -o -name '*.py' -o -name '*.lammps' -o -name 'CMakeLists.txt' \) 2>/dev/null) pyproject.toml
 export OMP_NUM_THREADS ?= 1
 
 .PHONY: install test demo bench clean plugin help
