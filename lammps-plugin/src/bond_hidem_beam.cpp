@@ -67,7 +67,7 @@ BondHidemBeam::BondHidemBeam(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), width(nullptr), eps_crit(nullptr),
     alpha(nullptr), gamma_n(nullptr), gamma_s(nullptr), gamma_r(nullptr), gamma_t(nullptr),
     breakable(nullptr), rotmode(nullptr), torsion(nullptr), ea(nullptr), ei(nullptr), gj(nullptr),
-    store(nullptr), liststore(nullptr), listmeta(nullptr), listowner(nullptr), maxlist(0), last_nbondlist(-1), last_bondlist(nullptr), rotcache(nullptr), maxrot(0), logevery(100),
+    store(nullptr), liststore(nullptr), listtype(nullptr), listowner(nullptr), maxlist(0), last_nbondlist(-1), last_bondlist(nullptr), rotcache(nullptr), maxrot(0), logevery(100),
     r0max(0.0)
 {
   partial_flag = 1;    // broken bonds are kept with type 0
@@ -83,7 +83,7 @@ BondHidemBeam::~BondHidemBeam()
 {
   delete[] svector;
   memory->destroy(liststore);
-  memory->destroy(listmeta);
+  memory->destroy(listtype);
   memory->destroy(listowner);
   memory->destroy(rotcache);
   if (allocated) {
@@ -412,14 +412,11 @@ void BondHidemBeam::fill_list_entry(int n)
 {
   int **bondlist = neighbor->bondlist;
   tagint *tag = atom->tag;
-  int *meta = &listmeta[3 * n];
   double *dst = &liststore[static_cast<bigint>(n) * FixHidemBeamStore::NDATA];
   const int type = bondlist[n][2];
   const int i1 = bondlist[n][0];
   const int i2 = bondlist[n][1];
-  meta[0] = i1;
-  meta[1] = -1;
-  meta[2] = type;
+  listtype[n] = type;
   listowner[n] = tag[i1];
   dst[FixHidemBeamStore::PARTNER] = -1.0;
   if (type <= 0) return;
@@ -451,7 +448,6 @@ void BondHidemBeam::fill_list_entry(int n)
     }
   }
   for (int k = 0; k < FixHidemBeamStore::NDATA; k++) dst[k] = s[k];
-  meta[1] = m;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -480,12 +476,12 @@ void BondHidemBeam::compute(int eflag, int vflag)
   if (nbondlist > maxlist) {
     maxlist = nbondlist + nbondlist / 4 + 16;
     memory->destroy(liststore);
-    memory->destroy(listmeta);
+    memory->destroy(listtype);
     memory->destroy(listowner);
     memory->create(listowner, maxlist, "hidem/beam:listowner");
     memory->create(liststore, static_cast<bigint>(maxlist) * FixHidemBeamStore::NDATA,
                    "hidem/beam:liststore");
-    memory->create(listmeta, 3 * maxlist, "hidem/beam:listmeta");
+    memory->create(listtype, maxlist, "hidem/beam:listtype");
     last_nbondlist = -1;
   }
   // (neighbor->ago is 0 in the step of a neighbor build, setups included; the
@@ -524,8 +520,8 @@ void BondHidemBeam::compute(int eflag, int vflag)
       if (type <= 0) continue;
       const int i1 = bondlist[n][0];
       const int i2 = bondlist[n][1];
-      const int *meta = &listmeta[3 * n];
-      if (meta[0] != i1 || meta[2] != type || listowner[n] != tag[i1] ||
+      // the entry is the bond (owner tag, partner tag, type) it was filled for
+      if (listtype[n] != type || listowner[n] != tag[i1] ||
           liststore[static_cast<bigint>(n) * FixHidemBeamStore::NDATA + FixHidemBeamStore::PARTNER] !=
               static_cast<double>(tag[i2]))
         fill_list_entry(n);
@@ -535,7 +531,6 @@ void BondHidemBeam::compute(int eflag, int vflag)
         ihi = i1;
       }
       bn[nb] = n;
-      bm[nb] = meta[1];
       blo[nb] = ilo;
       bhi[nb] = ihi;
       btype[nb] = type;
@@ -997,7 +992,7 @@ void *BondHidemBeam::extract(const char *str, int &dim)
 double BondHidemBeam::memory_usage()
 {
   double bytes = Bond::memory_usage();
-  bytes += static_cast<double>(maxlist) * (FixHidemBeamStore::NDATA * sizeof(double) + 3 * sizeof(int));
+  bytes += static_cast<double>(maxlist) * (FixHidemBeamStore::NDATA * sizeof(double) + sizeof(int) + sizeof(tagint));
   bytes += static_cast<double>(maxrot) * 9 * sizeof(double);
   return bytes;
 }

@@ -57,11 +57,12 @@ class BondHidemBeam : public Bond {
   double *ea, *ei, *gj;
 
   FixHidemBeamStore *store;
-  // the reference of every bondlist entry, in bondlist order, and per entry
-  // (owner atom, slot in its bond list, type) to check it still matches
+  // the reference of every bondlist entry, in bondlist order, and the bond it
+  // was filled for (type, owner tag; the partner tag is in the reference) so
+  // that an entry left stale by a change of the list is caught and refilled
   double *liststore;
-  int *listmeta;
-  tagint *listowner;    // tag of the owner: local indices alone are reused after sorting
+  int *listtype;
+  tagint *listowner;
   int maxlist;
   int last_nbondlist;
   int **last_bondlist;
@@ -71,7 +72,7 @@ class BondHidemBeam : public Bond {
   // bonds are evaluated in blocks: gathered, computed by a vectorisable
   // kernel into per-bond arrays, then scattered
   static constexpr int BLOCK = 128;
-  int bn[BLOCK], bm[BLOCK], blo[BLOCK], bhi[BLOCK], btype[BLOCK];
+  int bn[BLOCK], blo[BLOCK], bhi[BLOCK], btype[BLOCK];
   int bsoff[BLOCK];       // offset of the bond's slot from slotbase
   const double *slotbase;
   struct Block {
