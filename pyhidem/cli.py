@@ -47,21 +47,14 @@ def _cmd_deck(args) -> int:
 
 def _cmd_run(args) -> int:
     from .run import LammpsError
+    from .runner import run
     try:
-        from .runner import run
-    except ImportError:          # pragma: no cover - the runner module is part of the package
-        run = None
-    try:
-        if run is not None:
-            result = run(args.dir, np=args.np, launcher=args.launcher, progress=not args.quiet,
-                         resume=not args.fresh)
-            print(f"done: {result.steps_done} steps in {result.wall_s:.1f} s; log {result.log_path}")
-        else:
-            from .run import run_deck
-            run_deck(None, args.dir, np=args.np)
+        result = run(args.dir, np=args.np, launcher=args.launcher, progress=not args.quiet,
+                     resume=not args.fresh)
     except LammpsError as exc:
         print(f"pyhidem run: {exc}", file=sys.stderr)
         return 1
+    print(f"done: {result.steps_done} steps in {result.wall_s:.1f} s; log {result.log_path}")
     return 0
 
 

@@ -7,7 +7,10 @@ typo cannot silently produce a wrong deck.
 """
 from __future__ import annotations
 
+import json
+import math
 import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -54,9 +57,6 @@ def render(name: str, **values) -> str:
 # --------------------------------------------------------------------------
 # the compression protocol
 
-import json  # noqa: E402
-import math  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
 
 
 
@@ -171,29 +171,24 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                    beam_coeff=coeff, settle_steps=settle)
     resume = render("compression_resume", break_log="breaks.txt", thermo=thermo, beam_coeff=coeff,
                     physics=physics.rstrip())
-    common = dict(preset=scene.preset, size=scene.size, S=scene.boundary_stiffness,
-                  comm_cutoff=1.25 * scene.d0 + 0.1 * scene.d0,
-                  strain_rate=scene.strain_rate, P=scene.confining_pressure, rho_w=scene.rho_w,
-                  rho_i=scene.rho_i, n_atoms=info.n_atoms, d0=scene.d0, n_bonds=info.n_bonds,
-                  n_bonds_left_out=info.n_bonds_left_out, lx=lx_eff, ly=ly_eff,
-                  thickness=H, dt=dt, dt_reason=reason, dt_vs_hidem=f"{dt / 1e-4:.2f}",
-                  settle_steps=settle, load_steps=load, strain_max=scene.strain_max,
-                  t_load=settle * dt, Ly0=Ly0, Wx0=Wx0, area_y=lx_eff * H,
-                  area_x=ly_eff * H, n_phi=int(phi.sum()), n_plo=int(plo.sum()),
-                  face=scene.d0**2, x_lo=xmin - 0.25 * h, x_hi=xmax + 0.25 * h, thermo=thermo,
-                  restart_every=restart_every, dumps=dumps.rstrip(),
-                  levels=" ".join(f"{c:.4g}" for c in _levels(scene, info)),
-                  halt_every=thermo, total_steps=total, n_left_out=info.n_bonds_left_out)
-    load_keys = ("strain_rate", "S", "t_load", "Ly0", "Wx0", "area_y", "area_x", "dt", "n_phi",
-                 "n_plo", "P", "face", "x_lo", "x_hi", "thermo", "n_left_out")
-    load_vals = {k: common[k] for k in load_keys}
-    loading = render("loading", t_ramp=t_ramp, rest="variable        rest equal v_restmain",
-                     **load_vals)
-    deck_vals = {k: v for k, v in common.items() if k not in ("strain_rate", "S", "t_load", "Ly0", "Wx0",
-                                                            "area_y", "area_x", "n_phi", "n_plo", "face",
-                                                            "x_lo", "x_hi", "thermo", "n_left_out")}
-    deck_vals.update(strain_rate=scene.strain_rate, S=scene.boundary_stiffness, P=scene.confining_pressure,
-                     t_ramp=t_ramp)
+    comm_cutoff = 1.35 * scene.d0
+    # the loading block, shared by the main run, its resume deck and the probes
+    load_vals = dict(strain_rate=scene.strain_rate, S=scene.boundary_stiffness, t_load=settle * dt,
+                     t_ramp=t_ramp, Ly0=Ly0, Wx0=Wx0, area_y=lx_eff * H, area_x=ly_eff * H, dt=dt,
+                     n_phi=int(phi.sum()), n_plo=int(plo.sum()), P=scene.confining_pressure,
+                     face=scene.d0**2, x_lo=xmin - 0.25 * h, x_hi=xmax + 0.25 * h, thermo=thermo,
+                     n_left_out=info.n_bonds_left_out)
+    loading = render("loading", rest="variable        rest equal v_restmain", **load_vals)
+    deck_vals = dict(preset=scene.preset, size=scene.size, S=scene.boundary_stiffness,
+                     comm_cutoff=comm_cutoff, strain_rate=scene.strain_rate,
+                     P=scene.confining_pressure, rho_w=scene.rho_w, rho_i=scene.rho_i,
+                     n_atoms=info.n_atoms, d0=scene.d0, n_bonds=info.n_bonds,
+                     n_bonds_left_out=info.n_bonds_left_out, lx=lx_eff, ly=ly_eff, thickness=H, dt=dt,
+                     dt_reason=reason, dt_vs_hidem=f"{dt / 1e-4:.2f}", settle_steps=settle,
+                     load_steps=load, strain_max=scene.strain_max, t_ramp=t_ramp,
+                     restart_every=restart_every, dumps=dumps.rstrip(),
+                     levels=" ".join(f"{c:.4g}" for c in _levels(scene, info)), halt_every=thermo,
+                     total_steps=total)
     deck = out / deck_name
     deck.write_text(render("compression", deck_name=deck_name, begin=begin.rstrip(),
                            loading=loading.rstrip(), **deck_vals))
@@ -253,12 +248,11 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                 "variable        rest0 equal $(v_restmain)\n"
                 f"variable        rest equal v_rest0+{rate!r}*ternary({x}<0,0,ternary({x}<{t_move!r},{x},{t_move!r}))")
         probe_thermo = max(1, (ramp_steps + 2 * hold_steps) // 100)
-        ploading = render("loading", t_ramp=t_ramp, rest=rest,
-                          **{**load_vals, "thermo": probe_thermo})
+        ploading = render("loading", rest=rest, **{**load_vals, "thermo": probe_thermo})
         name = f"probe_{kind}.lammps"
         (out / name).write_text(render(
             "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
-            dt=dt, comm_cutoff=common["comm_cutoff"], beam_coeff=coeff, physics=physics.rstrip(),
+            dt=dt, comm_cutoff=comm_cutoff, beam_coeff=coeff, physics=physics.rstrip(),
             loading=ploading.rstrip(), thermo=probe_thermo, steps_ramp=ramp_steps, settle=settle_block,
             hold=hold))
         probes[kind] = {"deck": name, "rate_1_per_s": rate, "strain": strain, "ramp_steps": ramp_steps,

@@ -17,7 +17,8 @@ import time
 from pathlib import Path
 
 from .run import run_deck
-from .validation import Cantilever, PullTest, read_break_log
+from .dumps import read_break_log
+from .validation import Cantilever, PullTest
 
 
 def validation(out: Path) -> bool:
@@ -29,7 +30,7 @@ def validation(out: Path) -> bool:
     p = PullTest()
     run_deck(p.deck(), out / "pull")
     brk = read_break_log(out / "pull" / p.log)
-    strain = brk[0]["strain"] if brk else float("nan")
+    strain = float(brk[0]["strain"]) if len(brk) else float("nan")
     rows.append((f"pull test: strain at break (eps_c = {p.eps_c:g}, {p.strain_per_step:.1e} per step)",
                  "-", p.eps_c, strain))
     w = max(len(r[0]) for r in rows)

@@ -69,9 +69,7 @@ def mpiexec_executable() -> str:
 
 
 def plugin_dir() -> str:
-    """Folder holding ``hidemplugin.so`` (``HIDEM_PLUGIN_DIR`` overrides)."""
-    env = os.environ.get("HIDEM_PLUGIN_DIR")
-    if env:
-        return env
+    """Folder holding ``hidemplugin.so`` (``HIDEM_PLUGIN_DIR`` overrides; the
+    entry point that ``lmp`` uses answers the same)."""
     import pyhidem_lammps
     return pyhidem_lammps.plugin_dir()

@@ -38,33 +38,13 @@ _COLS = ("v_simt", "v_sigx", "v_sigy", "v_epsx", "v_epsy", "v_damage")
 
 
 def _probe_table(log_path) -> dict[str, np.ndarray]:
-    """Thermo rows of a probe log (the blocks after its ``run 0``), columns of _COLS."""
-    text = Path(log_path).read_text()
-    rows, cols = [], None
-    for line in text.splitlines():
-        parts = line.split()
-        if parts[:1] == ["Step"]:
-            cols = parts
-            continue
-        if cols is None or len(parts) != len(cols):
-            if cols is not None and not line.startswith("WARNING"):
-                cols = None if not parts or not _is_number(parts[0]) else cols
-            continue
-        if all(_is_number(p) for p in parts):
-            rows.append(dict(zip(cols, map(float, parts))))
-    if not rows or any(c not in rows[0] for c in _COLS):
+    """Thermo rows of a probe log, columns ``Step`` and _COLS, runs joined."""
+    from .dumps import merge_thermo, parse_thermo
+    blocks = [b for b in parse_thermo(Path(log_path).read_text()) if all(c in b for c in _COLS)]
+    if not blocks:
         raise ValueError(f"{log_path}: no probe thermo rows with columns {_COLS}")
-    steps = np.array([r["Step"] for r in rows])
-    _, first = np.unique(steps, return_index=True)
-    return {c: np.array([rows[i][c] for i in first]) for c in ("Step",) + _COLS}
-
-
-def _is_number(s: str) -> bool:
-    try:
-        float(s)
-        return True
-    except ValueError:
-        return False
+    t = merge_thermo(blocks, _COLS)
+    return {c: np.asarray(t[c], dtype=float) for c in ("Step",) + _COLS}
 
 
 @dataclass

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from .deck import render
 from .timestep import beam_critical_dt
 
-__all__ = ["Cantilever", "FloatingSlab", "PullTest", "TensionBar", "read_break_log"]
+__all__ = ["Cantilever", "FloatingSlab", "PullTest", "TensionBar"]
 
 
 @dataclass
@@ -139,22 +139,6 @@ class PullTest:
                       alpha=self.alpha, dt=self.dt, thermo=max(1, self.steps() // 10),
                       steps=self.steps())
 
-
-def read_break_log(path) -> list[dict]:
-    """Rows of a hidem/beam break log (``bond_style hidem/beam log FILE``)."""
-    names = ["step", "time", "tag_lo", "tag_hi", "x", "y", "z", "strain", "dtheta",
-             "tension_term", "rotation_term", "type", "dominant"]
-    rows = []
-    with open(path) as fh:
-        for line in fh:
-            if not line.strip() or line.startswith("#"):
-                continue
-            parts = line.split()
-            row = dict(zip(names, parts))
-            for k in names[:-1]:
-                row[k] = float(row[k]) if k not in ("step", "tag_lo", "tag_hi", "type") else int(row[k])
-            rows.append(row)
-    return rows
 
 
 @dataclass

@@ -15,15 +15,14 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-VENV_BIN = Path(sys.executable).parent
+from pyhidem.engine import lmp_executable as lmp_exe
+from pyhidem.engine import mpiexec_executable as mpiexec_exe
 
 
 def _env() -> dict:
@@ -32,16 +31,6 @@ def _env() -> dict:
     env = dict(os.environ)
     env.setdefault("OMP_NUM_THREADS", "1")
     return env
-
-
-def lmp_exe() -> str:
-    exe = VENV_BIN / "lmp"
-    return str(exe) if exe.exists() else (shutil.which("lmp") or "lmp")
-
-
-def mpiexec_exe() -> str:
-    exe = VENV_BIN / "mpiexec"
-    return str(exe) if exe.exists() else (shutil.which("mpiexec") or "mpiexec")
 
 
 class LammpsFailed(RuntimeError):

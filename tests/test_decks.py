@@ -19,11 +19,10 @@ from pyhidem.validation import FloatingSlab
 
 
 def _loading_block(log_text: str) -> dict:
+    """The loading phase's thermo, its runs joined (the repeated rows dropped)."""
+    from pyhidem.dumps import merge_thermo
     blocks = [b for b in read_thermo(log_text) if "v_sigy" in b]
-    out = {k: np.concatenate([b[k] for b in blocks]) for k in blocks[0]}
-    # the checkpoint loop repeats the last line of each run: keep the first of equal steps
-    _, first = np.unique(out["Step"], return_index=True)
-    return {k: v[first] for k, v in out.items()}
+    return merge_thermo(blocks, list(blocks[0]))
 
 
 def _check_compression_run(folder: Path, screen: str, min_pre: int = 5):

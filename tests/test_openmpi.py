@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 from beamutil import fcc_commands
-from pyhidem.validation import Cantilever, PullTest, read_break_log
+from pyhidem.dumps import read_break_log
+from pyhidem.validation import Cantilever, PullTest
 
 ROOT = Path(__file__).resolve().parents[1]
 PREFIX = ROOT / ".lammps-openmpi"

@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 from pyhidem.deck import render
-from pyhidem.validation import PullTest, read_break_log
+from pyhidem.dumps import read_break_log
+from pyhidem.validation import PullTest
 
 ROOT = Path(__file__).resolve().parents[1]
 
