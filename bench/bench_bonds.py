@@ -19,6 +19,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from pyhidem.engine import lmp_executable, mpiexec_executable  # noqa: E402
+from benchutil import write_report  # noqa: E402
 
 D0 = 1.0
 A = D0 * 2 ** 0.5
@@ -122,10 +123,7 @@ def main(argv=None) -> int:
     for r in rows:
         lines.append(f"| {r['style']} | {r['ranks']} | {r['atoms']} | {r['bonds']} | {r['bond_s']:.3f} | "
                      f"{r['ns_per_bond']:.1f} | {r['ns_per_bond'] / ref[r['ranks']]:.3f} |")
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_report(args.out, "\n".join(lines))
     return 0
 
 

@@ -34,6 +34,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from benchutil import cpu_model, write_report  # noqa: E402  (bench/ is on sys.path)
+
 import numpy as np
 
 RHO_W, RHO_I, G = 1025.0, 900.0, 9.81
@@ -134,16 +136,6 @@ def forces_by_id(lmp):
     ids = np.array(lmp.numpy.extract_atom("id")[:n])
     f = np.array(lmp.numpy.extract_atom("f")[:n], copy=True)
     return f[np.argsort(ids)]
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def parse_runs(log_text):
@@ -288,10 +280,7 @@ def main(argv=None):
             ok = False
     lines.append(f"- requirement (forces agree to 1e-12, >= 5x cheaper): {'met' if ok else 'NOT met'}")
     text = "\n".join(lines) + "\n"
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text)
-    print(text)
+    write_report(args.out, text)
     return 0 if ok else 1
 
 

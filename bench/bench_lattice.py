@@ -37,6 +37,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchutil import cpu_model, write_report  # noqa: E402  (bench/ is on sys.path)
+
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -46,16 +48,6 @@ from pyhidem.datafile import read_data, write_data  # noqa: E402
 from pyhidem.lattice import SQRT2, RasterBody, Slab, fcc_bonds  # noqa: E402
 
 LIMIT_S = 60.0
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def make_slab(n: int) -> Slab:
@@ -175,10 +167,7 @@ def main(argv=None) -> int:
     lines.append(f"- requirement (1e6 particles and their bonds built and written in < "
                  f"{LIMIT_S:.0f} s): {'met' if ok else 'NOT met'}")
     text = "\n".join(lines) + "\n"
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text)
-    print(text)
+    write_report(args.out, text)
     return 0 if ok else 1
 
 

@@ -25,6 +25,7 @@ from pyhidem.deck import write_scene  # noqa: E402
 from pyhidem.engine import lmp_executable  # noqa: E402
 from pyhidem.scene import preset  # noqa: E402
 from pyhidem.timestep import choose_timestep  # noqa: E402
+from benchutil import write_report  # noqa: E402
 
 FACTORS = (0.5, 0.75, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 2.0, 3.0)
 
@@ -73,10 +74,7 @@ def main() -> int:
         lines.append(f"| {name} | {bound:.3e} | {dt:.3e} | {ok_f} x bound | "
                      f"{(str(bad_f) + ' x bound') if bad_f else '> ' + str(FACTORS[-1]) + ' x'} | "
                      f"<= {ratio:.2f} |")
-    out = HERE / "out" / "timestep.md"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_report(HERE / "out" / "timestep.md", "\n".join(lines))
     return 0
 
 

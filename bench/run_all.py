@@ -14,6 +14,8 @@ import sys
 import time
 from pathlib import Path
 
+from benchutil import cpu_model  # noqa: E402  (bench/ is on sys.path)
+
 HERE = Path(__file__).resolve().parent
 BENCHES = [
     ("bench_bonds.py", ["--ranks", "1", "2"], "bonds.md"),
@@ -21,16 +23,6 @@ BENCHES = [
     ("bench_lattice.py", [], "lattice.md"),
     ("bench_timestep.py", [], "timestep.md"),
 ]
-
-
-def cpu_model() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def main() -> int:
