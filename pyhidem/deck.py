@@ -83,9 +83,46 @@ class DeckInfo:
 
 
 def _beam_coeff(scene) -> str:
+    base = f"{scene.E!r} {scene.nu!r} {scene.w!r} {scene.eps_c!r} {scene.alpha!r}"
+    if scene.beam_damping == 0:
+        return base                     # no damping: the keyword (and its cost) left out
     gn, gs, gr, gt = scene.beam_damping_coefficients()
-    return (f"{scene.E!r} {scene.nu!r} {scene.w!r} {scene.eps_c!r} {scene.alpha!r} "
-            f"damp {gn:.6g} {gs:.6g} {gr:.6g} {gt:.6g}")
+    return base + f" damp {gn:.6g} {gs:.6g} {gr:.6g} {gt:.6g}"
+
+
+def _contacts_block(scene) -> str:
+    """Contacts (``pair_style granular``), or a note that the scene has none."""
+    if not scene.contacts:
+        return ("# --- contacts: off (Scene.contacts = False): no pair style, no neighbour "
+                "lists for contacts")
+    return ("# --- contacts: Hertz normal force with damping, Mindlin friction (upstream granular)\n"
+            "pair_style      granular\n"
+            f"pair_coeff      * * hertz/material {_fmt(scene.contact_modulus)} {_fmt(scene.restitution)} "
+            f"{_fmt(scene.contact_nu)} tangential mindlin NULL 1.0 {_fmt(scene.friction)} damping tsuji")
+
+
+def _floating_block(scene) -> str:
+    """Gravity and buoyancy, or a note that the scene has neither."""
+    if not scene.floating:
+        return "# floating: off (Scene.floating = False): no gravity, no fix buoyancy"
+    text = (f"fix             grav all gravity {_fmt(scene.g)} vector 0 0 -1\n"
+            f"fix             float all buoyancy {_fmt(scene.rho_w)} {_fmt(scene.rho_i)} 0.0 "
+            f"{_fmt(scene.g)} linear {_fmt(scene.water_drag)}")
+    if scene.energy_tally:
+        text += "\nfix_modify      float energy yes"
+    return text
+
+
+def _energy_block(scene, every: int, path: str) -> str:
+    """The energy tally (potential and kinetic energy to a file every ``every``
+    steps), only when the scene asks for it."""
+    if not scene.energy_tally:
+        return ""
+    return ("\n# energy tally (Scene.energy_tally): potential (beams, contacts, buoyancy) and "
+            "kinetic energy, J\n"
+            "compute         etally_pe all pe\n"
+            "compute         etally_ke all ke\n"
+            f"fix             etally all ave/time {every} 1 {every} c_etally_pe c_etally_ke file {path}")
 
 
 def _levels(scene, info) -> list[float]:
@@ -161,16 +198,18 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                  f"dump            atoms all custom {scene.dump_every} dumps/atoms.*.txt id mol x y z vx vy vz c_nb\n"
                  "dump_modify     atoms sort id format float %.9g\n")
         (out / "dumps").mkdir(exist_ok=True)
-    physics = render("compression_physics", contact_E=scene.contact_modulus,
-                     restitution=scene.restitution, contact_nu=scene.contact_nu,
-                     friction=scene.friction, skin=0.1 * scene.d0, dt=dt, g=scene.g,
-                     rho_w=scene.rho_w, rho_i=scene.rho_i, water_drag=scene.water_drag)
+    physics = render("compression_physics", contacts=_contacts_block(scene), skin=0.1 * scene.d0,
+                     dt=dt, floating=_floating_block(scene))
     coeff = _beam_coeff(scene)
     begin = render("compression_begin", break_log="breaks.txt", thermo=thermo, data_file="ice.data",
                    y_plo=y_plo, y_phi=y_phi, x_elo=x_elo, x_ehi=x_ehi, physics=physics.rstrip(),
                    beam_coeff=coeff, settle_steps=settle)
     resume = render("compression_resume", break_log="breaks.txt", thermo=thermo, beam_coeff=coeff,
                     physics=physics.rstrip())
+    if not scene.break_log:
+        # the templates name the log; a scene without one leaves the keywords out
+        begin = begin.replace(f" log breaks.txt log/every {thermo}", "")
+        resume = resume.replace(f" log/append breaks.txt log/every {thermo}", "")
     comm_cutoff = 1.35 * scene.d0
     # the loading block, shared by the main run, its resume deck and the probes
     load_vals = dict(strain_rate=scene.strain_rate, S=scene.boundary_stiffness, t_load=settle * dt,
@@ -179,6 +218,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                      face=scene.d0**2, x_lo=xmin - 0.25 * h, x_hi=xmax + 0.25 * h, thermo=thermo,
                      n_left_out=info.n_bonds_left_out)
     loading = render("loading", rest="variable        rest equal v_restmain", **load_vals)
+    tally = _energy_block(scene, thermo, "energy.txt")
     deck_vals = dict(preset=scene.preset, size=scene.size, S=scene.boundary_stiffness,
                      comm_cutoff=comm_cutoff, strain_rate=scene.strain_rate,
                      P=scene.confining_pressure, rho_w=scene.rho_w, rho_i=scene.rho_i,
@@ -191,10 +231,11 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                      total_steps=total)
     deck = out / deck_name
     deck.write_text(render("compression", deck_name=deck_name, begin=begin.rstrip(),
-                           loading=loading.rstrip(), **deck_vals))
+                           loading=(loading.rstrip() + tally).rstrip(), **deck_vals))
     resume_deck = out / "in.resume.lammps"
     resume_deck.write_text(render("compression", deck_name="in.resume.lammps -var restart_file FILE",
-                                  begin=resume.rstrip(), loading=loading.rstrip(), **deck_vals))
+                                  begin=resume.rstrip(), loading=(loading.rstrip() + tally).rstrip(),
+                                  **deck_vals))
     # probes: G (fast, then hold) and eta (slow), each continuing a checkpoint
     (out / "probes").mkdir(exist_ok=True)
     transit = max(scene.lx, scene.ly) / scene.wave_speed
@@ -249,11 +290,15 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                 f"variable        rest equal v_rest0+{rate!r}*ternary({x}<0,0,ternary({x}<{t_move!r},{x},{t_move!r}))")
         probe_thermo = max(1, (ramp_steps + 2 * hold_steps) // 100)
         ploading = render("loading", rest=rest, **{**load_vals, "thermo": probe_thermo})
+        ploading = (ploading.rstrip() + _energy_block(scene, probe_thermo,
+                                                      f"probes/energy.{kind}.${{tag}}.txt")).rstrip()
         name = f"probe_{kind}.lammps"
+        probe_log = (f" log probes/breaks.{kind}.${{tag}}.txt log/every {probe_thermo}"
+                     if scene.break_log else "")
         (out / name).write_text(render(
             "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
             dt=dt, comm_cutoff=comm_cutoff, beam_coeff=coeff, physics=physics.rstrip(),
-            loading=ploading.rstrip(), thermo=probe_thermo, steps_ramp=ramp_steps, settle=settle_block,
+            loading=ploading, probe_log=probe_log, steps_ramp=ramp_steps, settle=settle_block,
             hold=hold))
         probes[kind] = {"deck": name, "rate_1_per_s": rate, "strain": strain, "ramp_steps": ramp_steps,
                         "hold_steps": hold_steps, "hold_s": t_hold, "move_s": t_move}

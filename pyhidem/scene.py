@@ -71,6 +71,15 @@ class Scene:
         ``probe_slow_ratio`` times that: eta = delta(sigma_y - sigma_x) /
         delta((d/dt)(eps_y - eps_x)) between them over their second halves (the
         elastic stress, the same at equal strain, cancels).
+    Optional parts (a scene pays only for what it uses; the defaults keep all of
+    them but the energy tally, as before these switches existed)
+        ``contacts``: Hertz-Mindlin contacts (``pair_style granular``; off: no
+        pair style, fine while no particles touch, e.g. intact ice);
+        ``floating``: gravity and ``fix buoyancy`` (off: no vertical load);
+        ``break_log``: the beams' break log files; ``energy_tally``: the
+        buoyancy energy in the potential energy and ``energy.txt`` (pe, ke
+        every thermo step). ``beam_damping = 0`` leaves the ``damp`` keyword
+        out, ``dump_every = None`` the dumps.
     """
 
     preset: str = "sea-ice"
@@ -121,6 +130,11 @@ class Scene:
     probe_slow_factor: float = 1.0
     probe_slow_ratio: float = 0.25
     probe_slow_strain: float = 1.0e-3
+    # optional parts of the decks
+    contacts: bool = True
+    floating: bool = True
+    break_log: bool = True
+    energy_tally: bool = False
 
     def __post_init__(self):
         self.checkpoints = tuple(float(c) for c in self.checkpoints)
@@ -233,6 +247,9 @@ class Scene:
             positive(name)
         if self.probe_slow_ratio == 1.0:
             raise ParameterError("probe_slow_ratio must differ from 1 (two different rates)")
+        for name in ("contacts", "floating", "break_log", "energy_tally"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"{name} must be True or False, got {getattr(self, name)!r}")
         for name in ("thermo_every", "restart_every", "dump_every"):
             v = getattr(self, name)
             if v is not None and (not isinstance(v, int) or v < 1):
@@ -282,6 +299,12 @@ class Scene:
 
 def _parse(name: str, value: str, typ: str):
     v = value.strip()
+    if typ == "bool":
+        if v.lower() in ("1", "true", "yes", "on"):
+            return True
+        if v.lower() in ("0", "false", "no", "off"):
+            return False
+        raise ParameterError(f"{name} = {value!r} is not a valid bool (true/false, yes/no, 1/0)")
     if "None" in typ and v.lower() in ("none", "auto", ""):
         return None
     try:
