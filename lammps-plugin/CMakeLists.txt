@@ -117,7 +117,7 @@ if(DEFINED SKBUILD_PLATLIB_DIR)
           DESTINATION "${SKBUILD_PLATLIB_DIR}/pyhidem_lammps")
   # the deck templates travel inside the Python package
   install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/../decks/"
-          DESTINATION "${SKBUILD_PLATLIB_DIR}/pyhidem/decks" FILES_MATCHING PATTERN "*.lammps")
+          DESTINATION "${SKBUILD_PLATLIB_DIR}/pyhidem/decks" FILES_MATCHING PATTERN "*.lammps" PATTERN "*.liggghts")
 else()
   include(GNUInstallDirs)
   install(TARGETS hidemplugin LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}/lammps/plugins")

@@ -3,6 +3,7 @@
 ::
 
     pyhidem deck <preset> --size <tiny|demo|paper> --out DIR [--set name=value ...]
+    pyhidem deck rubble --engine <lammps|liggghts> --size <tiny|demo> --out DIR
     pyhidem run DIR [--np N] [--launcher "mpiexec" | "srun"]
     pyhidem probe DIR [--np N]      # G and eta probes from every checkpoint
     pyhidem analyze DIR             # rheology.csv / rheology.json
@@ -23,6 +24,13 @@ def _cmd_deck(args) -> int:
     from .deck import estimate, write_scene
     from .scene import ParameterError, preset
 
+    if args.preset == "rubble":
+        return _cmd_deck_rubble(args)
+    if args.engine != "lammps":
+        print(f"pyhidem deck: --engine {args.engine}: only the rubble scene runs on LIGGGHTS "
+              f"(the {args.preset} scene needs bond_style hidem/beam, a LAMMPS plugin; see docs/engines.md)",
+              file=sys.stderr)
+        return 2
     try:
         scene = preset(args.preset, args.size).with_settings(args.set or [])
     except ParameterError as exc:
@@ -42,6 +50,25 @@ def _cmd_deck(args) -> int:
     print(f"wrote {info.deck} ({info.n_atoms:,} particles, {info.n_bonds:,} beams, "
           f"{info.total_steps:,} steps); run it with: pyhidem run {args.out}  "
           f"or  cd {args.out} && lmp -in {info.deck.name}")
+    return 0
+
+
+def _cmd_deck_rubble(args) -> int:
+    from .rubble import rubble_preset, write_rubble
+    from .scene import ParameterError
+
+    try:
+        rubble = rubble_preset(args.size).with_settings(args.set or [])
+        info = write_rubble(rubble, args.out, engine=args.engine)
+    except (ParameterError, ValueError) as exc:
+        print(f"pyhidem deck: {exc}", file=sys.stderr)
+        return 2
+    exe = "lmp" if args.engine == "lammps" else "liggghts"
+    print(f"rubble / {rubble.size} for {args.engine}: {info.n_fragments:,} fragments of "
+          f"{rubble.d_min:g} to {rubble.d_max:g} m, time step {info.dt:.3g} s ({info.dt_reason})")
+    for tag, deck in info.decks.items():
+        print(f"  {deck}: strain rate {info.rates[tag]:g} 1/s, {info.steps[tag]:,} steps; "
+              f"run it with: cd {args.out} && {exe} -in {deck.name}")
     return 0
 
 
@@ -112,10 +139,13 @@ def main(argv=None) -> int:
     ap.add_argument("--version", action="version", version=f"pyhidem {__version__}")
     sub = ap.add_subparsers(dest="command", metavar="command")
 
-    d = sub.add_parser("deck", help="build a scene and write its data file and LAMMPS decks")
-    d.add_argument("preset", help="sea-ice or ice-shelf")
+    d = sub.add_parser("deck", help="build a scene and write its data file and decks")
+    d.add_argument("preset", help="sea-ice, ice-shelf, or rubble (beam-free fragments, LAMMPS or LIGGGHTS)")
     d.add_argument("--size", default="tiny", choices=["tiny", "demo", "paper"])
-    d.add_argument("--out", required=True, help="folder to write (DIR/in.lammps is the main deck)")
+    d.add_argument("--out", required=True,
+                   help="folder to write (DIR/in.lammps, or DIR/in.liggghts, is the main deck)")
+    d.add_argument("--engine", default="lammps", choices=["lammps", "liggghts"],
+                   help="engine the decks are written for (liggghts: the rubble scene only)")
     d.add_argument("--set", action="append", metavar="name=value",
                    help="override a scene parameter (repeatable), e.g. --set strain_rate=0.005")
     d.add_argument("--yes", action="store_true", help="build even a cluster-size scene here")

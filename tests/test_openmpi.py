@@ -1,8 +1,10 @@
 """The plugin under an Open MPI LAMMPS 4Feb2025 (``make lammps-openmpi``).
 
-Skipped unless ``.lammps-openmpi/bin/lmp`` and
-``.lammps-openmpi/plugins/hidemplugin.so`` exist (built by
-``scripts/build_lammps_openmpi.sh``). Each check runs that ``lmp`` under
+``make test`` builds ``.lammps-openmpi/bin/lmp`` and
+``.lammps-openmpi/plugins/hidemplugin.so`` (``scripts/build_lammps_openmpi.sh``)
+and requires them (``PYHIDEM_REQUIRE_ENGINES=openmpi``): missing, every test
+here fails. Without that requirement (plain ``pytest``, or ``make test
+PYHIDEM_ENGINES=wheel``) they are skipped when absent. Each check runs that ``lmp`` under
 ``mpirun --allow-run-as-root -np 2`` with ``LAMMPS_PLUGIN_PATH`` pointing at the
 plugin folder: the other engine the plugin has to work with, besides the
 PyPI wheel (22Jul2025, MPICH) that the rest of the suite uses.
@@ -19,6 +21,7 @@ import numpy as np
 import pytest
 
 from beamutil import fcc_commands
+from engineutil import need
 from pyhidem.dumps import read_break_log
 from pyhidem.validation import Cantilever, PullTest
 
@@ -40,11 +43,18 @@ def _mpirun() -> str | None:
 MPIRUN = _mpirun()
 
 if not (LMP.exists() and PLUGIN.exists()):
-    pytest.skip(f"no Open MPI LAMMPS: {LMP.relative_to(ROOT)} or {PLUGIN.relative_to(ROOT)} is absent "
-                "(build them with `make lammps-openmpi`)", allow_module_level=True)
-if MPIRUN is None:
-    pytest.skip("Open MPI's mpirun (/usr/bin/mpirun.openmpi) not found (apt-get install openmpi-bin)",
-                allow_module_level=True)
+    MISSING = (f"no Open MPI LAMMPS: {LMP.relative_to(ROOT)} or {PLUGIN.relative_to(ROOT)} is absent "
+               "(build them with `make lammps-openmpi`)")
+elif MPIRUN is None:
+    MISSING = "Open MPI's mpirun (/usr/bin/mpirun.openmpi) not found (apt-get install openmpi-bin)"
+else:
+    MISSING = None
+
+
+@pytest.fixture(autouse=True)
+def _open_mpi_lammps():
+    need("openmpi", MISSING)
+
 
 pytestmark = pytest.mark.mpi
 
