@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["beam_section", "rotational_coefficients", "bpm_bond_coeff",
+__all__ = ["beam_section", "rotational_coefficients", "bpm_bond_coeff", "scene_bond_coeff", "bpm_deck", "BOND_MODELS",
            "spring_coefficients", "spring_bond_coeff", "NO_BREAK"]
 
 #: threshold used for a criterion term that hidem/beam does not have (or that is
@@ -191,3 +191,76 @@ def spring_bond_coeff(bond_type, coeffs=None, **kwargs) -> str:
     """The ``bond_coeff`` line of bpm/spring (``k ecrit gamma``)."""
     c = spring_coefficients(**kwargs) if coeffs is None else coeffs
     return f"bond_coeff {bond_type} {c['k']!r} {c['ecrit']!r} {c['gamma']!r}"
+
+
+#: bond models a pyhidem deck can be rewritten for (:func:`bpm_deck`)
+BOND_MODELS = ("hidem", "bpm/rotational", "bpm/spring")
+
+
+def scene_bond_coeff(scene, style, breakable=True) -> str:
+    """The ``bond_coeff 1 ...`` values (after the type) of ``style`` for the
+    beams of a :class:`pyhidem.scene.Scene` (rest length ``scene.d0``)."""
+    damp = scene.beam_damping_coefficients() if scene.beam_damping > 0 else (0.0, 0.0, 0.0, 0.0)
+    if style == "bpm/rotational":
+        c = rotational_coefficients(scene.E, scene.nu, scene.w, scene.d0, scene.eps_c, scene.alpha,
+                                    damp=damp, breakable=breakable)
+        return " ".join(f"{float(c[k])!r}" for k in _ROT_ORDER)
+    if style == "bpm/spring":
+        c = spring_coefficients(scene.E, scene.nu, scene.w, scene.d0,
+                                scene.eps_c if breakable else NO_BREAK, damp=damp[0])
+        return f"{c['k']!r} {c['ecrit']!r} {c['gamma']!r}"
+    raise ValueError(f"style must be 'bpm/rotational' or 'bpm/spring', not {style!r}")
+
+
+def bpm_deck(text: str, scene, style: str, n_bonds: int) -> str:
+    """A deck written by :func:`pyhidem.deck.write_scene` (compression run or
+    probe), rewritten for the upstream bond ``style`` (``bpm/rotational`` or
+    ``bpm/spring``) with the mapped coefficients; everything else (contacts,
+    loading, buoyancy, time step, checkpoints) stays as written.
+
+    * ``bond_style hidem/beam ...`` becomes ``bond_style STYLE smooth no
+      overlay/pair yes`` (contacts act between bonded particles too, as with
+      hidem/beam under ``special_bonds lj 1 1 1``; no break log), after
+      ``read_data`` (BPM styles need the box);
+    * ``bond_coeff 1 ... break no`` (settling) gets thresholds that never
+      break, the other ``bond_coeff 1`` lines the mapped thresholds;
+    * hidem/beam's counters ``f_hidem_beam[1]`` (breaks), ``[5]`` (intact
+      beams) and ``[6]`` (beams at the start) become variables from
+      ``compute nbond/atom`` (``n_bonds``: the beams in the data file);
+    * a ``run 0 post no`` before the checkpoint loop makes that compute current
+      for the first damage test.
+    """
+    if style not in ("bpm/rotational", "bpm/spring"):
+        raise ValueError(f"style must be 'bpm/rotational' or 'bpm/spring', not {style!r}")
+    counters = ("compute         bpm_nb all nbond/atom\n"
+                "compute         bpm_nbs all reduce sum c_bpm_nb\n"
+                "variable        bpm_intact equal c_bpm_nbs/2\n"
+                f"variable        bpm_total equal {int(n_bonds)}\n"
+                "variable        bpm_breaks equal v_bpm_total-v_bpm_intact")
+    out, defined, box, held = [], False, False, None
+    for line in text.splitlines():
+        words = line.split()
+        if words[:1] in (["read_data"], ["read_restart"]):
+            box = True
+            if held:                    # BPM styles need the box: after read_data
+                line += "\n" + held
+                held = None
+        if words[:2] == ["bond_style", "hidem/beam"]:
+            line = f"bond_style      {style} smooth no overlay/pair yes"
+            if not box:
+                held = line
+                continue
+        elif words[:2] == ["bond_coeff", "1"]:
+            breakable = "break" not in words or words[words.index("break") + 1] != "no"
+            line = f"bond_coeff      1 {scene_bond_coeff(scene, style, breakable)}"
+            if not defined:
+                line += "\n" + counters
+                defined = True
+        elif words[:3] == ["variable", "level", "index"]:
+            line = "run             0 post no\n" + line
+        line = (line.replace("f_hidem_beam[1]", "v_bpm_breaks").replace("f_hidem_beam[5]", "v_bpm_intact")
+                .replace("f_hidem_beam[6]", "v_bpm_total"))
+        out.append(line)
+    if "hidem" in "\n".join(l for l in out if not l.lstrip().startswith("#")):
+        raise ValueError("the deck still uses hidem/beam after the rewrite")
+    return "\n".join(out) + "\n"
