@@ -61,7 +61,7 @@ from .scene import ParameterError
 __all__ = ["Rubble", "RubbleDeck", "RubbleResult", "ENGINES", "RUBBLE_PRESETS", "RUBBLE_SIZES",
            "rubble_preset", "fragment_diameters", "pack", "rayleigh_time", "choose_rubble_timestep",
            "tangential_damping_ratio", "write_rubble", "run_rubble", "read_rubble_log",
-           "analyze_rubble", "rubble_width_strain", "liggghts_executable", "LiggghtsError"]
+           "analyze_rubble", "window_stress", "rubble_width_strain", "liggghts_executable", "LiggghtsError"]
 
 #: engines a rubble deck can be written for
 ENGINES = ("lammps", "liggghts")
@@ -552,7 +552,11 @@ class RubbleResult:
                           "window": "1 (strain)"}}
 
 
-def _window_stress(t: dict, window) -> tuple[float, float]:
+def window_stress(t: dict, window) -> tuple[float, float]:
+    """(mean, standard error) in Pa of the effective stress
+    (sigtop + sigbot)/2 - sigx over the rows of thermo table ``t``
+    (:func:`read_rubble_log`) whose strain lies in ``window`` = (lo, hi); the
+    error from 10 consecutive blocks (it counts the stress's trend as noise)."""
     sel = (t["eps"] >= window[0]) & (t["eps"] <= window[1])
     if sel.sum() < 10:
         raise ValueError(f"fewer than 10 thermo rows in the strain window {window}")
@@ -570,7 +574,7 @@ def analyze_rubble(folder, window=None) -> RubbleResult:
     window = tuple(window or meta["rubble"]["window"])
     sigma, sem = {}, {}
     for tag, log in meta["logs"].items():
-        sigma[tag], sem[tag] = _window_stress(read_rubble_log(folder / log), window)
+        sigma[tag], sem[tag] = window_stress(read_rubble_log(folder / log), window)
     rates = meta["rates_1_per_s"]
     eta = (sigma["fast"] - sigma["slow"]) / (rates["fast"] - rates["slow"])
     res = RubbleResult(engine=meta["engine"], rates=rates, sigma=sigma, sigma_sem=sem, eta_Pa_s=eta,

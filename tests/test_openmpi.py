@@ -167,3 +167,23 @@ write_dump all custom traj.dump id x y z vx vy vz modify sort id format float %.
     assert ea > 0.0
     assert dx < 1e-9
     assert eb == pytest.approx(ea, rel=1e-8)
+
+
+def test_rubble_deck_on_two_ranks_matches_the_wheel(tmp_path):
+    """The beam-free rubble scene (decks/rubble.lammps, pair_style granular and
+    moving granular walls) on LAMMPS 4Feb2025 under Open MPI, 2 ranks, against
+    the wheel's LAMMPS on 1 rank: the same effective stress over the strain window."""
+    from pyhidem.rubble import window_stress, read_rubble_log, rubble_preset, run_rubble, write_rubble
+
+    r = rubble_preset("tiny")
+    info = write_rubble(r, tmp_path / "wheel", engine="lammps")
+    run_rubble(info.folder, tags=("fast",))
+    wheel = window_stress(read_rubble_log(info.folder / "log.lammps"), r.window)[0]
+    ompi_dir = tmp_path / "ompi"
+    write_rubble(r, ompi_dir, engine="lammps")
+    out = run_ompi((ompi_dir / "in.lammps").read_text(), ompi_dir, name="in.lammps", timeout=300)
+    assert _n_ranks(out) == 2 and "RUBBLE DONE" in out
+    ompi = window_stress(read_rubble_log(ompi_dir / "log.in.lammps"), r.window)[0]
+    print(f"\n[openmpi -np 2] rubble tiny: sigma {ompi:.6g} Pa vs the wheel's (1 rank) {wheel:.6g} Pa, "
+          f"rel diff {ompi / wheel - 1:.2e}")
+    assert ompi == pytest.approx(wheel, rel=0.02)

@@ -225,6 +225,31 @@ def test_liggghts_dumps_and_log_are_read_like_lammps_ones(tmp_path, liggghts):
     assert abs(rubble_width_strain(a3, r.lx) - rubble_width_strain(b3, r.lx)) < 2e-3
 
 
+def test_without_friction_both_engines_follow_the_same_trajectory(tmp_path, liggghts):
+    """friction = 0 leaves the Hertz normal force, its restitution damping, the
+    flat walls (LIGGGHTS's moving mesh, LAMMPS's moving plane region) and the
+    integrator: the two engines then move every fragment alike to 1e-7 m over
+    300 steps (3 impacts of the wall deep). The friction's differences are in
+    docs/engines.md."""
+    r = _short(rubble_preset("tiny", friction=0.0), dump_every=300)
+    frames = {}
+    for engine in ("lammps", "liggghts"):
+        info = write_rubble(r, tmp_path / engine, engine=engine)
+        run_rubble(info.folder, tags=("fast",))
+        frames[engine] = (read_dump(tmp_path / engine / "dumps" / "fast.0.txt"),
+                          read_dump(tmp_path / engine / "dumps" / "fast.300.txt"))
+    a0, a = frames["lammps"]
+    b = frames["liggghts"][1]
+    moved = np.abs(a.positions - a0.positions).max()
+    dx = np.abs(a.positions - b.positions).max()
+    dv = np.abs(a.velocities - b.velocities).max()
+    print(f"\nfriction 0, step 300: fragments moved up to {moved:.3g} m; LAMMPS vs LIGGGHTS: "
+          f"max |dx| {dx:.3g} m, max |dv| {dv:.3g} m/s")
+    assert moved > 0.1
+    assert dx < 1e-7
+    assert dv < 1e-5
+
+
 def test_same_rubble_same_stress_and_eta_on_lammps_and_liggghts(tmp_path, liggghts):
     """The tiny rubble (about 740 fragments) at 0.5 and 0.25 1/s on both engines:
     effective stress over the strain window and eta = delta(sigma)/delta(rate)
