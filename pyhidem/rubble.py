@@ -229,8 +229,23 @@ def rubble_preset(size: str = "tiny", **overrides) -> Rubble:
 
 # ------------------------------------------------------------------------ fragments
 def fragment_diameters(rng, volume: float, d_min: float, d_max: float, exponent: float) -> np.ndarray:
-    """Diameters (m) from n(d) ~ d^-exponent on [d_min, d_max] until their
-    spheres' volume reaches ``volume`` (m^3); the last one drawn crosses it."""
+    """Fragment diameters drawn from a truncated power law.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    volume : float
+        Total sphere volume to reach, m^3; the last diameter drawn crosses it.
+    d_min, d_max : float
+        Smallest and largest diameter, m.
+    exponent : float
+        n(d) ~ d^-exponent on [d_min, d_max] (inverse-CDF sampling).
+
+    Returns
+    -------
+    ndarray
+        Diameters, m, in the order drawn.
+    """
     if not volume > 0:
         raise ValueError(f"volume must be > 0 (m^3), got {volume!r}")
     out, total = [], 0.0
@@ -251,13 +266,32 @@ def fragment_diameters(rng, volume: float, d_min: float, d_max: float, exponent:
 
 
 def pack(rubble: Rubble, max_iter: int = 5000) -> tuple[np.ndarray, np.ndarray]:
-    """Positions (N, 3) and diameters (N,) of the fragments, m.
+    """Pack the fragments of ``rubble`` without overlap.
 
     Random centres in the box 0 < x < lx, 0 < y < ly, 0 < z < lz (each sphere
     inside it), then overlaps removed: each overlapping pair is pushed apart by
     its overlap (half each way, weighted by the other's volume), repeatedly,
-    until no overlap exceeds 1e-6 d_min (a heavy-ball relaxation). Raises ``ValueError`` naming
-    ``packing`` when that does not happen within ``max_iter`` sweeps."""
+    until no overlap exceeds 1e-6 d_min (a heavy-ball relaxation).
+
+    Parameters
+    ----------
+    rubble : Rubble
+        Box, sizes, ``packing`` and ``seed`` (the same seed gives the same packing).
+    max_iter : int
+        Relaxation sweeps allowed.
+
+    Returns
+    -------
+    positions : (N, 3) ndarray
+        Fragment centres, m.
+    diameters : (N,) ndarray
+        m, largest first.
+
+    Raises
+    ------
+    ValueError
+        Naming ``packing`` when the overlaps are not gone after ``max_iter`` sweeps.
+    """
     from scipy.spatial import cKDTree
 
     r = rubble
@@ -382,8 +416,23 @@ def _write_stl(path: Path, y: float, x0: float, x1: float, z0: float, z1: float,
 
 
 def write_rubble(rubble: Rubble, out, engine: str = "lammps") -> RubbleDeck:
-    """Write the rubble scene into folder ``out`` for ``engine``.
+    """Write the rubble scene into a folder for one engine.
 
+    Parameters
+    ----------
+    rubble : Rubble
+        The scene (the same one gives the same fragments on either engine).
+    out : str or Path
+        Folder to write (created).
+    engine : {"lammps", "liggghts"}
+
+    Returns
+    -------
+    RubbleDeck
+        Paths, fragment count, time step (s), steps and rates (1/s).
+
+    Notes
+    -----
     Files: ``rubble.data`` (the fragments), the deck at ``strain_rate``
     (``in.lammps`` or ``in.liggghts``) and the one at ``rate_ratio`` times it
     (``in.slow.lammps`` / ``in.slow.liggghts``), for LIGGGHTS the wall meshes
@@ -489,9 +538,34 @@ def _run_liggghts(folder: Path, deck: str, log: str, timeout: float | None) -> s
 
 
 def run_rubble(folder, tags=_RUNS, timeout: float | None = 600.0) -> dict:
-    """Run the decks of a :func:`write_rubble` folder with its engine (serial):
-    ``lmp`` (the PyPI wheel's, :func:`pyhidem.engine.lmp_executable`) or
-    ``liggghts``. Returns {tag: wall time in s}."""
+    """Run the decks of a :func:`write_rubble` folder with its engine, serially.
+
+    Parameters
+    ----------
+    folder : str or Path
+        Written by :func:`write_rubble` (its ``rubble.json`` names the engine).
+    tags : sequence of str
+        Which decks: ``"fast"`` (``strain_rate``), ``"slow"`` (``rate_ratio`` x it).
+    timeout : float or None
+        Per deck, s.
+
+    Returns
+    -------
+    dict
+        Tag -> wall time of the run, s.
+
+    Raises
+    ------
+    pyhidem.run.LammpsError, LiggghtsError
+        The engine stopped with an error (its ERROR line quoted).
+    ValueError
+        A tag the folder has no deck for.
+
+    Notes
+    -----
+    LAMMPS is the PyPI wheel's ``lmp`` (:func:`pyhidem.engine.lmp_executable`),
+    LIGGGHTS the ``liggghts`` on PATH (:func:`liggghts_executable`).
+    """
     from .run import run_deck
 
     folder = Path(folder)
@@ -514,11 +588,24 @@ _COLUMNS = ("simt", "eps", "sigtop", "sigbot", "sigx")
 
 
 def read_rubble_log(path) -> dict[str, np.ndarray]:
-    """The thermo table of a rubble log (either engine), columns ``Step``,
-    ``simt`` (s), ``eps`` (1), ``sigtop``, ``sigbot``, ``sigx`` (Pa).
+    """The thermo table of a rubble log, from either engine.
 
+    Parameters
+    ----------
+    path : str or Path
+        ``log.lammps`` / ``log.liggghts`` (or a ``slow`` one).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``Step``, ``simt`` (s), ``eps`` (1), ``sigtop``, ``sigbot``, ``sigx``
+        (Pa), the runs joined (:func:`pyhidem.dumps.merge_thermo`).
+
+    Notes
+    -----
     LAMMPS heads a variable's column ``v_name``, LIGGGHTS just ``name``; both
-    come back as ``name``."""
+    come back as ``name``.
+    """
     from .dumps import merge_thermo, parse_thermo
 
     blocks = []
@@ -567,8 +654,22 @@ def window_stress(t: dict, window) -> tuple[float, float]:
 
 
 def analyze_rubble(folder, window=None) -> RubbleResult:
-    """Effective stress (Pa) of both runs of ``folder`` over the strain window
-    and eta = delta(sigma)/delta(strain rate) (Pa s); writes ``rubble_result.json``."""
+    """Effective stress of both runs of a folder and eta between them.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A :func:`write_rubble` folder whose two decks have run.
+    window : (float, float), optional
+        Strain window of the means (default: the scene's ``window``).
+
+    Returns
+    -------
+    RubbleResult
+        sigma (Pa) per run, its block standard error (Pa) and
+        eta = delta(sigma)/delta(strain rate) (Pa s). Also written to
+        ``folder/rubble_result.json``.
+    """
     folder = Path(folder)
     meta = json.loads((folder / "rubble.json").read_text())
     window = tuple(window or meta["rubble"]["window"])
