@@ -528,7 +528,8 @@ def _run_liggghts(folder: Path, deck: str, log: str, timeout: float | None) -> s
     env = {k: v for k, v in os.environ.items()
            if not k.startswith(("OMPI_", "PMIX_", "PMI_", "HYDRA_", "MPICH_"))}
     env["OMP_NUM_THREADS"] = "1"
-    proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True, env=env, timeout=timeout)
+    proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True, errors="replace", env=env,
+                          timeout=timeout)
     out = proc.stdout + proc.stderr
     if proc.returncode != 0 or "ERROR" in proc.stdout:
         m = re.search(r"^.*ERROR.*$", out, re.M)
