@@ -41,7 +41,6 @@ from pyhidem.rheology import analyze, run_probes  # noqa: E402
 from pyhidem.run import run_deck  # noqa: E402
 from pyhidem.scene import preset  # noqa: E402
 
-DECKS = ("in.lammps", "probe_G.lammps", "probe_eta.lammps", "probe_eta2.lammps")
 _LOOP = re.compile(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 _BOND = re.compile(r"^Bond\s*\|\s*\S+\s*\|\s*(\S+)", re.M)
 TARGET_SPEED = 3.0      # whole scene: hidem/beam >= 3x bpm/rotational's atom-steps/s
@@ -52,8 +51,7 @@ def prepare(model: str, scene, folder: Path):
     """Write the scene's decks into ``folder``, rewritten for ``model``."""
     info = write_scene(scene, folder)
     if model != "hidem":
-        for name in DECKS:
-            p = folder / name
+        for p in [folder / "in.lammps"] + sorted(folder.glob("probe_*.lammps")):
             p.write_text(bpm_deck(p.read_text(), scene, model, info.n_bonds))
     return info
 
@@ -131,6 +129,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--steps", type=int, default=400, help="timed loading steps of the speed scene")
     ap.add_argument("--size", default="demo", help="preset size of the speed scene")
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved speed rounds (the fastest kept)")
     ap.add_argument("--out", default=str(HERE / "out" / "compare.md"))
     args = ap.parse_args(argv)
     out = Path(args.out)
@@ -140,11 +139,17 @@ def main(argv=None) -> int:
         for model in BOND_MODELS:
             phys.append(physics(model, work))
             print(f"physics {model}: d_final {phys[-1]['d_final']:.3f}", flush=True)
-        spd = []
-        for ranks in (1, 2):
-            for model in BOND_MODELS:
-                spd.append(speed(model, ranks, args.steps, work, args.size))
-                print(f"speed {model} ranks={ranks}: {spd[-1]['atom_steps_per_s']:.3g} atom-steps/s", flush=True)
+        best: dict = {}
+        load = []
+        for _ in range(args.rounds):
+            for ranks in (1, 2):
+                for model in BOND_MODELS:
+                    load.append(os.getloadavg()[0])
+                    r = speed(model, ranks, args.steps, work, args.size)
+                    print(f"speed {model} ranks={ranks}: {r['atom_steps_per_s']:.3g} atom-steps/s", flush=True)
+                    if (model, ranks) not in best or r["loop_s"] < best[(model, ranks)]["loop_s"]:
+                        best[(model, ranks)] = r
+        spd = [best[(m, n)] for n in (1, 2) for m in BOND_MODELS]
     plot(phys, out.with_suffix(".png"))
     out.with_suffix(".json").write_text(json.dumps({"physics": phys, "speed": spd}, indent=1) + "\n")
 
@@ -175,7 +180,10 @@ def main(argv=None) -> int:
         lines.append(f"| {lv} | " + " | ".join(cells) + " |")
     sp = {(r["model"], r["ranks"]): r for r in spd}
     lines += ["", f"### Speed: whole scene, sea-ice `{args.size}` preset ({spd[0]['atoms']} particles), "
-              f"{args.steps} loading steps (beams, contacts, loading fixes, buoyancy, integration)", "",
+              f"{args.steps} loading steps (beams, contacts, loading fixes, buoyancy, integration); fastest of "
+              f"{args.rounds} interleaved rounds; 1-minute load average before the runs {min(load):.1f} to "
+              f"{max(load):.1f} (this 2-core machine is shared: a load above 1 during a 2-rank run means "
+              "another process competed for the cores)", "",
               "| bond style | ranks | loop (s) | Bond share of the loop | atom-steps/s | "
               "hidem/beam speed / this style's (same ranks) | 2-rank speed-up |",
               "|---|---|---|---|---|---|---|"]

@@ -55,12 +55,21 @@ def loops(text: str) -> tuple[float, float]:
     return t, a
 
 
-def measure(label: str, settings: dict, work: Path) -> dict:
+def no_confinement(text: str, scene=None, info=None) -> str:
+    """Bench-only rewrite: the two confining `fix addforce` lines (atom-style
+    variables evaluated every step) left out, to show what they cost."""
+    return "\n".join(ln for ln in text.splitlines() if ln.split()[:2] not in (["fix", "confl"], ["fix", "confr"]))
+
+
+def measure(label: str, settings: dict, work: Path, rewrite=None) -> dict:
     scene = preset("sea-ice", "tiny", **{**PRE, **settings})
-    folder = work / label.replace(" ", "_").replace("+", "")
+    folder = work / re.sub(r"[^A-Za-z0-9]+", "_", label)
     if folder.exists():
         shutil.rmtree(folder)
     info = write_scene(scene, folder)
+    if rewrite is not None:
+        for name in ("in.lammps", "probe_G.lammps"):
+            (folder / name).write_text(rewrite((folder / name).read_text(), scene, info))
     t, a = loops(run_deck(None, folder, np=1))
     shutil.copy(folder / "checkpoints" / "final.restart", folder / "checkpoints" / "ckpt.d1.restart")
     out = run_deck(None, folder, name="probe_G.lammps", log="probes/G.d1.log",
@@ -89,14 +98,15 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     variants = [("all features", FULL)] + [(f"without {k}", {**FULL, **v}) for k, v in OFF.items()] \
         + [("minimal", MINIMAL), ("minimal without beam damping", BARE)]
+    extra = {"minimal, confinement fixes removed (bench-only rewrite)": (MINIMAL, no_confinement)}
     best: dict[str, dict] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.rounds):
-            for label, settings in variants:
-                r = measure(label, settings, Path(tmp))
+            for label, settings in variants + [(k, v[0]) for k, v in extra.items()]:
+                r = measure(label, settings, Path(tmp), rewrite=extra[label][1] if label in extra else None)
                 if label not in best or r["loop_s"] < best[label]["loop_s"]:
                     best[label] = r
-    rows = [best[label] for label, _ in variants]
+    rows = [best[label] for label, _ in variants] + [best[k] for k in extra]
     full, minimal = rows[0], best["minimal"]
     Path(args.out).with_suffix(".json").write_text(json.dumps(rows, indent=1) + "\n")
     lines = ["## Skip what a scene does not need (pre-fracture G probe)", "",
@@ -109,8 +119,9 @@ def main(argv=None) -> int:
              "(us per atom-step) | G (Pa) | G / all features |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        part = (f"{full['us_per_atom_step'] - r['us_per_atom_step']:+.3f}"
-                if r["label"].startswith("without") else "-")
+        part = (f"{full['us_per_atom_step'] - r['us_per_atom_step']:+.3f}" if r["label"].startswith("without")
+                else f"{minimal['us_per_atom_step'] - r['us_per_atom_step']:+.3f} (against minimal)"
+                if "removed" in r["label"] else "-")
         lines.append(f"| {r['label']} | {r['dt_s']:.3e} | {r['atom_steps']:.3g} | {r['loop_s']:.3f} | "
                      f"{r['us_per_atom_step']:.3f} | {part} | {r['G_Pa']:.6g} | {r['G_Pa'] / full['G_Pa']:.4f} |")
     dG = abs(minimal["G_Pa"] / full["G_Pa"] - 1)
@@ -123,7 +134,8 @@ def main(argv=None) -> int:
               "no energy tally, no dumps: "
               + ("yes" if not any(minimal["deck_has"].values()) else f"NO ({minimal['deck_has']})"),
               "- what stays in every deck: the loading fixes (`fix aveforce` on the plates; the confining "
-              "pressure as `fix addforce` with atom-style variables, decks/loading.lammps) and the integrator"]
+              "pressure as `fix addforce` with atom-style variables, decks/loading.lammps) and the integrator; "
+              "the last row shows what the confinement's atom-style variables cost per atom-step"]
     write_report(args.out, "\n".join(lines))
     return 0
 

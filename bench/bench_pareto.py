@@ -83,6 +83,27 @@ def measure(label: str, overrides: dict, work: Path) -> dict:
             "eta_resolved": bool(getattr(r, "eta_resolved", True)), "d_end": r.d_end}
 
 
+DAMAGED_REF = dict(safety=0.1)
+DAMAGED_VARIANTS = [("default", {}), ("safety=0.25", dict(safety=0.25)), ("safety=0.7", dict(safety=0.7))]
+
+
+def measure_damaged(label: str, overrides: dict, work: Path) -> dict:
+    """The whole tiny protocol (loading to fracture, probes from every
+    checkpoint): G and eta per checkpoint level, and the cost."""
+    scene = preset("sea-ice", "tiny", **overrides)
+    folder = work / ("damaged-" + label)
+    info = write_scene(scene, folder)
+    t0 = time.perf_counter()
+    cost = atom_steps(run_deck(None, folder, np=1))
+    for log in run_probes(folder, np=1, progress=None):
+        cost += atom_steps(Path(log).read_text())
+    wall = time.perf_counter() - t0
+    levels = {r.level: {"d": r.d, "G_Pa": r.G_Pa, "eta_Pa_s": r.eta_Pa_s,
+                        "eta_resolved": bool(getattr(r, "eta_resolved", True))}
+              for r in analyze(folder, fit=False)}
+    return {"label": label, "dt_s": info.dt, "atom_steps": cost, "wall_s": wall, "levels": levels}
+
+
 def pareto(points: list[tuple[float, float]]) -> list[bool]:
     """True where no other point is at most as costly and at most as wrong, one strictly."""
     out = []
@@ -160,6 +181,8 @@ def main(argv=None) -> int:
             rows.append(measure(f"{name}={v:g}", {name: v}, work))
             print(f"{rows[-1]['label']}: G {rows[-1]['G_Pa']:.6g} eta {rows[-1]['eta_Pa_s']:.4g}", flush=True)
         vrows = validation_runs(work)
+        dref = measure_damaged("reference", DAMAGED_REF, work)
+        drows = [measure_damaged(lbl, ov, work) for lbl, ov in DAMAGED_VARIANTS]
     for r in rows:
         r["G_err"] = abs(r["G_Pa"] / ref["G_Pa"] - 1)
         q = r["eta_Pa_s"] / ref["eta_Pa_s"]
@@ -177,7 +200,8 @@ def main(argv=None) -> int:
     cheapest = min(ok, key=lambda r: r["atom_steps"]) if ok else None
     default = rows[0]
     plot(rows, ref, vrows, out.with_suffix(".png"))
-    out.with_suffix(".json").write_text(json.dumps({"reference": ref, "rows": rows, "validation": vrows},
+    out.with_suffix(".json").write_text(json.dumps({"reference": ref, "rows": rows, "validation": vrows,
+                                                    "damaged_reference": dref, "damaged": drows},
                                                    indent=1) + "\n")
 
     lines = ["## Run time against error (Pareto front)", "",
@@ -212,8 +236,42 @@ def main(argv=None) -> int:
                      + ("the defaults are the cheapest accepted point" if cheapest is default else
                         ("the defaults are accepted but not the cheapest" if default in ok else
                          "the defaults are NOT accepted")))
+    SAFE = 0.7      # half of the measured stability limit (1.4 x the bound, bench_timestep.py)
+    safe_ok = [r for r in ok if r["dt_s"] <= SAFE / 0.5 * default["dt_s"] * (1 + 1e-9)
+               or r["overrides"].get("safety", 0.5) <= SAFE]
+    safe_ok = [r for r in safe_ok if r["overrides"].get("safety", 0.5) <= SAFE]
+    if safe_ok:
+        c2 = min(safe_ok, key=lambda r: r["atom_steps"])
+        lines.append(f"- cheapest accepted variant that keeps the step at most half the measured stability limit "
+                     f"(safety <= {SAFE}): **{c2['label']}**, {default['atom_steps'] / c2['atom_steps']:.2f}x "
+                     "cheaper than the defaults")
     lines.append(f"- defaults on the Pareto front: G {'yes' if default['front_G'] else 'no'}, "
                  f"eta {'yes' if default['front_eta'] else 'no'}")
+    lv = [k for k in sorted(dref["levels"], key=lambda k: -float(k[1:]))
+          if all(k in r["levels"] for r in drows)]
+    lines += ["", "### eta (and G) after fracture: the whole `tiny` protocol, probes at every checkpoint", "",
+              f"Reference: safety {DAMAGED_REF['safety']} ({dref['atom_steps']:.3g} atom-steps, "
+              f"{dref['wall_s']:.0f} s). The fracture path itself depends on the step (which beam breaks "
+              "first), so these ratios mix numerical error with the scatter of the fracture.", "",
+              "| variant | dt (s) | cost (atom-steps) | wall (s) | "
+              + " | ".join(f"{k}: d, G/ref, eta/ref" for k in lv) + " | worst eta factor |",
+              "|---|---|---|---|" + "---|" * (len(lv) + 1)]
+    for r in [dict(dref, label="reference")] + drows:
+        cells, worst = [], 1.0
+        for k in lv:
+            a, b = r["levels"][k], dref["levels"][k]
+            q = a["eta_Pa_s"] / b["eta_Pa_s"]
+            ok_eta = a["eta_resolved"] and b["eta_resolved"] and q > 0
+            worst = max(worst, max(q, 1 / q) if ok_eta else float("inf"))
+            cells.append(f"{a['d']:.3f}, {a['G_Pa'] / b['G_Pa']:.3f}, {q:.3f}{'' if ok_eta else ' (unresolved)'}")
+        r["worst_eta_factor"] = worst
+        lines.append(f"| {r['label']} | {r['dt_s']:.3e} | {r['atom_steps']:.3g} | {r['wall_s']:.0f} | "
+                     + " | ".join(cells) + f" | {worst:.3g} |")
+    d_def = drows[0]
+    lines.append("")
+    lines.append(f"- eta after fracture, defaults against the reference: worst factor {d_def['worst_eta_factor']:.3g} "
+                 f"over the checkpoints ({'within' if d_def['worst_eta_factor'] <= ETA_FACTOR else 'NOT within'} "
+                 f"the stated factor {ETA_FACTOR:g})")
     lines += ["", "### Validation scenes: error against the analytic answer", "",
               "| scene | safety | cost (atom-steps) | wall (s) | value (m) | analytic (m) | rel. error | default | on the front |",
               "|---|---|---|---|---|---|---|---|---|"]

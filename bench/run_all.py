@@ -22,6 +22,10 @@ BENCHES = [
     ("bench_buoyancy.py", [], "buoyancy.md"),
     ("bench_lattice.py", [], "lattice.md"),
     ("bench_timestep.py", [], "timestep.md"),
+    ("bench_compare.py", [], "compare.md"),
+    ("bench_pareto.py", [], "pareto.md"),
+    ("bench_features.py", [], "features.md"),
+    ("bench_longrun.py", [], "longrun.md"),
 ]
 
 
@@ -38,16 +42,25 @@ def main() -> int:
         "",
     ]
     failed = []
+    t_all = time.perf_counter()
     for script, args, table in BENCHES:
         t0 = time.perf_counter()
+        t0_wall = time.time()
         print(f"== {script} {' '.join(args)}", flush=True)
         proc = subprocess.run([sys.executable, str(HERE / script)] + args, cwd=HERE.parent)
         dt = time.perf_counter() - t0
-        if proc.returncode != 0 or not (out / table).exists():
+        if not (out / table).exists() or (out / table).stat().st_mtime < t0_wall:
             failed.append(script)
-            parts += [f"## {script}", "", f"FAILED (exit {proc.returncode}).", ""]
+            parts += [f"## {script}", "", f"FAILED (exit {proc.returncode}, no table).", ""]
             continue
-        parts += [(out / table).read_text().rstrip(), "", f"_({script}: {dt:.0f} s)_", ""]
+        note = "" if proc.returncode == 0 else f"; exit {proc.returncode}: a requirement in its table is not met"
+        if proc.returncode:
+            failed.append(script)
+        parts += [(out / table).read_text().rstrip(), "", f"_({script}: {dt:.0f} s{note})_", ""]
+    total = time.perf_counter() - t_all
+    parts.insert(4, f"Total: {total / 60:.1f} min for all benchmarks"
+                    f"{' (failed: ' + ', '.join(failed) + ')' if failed else ''}.")
+    parts.insert(5, "")
     (HERE / "RESULTS.md").write_text("\n".join(parts) + "\n")
     print(f"wrote {HERE / 'RESULTS.md'}")
     return 1 if failed else 0
