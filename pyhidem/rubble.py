@@ -26,14 +26,14 @@ Walls: LAMMPS moves a flat wall as a ``fix wall/gran/region`` on a moving plane
 region and reports the wall force through the fix's ``contacts`` array;
 LIGGGHTS moves a flat STL mesh (``fix mesh/surface/stress`` + ``fix move/mesh``)
 whose ``mesh/surface/stress`` reports the force. Both are exact planes for a
-sphere (LIGGGHTS's primitive walls cannot move; LAMMPS has no mesh walls).
+sphere (LIGGGHTS's primitive walls cannot move, only shear; LAMMPS has no mesh walls).
 
 Measures (:func:`analyze_rubble`): the effective stress
 sigma = (sigma_top + sigma_bottom)/2 - sigma_x (Pa; wall forces over the nominal
 wall area ``lx * lz``, minus the confinement forces over ``ly * lz``) averaged
 over the strain window ``window``, at the rate ``strain_rate`` and at
-``rate_ratio`` times it; eta = delta(sigma)/delta(strain rate) between them (Pa s),
-as the beam scene's eta probes do.
+``rate_ratio`` times it; eta = delta(sigma)/delta(strain rate) between them (Pa s):
+the rate-independent (frictional, elastic) part of the stress cancels.
 
 Example
 -------
