@@ -41,6 +41,43 @@ def validation(out: Path) -> bool:
             and p.eps_c < strain <= p.eps_c + p.strain_per_step * (1 + 1e-9))
 
 
+def format_table(rows) -> str:
+    """The rheology table as text (SI units). A lower bound on eta (creep below
+    the probe's resolution) is marked ">=", a G measured while beams kept
+    breaking "*"."""
+    lines = [f"{'d':>8s} {'G (Pa)':>12s} {'eta (Pa s)':>13s} {'tau (s)':>12s}"]
+    for r in rows:
+        b = ">=" if not r.eta_resolved else "  "
+        star = "*" if not r.G_reliable else " "
+        lines.append(f"{r.d:8.4f} {r.G_Pa:11.4g}{star} {b}{r.eta_Pa_s:11.4g} {b}{r.tau_s:10.4g}")
+    if any(not r.eta_resolved for r in rows):
+        lines.append(">= : the ice did not creep measurably under the held stress (a solid): eta is a lower bound")
+    if any(not r.G_reliable for r in rows):
+        lines.append("*  : beams kept breaking during the G probe (inside an avalanche)")
+    return "\n".join(lines)
+
+
+def transition_summary(rows) -> str:
+    """The largest fall of eta between neighbouring probed levels, with the
+    fall of G across the same levels (the fragmentation transition)."""
+    import math
+    if len(rows) < 2:
+        return "transition: fewer than two probed levels"
+    best = None
+    for a, b in zip(rows[:-1], rows[1:]):
+        if a.eta_Pa_s > 0 and b.eta_Pa_s > 0:
+            drop = math.log10(a.eta_Pa_s / b.eta_Pa_s)
+            if best is None or drop > best[0]:
+                best = (drop, a, b)
+    if best is None:
+        return "transition: no two levels with eta > 0"
+    drop, a, b = best
+    g = f"{a.G_Pa / b.G_Pa:.3g}x" if a.G_Pa > 0 and b.G_Pa > 0 else "n/a (G <= 0)"
+    bound = " at least" if not a.eta_resolved else ""
+    return (f"transition: eta falls{bound} {drop:.2f} orders of magnitude between d = {a.d:.4f} and "
+            f"d = {b.d:.4f} (delta d = {a.d - b.d:.4f}); G falls by {g} there")
+
+
 def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
     from .deck import write_scene
     from .rheology import analyze, run_probes
@@ -56,13 +93,12 @@ def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
           f"{info.dt:.3g} s; folder {out}")
     res = run(out, np=np, progress=True)
     t_run = time.perf_counter() - t0
-    logs = run_probes(out, np=np, progress=None)
+    logs = run_probes(out, np=1, jobs=np, progress=None)   # small scenes: one rank per probe, np at once
     t_probe = time.perf_counter() - t0 - t_run
     rows = analyze(out)
-    print(f"run {t_run:.0f} s, {len(logs) // 2} checkpoints probed in {t_probe:.0f} s ({np} MPI ranks)\n")
-    print(f"{'d':>8s} {'G (Pa)':>12s} {'eta (Pa s)':>12s} {'tau (s)':>10s}")
-    for r in rows:
-        print(f"{r.d:8.4f} {r.G_Pa:12.4g} {r.eta_Pa_s:12.4g} {r.tau_s:10.4g}")
+    print(f"run {t_run:.0f} s, {len(logs) // 2} checkpoints probed in {t_probe:.0f} s ({np} probes at a time)\n")
+    print(format_table(rows))
+    print(transition_summary(rows))
     from .rheology import figures
     figs = figures(out, rows, log=print)
     print(f"\ntable: {out / 'rheology.csv'} (and rheology.json)")

@@ -10,10 +10,15 @@ damage d first fell below a level) two probes continue the run
   transit times under damping; ``G = delta(sigma_y - sigma_x) /
   delta(eps_y - eps_x)`` between the ends of the two holds (means of their last
   fifths);
-* **eta** -- two probes move the boundary on by the same strain at two slow
-  rates; ``eta = delta(sigma_y - sigma_x) / delta((d/dt)(eps_y - eps_x))``
-  between them over their second halves (mean stresses, fitted rates): the
-  elastic stress, the same at equal strain, cancels.
+* **eta** (creep, the slow load) -- the boundary holds the checkpoint's stress
+  for tens of elastic transit times; ``eta = (sigma_y - sigma_x) /
+  (d/dt)(eps_y - eps_x)`` over the second half (mean stress, fitted rate). Ice
+  that is still a solid stops straining: its creep is below what the window
+  resolves and eta is reported as a lower bound (``eta_resolved`` False in
+  rheology.json); ice that has turned granular flows at sigma/eta. This is
+  the Maxwell elasto-brittle reading of eta (SPEC.md section 2): under a held
+  stress the elastic strain stays put and the viscous strain grows at
+  sigma/eta.
 
 ``analyze(folder)`` writes ``rheology.csv`` (columns ``d``, ``G_Pa``,
 ``eta_Pa_s``, ``tau_s``, one row per probed damage level) and ``rheology.json``
@@ -56,6 +61,15 @@ class ProbeResult:
     d_end: float        # damage at the end of the probes (the lower of the two)
     G_Pa: float
     eta_Pa_s: float
+    eta_resolved: bool = True   # False: the creep was below resolution, eta is a lower bound
+    d_G_end: float = float("nan")   # damage at the end of the G probe
+
+    @property
+    def G_reliable(self) -> bool:
+        """False when beams kept breaking during the G probe (a checkpoint in
+        the middle of an avalanche): the unloading then measures failure, not
+        stiffness. Threshold: d fell by more than 0.5 % of d."""
+        return not (self.d - self.d_G_end > 0.005 * self.d)
 
     @property
     def tau_s(self) -> float:
@@ -66,18 +80,31 @@ def probe_G(log_path, hold_s: float | None = None) -> tuple[float, float, float]
     """(G in Pa, d at start, d at end) from a G-probe log: the states at the
     ends of its two holds (means over the last fifth of each), before and after
     the unloading step. ``hold_s`` is the hold time (s, from run.json); without
-    it the first state is the probe's start."""
+    it the first state is the probe's start.
+
+    Ice that flows (fragmented ice under its confinement) goes on creeping
+    through the probe: the drift of stress and strain over the end of the first
+    hold (fitted lines) is extrapolated to the second state and taken off, so
+    that only the step's own response counts. A solid does not drift and is
+    unaffected."""
     t = _probe_table(log_path)
     sig = t["v_sigy"] - t["v_sigx"]
     eps = t["v_epsy"] - t["v_epsx"]
     time = t["v_simt"] - t["v_simt"][0]
     n = len(sig)
     tail = slice(max(1, n - max(1, n // 5)), n)
+    t1 = float(time[tail].mean())
     if hold_s:
         first = (time > 0.8 * hold_s) & (time <= hold_s * (1 + 1e-9))
         if not first.any():
             raise ValueError(f"{log_path}: no thermo rows at the end of the first hold")
-        s0, e0 = sig[first].mean(), eps[first].mean()
+        tf = time[first]
+        if first.sum() >= 3 and np.ptp(tf) > 0:
+            # creep trend at the end of the first hold, extrapolated to the tail
+            s0 = np.polyval(np.polyfit(tf, sig[first], 1), t1)
+            e0 = np.polyval(np.polyfit(tf, eps[first], 1), t1)
+        else:
+            s0, e0 = sig[first].mean(), eps[first].mean()
     else:
         s0, e0 = sig[0], eps[0]
     dsig = sig[tail].mean() - s0
@@ -87,33 +114,77 @@ def probe_G(log_path, hold_s: float | None = None) -> tuple[float, float, float]
     return float(dsig / deps), float(t["v_damage"][0]), float(t["v_damage"][-1])
 
 
-def _slow_state(log_path) -> tuple[float, float, float, float]:
-    """(mean sigma_y - sigma_x in Pa, fitted rate of eps_y - eps_x in 1/s, d at
-    start, d at end) over the second half of a slow probe."""
+def _creep_rate(t: np.ndarray, eps: np.ndarray) -> tuple[float, float]:
+    """(rate, uncertainty) of ``eps(t)``, 1/s: a least-squares fit of a line
+    plus the elastic ringing (a sinusoid at the dominant frequency of the
+    detrended signal, its amplitude allowed to drift linearly in time). The
+    uncertainty is the fit's standard error, inflated for the correlation of
+    neighbouring residuals (AR(1): sqrt((1 + r1)/(1 - r1)))."""
+    t = t - t[0]
+    n = len(t)
+
+    def fit(omega):
+        cols = [np.ones(n), t]
+        if omega:
+            s_, c_ = np.sin(omega * t), np.cos(omega * t)
+            cols += [s_, c_, t * s_, t * c_]
+        A = np.vstack(cols).T
+        coef, *_ = np.linalg.lstsq(A, eps, rcond=None)
+        resid = eps - A @ coef
+        return float(resid @ resid), coef, A, resid
+
+    omega = 0.0
+    if n >= 16 and t[-1] > 0:
+        lin = eps - np.polyval(np.polyfit(t, eps, 1), t)
+        spec = np.abs(np.fft.rfft(lin * np.hanning(n)))
+        freqs = np.fft.rfftfreq(n, d=t[-1] / (n - 1))
+        k = int(np.argmax(spec[1:])) + 1
+        if freqs[k] * t[-1] >= 1.0:                 # at least one period in the window
+            grid = 2 * np.pi * np.linspace(max(freqs[k - 1], 0.5 / t[-1]), freqs[min(k + 1, len(freqs) - 1)], 41)
+            omega = min(grid, key=lambda w: fit(w)[0])
+            if fit(omega)[0] > 0.9 * fit(0.0)[0]:   # no ringing worth fitting
+                omega = 0.0
+    ssr, coef, A, resid = fit(omega)
+    dof = max(1, n - A.shape[1])
+    cov = np.linalg.pinv(A.T @ A) * (ssr / dof)
+    se = float(np.sqrt(max(cov[1, 1], 0.0)))
+    r1 = float(np.corrcoef(resid[:-1], resid[1:])[0, 1]) if n > 3 and np.std(resid) > 0 else 0.0
+    r1 = min(max(r1, 0.0), 0.99)
+    return float(coef[1]), se * float(np.sqrt((1 + r1) / (1 - r1)))
+
+
+def probe_eta(log_path, k_sigma: float = 3.0) -> tuple[float, float, float, bool]:
+    """(eta in Pa s, d at start, d at end, resolved) from a creep log.
+
+    Over the second half of the creep, ``eta = mean(sigma_y - sigma_x) /
+    rate`` with ``rate`` the slope of ``eps_y - eps_x`` fitted through the
+    elastic ringing (:func:`_creep_rate`). When the rate is not above
+    ``k_sigma`` times its uncertainty (a solid that stopped straining), the
+    creep is not resolved and the value returned is the lower bound ``sigma /
+    (k_sigma uncertainty)``, with ``resolved`` False."""
     t = _probe_table(log_path)
     sig = t["v_sigy"] - t["v_sigx"]
     eps = t["v_epsy"] - t["v_epsx"]
     time = t["v_simt"]
-    half = slice(len(time) // 2, len(time))
-    if len(time[half]) < 3:
-        raise ValueError(f"{log_path}: too few thermo rows for the eta probe")
-    rate = np.polyfit(time[half] - time[half][0], eps[half], 1)[0]
-    return float(sig[half].mean()), float(rate), float(t["v_damage"][0]), float(t["v_damage"][-1])
-
-
-def probe_eta(log_path, log_path2=None) -> tuple[float, float, float]:
-    """(eta in Pa s, d at start, d at end) from the slow probes: with two logs
-    (same strain, two rates) eta = delta(stress)/delta(rate) between them; with
-    one, the apparent sigma/rate (which counts the elastic stress as viscous)."""
-    s1, r1, d0, d1 = _slow_state(log_path)
-    if log_path2 is None:
-        if r1 <= 0:
-            raise ValueError(f"{log_path}: the strain rate during the eta probe is {r1:g} 1/s (<= 0)")
-        return s1 / r1, d0, d1
-    s2, r2, _, d2 = _slow_state(log_path2)
-    if r1 == r2:
-        raise ValueError(f"{log_path}, {log_path2}: the two eta probes ran at the same rate")
-    return (s1 - s2) / (r1 - r2), d0, min(d1, d2)
+    n = len(time)
+    if n < 3:
+        raise ValueError(f"{log_path}: too few thermo rows ({n}) for the creep probe")
+    ran_away = n < 32
+    if not ran_away:
+        half = slice(n // 2, n)
+        rate, unc = _creep_rate(time[half], eps[half])
+    else:
+        # the ice ran away under the held stress (the probe stopped early at its
+        # strain limit): the mean rate over the whole creep
+        half = slice(0, n)
+        rate, unc = (eps[-1] - eps[0]) / (time[-1] - time[0]), 0.0
+    stress = float(sig[half].mean())
+    d0, d1 = float(t["v_damage"][0]), float(t["v_damage"][-1])
+    if stress <= 0:
+        raise ValueError(f"{log_path}: the held stress sigma_y - sigma_x = {stress:g} Pa is not compressive")
+    if rate > k_sigma * unc:
+        return stress / rate, d0, d1, True
+    return stress / (k_sigma * unc), d0, d1, False
 
 
 def _checkpoints(folder: Path) -> list[tuple[str, Path]]:
@@ -126,23 +197,44 @@ def _checkpoints(folder: Path) -> list[tuple[str, Path]]:
     return sorted(out, key=lambda x: -float(x[0][1:]))
 
 
-def run_probes(folder, np: int = 1, levels=None, progress=print) -> list[Path]:
+def run_probes(folder, np: int = 1, levels=None, progress=print, jobs: int = 1) -> list[Path]:
     """Run the G and eta probes from every checkpoint of the run in ``folder``
-    (or the checkpoints named in ``levels``, e.g. ``["d0.9"]``); return the logs."""
+    (or the checkpoints named in ``levels``, e.g. ``["d0.9"]``); return the logs.
+
+    ``jobs`` probes run at the same time, each on ``np`` MPI ranks (for small
+    scenes ``jobs = cores, np = 1`` uses the cores better than one probe on all
+    of them). A failed probe raises :class:`~pyhidem.run.LammpsError` after the
+    others have finished."""
+    from concurrent.futures import ThreadPoolExecutor
+
     folder = Path(folder)
-    logs = []
+    if int(jobs) < 1:
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     (folder / "probes").mkdir(exist_ok=True)
+    tasks = []
     for tag, ckpt in _checkpoints(folder):
         if levels is not None and tag not in levels:
             continue
-        for kind in ("G", "eta", "eta2"):
-            log = f"probes/{kind}.{tag}.log"
-            if progress:
-                progress(f"probe {kind} from {ckpt.name}")
-            run_deck(None, folder, np=np, name=f"probe_{kind}.lammps", log=log,
-                     variables={"ckpt": ckpt.relative_to(folder), "tag": tag})
-            logs.append(folder / log)
-    return logs
+        for kind in ("G", "eta"):
+            tasks.append((kind, tag, ckpt))
+
+    def one(task):
+        kind, tag, ckpt = task
+        log = f"probes/{kind}.{tag}.log"
+        if progress:
+            progress(f"probe {kind} from {ckpt.name}")
+        run_deck(None, folder, np=np, name=f"probe_{kind}.lammps", log=log,
+                 variables={"ckpt": ckpt.relative_to(folder), "tag": tag})
+        return folder / log
+
+    if int(jobs) == 1:
+        return [one(t) for t in tasks]
+    with ThreadPoolExecutor(max_workers=int(jobs)) as pool:
+        futures = [pool.submit(one, t) for t in tasks]
+        errors = [f.exception() for f in futures if f.exception() is not None]
+    if errors:
+        raise errors[0]
+    return [f.result() for f in futures]
 
 
 def analyze(folder, fit: bool = True) -> list[ProbeResult]:
@@ -153,12 +245,12 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
     results = []
     for tag, _ in _checkpoints(folder):
         gl, el = folder / "probes" / f"G.{tag}.log", folder / "probes" / f"eta.{tag}.log"
-        el2 = folder / "probes" / f"eta2.{tag}.log"
         if not (gl.exists() and el.exists()):
             continue
         G, d0, d1 = probe_G(gl, hold_s)
-        eta, _, d2 = probe_eta(el, el2 if el2.exists() else None)
-        results.append(ProbeResult(level=tag, d=d0, d_end=min(d1, d2), G_Pa=G, eta_Pa_s=eta))
+        eta, _, d2, resolved = probe_eta(el)
+        results.append(ProbeResult(level=tag, d=d0, d_end=min(d1, d2), G_Pa=G, eta_Pa_s=eta,
+                                   eta_resolved=resolved, d_G_end=d1))
     if not results:
         raise FileNotFoundError(f"{folder}: no probe logs (run `pyhidem probe {folder}` first)")
     with open(folder / "rheology.csv", "w", newline="") as fh:
@@ -168,7 +260,11 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
             w.writerow([f"{r.d:.6g}", f"{r.G_Pa:.6g}", f"{r.eta_Pa_s:.6g}", f"{r.tau_s:.6g}"])
     doc = {
         "units": {"d": "1 (fraction of intact beams)", "G_Pa": "Pa", "eta_Pa_s": "Pa s", "tau_s": "s"},
-        "rows": [{**asdict(r), "tau_s": r.tau_s} for r in results],
+        "rows": [{**asdict(r), "tau_s": r.tau_s, "G_reliable": r.G_reliable} for r in results],
+        "notes": {"eta_resolved": "False: the creep was below the window's resolution; eta_Pa_s is "
+                                  "then a lower bound",
+                  "G_reliable": "False: beams kept breaking during the G probe (d fell by more than "
+                                "0.5 %), a checkpoint inside an avalanche"},
         "run": json.loads((folder / "run.json").read_text()),
         "method": __doc__.strip().split("\n\n")[1],
     }
@@ -185,15 +281,20 @@ def _fit(results) -> dict:
     except ImportError as exc:          # pragma: no cover
         return {"status": f"theory module not available: {exc}"}
     d = np.array([r.d for r in results])
-    G = np.array([r.G_Pa for r in results])
+    # G measured inside an avalanche is failure, not stiffness: left out (NaN)
+    G = np.array([r.G_Pa if r.G_reliable else np.nan for r in results])
     eta = np.array([r.eta_Pa_s for r in results])
-    ok = (G > 0) & (eta > 0) & np.isfinite(G) & np.isfinite(eta)
+    ok = (eta > 0) & np.isfinite(eta) & ~(G <= 0)
     if ok.sum() < 2:
         return {"status": f"not fitted: {int(ok.sum())} usable points"}
     try:
         res = theory.fit_run(d[ok], G[ok], eta[ok])
     except Exception as exc:            # too few or degenerate points: say so, don't fail
         return {"status": f"not fitted: {exc}"}
+    n_lb = sum(1 for r, k in zip(results, ok) if k and not r.eta_resolved)
+    if n_lb:
+        return {"status": "fitted", "note": f"{n_lb} eta value(s) are lower bounds (no measurable creep) "
+                "used as values: the fitted drop of eta is a lower bound", **res.to_dict()}
     return {"status": "fitted", **res.to_dict()}
 
 

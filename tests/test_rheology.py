@@ -19,8 +19,8 @@ from pyhidem.scene import preset
 BIN = Path(sys.executable).parent
 
 
-def _elastic_G(folder: Path, probe_strain: float, strain_max: float) -> float:
-    """G probe on an unbreakable block loaded to strain_max."""
+def _elastic_probe(folder: Path, probe_strain: float, strain_max: float):
+    """G and creep probes on an unbreakable block loaded to strain_max."""
     scene = preset("sea-ice", "tiny", eps_c=1.0, alpha=0.0, strain_max=strain_max,
                    probe_fast_strain=probe_strain)
     write_scene(scene, folder)
@@ -29,7 +29,7 @@ def _elastic_G(folder: Path, probe_strain: float, strain_max: float) -> float:
     run_probes(folder, progress=None)
     (row,) = analyze(folder, fit=False)
     assert row.d == 1.0
-    return row.G_Pa
+    return row
 
 
 def test_G_of_a_linear_elastic_block(tmp_path):
@@ -37,12 +37,18 @@ def test_G_of_a_linear_elastic_block(tmp_path):
     for probe strains 5e-5 and 2e-4 and at two loading levels (linear
     elasticity), and it lies between the bounds of the lattice: above 1e8 Pa and
     below the beam material's E = 1e9 Pa."""
-    g1 = _elastic_G(tmp_path / "a", 5e-5, 1e-3)
-    g2 = _elastic_G(tmp_path / "b", 2e-4, 1e-3)
-    g3 = _elastic_G(tmp_path / "c", 1e-4, 2e-3)
-    assert g2 == pytest.approx(g1, rel=0.02)
-    assert g3 == pytest.approx(g1, rel=0.02)
+    r1 = _elastic_probe(tmp_path / "a", 5e-5, 1e-3)
+    r2 = _elastic_probe(tmp_path / "b", 2e-4, 1e-3)
+    r3 = _elastic_probe(tmp_path / "c", 1e-4, 2e-3)
+    g1 = r1.G_Pa
+    assert r2.G_Pa == pytest.approx(g1, rel=0.02)
+    assert r3.G_Pa == pytest.approx(g1, rel=0.02)
     assert 1e8 < g1 < 1e9
+    # the same block under its held stress does not creep: eta is only bounded
+    # below (1e10 Pa s over this 0.9 s window), far above fragmented ice (1e6-1e9 Pa s)
+    for r in (r1, r2, r3):
+        assert not r.eta_resolved
+        assert r.eta_Pa_s > 1e10
 
 
 def test_analyze_a_tiny_run_end_to_end(tmp_path):
@@ -72,16 +78,33 @@ def _fake_probe_log(path, t, eps, sig, damage=1.0):
     path.write_text("\n".join(lines) + "\n")
 
 
-def test_eta_from_two_rates_of_a_kelvin_voigt_solid(tmp_path):
-    """sigma = G eps + eta deps/dt: the two-rate eta probe recovers eta (1e-6)
-    whatever G, while the single-rate sigma/rate counts G eps as viscous."""
+def test_eta_from_the_creep_of_a_maxwell_body(tmp_path):
+    """Under a held stress a Maxwell body creeps at sigma/eta after its elastic
+    step: the creep probe recovers eta within 1 % through elastic ringing
+    (a damped oscillation of the strain, 5 % of the creep strain)."""
     from pyhidem.rheology import probe_eta
-    G, eta, eps0, strain = 4e8, 3e7, 1e-3, 1e-3
-    for i, rate in enumerate((0.01, 0.0025)):
-        t = np.linspace(0.0, strain / rate, 201)
-        eps = eps0 + rate * t
-        _fake_probe_log(tmp_path / f"eta{i}.log", t, eps, G * eps + eta * rate)
-    got, d0, d1 = probe_eta(tmp_path / "eta0.log", tmp_path / "eta1.log")
-    assert got == pytest.approx(eta, rel=1e-6)
-    apparent, _, _ = probe_eta(tmp_path / "eta0.log")
-    assert apparent == pytest.approx(G * (eps0 + 0.75 * strain) / 0.01 + eta, rel=1e-3)  # elastic counted as viscous
+    G, eta, sigma = 4e8, 3e7, 2e5
+    t = np.linspace(0.0, 2.0, 401)
+    eps = sigma / G + sigma / eta * t + 0.05 * sigma / eta * 2.0 * np.exp(-t / 0.5) * np.sin(40 * t)
+    _fake_probe_log(tmp_path / "eta.log", t, eps, np.full_like(t, sigma))
+    got, d0, d1, resolved = probe_eta(tmp_path / "eta.log")
+    assert resolved
+    assert got == pytest.approx(eta, rel=0.01)
+
+
+def test_eta_of_an_elastic_solid_is_a_lower_bound(tmp_path):
+    """A solid that stops straining under the held stress (strain constant up
+    to ringing and noise of 1e-9): the creep is not resolved, and the value
+    returned is a lower bound far above any eta the window could resolve,
+    consistent with the data (sigma / bound below the noise slope)."""
+    from pyhidem.rheology import probe_eta
+    rng = np.random.default_rng(3)
+    sigma = 2e5
+    t = np.linspace(0.0, 2.0, 401)
+    eps = 5e-4 + 1e-7 * np.exp(-t / 0.3) * np.sin(40 * t) + 1e-9 * rng.standard_normal(t.size)
+    _fake_probe_log(tmp_path / "eta.log", t, eps, np.full_like(t, sigma))
+    got, _, _, resolved = probe_eta(tmp_path / "eta.log")
+    assert not resolved
+    assert got > 1e13          # sigma / eta below ~1e-8 1/s, i.e. 2e-8 of strain over the window
+    slope = np.polyfit(t[200:], eps[200:], 1)[0]
+    assert sigma / got > abs(slope)
