@@ -5,7 +5,7 @@
     pyhidem deck <preset> --size <tiny|demo|paper> --out DIR [--set name=value ...]
     pyhidem deck rubble --engine <lammps|liggghts> --size <tiny|demo> --out DIR
     pyhidem run DIR [--np N] [--launcher "mpiexec" | "srun"]
-    pyhidem probe DIR [--np N]      # G and eta probes from every checkpoint
+    pyhidem probe DIR [--np N] [--jobs J]  # G and eta probes from every checkpoint
     pyhidem analyze DIR             # rheology.csv / rheology.json
     pyhidem slurm DIR --ntasks N    # a SLURM batch script
     pyhidem presets
@@ -89,7 +89,7 @@ def _cmd_probe(args) -> int:
     from .rheology import run_probes
     from .run import LammpsError
     try:
-        logs = run_probes(args.dir, np=args.np, levels=args.level or None,
+        logs = run_probes(args.dir, np=args.np, levels=args.level or None, jobs=args.jobs,
                           progress=(None if args.quiet else lambda m: print(m, flush=True)))
     except LammpsError as exc:
         print(f"pyhidem probe: {exc}", file=sys.stderr)
@@ -161,7 +161,8 @@ def main(argv=None) -> int:
 
     p = sub.add_parser("probe", help="run the G and eta probes from every checkpoint of a run")
     p.add_argument("dir")
-    p.add_argument("--np", type=int, default=1, help="MPI ranks")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks per probe")
+    p.add_argument("--jobs", type=int, default=1, help="probes run at the same time (default 1)")
     p.add_argument("--level", action="append", help="only this checkpoint, e.g. d0.9 (repeatable)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=_cmd_probe)

@@ -227,7 +227,8 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                      dt_reason=reason, dt_vs_hidem=f"{dt / 1e-4:.2f}", settle_steps=settle,
                      load_steps=load, strain_max=scene.strain_max, t_ramp=t_ramp,
                      restart_every=restart_every, dumps=dumps.rstrip(),
-                     levels=" ".join(f"{c:.4g}" for c in _levels(scene, info)), halt_every=thermo,
+                     levels=" ".join(f"{c:.4g}" for c in _levels(scene, info)),
+                     halt_every=scene.checkpoint_every or max(1, min(thermo, 25)),
                      total_steps=total)
     deck = out / deck_name
     deck.write_text(render("compression", deck_name=deck_name, begin=begin.rstrip(),
@@ -240,7 +241,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     (out / "probes").mkdir(exist_ok=True)
     transit = max(scene.lx, scene.ly) / scene.wave_speed
     probes = {}
-    for kind in ("G", "eta", "eta2"):
+    for kind in ("G", "eta"):
         if kind == "G":
             # unloading: the damaged ice answers elastically and breaks no more beams
             rate = -scene.probe_fast_factor * scene.strain_rate
@@ -251,16 +252,45 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                        "G = delta(sigma_y - sigma_x)/delta(eps_y - eps_x), the damaged ice's elastic "
                        "stiffness (unloading breaks no beams)")
         else:
-            # two slow probes over the same strain at two rates: the elastic part of
-            # the stress is the same in both, the difference is the viscous part
-            rate = scene.probe_slow_factor * scene.strain_rate
-            if kind == "eta2":
-                rate *= scene.probe_slow_ratio
-            strain = scene.probe_slow_strain
+            # creep: the boundary holds the checkpoint's stress; an elastic solid
+            # stops straining, ice that flows goes on at eps_dot = sigma / eta
+            rate = 0.0
+            strain = scene.probe_creep_max_strain
             hold_steps = 0
-            purpose = (f"{kind}: the boundary moves on by {strain:g} at {rate:g} 1/s; with the other eta "
-                       "probe (same strain, another rate) eta = delta(sigma_y - sigma_x)/"
-                       "delta((d/dt)(eps_y - eps_x)) over the second half")
+            purpose = (f"eta (creep): the boundary holds the checkpoint's stress sigma_y for "
+                       f"{scene.probe_creep_transits:g} elastic transits (or until eps_y has grown by "
+                       f"{strain:g}); eta = (sigma_y - sigma_x)/((d/dt)(eps_y - eps_x)) over the "
+                       "second half")
+        if kind == "eta":
+            t_move = scene.probe_creep_transits * transit
+            ramp_steps = int(math.ceil(t_move / dt))
+            t_hold = 0.0
+            settle_block = "# (creep: no hold)"
+            hold = "# (creep: no hold)"
+            rest = ("variable        tck equal $(step*" + repr(dt) + ")\n"
+                    "variable        rest0 equal $(v_restmain)\n"
+                    "variable        sigc equal $(v_S*(v_rest0-v_epsy))\n"
+                    "variable        epsy0 equal $(v_epsy)\n"
+                    "# the boundary's rest position follows the ice: sigma_y = S (rest - eps_y) = sigc\n"
+                    "variable        rest equal v_epsy+v_sigc/v_S")
+            probe_thermo = max(1, ramp_steps // 200)
+            runaway = (f"fix             runaway all halt {probe_thermo} v_epsy > $(v_epsy0+{strain!r}) "
+                       "error continue")
+            ploading = render("loading", rest=rest, **{**load_vals, "thermo": probe_thermo})
+            ploading = ploading.rstrip() + "\n# stop early if the ice runs away under the held stress\n" + runaway
+            ploading = (ploading + _energy_block(scene, probe_thermo,
+                                                 f"probes/energy.{kind}.${{tag}}.txt")).rstrip()
+            name = f"probe_{kind}.lammps"
+            probe_log = (f" log probes/breaks.{kind}.${{tag}}.txt log/every {probe_thermo}"
+                         if scene.break_log else "")
+            (out / name).write_text(render(
+                "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
+                dt=dt, comm_cutoff=comm_cutoff, beam_coeff=coeff, physics=physics.rstrip(),
+                loading=ploading, probe_log=probe_log, steps_ramp=ramp_steps, settle=settle_block,
+                hold=hold))
+            probes[kind] = {"deck": name, "kind": "creep", "creep_s": t_move, "creep_steps": ramp_steps,
+                            "max_strain": strain}
+            continue
         t_move = strain / abs(rate)
         ramp_steps = int(math.ceil(t_move / dt))
         t_hold = hold_steps * dt

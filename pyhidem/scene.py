@@ -17,15 +17,20 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass, field, fields
 
 from .lattice import MAX_PERTURBATION, particle_volume
 
-__all__ = ["Scene", "preset", "PRESETS", "SIZES", "ParameterError"]
+__all__ = ["Scene", "preset", "PRESETS", "SIZES", "ParameterError", "DynamicLoadingWarning"]
 
 
 class ParameterError(ValueError):
     """A scene parameter is out of its allowed range; the message names it."""
+
+
+class DynamicLoadingWarning(UserWarning):
+    """The loading is fast against the elastic transit for brittle fracture."""
 
 
 @dataclass
@@ -61,16 +66,20 @@ class Scene:
         the stability bound), ``thermo_every``, ``restart_every``, ``dump_every``
         (None = no per-atom dumps), ``checkpoints``: damage levels, as fractions
         of the starting damage (1 - porosity), at which the slow run writes
-        restart files for the probes.
+        restart files for the probes; ``checkpoint_every``: steps between
+        checks of the damage against the next level (None = 25, or thermo_every
+        if smaller), short enough to catch levels inside an avalanche.
     Probes (from each checkpoint, ``pyhidem probe``)
         G: the boundary moves back (unloads) by ``probe_fast_strain`` at
         ``probe_fast_factor`` x ``strain_rate``, then holds for
         ``probe_hold_transits`` elastic transit times: G = delta(sigma_y -
-        sigma_x) / delta(eps_y - eps_x). eta: two probes move it on by
-        ``probe_slow_strain``, at ``probe_slow_factor`` x ``strain_rate`` and at
-        ``probe_slow_ratio`` times that: eta = delta(sigma_y - sigma_x) /
-        delta((d/dt)(eps_y - eps_x)) between them over their second halves (the
-        elastic stress, the same at equal strain, cancels).
+        sigma_x) / delta(eps_y - eps_x). eta (creep, the slow load): the
+        boundary holds the checkpoint's stress for ``probe_creep_transits``
+        elastic transit times (stopping early once eps_y has grown by
+        ``probe_creep_max_strain``): eta = (sigma_y - sigma_x) / (d/dt)(eps_y -
+        eps_x) over the second half -- an elastic solid stops straining (eta
+        beyond what the window resolves), ice that flows creeps at sigma/eta
+        (the Maxwell elasto-brittle reading of SPEC.md section 2).
     Optional parts (a scene pays only for what it uses; the defaults keep all of
     them but the energy tally, as before these switches existed)
         ``contacts``: Hertz-Mindlin contacts (``pair_style granular``; off: no
@@ -123,13 +132,13 @@ class Scene:
     restart_every: int | None = None
     dump_every: int | None = None
     checkpoints: tuple = (0.99, 0.97, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.6, 0.5)
+    checkpoint_every: int | None = None
     # probes from each checkpoint
     probe_fast_factor: float = 2.0
     probe_fast_strain: float = 1.0e-4
     probe_hold_transits: float = 5.0
-    probe_slow_factor: float = 1.0
-    probe_slow_ratio: float = 0.25
-    probe_slow_strain: float = 1.0e-3
+    probe_creep_transits: float = 40.0
+    probe_creep_max_strain: float = 0.01
     # optional parts of the decks
     contacts: bool = True
     floating: bool = True
@@ -239,18 +248,26 @@ class Scene:
                 f"strain_rate = {self.strain_rate} 1/s is not quasi-static for this scene: the "
                 f"strain added while an elastic wave crosses it ({transit:.3g} s) must be < 1e-3; "
                 f"use strain_rate <= {1e-3 / transit:.3g} 1/s")
+        # brittle fracture is only quasi-static when the strain added per transit
+        # is small against the beams' critical strain; faster loading shatters
+        # the ice dynamically (a warning: tests and smoke runs load fast on purpose)
+        if self.strain_rate * transit > 0.1 * self.eps_c:
+            warnings.warn(
+                f"strain_rate = {self.strain_rate} 1/s adds {self.strain_rate * transit:.2g} of strain "
+                f"per elastic transit ({transit:.3g} s), more than 0.1 eps_c = {0.1 * self.eps_c:.2g}: "
+                f"fracture will be dynamic (more shattering, fewer states near the transition); "
+                f"strain_rate <= {0.1 * self.eps_c / transit:.3g} 1/s is quasi-static for fracture",
+                DynamicLoadingWarning, stacklevel=3)
         for c in self.checkpoints:
             if not 0.0 < c < 1.0:
                 raise ParameterError(f"checkpoints must be damage levels in (0, 1), got {c}")
         for name in ("probe_fast_factor", "probe_fast_strain", "probe_hold_transits",
-                     "probe_slow_factor", "probe_slow_strain", "probe_slow_ratio"):
+                     "probe_creep_transits", "probe_creep_max_strain"):
             positive(name)
-        if self.probe_slow_ratio == 1.0:
-            raise ParameterError("probe_slow_ratio must differ from 1 (two different rates)")
         for name in ("contacts", "floating", "break_log", "energy_tally"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be True or False, got {getattr(self, name)!r}")
-        for name in ("thermo_every", "restart_every", "dump_every"):
+        for name in ("thermo_every", "restart_every", "dump_every", "checkpoint_every"):
             v = getattr(self, name)
             if v is not None and (not isinstance(v, int) or v < 1):
                 raise ParameterError(f"{name} must be an integer >= 1 or None, got {v!r}")
