@@ -209,7 +209,7 @@ def main(argv=None) -> int:
              f"{datetime.date.today().isoformat()}, 1 rank. Plot: `bench/out/pareto.png`.", "",
              "### G and eta of the sea-ice `tiny` preset (pre-fracture, probes of `pyhidem.rheology`)", "",
              f"Loaded to eps_y = {PRE['strain_max']:g}, probes (`pyhidem.rheology.run_probes`, `analyze`) from "
-             "the final restart. Reference: safety {REFERENCE['safety']}, strain rate "
+             f"the final restart. Reference: safety {REFERENCE['safety']}, strain rate "
              f"{REFERENCE['strain_rate']} 1/s, holds of {REFERENCE['probe_hold_transits']:g} transits: "
              f"G = {ref['G_Pa']:.6g} Pa, eta = {ref['eta_Pa_s']:.4g} Pa s"
              f"{'' if ref['eta_resolved'] else ' (creep not resolved: a lower bound, so eta is not judged)'}, cost {ref['atom_steps']:.3g} "

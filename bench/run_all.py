@@ -43,6 +43,7 @@ def main() -> int:
     ]
     failed = []
     t_all = time.perf_counter()
+    load0 = os.getloadavg()[0]
     for script, args, table in BENCHES:
         t0 = time.perf_counter()
         t0_wall = time.time()
@@ -58,7 +59,9 @@ def main() -> int:
             failed.append(script)
         parts += [(out / table).read_text().rstrip(), "", f"_({script}: {dt:.0f} s{note})_", ""]
     total = time.perf_counter() - t_all
-    parts.insert(4, f"Total: {total / 60:.1f} min for all benchmarks"
+    parts.insert(4, f"Total: {total / 60:.1f} min for all benchmarks; 1-minute load average {load0:.1f} at the "
+                    f"start, {os.getloadavg()[0]:.1f} at the end (above the core count: other jobs shared the "
+                    "machine, and the 2-rank timings suffer most)"
                     f"{' (failed: ' + ', '.join(failed) + ')' if failed else ''}.")
     parts.insert(5, "")
     (HERE / "RESULTS.md").write_text("\n".join(parts) + "\n")
