@@ -157,7 +157,7 @@ def main(argv=None) -> int:
              f"{platform.node()}, {cpu_model()}, {os.cpu_count()} cores, LAMMPS 22Jul2025 (PyPI wheel, MPICH), "
              f"{datetime.date.today().isoformat()}. hidem/beam decks as pyhidem writes them; bpm decks rewritten "
              "by `pyhidem.bpm.bpm_deck` (mapped coefficients, `smooth no`, `overlay/pair yes`, settling "
-             "unbreakable). Plot: `bench/out/compare.png`.", "",
+             "unbreakable). Plot: `bench/out/compare.png` (make bench copies it to bench/compare.png).", "",
              f"### Physics: sea-ice `tiny` preset ({phys[0]['n_atoms']} particles, {phys[0]['n_bonds']} beams, "
              f"dt = {phys[0]['dt_s']:.3e} s, 1 rank)", "",
              "| bond style | first break at eps_y | d at eps_y 0.002 | 0.005 | 0.01 | 0.02 (end) | peak sigma_y (Pa) |",

@@ -139,12 +139,12 @@ def validation_runs(work: Path) -> list[dict]:
     return rows
 
 
-def plot(rows, ref, vrows, path: Path) -> None:
+def plot(rows, ref, vrows, path: Path, dref=None, drows=()) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.5))
-    for a, key, name in ((ax[0], "G_err", "G"), (ax[1], "eta_err", "eta")):
+    for a, key, name in ((ax[0], "G_err", "G"),):
         for r in rows:
             mark = "*" if r["label"] == "default" else ("s" if r["front_" + name] else "o")
             a.loglog(r["atom_steps"], max(r[key], 1e-6), mark, ms=12 if mark == "*" else 7,
@@ -154,6 +154,20 @@ def plot(rows, ref, vrows, path: Path) -> None:
         a.set(xlabel="cost (atom-steps)", ylabel=f"relative error of {name} (1)",
               title=f"sea-ice tiny, pre-fracture {name} (red: Pareto front, *: default)")
         a.legend(fontsize=8)
+    # eta after fracture (the pre-fracture creep is below resolution): worst factor over the checkpoints
+    if dref is not None:
+        for r in [dict(dref, label="reference", worst_eta_factor=1.0)] + list(drows):
+            f = r.get("worst_eta_factor")
+            if f is None:
+                qs = [r["levels"][k]["eta_Pa_s"] / dref["levels"][k]["eta_Pa_s"]
+                      for k in dref["levels"] if k in r["levels"]]
+                f = max(max(q, 1 / q) for q in qs) if qs and min(qs) > 0 else float("nan")
+            ax[1].semilogx(r["atom_steps"], f, "*" if r["label"] == "default" else "o", ms=12 if r["label"] == "default" else 7)
+            ax[1].annotate(r["label"], (r["atom_steps"], f), fontsize=8)
+        ax[1].axhline(ETA_FACTOR, ls="--", color="C3", label=f"stated factor {ETA_FACTOR:g}")
+        ax[1].set(xlabel="cost (atom-steps)", ylabel="worst eta / eta_ref factor over checkpoints (1)",
+                  title="sea-ice tiny, eta after fracture (*: default)")
+        ax[1].legend(fontsize=8)
     for case, m in (("cantilever", "o-"), ("floating slab draft", "s-")):
         sub = [r for r in vrows if r["case"] == case]
         ax[2].loglog([r["atom_steps"] for r in sub], [max(r["err"], 1e-9) for r in sub], m, label=case)
@@ -170,8 +184,14 @@ def plot(rows, ref, vrows, path: Path) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default=str(HERE / "out" / "pareto.md"))
+    ap.add_argument("--replot", action="store_true", help="only redraw the plot from the .json of a run")
     args = ap.parse_args(argv)
     out = Path(args.out)
+    if args.replot:
+        d = json.loads(out.with_suffix(".json").read_text())
+        plot(d["rows"], d["reference"], d["validation"], out.with_suffix(".png"), d["damaged_reference"],
+             d["damaged"])
+        return 0
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         ref = measure("reference", REFERENCE, work)
@@ -199,14 +219,13 @@ def main(argv=None) -> int:
           and (not eta_rule or (r["eta_factor"] is not None and r["eta_factor"] <= ETA_FACTOR))]
     cheapest = min(ok, key=lambda r: r["atom_steps"]) if ok else None
     default = rows[0]
-    plot(rows, ref, vrows, out.with_suffix(".png"))
     out.with_suffix(".json").write_text(json.dumps({"reference": ref, "rows": rows, "validation": vrows,
                                                     "damaged_reference": dref, "damaged": drows},
                                                    indent=1) + "\n")
 
     lines = ["## Run time against error (Pareto front)", "",
              f"{platform.node()}, {cpu_model()}, {os.cpu_count()} cores, LAMMPS 22Jul2025 (PyPI wheel), "
-             f"{datetime.date.today().isoformat()}, 1 rank. Plot: `bench/out/pareto.png`.", "",
+             f"{datetime.date.today().isoformat()}, 1 rank. Plot: `bench/out/pareto.png` (make bench copies it to bench/pareto.png).", "",
              "### G and eta of the sea-ice `tiny` preset (pre-fracture, probes of `pyhidem.rheology`)", "",
              f"Loaded to eps_y = {PRE['strain_max']:g}, probes (`pyhidem.rheology.run_probes`, `analyze`) from "
              f"the final restart. Reference: safety {REFERENCE['safety']}, strain rate "
@@ -279,6 +298,7 @@ def main(argv=None) -> int:
         lines.append(f"| {r['case']} | {r['safety']:g} | {r['atom_steps']:.3g} | {r['wall_s']:.2f} | "
                      f"{r['value']:.9g} | {r['reference']:.9g} | {r['err']:.2e} | "
                      f"{'yes' if r['default'] else ''} | {'yes' if r['front'] else ''} |")
+    plot(rows, ref, vrows, out.with_suffix(".png"), dref, drows)
     write_report(out, "\n".join(lines))
     return 0
 

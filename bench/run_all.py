@@ -65,6 +65,10 @@ def main() -> int:
                     f"{' (failed: ' + ', '.join(failed) + ')' if failed else ''}.")
     parts.insert(5, "")
     (HERE / "RESULTS.md").write_text("\n".join(parts) + "\n")
+    import shutil
+    for png in ("compare.png", "pareto.png"):        # the plots, next to RESULTS.md (bench/out is not kept)
+        if (out / png).exists():
+            shutil.copy(out / png, HERE / png)
     print(f"wrote {HERE / 'RESULTS.md'}")
     return 1 if failed else 0
 
