@@ -53,29 +53,38 @@ def format_table(rows) -> str:
     if any(not r.eta_resolved for r in rows):
         lines.append(">= : the ice did not creep measurably under the held stress (a solid): eta is a lower bound")
     if any(not r.G_reliable for r in rows):
-        lines.append("*  : beams kept breaking during the G probe (inside an avalanche)")
+        lines.append("*  : the G probe's step was not elastic (beams kept breaking inside an avalanche, "
+                     "or rubble moved sideways more than it was unloaded): not a stiffness")
     return "\n".join(lines)
 
 
 def transition_summary(rows) -> str:
-    """The largest fall of eta between neighbouring probed levels, with the
-    fall of G across the same levels (the fragmentation transition)."""
+    """The largest fall of eta between neighbouring probed levels (the
+    fragmentation transition), and G on either side of it: at the level above
+    and at the first level below whose G probe was clean (no beams breaking)."""
     import math
     if len(rows) < 2:
         return "transition: fewer than two probed levels"
     best = None
-    for a, b in zip(rows[:-1], rows[1:]):
+    for i, (a, b) in enumerate(zip(rows[:-1], rows[1:])):
         if a.eta_Pa_s > 0 and b.eta_Pa_s > 0:
             drop = math.log10(a.eta_Pa_s / b.eta_Pa_s)
             if best is None or drop > best[0]:
-                best = (drop, a, b)
+                best = (drop, i)
     if best is None:
         return "transition: no two levels with eta > 0"
-    drop, a, b = best
-    g = f"{a.G_Pa / b.G_Pa:.3g}x" if a.G_Pa > 0 and b.G_Pa > 0 else "n/a (G <= 0)"
+    drop, i = best
+    a, b = rows[i], rows[i + 1]
     bound = " at least" if not a.eta_resolved else ""
-    return (f"transition: eta falls{bound} {drop:.2f} orders of magnitude between d = {a.d:.4f} and "
-            f"d = {b.d:.4f} (delta d = {a.d - b.d:.4f}); G falls by {g} there")
+    text = (f"transition: eta falls{bound} {drop:.2f} orders of magnitude between d = {a.d:.4f} and "
+            f"d = {b.d:.4f} (delta d = {a.d - b.d:.4f})")
+    above = a if a.G_reliable and a.G_Pa > 0 else None
+    below = next((r for r in rows[i + 1:] if r.G_reliable and r.G_Pa > 0), None)
+    if above and below:
+        text += (f"; G = {above.G_Pa:.3g} Pa at d = {above.d:.4f} and {below.G_Pa:.3g} Pa at d = "
+                 f"{below.d:.4f} (first clean G probe below), a fall of "
+                 f"{math.log10(above.G_Pa / below.G_Pa):.2f} orders")
+    return text
 
 
 def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
@@ -84,7 +93,7 @@ def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
     from .runner import run
     from .scene import preset
 
-    scene = preset("sea-ice", size, porosity=0.1, dump_every=2000 if size == "demo" else 500)
+    scene = preset("sea-ice", size, dump_every=4000 if size == "demo" else 500)
     scene = scene.with_settings(settings)
     t0 = time.perf_counter()
     info = write_scene(scene, out)

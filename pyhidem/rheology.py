@@ -21,8 +21,10 @@ damage d first fell below a level) two probes continue the run
   sigma/eta.
 
 ``analyze(folder)`` writes ``rheology.csv`` (columns ``d``, ``G_Pa``,
-``eta_Pa_s``, ``tau_s``, one row per probed damage level) and ``rheology.json``
-(the same with units, the probes' settings and the theory fit).
+``eta_Pa_s``, ``tau_s``, one row per probed damage level; ``nan`` for a G that
+is not a stiffness, see :attr:`ProbeResult.G_reliable`) and ``rheology.json``
+(every measured value with its flags, units, the probes' settings and the
+theory fit).
 """
 from __future__ import annotations
 
@@ -63,20 +65,25 @@ class ProbeResult:
     eta_Pa_s: float
     eta_resolved: bool = True   # False: the creep was below resolution, eta is a lower bound
     d_G_end: float = float("nan")   # damage at the end of the G probe
+    lateral_ratio: float = 0.0      # |delta eps_x / delta eps_y| of the G probe's step
 
     @property
     def G_reliable(self) -> bool:
-        """False when beams kept breaking during the G probe (a checkpoint in
-        the middle of an avalanche): the unloading then measures failure, not
-        stiffness. Threshold: d fell by more than 0.5 % of d."""
-        return not (self.d - self.d_G_end > 0.005 * self.d)
+        """False when the G probe's step was not an elastic response: beams
+        kept breaking during it (d fell by more than 0.5 % of d: a checkpoint
+        inside an avalanche), G <= 0, or the ice moved sideways more than it
+        was unloaded (|delta eps_x| > |delta eps_y|; an elastic solid gives
+        its Poisson ratio, about 0.25: loose rubble rearranging under the
+        confinement gives more)."""
+        return (not (self.d - self.d_G_end > 0.005 * self.d) and self.G_Pa > 0
+                and self.lateral_ratio <= 1.0)
 
     @property
     def tau_s(self) -> float:
         return self.eta_Pa_s / self.G_Pa if self.G_Pa else float("nan")
 
 
-def probe_G(log_path, hold_s: float | None = None) -> tuple[float, float, float]:
+def probe_G(log_path, hold_s: float | None = None, details: bool = False):
     """(G in Pa, d at start, d at end) from a G-probe log: the states at the
     ends of its two holds (means over the last fifth of each), before and after
     the unloading step. ``hold_s`` is the hold time (s, from run.json); without
@@ -86,10 +93,15 @@ def probe_G(log_path, hold_s: float | None = None) -> tuple[float, float, float]
     through the probe: the drift of stress and strain over the end of the first
     hold (fitted lines) is extrapolated to the second state and taken off, so
     that only the step's own response counts. A solid does not drift and is
-    unaffected."""
+    unaffected.
+
+    With ``details`` a dict comes back instead, with ``dsig`` (Pa), ``deps_y``
+    and ``deps_x`` (the step's own strain changes) besides ``G``, ``d0``,
+    ``d1``."""
     t = _probe_table(log_path)
     sig = t["v_sigy"] - t["v_sigx"]
     eps = t["v_epsy"] - t["v_epsx"]
+    ey, ex = t["v_epsy"], t["v_epsx"]
     time = t["v_simt"] - t["v_simt"][0]
     n = len(sig)
     tail = slice(max(1, n - max(1, n // 5)), n)
@@ -101,17 +113,23 @@ def probe_G(log_path, hold_s: float | None = None) -> tuple[float, float, float]
         tf = time[first]
         if first.sum() >= 3 and np.ptp(tf) > 0:
             # creep trend at the end of the first hold, extrapolated to the tail
-            s0 = np.polyval(np.polyfit(tf, sig[first], 1), t1)
-            e0 = np.polyval(np.polyfit(tf, eps[first], 1), t1)
+            def start(v):
+                return np.polyval(np.polyfit(tf, v[first], 1), t1)
         else:
-            s0, e0 = sig[first].mean(), eps[first].mean()
+            def start(v):
+                return v[first].mean()
     else:
-        s0, e0 = sig[0], eps[0]
-    dsig = sig[tail].mean() - s0
-    deps = eps[tail].mean() - e0
+        def start(v):
+            return v[0]
+    dsig = sig[tail].mean() - start(sig)
+    deps = eps[tail].mean() - start(eps)
     if deps == 0:
         raise ValueError(f"{log_path}: the strain did not change during the G probe")
-    return float(dsig / deps), float(t["v_damage"][0]), float(t["v_damage"][-1])
+    G, d0, d1 = float(dsig / deps), float(t["v_damage"][0]), float(t["v_damage"][-1])
+    if details:
+        return {"G": G, "d0": d0, "d1": d1, "dsig": float(dsig),
+                "deps_y": float(ey[tail].mean() - start(ey)), "deps_x": float(ex[tail].mean() - start(ex))}
+    return G, d0, d1
 
 
 def _creep_rate(t: np.ndarray, eps: np.ndarray) -> tuple[float, float]:
@@ -247,24 +265,32 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
         gl, el = folder / "probes" / f"G.{tag}.log", folder / "probes" / f"eta.{tag}.log"
         if not (gl.exists() and el.exists()):
             continue
-        G, d0, d1 = probe_G(gl, hold_s)
+        g = probe_G(gl, hold_s, details=True)
         eta, _, d2, resolved = probe_eta(el)
-        results.append(ProbeResult(level=tag, d=d0, d_end=min(d1, d2), G_Pa=G, eta_Pa_s=eta,
-                                   eta_resolved=resolved, d_G_end=d1))
+        lateral = abs(g["deps_x"] / g["deps_y"]) if g["deps_y"] else float("inf")
+        results.append(ProbeResult(level=tag, d=g["d0"], d_end=min(g["d1"], d2), G_Pa=g["G"],
+                                   eta_Pa_s=eta, eta_resolved=resolved, d_G_end=g["d1"],
+                                   lateral_ratio=lateral))
     if not results:
         raise FileNotFoundError(f"{folder}: no probe logs (run `pyhidem probe {folder}` first)")
     with open(folder / "rheology.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["d", "G_Pa", "eta_Pa_s", "tau_s"])
         for r in results:
-            w.writerow([f"{r.d:.6g}", f"{r.G_Pa:.6g}", f"{r.eta_Pa_s:.6g}", f"{r.tau_s:.6g}"])
+            # a G probe that did not measure a stiffness (inside an avalanche,
+            # rubble rearranging) is written as nan, and so is its tau; the
+            # measured value stays in rheology.json
+            G = r.G_Pa if r.G_reliable else float("nan")
+            w.writerow([f"{r.d:.6g}", f"{G:.6g}", f"{r.eta_Pa_s:.6g}", f"{r.eta_Pa_s / G:.6g}"])
     doc = {
         "units": {"d": "1 (fraction of intact beams)", "G_Pa": "Pa", "eta_Pa_s": "Pa s", "tau_s": "s"},
         "rows": [{**asdict(r), "tau_s": r.tau_s, "G_reliable": r.G_reliable} for r in results],
         "notes": {"eta_resolved": "False: the creep was below the window's resolution; eta_Pa_s is "
                                   "then a lower bound",
-                  "G_reliable": "False: beams kept breaking during the G probe (d fell by more than "
-                                "0.5 %), a checkpoint inside an avalanche"},
+                  "G_reliable": "False: the G probe's step was not elastic: beams kept breaking "
+                                "(d fell by more than 0.5 %: inside an avalanche), G <= 0, or "
+                                "|delta eps_x| > |delta eps_y| (rubble rearranging under the "
+                                "confinement)"},
         "run": json.loads((folder / "run.json").read_text()),
         "method": __doc__.strip().split("\n\n")[1],
     }

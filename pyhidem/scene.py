@@ -248,16 +248,19 @@ class Scene:
                 f"strain_rate = {self.strain_rate} 1/s is not quasi-static for this scene: the "
                 f"strain added while an elastic wave crosses it ({transit:.3g} s) must be < 1e-3; "
                 f"use strain_rate <= {1e-3 / transit:.3g} 1/s")
-        # brittle fracture is only quasi-static when the strain added per transit
-        # is small against the beams' critical strain; faster loading shatters
-        # the ice dynamically (a warning: tests and smoke runs load fast on purpose)
-        if self.strain_rate * transit > 0.1 * self.eps_c:
+        # brittle fracture is only quasi-static when the strain added while a
+        # wave crosses a fracture's reach (the scene, at most 5 thicknesses) is
+        # small against the beams' critical strain; faster loading shatters the
+        # ice dynamically (a warning: tests and smoke runs load fast on purpose)
+        reach = min(max(self.lx, self.ly), 5.0 * self.thickness)
+        t_reach = reach / self.wave_speed
+        if self.strain_rate * t_reach > 0.1 * self.eps_c:
             warnings.warn(
-                f"strain_rate = {self.strain_rate} 1/s adds {self.strain_rate * transit:.2g} of strain "
-                f"per elastic transit ({transit:.3g} s), more than 0.1 eps_c = {0.1 * self.eps_c:.2g}: "
-                f"fracture will be dynamic (more shattering, fewer states near the transition); "
-                f"strain_rate <= {0.1 * self.eps_c / transit:.3g} 1/s is quasi-static for fracture",
-                DynamicLoadingWarning, stacklevel=3)
+                f"strain_rate = {self.strain_rate} 1/s adds {self.strain_rate * t_reach:.2g} of strain "
+                f"while an elastic wave crosses {reach:.3g} m ({t_reach:.3g} s), more than 0.1 eps_c = "
+                f"{0.1 * self.eps_c:.2g}: fracture will be dynamic (more shattering, fewer states near "
+                f"the transition); strain_rate <= {0.1 * self.eps_c / t_reach:.3g} 1/s is quasi-static "
+                "for fracture", DynamicLoadingWarning, stacklevel=3)
         for c in self.checkpoints:
             if not 0.0 < c < 1.0:
                 raise ParameterError(f"checkpoints must be damage levels in (0, 1), got {c}")
@@ -343,9 +346,15 @@ PRESETS: dict[str, dict[str, dict]] = {
     "sea-ice": {
         "tiny": dict(lx=24.0, ly=24.0, thickness=10.0, d0=2.0, strain_rate=0.02, strain_max=0.02,
                      checkpoints=(0.99, 0.95, 0.9, 0.8, 0.7)),
-        "demo": dict(lx=100.0, ly=100.0, thickness=10.0, d0=2.0, strain_rate=0.005, strain_max=0.05),
+        # demo: slow enough for quasi-static fracture (2e-4 1/s adds 1e-5 = 0.05 eps_c per
+        # transit), alpha = 0.1 m (HiDEM's later runs: 0.05), porosity 0.1; checkpoints
+        # dense where the avalanche comes (d / d_init ~ 0.67) and through it
+        "demo": dict(lx=50.0, ly=50.0, thickness=10.0, d0=2.0, strain_rate=2e-4, strain_max=0.005,
+                     alpha=0.1, porosity=0.1,
+                     checkpoints=(0.99, 0.95, 0.9, 0.85, 0.8, 0.75, 0.72, 0.7, 0.68, 0.66, 0.64,
+                                  0.6, 0.5, 0.4, 0.3, 0.25, 0.2)),
         "paper": dict(lx=10000.0, ly=10000.0, thickness=10.0, d0=2.0, strain_rate=2.8e-5,
-                      strain_max=0.10),
+                      strain_max=0.10, alpha=0.1, porosity=0.1),
     },
     "ice-shelf": {
         "tiny": dict(lx=240.0, ly=240.0, thickness=100.0, thickness_max=140.0, d0=20.0,

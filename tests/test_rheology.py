@@ -64,10 +64,15 @@ def test_analyze_a_tiny_run_end_to_end(tmp_path):
     n_ckpt = len(list((tmp_path / "checkpoints").glob("ckpt.d*.restart")))
     assert len(table["d"]) == n_ckpt >= 3
     assert np.all(np.diff(table["d"]) < 0)
-    assert np.allclose(table["tau_s"], table["eta_Pa_s"] / table["G_Pa"], rtol=1e-4)
+    assert np.allclose(table["tau_s"], table["eta_Pa_s"] / table["G_Pa"], rtol=1e-4, equal_nan=True)
     doc = json.loads((tmp_path / "rheology.json").read_text())
     assert doc["units"]["G_Pa"] == "Pa" and doc["units"]["eta_Pa_s"] == "Pa s"
     assert len(doc["rows"]) == n_ckpt
+    # G is written only where the probe measured a stiffness (nan otherwise)
+    for row, G in zip(doc["rows"], table["G_Pa"]):
+        assert np.isnan(G) == (not row["G_reliable"])
+        if row["G_reliable"]:
+            assert G == pytest.approx(row["G_Pa"], rel=1e-5) and G > 0
 
 
 def _fake_probe_log(path, t, eps, sig, damage=1.0):
@@ -108,3 +113,21 @@ def test_eta_of_an_elastic_solid_is_a_lower_bound(tmp_path):
     assert got > 1e13          # sigma / eta below ~1e-8 1/s, i.e. 2e-8 of strain over the window
     slope = np.polyfit(t[200:], eps[200:], 1)[0]
     assert sigma / got > abs(slope)
+
+
+def test_transition_summary_finds_the_largest_eta_drop():
+    """The demo's transition line: the largest fall of eta between neighbouring
+    levels (here 4 orders between d = 0.70 and 0.68), G on either side from
+    clean probes only (the G inside the avalanche is skipped)."""
+    from pyhidem.demo import format_table, transition_summary
+    from pyhidem.rheology import ProbeResult
+    rows = [ProbeResult("d0.9", 0.90, 0.90, 9e8, 1e12, False, 0.90),
+            ProbeResult("d0.7", 0.70, 0.70, 7e8, 1e11, False, 0.70),
+            ProbeResult("d0.68", 0.68, 0.40, -3e8, 1e7, True, 0.40),     # inside the avalanche
+            ProbeResult("d0.3", 0.30, 0.30, 1e8, 1e6, True, 0.30)]
+    assert not rows[2].G_reliable and rows[3].G_reliable
+    text = transition_summary(rows)
+    assert "at least 4.00 orders" in text and "d = 0.7000 and d = 0.6800" in text
+    assert "7e+08 Pa at d = 0.7000 and 1e+08 Pa at d = 0.3000" in text
+    table = format_table(rows)
+    assert table.count(">=") >= 4 and "*" in table
