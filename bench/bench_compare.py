@@ -129,7 +129,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--steps", type=int, default=400, help="timed loading steps of the speed scene")
     ap.add_argument("--size", default="demo", help="preset size of the speed scene")
-    ap.add_argument("--rounds", type=int, default=3, help="interleaved speed rounds (the fastest kept)")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved speed rounds (the fastest kept)")
     ap.add_argument("--out", default=str(HERE / "out" / "compare.md"))
     args = ap.parse_args(argv)
     out = Path(args.out)

@@ -19,7 +19,7 @@ Floating slab (``pyhidem.validation.FloatingSlab``) and cantilever
 (``Cantilever``): the safety factor; reference = the analytic answer.
 
 The Pareto front (no other point both cheaper and more accurate) is marked;
-the defaults are checked against the acceptance rule: G within 1 % of the
+``dt=0.0001`` is the same scene at HiDEM's fixed 1e-4 s step. The defaults are checked against the acceptance rule: G within 1 % of the
 reference and eta within a factor ETA_FACTOR, at the lowest cost that
 achieves it. Writes bench/out/pareto.md, .png and .json.
 """
@@ -56,7 +56,8 @@ VARIANTS = ([("safety", v) for v in (0.1, 0.25, 0.7, 0.9)]
             + [("strain_rate", v) for v in (0.005, 0.01, 0.04)]
             + [("probe_hold_transits", v) for v in (1.0, 2.0, 10.0)]
             + [("beam_damping", v) for v in (0.02, 0.05, 0.2, 0.5)]
-            + [("d0", 1.0)])
+            + [("d0", 1.0)]
+            + [("dt", 1.0e-4)])          # HiDEM's fixed step, the same physics
 
 
 def atom_steps(out: str) -> float:
