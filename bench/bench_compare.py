@@ -8,7 +8,7 @@ buoyancy, time step and checkpoints unchanged). Reported side by side: the
 damage history d(eps_y), G and eta from the probes at every checkpoint
 (:mod:`pyhidem.rheology`).
 
-Speed (sea-ice ``demo`` preset, 17 644 particles; 1 and 2 MPI ranks): the
+Speed (sea-ice ``demo`` preset on 100 m x 100 m, 17 644 particles; 1 and 2 MPI ranks): the
 whole scene -- beams, Hertz-Mindlin contacts, loading fixes, buoyancy,
 integration -- for a fixed number of loading steps; atom-steps per second from
 LAMMPS's loop time, and the 2-rank speed-up.
@@ -84,14 +84,19 @@ def physics(model: str, work: Path) -> dict:
                         "eta_Pa_s": r.eta_Pa_s} for r in rows]}
 
 
+SPEED_FOOTPRINT = 100.0     # m: 17 644 particles at d0 = 2 m, about the 16k-atom slab of bench_bonds
+
+
 def speed(model: str, ranks: int, steps: int, work: Path, size: str) -> dict:
-    """Whole-scene atom-steps/s: settle 50 steps, then ``steps`` loading steps."""
-    scene0 = preset("sea-ice", size)
+    """Whole-scene atom-steps/s: settle 50 steps, then ``steps`` loading steps,
+    on the preset ``size`` with a footprint of SPEED_FOOTPRINT x SPEED_FOOTPRINT."""
+    fp = dict(lx=SPEED_FOOTPRINT, ly=SPEED_FOOTPRINT)
+    scene0 = preset("sea-ice", size, **fp)
     folder = work / f"speed-{size}-{model.replace('/', '_')}"
     if not (folder / "in.lammps").exists():
         from pyhidem.timestep import choose_timestep
         dt = choose_timestep(scene0)[0]
-        scene = preset("sea-ice", size, settle_time=50 * dt)
+        scene = preset("sea-ice", size, settle_time=50 * dt, **fp)
         prepare(model, scene, folder)
         text = (folder / "in.lammps").read_text()
         cut = text.index("# slow loading")
@@ -179,7 +184,8 @@ def main(argv=None) -> int:
                          f"{q['d']:.3f}, {q['d_end']:.3f}, {q['G_Pa']:.3g}, {q['eta_Pa_s']:.3g}")
         lines.append(f"| {lv} | " + " | ".join(cells) + " |")
     sp = {(r["model"], r["ranks"]): r for r in spd}
-    lines += ["", f"### Speed: whole scene, sea-ice `{args.size}` preset ({spd[0]['atoms']} particles), "
+    lines += ["", f"### Speed: whole scene, sea-ice `{args.size}` preset on {SPEED_FOOTPRINT:g} m x "
+              f"{SPEED_FOOTPRINT:g} m ({spd[0]['atoms']} particles), "
               f"{args.steps} loading steps (beams, contacts, loading fixes, buoyancy, integration); fastest of "
               f"{args.rounds} interleaved rounds; 1-minute load average before the runs {min(load):.1f} to "
               f"{max(load):.1f} (this 2-core machine is shared: a load above 1 during a 2-rank run means "
@@ -206,7 +212,7 @@ def main(argv=None) -> int:
               f"{'met' if ratio >= TARGET_SPEED else 'NOT met'} ({ratio:.2f}x, the lower of 1 and 2 ranks)",
               f"- target 2 ranks >= {TARGET_MPI:g}x 1 rank (hidem/beam): "
               f"{'met' if mpi >= TARGET_MPI else 'NOT met'} ({mpi:.2f}x)",
-              f"- simulated seconds per core-hour, sea-ice `{args.size}` preset with hidem/beam, 1 rank: "
+              f"- simulated seconds per core-hour, this sea-ice scene ({n_demo} particles) with hidem/beam, 1 rank: "
               f"{sim_per_core_h:.3g} s at pyhidem's dt = {dt:.3e} s; {sim_per_core_h * 1e-4 / dt:.3g} s at "
               f"HiDEM's fixed 1e-4 s (same atom-steps/s); `tiny` ({phys[0]['n_atoms']} particles, whole "
               f"protocol): {dt * tiny_rate / phys[0]['n_atoms'] * 3600:.3g} s "
