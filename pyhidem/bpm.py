@@ -222,8 +222,9 @@ def bpm_deck(text: str, scene, style: str, n_bonds: int) -> str:
       overlay/pair yes`` (contacts act between bonded particles too, as with
       hidem/beam under ``special_bonds lj 1 1 1``; no break log), after
       ``read_data`` (BPM styles need the box);
-    * ``bond_coeff 1 ... break no`` (settling) gets thresholds that never
-      break, the other ``bond_coeff 1`` lines the mapped thresholds;
+    * ``bond_coeff 1|* ... break no`` (settling) gets thresholds that never
+      break, the other ``bond_coeff 1`` lines the mapped thresholds (a deck
+      with several bond types, strength classes, is refused);
     * hidem/beam's counters ``f_hidem_beam[1]`` (breaks), ``[5]`` (intact
       beams) and ``[6]`` (beams at the start) become variables from
       ``compute nbond/atom`` (``n_bonds``: the beams in the data file);
@@ -250,7 +251,10 @@ def bpm_deck(text: str, scene, style: str, n_bonds: int) -> str:
             if not box:
                 held = line
                 continue
-        elif words[:2] == ["bond_coeff", "1"]:
+        elif words[:1] == ["bond_coeff"] and words[1:2] not in (["1"], ["*"]):
+            raise ValueError(f"bpm_deck maps one bond type; this deck has several ({line.strip()!r}: "
+                             "a scene with strength classes, Scene.strength_weibull)")
+        elif words[:2] in (["bond_coeff", "1"], ["bond_coeff", "*"]):
             breakable = "break" not in words or words[words.index("break") + 1] != "no"
             line = f"bond_coeff      1 {scene_bond_coeff(scene, style, breakable)}"
             if not defined:

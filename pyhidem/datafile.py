@@ -211,8 +211,10 @@ def write_data(path, body: IceBody, *, margin=None, box=None, mol=1, atom_type: 
         Explicit box bounds; every particle centre must lie inside.
     mol : int or (N,) array_like
         Molecule id(s) (bpm/sphere's ``mol`` column; e.g. a body id).
-    atom_type, bond_type : int
-        Type of every atom and every bond, >= 1.
+    atom_type : int
+        Type of every atom, >= 1.
+    bond_type : int or (n_bonds,) array_like of int
+        Type of every bond, or one per bond (e.g. strength classes), >= 1.
     n_atom_types, n_bond_types : int or None
         Numbers of types in the header (default: ``atom_type``, ``bond_type``);
         more room for types the deck adds later.
@@ -238,15 +240,25 @@ def write_data(path, body: IceBody, *, margin=None, box=None, mol=1, atom_type: 
     path = Path(path)
     if not isinstance(body, IceBody):
         raise TypeError(f"body must be an IceBody, got {type(body).__name__}")
-    for name, v in (("atom_type", atom_type), ("bond_type", bond_type)):
+    bond_type_arr = None
+    if np.ndim(bond_type) == 1:
+        bond_type_arr = np.asarray(bond_type)
+        if bond_type_arr.shape != (len(body.bonds),) or not np.issubdtype(bond_type_arr.dtype, np.integer) \
+                or (bond_type_arr.size and bond_type_arr.min() < 1):
+            raise ValueError(f"bond_type must be one integer >= 1 or one per bond ({len(body.bonds)}), "
+                             f"got an array of shape {bond_type_arr.shape} and dtype {bond_type_arr.dtype}")
+        bond_type_max = int(bond_type_arr.max()) if bond_type_arr.size else 1
+    else:
+        bond_type_max = bond_type
+    for name, v in (("atom_type", atom_type), ("bond_type", bond_type_max)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
             raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
     n_atom_types = atom_type if n_atom_types is None else n_atom_types
-    n_bond_types = bond_type if n_bond_types is None else n_bond_types
+    n_bond_types = bond_type_max if n_bond_types is None else n_bond_types
     if n_atom_types < atom_type:
         raise ValueError(f"n_atom_types must be >= atom_type = {atom_type}, got {n_atom_types}")
-    if n_bond_types < bond_type:
-        raise ValueError(f"n_bond_types must be >= bond_type = {bond_type}, got {n_bond_types}")
+    if n_bond_types < bond_type_max:
+        raise ValueError(f"n_bond_types must be >= bond_type = {bond_type_max}, got {n_bond_types}")
     for name, v in (("extra_bond_per_atom", extra_bond_per_atom),
                     ("extra_special_per_atom", extra_special_per_atom)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
@@ -318,10 +330,17 @@ def write_data(path, body: IceBody, *, margin=None, box=None, mol=1, atom_type: 
             for s in range(0, nb, chunk):
                 e = min(nb, s + chunk)
                 m = e - s
-                vals = np.empty((m, 3), np.int64)
-                vals[:, 0] = np.arange(s + 1, e + 1)
-                vals[:, 1:] = bonds[s:e] + 1
-                f.write((f"%d {bond_type} %d %d\n" * m) % tuple(vals.ravel().tolist()))
+                if bond_type_arr is None:
+                    vals = np.empty((m, 3), np.int64)
+                    vals[:, 0] = np.arange(s + 1, e + 1)
+                    vals[:, 1:] = bonds[s:e] + 1
+                    f.write((f"%d {bond_type} %d %d\n" * m) % tuple(vals.ravel().tolist()))
+                else:
+                    vals = np.empty((m, 4), np.int64)
+                    vals[:, 0] = np.arange(s + 1, e + 1)
+                    vals[:, 1] = bond_type_arr[s:e]
+                    vals[:, 2:] = bonds[s:e] + 1
+                    f.write(("%d %d %d %d\n" * m) % tuple(vals.ravel().tolist()))
     return DataFileInfo(path=path, n_atoms=n, n_bonds=nb, n_bonds_left_out=body.n_bonds_broken,
                         n_bonds_full=body.n_bonds_full, box=bx, max_bonds_per_atom=max_bpa,
                         extra_bond_per_atom=int(extra_bond_per_atom),

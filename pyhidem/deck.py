@@ -82,12 +82,34 @@ class DeckInfo:
         return self.n_atoms * self.total_steps / atom_steps_per_core_s / 3600.0
 
 
-def _beam_coeff(scene) -> str:
-    base = f"{scene.E!r} {scene.nu!r} {scene.w!r} {scene.eps_c!r} {scene.alpha!r}"
+def _beam_coeff(scene, eps_c: float | None = None) -> str:
+    eps_c = scene.eps_c if eps_c is None else eps_c
+    base = f"{scene.E!r} {scene.nu!r} {scene.w!r} {eps_c!r} {scene.alpha!r}"
     if scene.beam_damping == 0:
         return base                     # no damping: the keyword (and its cost) left out
     gn, gs, gr, gt = scene.beam_damping_coefficients()
     return base + f" damp {gn:.6g} {gs:.6g} {gr:.6g} {gt:.6g}"
+
+
+def _coeff_lines(scene) -> str:
+    """``bond_coeff`` of every bond type: one, or one per strength class
+    (``Scene.strength_weibull``), each with its own eps_c."""
+    levels = scene.strength_levels()
+    if len(levels) == 1:
+        return f"bond_coeff      1 {_beam_coeff(scene)}"
+    lines = [f"# {len(levels)} strength classes: eps_c Weibull (m = {scene.strength_weibull:g}) "
+             f"quantiles, mean {scene.eps_c:g}"]
+    lines += [f"bond_coeff      {k + 1} {_beam_coeff(scene, e)}" for k, e in enumerate(levels)]
+    return "\n".join(lines)
+
+
+def _bond_types(scene, n_bonds: int) -> int | np.ndarray:
+    """Bond type of each beam of the data file: 1, or a random strength class."""
+    n = len(scene.strength_levels())
+    if n == 1:
+        return 1
+    rng = np.random.default_rng([scene.seed, 7])
+    return rng.integers(1, n + 1, size=n_bonds).astype(np.int64)
 
 
 def _contacts_block(scene) -> str:
@@ -174,7 +196,8 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     pos = body.positions
     margin = np.array([[0.3 * scene.lx + 2 * scene.d0] * 2, [2 * scene.d0] * 2,
                        [max(H, 5 * scene.d0)] * 2])
-    info = write_data(out / "ice.data", body, margin=margin, diameter=scene.d0 * (1 - 2 * p))
+    info = write_data(out / "ice.data", body, margin=margin, diameter=scene.d0 * (1 - 2 * p),
+                      bond_type=_bond_types(scene, len(body.bonds)))
 
     xmin, xmax = pos[:, 0].min(), pos[:, 0].max()
     ymin, ymax = pos[:, 1].min(), pos[:, 1].max()
@@ -201,10 +224,11 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     physics = render("compression_physics", contacts=_contacts_block(scene), skin=0.1 * scene.d0,
                      dt=dt, floating=_floating_block(scene))
     coeff = _beam_coeff(scene)
+    coeffs = _coeff_lines(scene)
     begin = render("compression_begin", break_log="breaks.txt", thermo=thermo, data_file="ice.data",
                    y_plo=y_plo, y_phi=y_phi, x_elo=x_elo, x_ehi=x_ehi, physics=physics.rstrip(),
-                   beam_coeff=coeff, settle_steps=settle)
-    resume = render("compression_resume", break_log="breaks.txt", thermo=thermo, beam_coeff=coeff,
+                   beam_coeff=coeff, coeffs=coeffs, settle_steps=settle)
+    resume = render("compression_resume", break_log="breaks.txt", thermo=thermo, coeffs=coeffs,
                     physics=physics.rstrip())
     if not scene.break_log:
         # the templates name the log; a scene without one leaves the keywords out
@@ -285,7 +309,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                          if scene.break_log else "")
             (out / name).write_text(render(
                 "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
-                dt=dt, comm_cutoff=comm_cutoff, beam_coeff=coeff, physics=physics.rstrip(),
+                dt=dt, comm_cutoff=comm_cutoff, coeffs=coeffs, physics=physics.rstrip(),
                 loading=ploading, probe_log=probe_log, steps_ramp=ramp_steps, settle=settle_block,
                 hold=hold))
             probes[kind] = {"deck": name, "kind": "creep", "creep_s": t_move, "creep_steps": ramp_steps,
@@ -327,7 +351,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                      if scene.break_log else "")
         (out / name).write_text(render(
             "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
-            dt=dt, comm_cutoff=comm_cutoff, beam_coeff=coeff, physics=physics.rstrip(),
+            dt=dt, comm_cutoff=comm_cutoff, coeffs=coeffs, physics=physics.rstrip(),
             loading=ploading, probe_log=probe_log, steps_ramp=ramp_steps, settle=settle_block,
             hold=hold))
         probes[kind] = {"deck": name, "rate_1_per_s": rate, "strain": strain, "ramp_steps": ramp_steps,

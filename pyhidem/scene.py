@@ -20,6 +20,8 @@ import math
 import warnings
 from dataclasses import dataclass, field, fields
 
+import numpy as np
+
 from .lattice import MAX_PERTURBATION, particle_volume
 
 __all__ = ["Scene", "preset", "PRESETS", "SIZES", "ParameterError", "DynamicLoadingWarning"]
@@ -49,7 +51,11 @@ class Scene:
     Beams (``bond_style hidem/beam``)
         ``E`` (Pa), ``nu``, ``width_ratio`` (beam side w = width_ratio d0),
         ``eps_c``, ``alpha`` (m), ``beam_damping``: damping ratio of a beam's
-        own modes (dimensionless).
+        own modes (dimensionless); ``strength_weibull``: Weibull modulus m of
+        the beams' critical strain (None = every beam at eps_c): the beams are
+        split into ``strength_types`` bond types whose eps_c are the Weibull
+        quantiles at (k + 1/2)/n, scaled so that their mean is ``eps_c``, each
+        beam drawn into one at random (seeded).
     Ice and water
         ``rho_i``, ``rho_w`` (kg/m^3), ``g`` (m/s^2), ``water_drag`` (linear
         drag, Pa s/m per unit cross-section; ``fix buoyancy linear``).
@@ -109,6 +115,8 @@ class Scene:
     eps_c: float = 2.0e-4
     alpha: float = 0.35
     beam_damping: float = 0.1
+    strength_weibull: float | None = None
+    strength_types: int = 16
     # ice and water
     rho_i: float = 917.0
     rho_w: float = 1025.0
@@ -193,6 +201,15 @@ class Scene:
             return self.settle_time
         return 20.0 * self.thickness / self.wave_speed
 
+    def strength_levels(self) -> list[float]:
+        """eps_c of each bond type (1 type without ``strength_weibull``)."""
+        if self.strength_weibull is None:
+            return [self.eps_c]
+        n = self.strength_types
+        u = (np.arange(n) + 0.5) / n
+        q = (-np.log1p(-u)) ** (1.0 / self.strength_weibull)      # Weibull quantiles, unit scale
+        return [float(v) for v in self.eps_c * q / q.mean()]
+
     # -- validation -----------------------------------------------------------
     def validate(self) -> None:
         def positive(name):
@@ -219,6 +236,13 @@ class Scene:
                                  f"got {self.perturbation}")
         if not 0.0 <= self.porosity < 1.0:
             raise ParameterError(f"porosity must be in [0, 1), got {self.porosity}")
+        if self.strength_weibull is not None and not (math.isfinite(self.strength_weibull)
+                                                      and self.strength_weibull > 0):
+            raise ParameterError(f"strength_weibull must be a Weibull modulus > 0 or None, got "
+                                 f"{self.strength_weibull!r}")
+        if isinstance(self.strength_types, bool) or not isinstance(self.strength_types, int) \
+                or not 1 <= self.strength_types <= 1000:
+            raise ParameterError(f"strength_types must be an integer in [1, 1000], got {self.strength_types!r}")
         if self.alpha < 0:
             raise ParameterError(f"alpha must be >= 0 (m), got {self.alpha}")
         if self.rho_i >= self.rho_w:

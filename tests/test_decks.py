@@ -13,6 +13,7 @@ import pytest
 
 from conftest import read_thermo, run_lmp
 from pyhidem.deck import estimate, write_scene
+from pyhidem.run import run_deck
 from pyhidem.scene import ParameterError, Scene, preset
 from pyhidem.timestep import choose_timestep
 from pyhidem.validation import FloatingSlab
@@ -154,8 +155,8 @@ def test_second_run_keeps_beam_energy_on_two_ranks(tmp_path):
     info = write_scene(preset("sea-ice", "tiny"), tmp_path)
     text = info.deck.read_text()
     cut = text.index("# --- loading")
-    deck = text[:cut].replace("bond_coeff      1", "thermo_style custom step ebond\n"
-                              "thermo_modify format float %.12g\nbond_coeff      1", 1) + "run 0\nrun 0\n"
+    deck = text[:cut].replace("bond_coeff      *", "thermo_style custom step ebond\n"
+                              "thermo_modify format float %.12g\nbond_coeff      *", 1) + "run 0\nrun 0\n"
     run_lmp(deck, tmp_path, np_=2, name="in.two")
     blocks = [b for b in read_thermo((tmp_path / "log.lammps").read_text()) if "E_bond" in b]
     e1, e2, e3 = blocks[-3]["E_bond"][-1], blocks[-2]["E_bond"][0], blocks[-1]["E_bond"][0]
@@ -250,3 +251,53 @@ def test_strong_beam_damping_lowers_the_time_step_and_stays_stable(tmp_path):
     info = write_scene(strong, tmp_path)
     proc = run_lmp(info.deck.read_text(), tmp_path)
     assert "DONE step" in proc.stdout
+
+
+def test_strength_classes_weibull_levels_and_validation():
+    """Scene.strength_weibull: the classes' eps_c are Weibull quantiles with
+    mean eps_c (to 1e-12), increasing, wider for a smaller modulus; bad values
+    name the parameter."""
+    s = preset("sea-ice", "tiny", strength_weibull=3.0, strength_types=16)
+    lv = np.array(s.strength_levels())
+    assert len(lv) == 16 and np.all(np.diff(lv) > 0)
+    assert lv.mean() == pytest.approx(s.eps_c, rel=1e-12)
+    wide = np.array(preset("sea-ice", "tiny", strength_weibull=1.5).strength_levels())
+    assert wide.std() > lv.std()
+    assert preset("sea-ice", "tiny").strength_levels() == [2e-4]
+    for bad, msg in ((dict(strength_weibull=0.0), "strength_weibull"),
+                     (dict(strength_weibull=2.0, strength_types=0), "strength_types")):
+        with pytest.raises(ParameterError, match=msg):
+            preset("sea-ice", "tiny", **bad)
+
+
+def test_strength_classes_in_the_data_file_and_the_run(tmp_path):
+    """With strength classes the data file holds one bond type per beam (all 16
+    used, about equally), the deck one bond_coeff per class with its eps_c, and
+    in the run the weak classes break first: the median class of the first 5 %
+    of breaks is below that of all breaks."""
+    from pyhidem.datafile import read_data
+    from pyhidem.dumps import read_break_log
+    scene = preset("sea-ice", "tiny", strength_weibull=2.0)
+    info = write_scene(scene, tmp_path)
+    data = read_data(info.data_file)
+    counts = np.bincount(data.bond_types, minlength=17)[1:]
+    assert counts.min() > 0.7 * counts.mean() and counts.sum() == info.n_bonds
+    text = info.deck.read_text()
+    for k, e in enumerate(scene.strength_levels(), start=1):
+        assert f"bond_coeff      {k} {scene.E!r} {scene.nu!r} {scene.w!r} {e!r} " in text
+    run_deck(None, tmp_path)
+    brk = read_break_log(tmp_path / "breaks.txt")
+    types = np.asarray(brk["type"], dtype=int)
+    assert len(types) > 200
+    first = types[: max(10, len(types) // 20)]
+    assert np.median(first) < np.median(types)
+
+
+def test_write_data_refuses_bond_types_of_the_wrong_length(tmp_path):
+    from pyhidem.datafile import write_data
+    from pyhidem.lattice import Slab
+    body = Slab(lx=8.0, ly=8.0, thickness=2.0, d0=2.0).build()
+    with pytest.raises(ValueError, match="bond_type must be one integer >= 1 or one per bond"):
+        write_data(tmp_path / "x.data", body, bond_type=np.ones(len(body.bonds) - 1, dtype=np.int64))
+    with pytest.raises(ValueError, match="bond_type"):
+        write_data(tmp_path / "x.data", body, bond_type=np.zeros(len(body.bonds), dtype=np.int64))
