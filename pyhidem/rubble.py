@@ -213,7 +213,9 @@ class Rubble:
 RUBBLE_PRESETS: dict[str, dict] = {
     # the cross-check of the two engines: about 740 fragments, a few seconds per run
     "tiny": dict(),
-    # about 5900 fragments, a slower pair of rates (0.2 and 0.1 1/s), to a strain of 0.25
+    # about 5900 fragments, a slower pair of rates (0.2 and 0.1 1/s), to a strain of 0.25;
+    # sigma agrees between the engines, eta is not resolved by one pair of runs at
+    # these rates (docs/engines.md)
     "demo": dict(lx=16.0, ly=16.0, lz=8.0, strain_rate=0.2, strain_max=0.25, window=(0.1, 0.25)),
 }
 
