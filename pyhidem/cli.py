@@ -99,15 +99,14 @@ def _cmd_probe(args) -> int:
 
 
 def _cmd_analyze(args) -> int:
-    from .rheology import analyze, figures
+    from .rheology import analyze, figures, format_table, transition_summary
     try:
         rows = analyze(args.dir)
     except (FileNotFoundError, ValueError) as exc:
         print(f"pyhidem analyze: {exc}", file=sys.stderr)
         return 1
-    print(f"{'d':>8s} {'G (Pa)':>12s} {'eta (Pa s)':>12s} {'tau (s)':>10s}")
-    for r in rows:
-        print(f"{r.d:8.4f} {r.G_Pa:12.4g} {r.eta_Pa_s:12.4g} {r.tau_s:10.4g}")
+    print(format_table(rows))
+    print(transition_summary(rows))
     print(f"wrote {args.dir}/rheology.csv and rheology.json")
     if not args.no_figures:
         for path in figures(args.dir, rows, log=lambda m: print(m)):

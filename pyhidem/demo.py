@@ -16,6 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from .rheology import format_table, transition_summary
 from .run import run_deck
 from .dumps import read_break_log
 from .validation import Cantilever, PullTest
@@ -39,52 +40,6 @@ def validation(out: Path) -> bool:
         print(f"{name:{w}s}  {unit:4s}  {ref:12.6g}  {val:12.6g}  {abs(val / ref - 1):10.2e}")
     return (abs(rows[0][3] / rows[0][2] - 1) < 5e-3
             and p.eps_c < strain <= p.eps_c + p.strain_per_step * (1 + 1e-9))
-
-
-def format_table(rows) -> str:
-    """The rheology table as text (SI units). A lower bound on eta (creep below
-    the probe's resolution) is marked ">=", a G measured while beams kept
-    breaking "*"."""
-    lines = [f"{'d':>8s} {'G (Pa)':>12s} {'eta (Pa s)':>13s} {'tau (s)':>12s}"]
-    for r in rows:
-        b = ">=" if not r.eta_resolved else "  "
-        star = "*" if not r.G_reliable else " "
-        lines.append(f"{r.d:8.4f} {r.G_Pa:11.4g}{star} {b}{r.eta_Pa_s:11.4g} {b}{r.tau_s:10.4g}")
-    if any(not r.eta_resolved for r in rows):
-        lines.append(">= : the ice did not creep measurably under the held stress (a solid): eta is a lower bound")
-    if any(not r.G_reliable for r in rows):
-        lines.append("*  : the G probe's step was not elastic (beams kept breaking inside an avalanche, "
-                     "or rubble moved sideways more than it was unloaded): not a stiffness")
-    return "\n".join(lines)
-
-
-def transition_summary(rows) -> str:
-    """The largest fall of eta between neighbouring probed levels (the
-    fragmentation transition), and G on either side of it: at the level above
-    and at the first level below whose G probe was clean (no beams breaking)."""
-    import math
-    if len(rows) < 2:
-        return "transition: fewer than two probed levels"
-    best = None
-    for i, (a, b) in enumerate(zip(rows[:-1], rows[1:])):
-        if a.eta_Pa_s > 0 and b.eta_Pa_s > 0:
-            drop = math.log10(a.eta_Pa_s / b.eta_Pa_s)
-            if best is None or drop > best[0]:
-                best = (drop, i)
-    if best is None:
-        return "transition: no two levels with eta > 0"
-    drop, i = best
-    a, b = rows[i], rows[i + 1]
-    bound = " at least" if not a.eta_resolved else ""
-    text = (f"transition: eta falls{bound} {drop:.2f} orders of magnitude between d = {a.d:.4f} and "
-            f"d = {b.d:.4f} (delta d = {a.d - b.d:.4f})")
-    above = a if a.G_reliable and a.G_Pa > 0 else None
-    below = next((r for r in rows[i + 1:] if r.G_reliable and r.G_Pa > 0), None)
-    if above and below:
-        text += (f"; G = {above.G_Pa:.3g} Pa at d = {above.d:.4f} and {below.G_Pa:.3g} Pa at d = "
-                 f"{below.d:.4f} (first clean G probe below), a fall of "
-                 f"{math.log10(above.G_Pa / below.G_Pa):.2f} orders")
-    return text
 
 
 def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
