@@ -381,7 +381,8 @@ def format_table(rows) -> str:
     for r in rows:
         b = ">=" if not r.eta_resolved else "  "
         star = "*" if not r.G_reliable else " "
-        lines.append(f"{r.d:8.4f} {r.G_Pa:11.4g}{star} {b}{r.eta_Pa_s:11.4g} {b}{r.tau_s:10.4g}")
+        tau = f"{b}{r.tau_s:10.4g}" if r.G_reliable else f"{'n/a':>12s}"
+        lines.append(f"{r.d:8.4f} {r.G_Pa:11.4g}{star} {b}{r.eta_Pa_s:11.4g} {tau}")
     if any(not r.eta_resolved for r in rows):
         lines.append(">= : the ice did not creep measurably under the held stress (a solid): eta is a lower bound")
     if any(not r.G_reliable for r in rows):
