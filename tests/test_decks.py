@@ -301,3 +301,16 @@ def test_write_data_refuses_bond_types_of_the_wrong_length(tmp_path):
         write_data(tmp_path / "x.data", body, bond_type=np.ones(len(body.bonds) - 1, dtype=np.int64))
     with pytest.raises(ValueError, match="bond_type"):
         write_data(tmp_path / "x.data", body, bond_type=np.zeros(len(body.bonds), dtype=np.int64))
+
+
+def test_dynamic_loading_warning():
+    """Loading that adds more than 0.1 eps_c of strain while a wave crosses
+    min(L, 5 H) warns (the tiny preset, 0.02 1/s: 4.6e-4 per 0.023 s); the demo
+    preset (2e-4 1/s: 9.6e-6 per 0.048 s) does not."""
+    import warnings
+    from pyhidem.scene import DynamicLoadingWarning
+    with pytest.warns(DynamicLoadingWarning, match="strain_rate <= 0.00087 1/s"):
+        preset("sea-ice", "tiny")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DynamicLoadingWarning)
+        preset("sea-ice", "demo")
