@@ -338,14 +338,18 @@ def figures(folder, results=None, log=print) -> list[Path]:
     if results is None:
         results = analyze(folder, fit=False)
     d = np.array([r.d for r in results])
-    G = np.array([r.G_Pa for r in results])
+    # G that is not a stiffness (inside an avalanche, rubble rearranging) is not drawn
+    G = np.array([r.G_Pa if r.G_reliable else np.nan for r in results])
     eta = np.array([r.eta_Pa_s for r in results])
-    ok = (G > 0) & (eta > 0) & np.isfinite(G) & np.isfinite(eta)
+    lower = np.array([not r.eta_resolved for r in results])
+    ok = (eta > 0) & np.isfinite(eta)
     if ok.any():
         made.append(Path(theory.figure4(d[ok], G[ok], eta[ok], None, folder / "figure4.png",
+                                        eta_lower=lower[ok],
                                         title=f"{folder.name}: G(d), eta(d), tau(d)")))
-    if ok.sum() < len(ok) and log:
-        log(f"figure4: {int((~ok).sum())} probed level(s) with G or eta <= 0 left out")
+    n_bad = int(np.sum(~np.isfinite(G)))
+    if n_bad and log:
+        log(f"figure4: {n_bad} probed level(s) without a clean G probe (G not drawn there)")
     if list((folder / "dumps").glob("atoms.*.txt")):
         from .figures import damage_map_figure, figure3, strain_map_figure
         from .fragments import run_statistics

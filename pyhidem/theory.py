@@ -1400,7 +1400,8 @@ class _NoFit:
 
 def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = None,
             path: str | Path = "figure4.png", *, title: str | None = None,
-            relaxation_panel: bool = True, dpi: int = 150) -> Path:
+            relaxation_panel: bool = True, eta_lower: ArrayLike | None = None,
+            dpi: int = 150) -> Path:
     """The study's Figure 4: G(d) and eta(d) on log axes with the theory over them.
 
     Panels: G (Pa) and eta (Pa s) against d on a logarithmic y axis, and
@@ -1422,6 +1423,9 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         Figure title.
     relaxation_panel : bool
         Add the eta/G panel.
+    eta_lower : array_like of bool, optional
+        True where eta is only a lower bound (no measurable creep): drawn as
+        upward triangles, and so are the eta/G points there.
     dpi : int
         Resolution.
 
@@ -1454,9 +1458,17 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
     FigureCanvasAgg(fig)
     axes = fig.subplots(npan, 1, sharex=True)
 
-    def points(ax, v, label):
+    low = (np.zeros(dd.shape, bool) if eta_lower is None
+           else np.asarray(eta_lower, dtype=bool).ravel())
+
+    def points(ax, v, label, bounds=False):
         ok = fin & np.isfinite(v) & (v > 0)
-        ax.plot(dd[ok], v[ok], "o", ms=4, mfc="none", color="k", label=label)
+        if bounds and low.any():
+            ax.plot(dd[ok & ~low], v[ok & ~low], "o", ms=4, mfc="none", color="k", label=label)
+            ax.plot(dd[ok & low], v[ok & low], "^", ms=5, mfc="none", color="k",
+                    label=label.replace("(run)", "≥ (no creep: lower bound)"))
+        else:
+            ax.plot(dd[ok], v[ok], "o", ms=4, mfc="none", color="k", label=label)
 
     def draw(ax, f, dsel, style, label, data=None):
         if f is None or dsel.size == 0:
@@ -1483,7 +1495,7 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         draw(axG, fit.G_exponential.curve, dense[dense < d_end], "C3--",
              f"exp(c d), c={fit.G_exponential.c.value:.3g}")
     axG.set_ylabel("G (Pa)")
-    points(axE, ee, "η (run)")
+    points(axE, ee, "η (run)", bounds=True)
     if seq is not None:
         draw(axE, seq.curve, dense, "C0-",
              f"eqs. 2+3: l/L={seq.l_over_L.value:.3g}, d_frac={df:.3g}")
@@ -1499,7 +1511,7 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
     if relaxation_panel:
         axT = axes[2]
         with np.errstate(divide="ignore", invalid="ignore"):
-            points(axT, ee / GG, "η/G (run)")
+            points(axT, ee / GG, "η/G (run)", bounds=True)
         if fit.G_sequence is not None and seq is not None:
             draw(axT, lambda x: np.asarray(seq.curve(x)) / np.asarray(fit.G_sequence.curve(x)),
                  dense, "C0-", "model ratio")
