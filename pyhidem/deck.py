@@ -265,97 +265,73 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     (out / "probes").mkdir(exist_ok=True)
     transit = max(scene.lx, scene.ly) / scene.wave_speed
     probes = {}
-    for kind in ("G", "eta"):
-        if kind == "G":
-            # unloading: the damaged ice answers elastically and breaks no more beams
-            rate = -scene.probe_fast_factor * scene.strain_rate
-            strain = scene.probe_fast_strain
-            hold_steps = int(math.ceil(scene.probe_hold_transits * transit / dt))
-            purpose = (f"G: the boundary moves back (unloads) by {strain:g} at {-rate:g} 1/s, then holds "
-                       f"for {hold_steps} steps ({scene.probe_hold_transits:g} elastic transits); "
-                       "G = delta(sigma_y - sigma_x)/delta(eps_y - eps_x), the damaged ice's elastic "
-                       "stiffness (unloading breaks no beams)")
-        else:
-            # creep: the boundary holds the checkpoint's stress; an elastic solid
-            # stops straining, ice that flows goes on at eps_dot = sigma / eta
-            rate = 0.0
-            strain = scene.probe_creep_max_strain
-            hold_steps = 0
-            purpose = (f"eta (creep): the boundary holds the checkpoint's stress sigma_y for "
-                       f"{scene.probe_creep_transits:g} elastic transits (or until eps_y has grown by "
-                       f"{strain:g}); eta = (sigma_y - sigma_x)/((d/dt)(eps_y - eps_x)) over the "
-                       "second half")
-        if kind == "eta":
-            t_move = scene.probe_creep_transits * transit
-            ramp_steps = int(math.ceil(t_move / dt))
-            t_hold = 0.0
-            settle_block = "# (creep: no hold)"
-            hold = "# (creep: no hold)"
-            rest = ("variable        tck equal $(step*" + repr(dt) + ")\n"
-                    "variable        rest0 equal $(v_restmain)\n"
-                    "variable        sigc equal $(v_S*(v_rest0-v_epsy))\n"
-                    "variable        epsy0 equal $(v_epsy)\n"
-                    "# the boundary's rest position follows the ice: sigma_y = S (rest - eps_y) = sigc\n"
-                    "variable        rest equal v_epsy+v_sigc/v_S")
-            probe_thermo = max(1, ramp_steps // 200)
-            runaway = (f"fix             runaway all halt {probe_thermo} v_epsy > $(v_epsy0+{strain!r}) "
-                       "error continue")
-            ploading = render("loading", rest=rest, **{**load_vals, "thermo": probe_thermo})
-            ploading = ploading.rstrip() + "\n# stop early if the ice runs away under the held stress\n" + runaway
-            ploading = (ploading + _energy_block(scene, probe_thermo,
-                                                 f"probes/energy.{kind}.${{tag}}.txt")).rstrip()
-            name = f"probe_{kind}.lammps"
-            probe_log = (f" log probes/breaks.{kind}.${{tag}}.txt log/every {probe_thermo}"
-                         if scene.break_log else "")
-            (out / name).write_text(render(
-                "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
-                dt=dt, comm_cutoff=comm_cutoff, coeffs=coeffs, physics=physics.rstrip(),
-                loading=ploading, probe_log=probe_log, steps_ramp=ramp_steps, settle=settle_block,
-                hold=hold))
-            probes[kind] = {"deck": name, "kind": "creep", "creep_s": t_move, "creep_steps": ramp_steps,
-                            "max_strain": strain}
-            continue
-        t_move = strain / abs(rate)
-        ramp_steps = int(math.ceil(t_move / dt))
-        t_hold = hold_steps * dt
-        if hold_steps:
-            # G: hold at the checkpoint's boundary position (the stress of the
-            # loading rate relaxes), move back, hold again; each hold lets the
-            # stress settle under viscous damping, critical for the slowest
-            # compression mode (omega = pi c / L), which removes the elastic
-            # waves without changing the static states it compares
-            gamma = 2.0 * scene.particle_mass * math.pi * scene.wave_speed / max(scene.lx, scene.ly)
-            settle_block = (f"fix             settle all viscous {gamma:.6g}\n"
-                            f"run             {hold_steps}\n"
-                            "unfix           settle\n"
-                            'print           "PROBE G held step $(step) t $(v_simt:%.10g) s sigx $(v_sigx:%.10g) '
-                            'sigy $(v_sigy:%.10g) epsx $(v_epsx:%.10g) epsy $(v_epsy:%.10g)"')
-            hold = (f"fix             settle all viscous {gamma:.6g}\n"
-                    f"run             {hold_steps}\n"
-                    "unfix           settle")
-            delay = t_hold
-        else:
-            settle_block = "# (no first hold)"
-            hold = "# (no hold)"
-            delay = 0.0
-        x = f"(v_simt-v_tck-{delay!r})"
-        rest = (f"variable        tck equal $(step*{dt!r})\n"
-                "variable        rest0 equal $(v_restmain)\n"
-                f"variable        rest equal v_rest0+{rate!r}*ternary({x}<0,0,ternary({x}<{t_move!r},{x},{t_move!r}))")
-        probe_thermo = max(1, (ramp_steps + 2 * hold_steps) // 100)
-        ploading = render("loading", rest=rest, **{**load_vals, "thermo": probe_thermo})
-        ploading = (ploading.rstrip() + _energy_block(scene, probe_thermo,
-                                                      f"probes/energy.{kind}.${{tag}}.txt")).rstrip()
+
+    def write_probe(kind, rest, extra, probe_thermo, steps, settle_block, hold, purpose):
+        ploading = render("loading", rest=rest, **{**load_vals, "thermo": probe_thermo}).rstrip() + extra
+        ploading = (ploading + _energy_block(scene, probe_thermo,
+                                             f"probes/energy.{kind}.${{tag}}.txt")).rstrip()
         name = f"probe_{kind}.lammps"
         probe_log = (f" log probes/breaks.{kind}.${{tag}}.txt log/every {probe_thermo}"
                      if scene.break_log else "")
         (out / name).write_text(render(
             "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
             dt=dt, comm_cutoff=comm_cutoff, coeffs=coeffs, physics=physics.rstrip(),
-            loading=ploading, probe_log=probe_log, steps_ramp=ramp_steps, settle=settle_block,
-            hold=hold))
-        probes[kind] = {"deck": name, "rate_1_per_s": rate, "strain": strain, "ramp_steps": ramp_steps,
-                        "hold_steps": hold_steps, "hold_s": t_hold, "move_s": t_move}
+            loading=ploading, probe_log=probe_log, steps_ramp=steps, settle=settle_block, hold=hold))
+        return name
+
+    # G: hold at the checkpoint's boundary position (the stress of the loading
+    # rate relaxes), move back (unloading: the damaged ice answers elastically and
+    # breaks no more beams), hold again; each hold lets the stress settle under
+    # viscous damping, critical for the slowest compression mode (omega = pi c /
+    # L), which removes the elastic waves without changing the static states it
+    # compares
+    rate = -scene.probe_fast_factor * scene.strain_rate
+    strain = scene.probe_fast_strain
+    hold_steps = int(math.ceil(scene.probe_hold_transits * transit / dt))
+    t_move = strain / abs(rate)
+    ramp_steps = int(math.ceil(t_move / dt))
+    t_hold = hold_steps * dt
+    gamma = 2.0 * scene.particle_mass * math.pi * scene.wave_speed / max(scene.lx, scene.ly)
+    hold = (f"fix             settle all viscous {gamma:.6g}\n"
+            f"run             {hold_steps}\n"
+            "unfix           settle")
+    settle_block = (hold + "\n"
+                    'print           "PROBE G held step $(step) t $(v_simt:%.10g) s sigx $(v_sigx:%.10g) '
+                    'sigy $(v_sigy:%.10g) epsx $(v_epsx:%.10g) epsy $(v_epsy:%.10g)"')
+    x = f"(v_simt-v_tck-{t_hold!r})"
+    rest = (f"variable        tck equal $(step*{dt!r})\n"
+            "variable        rest0 equal $(v_restmain)\n"
+            f"variable        rest equal v_rest0+{rate!r}*ternary({x}<0,0,ternary({x}<{t_move!r},{x},{t_move!r}))")
+    purpose = (f"G: the boundary moves back (unloads) by {strain:g} at {-rate:g} 1/s, then holds "
+               f"for {hold_steps} steps ({scene.probe_hold_transits:g} elastic transits); "
+               "G = delta(sigma_y - sigma_x)/delta(eps_y - eps_x), the damaged ice's elastic "
+               "stiffness (unloading breaks no beams)")
+    name = write_probe("G", rest, "", max(1, (ramp_steps + 2 * hold_steps) // 100), ramp_steps,
+                       settle_block, hold, purpose)
+    probes["G"] = {"deck": name, "rate_1_per_s": rate, "strain": strain, "ramp_steps": ramp_steps,
+                   "hold_steps": hold_steps, "hold_s": t_hold, "move_s": t_move}
+
+    # eta (creep): the boundary holds the checkpoint's stress; an elastic solid
+    # stops straining, ice that flows goes on at eps_dot = sigma / eta
+    strain = scene.probe_creep_max_strain
+    t_creep = scene.probe_creep_transits * transit
+    creep_steps = int(math.ceil(t_creep / dt))
+    probe_thermo = max(1, creep_steps // 200)
+    rest = (f"variable        tck equal $(step*{dt!r})\n"
+            "variable        rest0 equal $(v_restmain)\n"
+            "variable        sigc equal $(v_S*(v_rest0-v_epsy))\n"
+            "variable        epsy0 equal $(v_epsy)\n"
+            "# the boundary's rest position follows the ice: sigma_y = S (rest - eps_y) = sigc\n"
+            "variable        rest equal v_epsy+v_sigc/v_S")
+    runaway = ("\n# stop early if the ice runs away under the held stress\n"
+               f"fix             runaway all halt {probe_thermo} v_epsy > $(v_epsy0+{strain!r}) error continue")
+    purpose = (f"eta (creep): the boundary holds the checkpoint's stress sigma_y for "
+               f"{scene.probe_creep_transits:g} elastic transits (or until eps_y has grown by "
+               f"{strain:g}); eta = (sigma_y - sigma_x)/((d/dt)(eps_y - eps_x)) over the second half")
+    name = write_probe("eta", rest, runaway, probe_thermo, creep_steps, "# (creep: no hold)",
+                       "# (creep: no hold)", purpose)
+    probes["eta"] = {"deck": name, "kind": "creep", "creep_s": t_creep, "creep_steps": creep_steps,
+                     "max_strain": strain}
     run = {"deck": deck_name, "total_steps": total, "dt_s": dt, "settle_steps": settle,
            "load_steps": load, "n_atoms": info.n_atoms, "n_bonds": info.n_bonds,
            "n_bonds_left_out": info.n_bonds_left_out,
