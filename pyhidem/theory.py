@@ -1520,7 +1520,12 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
                         label=f"post: {fit.tau_post.value:.3g} s")
         axT.set_ylabel("η/G (s)")
     for ax in axes:
-        ax.set_yscale("log")
+        ys = [y for line in ax.get_lines() for y in np.asarray(line.get_ydata(), dtype=float)]
+        if any(np.isfinite(y) and y > 0 for y in ys):
+            ax.set_yscale("log")
+        else:                   # e.g. no clean G probe in the run
+            ax.text(0.5, 0.5, "no measured points", transform=ax.transAxes, ha="center",
+                    va="center", color="0.4")
         if np.isfinite(df):
             ax.axvline(df, color="0.5", ls="--", lw=0.8)
         ax.legend(fontsize=7, loc="best")

@@ -131,3 +131,13 @@ def test_transition_summary_finds_the_largest_eta_drop():
     assert "7e+08 Pa at d = 0.7000 and 1e+08 Pa at d = 0.3000" in text
     table = format_table(rows)
     assert table.count(">=") >= 4 and "*" in table
+
+
+def test_figure4_without_any_clean_G(tmp_path):
+    """A run whose G probes were all inside the avalanche (G all nan) still
+    gets its Figure 4 (eta and its lower bounds drawn, the G panel says so)."""
+    from pyhidem.theory import figure4
+    d = np.array([0.9, 0.8, 0.7, 0.6])
+    path = figure4(d, np.full(4, np.nan), np.array([1e11, 1e10, 1e7, 1e6]), None, tmp_path / "f4.png",
+                   eta_lower=np.array([True, True, False, False]))
+    assert path.stat().st_size > 10_000
