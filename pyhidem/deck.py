@@ -135,6 +135,22 @@ def _floating_block(scene) -> str:
     return text
 
 
+def _confinement_block(scene, x_lo: float, x_hi: float) -> str:
+    """The confining pressure in x: a constant force P d0^2 (the pressure times
+    the side area of one particle) on every particle past the footprint
+    (``x < x_lo`` or ``x > x_hi``), through regions (no per-atom variable to
+    evaluate each step); sigma_x counts them. Left out when P = 0."""
+    if scene.confining_pressure == 0:
+        return ("# confinement: off (confining_pressure = 0)\n"
+                "variable        sigx equal 0.0")
+    f = scene.confining_pressure * scene.d0 ** 2
+    return (f"region          rconfl block INF {_fmt(x_lo)} INF INF INF INF units box\n"
+            f"region          rconfr block {_fmt(x_hi)} INF INF INF INF INF units box\n"
+            f"fix             confl all addforce {_fmt(f)} 0.0 0.0 region rconfl\n"
+            f"fix             confr all addforce {_fmt(-f)} 0.0 0.0 region rconfr\n"
+            f"variable        sigx equal {_fmt(f)}*(count(all,rconfl)+count(all,rconfr))/(2*v_area_x)")
+
+
 def _energy_block(scene, every: int, path: str) -> str:
     """The energy tally (potential and kinetic energy to a file every ``every``
     steps), only when the scene asks for it."""
@@ -238,8 +254,8 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     # the loading block, shared by the main run, its resume deck and the probes
     load_vals = dict(strain_rate=scene.strain_rate, S=scene.boundary_stiffness, t_load=settle * dt,
                      t_ramp=t_ramp, Ly0=Ly0, Wx0=Wx0, area_y=lx_eff * H, area_x=ly_eff * H, dt=dt,
-                     n_phi=int(phi.sum()), n_plo=int(plo.sum()), P=scene.confining_pressure,
-                     face=scene.d0**2, x_lo=xmin - 0.25 * h, x_hi=xmax + 0.25 * h, thermo=thermo,
+                     n_phi=int(phi.sum()), n_plo=int(plo.sum()),
+                     confinement=_confinement_block(scene, xmin - 0.25 * h, xmax + 0.25 * h), thermo=thermo,
                      n_left_out=info.n_bonds_left_out)
     loading = render("loading", rest="variable        rest equal v_restmain", **load_vals)
     tally = _energy_block(scene, thermo, "energy.txt")
