@@ -56,8 +56,8 @@ def loops(text: str) -> tuple[float, float]:
 
 
 def no_confinement(text: str, scene=None, info=None) -> str:
-    """Bench-only rewrite: the two confining `fix addforce` lines (atom-style
-    variables evaluated every step) left out, to show what they cost."""
+    """Bench-only rewrite: the two confining `fix addforce ... region` lines
+    left out, to show what they cost."""
     return "\n".join(ln for ln in text.splitlines() if ln.split()[:2] not in (["fix", "confl"], ["fix", "confr"]))
 
 
@@ -134,8 +134,9 @@ def main(argv=None) -> int:
               "no energy tally, no dumps: "
               + ("yes" if not any(minimal["deck_has"].values()) else f"NO ({minimal['deck_has']})"),
               "- what stays in every deck: the loading fixes (`fix aveforce` on the plates; the confining "
-              "pressure as `fix addforce` with atom-style variables, decks/loading.lammps) and the integrator; "
-              "the last row shows what the confinement's atom-style variables cost per atom-step"]
+              "pressure as `fix addforce ... region` on ice past the footprint, left out when P = 0; "
+              "decks/loading.lammps) and the integrator; the last row shows what the confinement costs per "
+              "atom-step"]
     write_report(args.out, "\n".join(lines))
     return 0
 

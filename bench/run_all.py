@@ -59,9 +59,11 @@ def main() -> int:
             failed.append(script)
         parts += [(out / table).read_text().rstrip(), "", f"_({script}: {dt:.0f} s{note})_", ""]
     total = time.perf_counter() - t_all
+    load1 = os.getloadavg()[0]
+    busy = (" (above the core count: other jobs shared the machine, and the 2-rank timings suffer most)"
+            if max(load0, load1) > (os.cpu_count() or 1) else " (no more than the core count)")
     parts.insert(4, f"Total: {total / 60:.1f} min for all benchmarks; 1-minute load average {load0:.1f} at the "
-                    f"start, {os.getloadavg()[0]:.1f} at the end (above the core count: other jobs shared the "
-                    "machine, and the 2-rank timings suffer most)"
+                    f"start, {load1:.1f} at the end{busy}"
                     f"{' (failed: ' + ', '.join(failed) + ')' if failed else ''}.")
     parts.insert(5, "")
     (HERE / "RESULTS.md").write_text("\n".join(parts) + "\n")
