@@ -32,6 +32,7 @@ import csv
 import glob
 import json
 import re
+import warnings
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -196,7 +197,12 @@ def probe_eta(log_path, k_sigma: float = 3.0) -> tuple[float, float, float, bool
         # the ice ran away under the held stress (the probe stopped early at its
         # strain limit): the mean rate over the whole creep
         half = slice(0, n)
+        if not time[-1] > time[0]:
+            raise ValueError(f"{log_path}: the creep probe has no time span ({n} rows)")
         rate, unc = (eps[-1] - eps[0]) / (time[-1] - time[0]), 0.0
+        if not rate > 0:
+            raise ValueError(f"{log_path}: the creep probe stopped early ({n} thermo rows) but the "
+                             f"strain did not grow (rate {rate:g} 1/s)")
     stress = float(sig[half].mean())
     d0, d1 = float(t["v_damage"][0]), float(t["v_damage"][-1])
     if stress <= 0:
@@ -261,13 +267,18 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
     ``rheology.csv`` and ``rheology.json`` there; return the rows (d descending)."""
     folder = Path(folder)
     hold_s = json.loads((folder / "run.json").read_text()).get("probes", {}).get("G", {}).get("hold_s")
-    results = []
+    results, skipped = [], []
     for tag, _ in _checkpoints(folder):
         gl, el = folder / "probes" / f"G.{tag}.log", folder / "probes" / f"eta.{tag}.log"
         if not (gl.exists() and el.exists()):
             continue
-        g = probe_G(gl, hold_s, details=True)
-        eta, _, d2, resolved = probe_eta(el)
+        try:
+            g = probe_G(gl, hold_s, details=True)
+            eta, _, d2, resolved = probe_eta(el)
+        except ValueError as exc:       # one unusable probe: say so, keep the other levels
+            skipped.append({"level": tag, "reason": str(exc)})
+            warnings.warn(f"pyhidem analyze: level {tag} left out: {exc}", stacklevel=2)
+            continue
         lateral = abs(g["deps_x"] / g["deps_y"]) if g["deps_y"] else float("inf")
         results.append(ProbeResult(level=tag, d=g["d0"], d_end=min(g["d1"], d2), G_Pa=g["G"],
                                    eta_Pa_s=eta, eta_resolved=resolved, d_G_end=g["d1"],
@@ -286,6 +297,7 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
     doc = {
         "units": {"d": "1 (fraction of intact beams)", "G_Pa": "Pa", "eta_Pa_s": "Pa s", "tau_s": "s"},
         "rows": [{**asdict(r), "tau_s": r.tau_s, "G_reliable": r.G_reliable} for r in results],
+        "skipped": skipped,
         "notes": {"eta_resolved": "False: the creep was below the window's resolution; eta_Pa_s is "
                                   "then a lower bound",
                   "G_reliable": "False: the G probe's step was not elastic: beams kept breaking "

@@ -141,3 +141,17 @@ def test_figure4_without_any_clean_G(tmp_path):
     path = figure4(d, np.full(4, np.nan), np.array([1e11, 1e10, 1e7, 1e6]), None, tmp_path / "f4.png",
                    eta_lower=np.array([True, True, False, False]))
     assert path.stat().st_size > 10_000
+
+
+def test_eta_of_a_runaway_creep(tmp_path):
+    """Ice that runs away under the held stress stops the probe early (few
+    thermo rows): eta is the held stress over the mean rate (exact here), and a
+    short log whose strain did not grow is an error, not a number."""
+    from pyhidem.rheology import probe_eta
+    t = np.linspace(0.0, 0.05, 12)
+    _fake_probe_log(tmp_path / "run.log", t, 1e-3 + 0.2 * t, np.full_like(t, 5e4))
+    eta, _, _, resolved = probe_eta(tmp_path / "run.log")
+    assert resolved and eta == pytest.approx(5e4 / 0.2, rel=1e-9)
+    _fake_probe_log(tmp_path / "flat.log", t, np.full_like(t, 1e-3), np.full_like(t, 5e4))
+    with pytest.raises(ValueError, match="did not grow"):
+        probe_eta(tmp_path / "flat.log")
