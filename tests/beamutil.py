@@ -62,6 +62,25 @@ special_bonds lj 1 1 1
 """
 
 
+def nve_energy_run(mass, speed, dt, steps, thermo="v_etot"):
+    """Deck lines: random velocities of about ``speed`` (m/s) on particles of
+    ``mass`` (kg), NVE with rotations, ``v_etot`` = kinetic + rotational + bond
+    energy (J) in thermo every 100 steps, then ``steps`` steps of ``dt`` (s)."""
+    return f"""
+velocity all create {float(mass * speed**2 / 1.380649e-23)!r} 4321 loop geom
+fix 1 all nve/bpm/sphere
+compute erot all erotate/sphere
+compute kin all ke
+compute pb all pe bond
+variable etot equal c_kin+c_erot+c_pb
+timestep {dt!r}
+thermo_style custom step {thermo}
+thermo_modify format float %.12g
+thermo 100
+run {steps}
+"""
+
+
 def quat_from_axis_angle(axis, angle):
     axis = np.asarray(axis, float)
     axis = axis / np.linalg.norm(axis)

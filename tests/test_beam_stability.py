@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from beamutil import fcc_commands
+from beamutil import fcc_commands, nve_energy_run
 from conftest import lammps_error, read_thermo, run_lmp
 from pyhidem.timestep import beam_critical_dt
 
@@ -76,19 +76,7 @@ def test_below_predicted_limit_is_stable_for_extreme_stiffness(tmp_path):
         dt = 0.5 * beam_critical_dt(E, 0.3, 0.6, D0, MASS, 0.5 * D0, n_bonds=12)
         deck = fcc_commands(2, 2, 2, d0=D0, E=E, nu=0.3, boundary="s s s", extra="break no")
         v = 1e-5 * np.sqrt(E / RHO)          # strain ~ 1e-5
-        deck += f"""
-velocity all create {float(MASS * v**2 / 1.380649e-23)!r} 4321 loop geom
-fix 1 all nve/bpm/sphere
-compute erot all erotate/sphere
-compute kin all ke
-compute pb all pe bond
-variable etot equal c_kin+c_erot+c_pb
-timestep {dt!r}
-thermo_style custom step v_etot
-thermo_modify format float %.12g
-thermo 100
-run 2000
-"""
+        deck += nve_energy_run(MASS, v, dt, 2000)
         run_lmp(deck, tmp_path, name=f"in.{E:g}")
         th = read_thermo((tmp_path / "log.lammps").read_text())[-1]
         e = th["v_etot"]

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from beamutil import fcc_commands
+from beamutil import fcc_commands, nve_energy_run
 from conftest import lammps_error, read_thermo, run_lmp
 from pyhidem.deck import write_scene
 from pyhidem.run import LammpsError, run_deck
@@ -79,19 +79,7 @@ create_bonds many left left 2 {0.99 * D0} {1.01 * D0}
 create_bonds many right all 1 {0.99 * D0} {1.01 * D0}""")
     dt = 0.5 * beam_critical_dt(E_stiff, 0.3, 0.6, D0, MASS, 0.5 * D0, n_bonds=12)
     v = 1e-5 * np.sqrt(E_soft / RHO)
-    deck += f"""
-velocity all create {float(MASS * v**2 / 1.380649e-23)!r} 4321 loop geom
-fix 1 all nve/bpm/sphere
-compute erot all erotate/sphere
-compute kin all ke
-compute pb all pe bond
-variable etot equal c_kin+c_erot+c_pb
-timestep {dt!r}
-thermo_style custom step v_etot c_pb bonds
-thermo_modify format float %.12g
-thermo 100
-run 3000
-"""
+    deck += nve_energy_run(MASS, v, dt, 3000, thermo="v_etot c_pb bonds")
     run_lmp(deck, tmp_path)
     th = read_thermo((tmp_path / "log.lammps").read_text())[-1]
     e = th["v_etot"]
