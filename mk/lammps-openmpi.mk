@@ -10,7 +10,7 @@
 
 LAMMPS_OPENMPI_JOBS ?= 2
 LAMMPS_OPENMPI_STAMP := .lammps-openmpi/.pyhidem-built
-LAMMPS_OPENMPI_DEPS := scripts/build_lammps_openmpi.sh $(shell find lammps-plugin -type f \( -name '*.cpp' -o -name '*.h' -o -name 'CMakeLists.txt' \) 2>/dev/null)
+LAMMPS_OPENMPI_DEPS := scripts/build_lammps_openmpi.sh scripts/common.sh $(shell find lammps-plugin -type f \( -name '*.cpp' -o -name '*.h' -o -name 'CMakeLists.txt' \) 2>/dev/null)
 
 lammps-openmpi: $(LAMMPS_OPENMPI_STAMP)
 

@@ -24,14 +24,9 @@ SRCTREE="$PREFIX/src/lammps"             # the unpacked tree (has cmake/ and src
 BUILD="$PREFIX/build"
 PBUILD="$PREFIX/plugin-build"
 
-say()  { echo "[lammps-openmpi] $*"; }
-die()  { echo "[lammps-openmpi] ERROR: $*" >&2; exit 1; }
-
-as_root() {
-  if [ "$(id -u)" -eq 0 ]; then "$@"
-  elif command -v sudo >/dev/null 2>&1; then sudo "$@"
-  else die "need root (or sudo) to run: $*"; fi
-}
+TAG=lammps-openmpi
+# shellcheck source=common.sh
+. "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 # --- 1. tools: cmake, a C++ compiler, Open MPI (compiler wrapper + mpirun), xz
 need_pkgs=()

@@ -5,14 +5,9 @@
 # sudo), then check that it starts. Used by `make liggghts` / `make test`.
 set -euo pipefail
 
-say() { echo "[liggghts] $*"; }
-die() { echo "[liggghts] ERROR: $*" >&2; exit 1; }
-
-as_root() {
-  if [ "$(id -u)" -eq 0 ]; then "$@"
-  elif command -v sudo >/dev/null 2>&1; then sudo "$@"
-  else die "need root (or sudo) to run: $*"; fi
-}
+TAG=liggghts
+# shellcheck source=common.sh
+. "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 works() {   # the binary starts and runs a one-line input
   local d out; d="$(mktemp -d)"
