@@ -56,7 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .scene import ParameterError
+from .scene import ParameterError, Settable
 
 __all__ = ["Rubble", "RubbleDeck", "RubbleResult", "ENGINES", "RUBBLE_PRESETS", "RUBBLE_SIZES",
            "rubble_preset", "fragment_diameters", "pack", "rayleigh_time", "choose_rubble_timestep",
@@ -71,7 +71,7 @@ _RUNS = ("fast", "slow")
 
 
 @dataclass
-class Rubble:
+class Rubble(Settable):
     """Every parameter of a rubble compression (SI units).
 
     Geometry
@@ -96,6 +96,8 @@ class Rubble:
         fragment); ``thermo_every``, ``dump_every`` (steps; None = about 400
         thermo rows, no dumps).
     """
+
+    _kind = "rubble"      # names it in parameter errors (not a field)
 
     size: str = "tiny"
     lx: float = 8.0
@@ -171,32 +173,6 @@ class Rubble:
             v = getattr(self, name)
             if v is not None and (not isinstance(v, int) or v < 1):
                 raise ParameterError(f"{name} must be an integer >= 1 or None, got {v!r}")
-
-    # -- overrides ------------------------------------------------------------------
-    def replace(self, **changes) -> "Rubble":
-        """A copy with ``changes`` applied (names checked)."""
-        names = {f.name for f in fields(self)}
-        unknown = sorted(set(changes) - names)
-        if unknown:
-            raise ParameterError(f"unknown rubble parameter(s) {unknown}; known: {sorted(names)}")
-        return dataclasses.replace(self, **changes)
-
-    def with_settings(self, settings) -> "Rubble":
-        """Apply ``name=value`` strings (``pyhidem deck rubble --set``)."""
-        from .scene import _parse
-        types = {f.name: str(f.type) for f in fields(self)}
-        changes = {}
-        for item in settings:
-            if "=" not in item:
-                raise ParameterError(f"--set expects name=value, got {item!r}")
-            name, value = (s.strip() for s in item.split("=", 1))
-            if name not in types:
-                raise ParameterError(f"unknown rubble parameter {name!r}; known: {sorted(types)}")
-            changes[name] = _parse(name, value, types[name])
-        return self.replace(**changes)
-
-    def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
 
     # -- derived ----------------------------------------------------------------------
     @property

@@ -35,8 +35,39 @@ class DynamicLoadingWarning(UserWarning):
     """The loading is fast against the elastic transit for brittle fracture."""
 
 
+class Settable:
+    """``replace`` and ``with_settings`` for a dataclass of parameters whose
+    ``__post_init__`` validates them; ``_kind`` names it in errors."""
+
+    _kind = "scene"
+
+    def replace(self, **changes):
+        """A copy with ``changes`` applied (names checked)."""
+        names = {f.name for f in fields(self)}
+        unknown = sorted(set(changes) - names)
+        if unknown:
+            raise ParameterError(f"unknown {self._kind} parameter(s) {unknown}; known: {sorted(names)}")
+        return dataclasses.replace(self, **changes)
+
+    def with_settings(self, settings: list[str]):
+        """Apply ``name=value`` strings (from ``--set``), parsed by field type."""
+        changes = {}
+        types = {f.name: str(f.type) for f in fields(self)}
+        for item in settings:
+            if "=" not in item:
+                raise ParameterError(f"--set expects name=value, got {item!r}")
+            name, value = (s.strip() for s in item.split("=", 1))
+            if name not in types:
+                raise ParameterError(f"unknown {self._kind} parameter {name!r}; known: {sorted(types)}")
+            changes[name] = _parse(name, value, types[name])
+        return self.replace(**changes)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
 @dataclass
-class Scene:
+class Scene(Settable):
     """Every parameter of a compression run (SI units).
 
     Geometry
@@ -298,31 +329,6 @@ class Scene:
             v = getattr(self, name)
             if v is not None and (not isinstance(v, int) or v < 1):
                 raise ParameterError(f"{name} must be an integer >= 1 or None, got {v!r}")
-
-    # -- overrides --------------------------------------------------------------
-    def replace(self, **changes) -> "Scene":
-        """A copy with ``changes`` applied (names checked)."""
-        names = {f.name for f in fields(self)}
-        unknown = sorted(set(changes) - names)
-        if unknown:
-            raise ParameterError(f"unknown scene parameter(s) {unknown}; known: {sorted(names)}")
-        return dataclasses.replace(self, **changes)
-
-    def with_settings(self, settings: list[str]) -> "Scene":
-        """Apply ``name=value`` strings (from ``--set``), parsed by field type."""
-        changes = {}
-        types = {f.name: f.type for f in fields(self)}
-        for item in settings:
-            if "=" not in item:
-                raise ParameterError(f"--set expects name=value, got {item!r}")
-            name, value = (s.strip() for s in item.split("=", 1))
-            if name not in types:
-                raise ParameterError(f"unknown scene parameter {name!r}; known: {sorted(types)}")
-            changes[name] = _parse(name, value, str(types[name]))
-        return self.replace(**changes)
-
-    def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
 
     def write(self, folder, deck_name: str = "in.lammps"):
         """Write this scene's data file and decks into ``folder``
