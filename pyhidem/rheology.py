@@ -85,7 +85,7 @@ class ProbeResult:
         return self.eta_Pa_s / self.G_Pa if self.G_Pa else float("nan")
 
 
-def probe_G(log_path, hold_s: float | None = None, details: bool = False):
+def probe_G(log_path, hold_s: float | None = None) -> tuple[float, float, float]:
     """(G in Pa, d at start, d at end) from a G-probe log: the states at the
     ends of its two holds (means over the last fifth of each), before and after
     the unloading step. ``hold_s`` is the hold time (s, from run.json); without
@@ -95,43 +95,43 @@ def probe_G(log_path, hold_s: float | None = None, details: bool = False):
     through the probe: the drift of stress and strain over the end of the first
     hold (fitted lines) is extrapolated to the second state and taken off, so
     that only the step's own response counts. A solid does not drift and is
-    unaffected.
+    unaffected."""
+    g = _G_step(log_path, hold_s)
+    return g["G"], g["d0"], g["d1"]
 
-    With ``details`` a dict comes back instead, with ``dsig`` (Pa), ``deps_y``
-    and ``deps_x`` (the step's own strain changes) besides ``G``, ``d0``,
-    ``d1``."""
+
+def _G_step(log_path, hold_s: float | None) -> dict:
+    """The G probe's step (see :func:`probe_G`): ``G`` (Pa), ``d0``, ``d1``,
+    and the step's own changes ``dsig`` (Pa), ``deps_y``, ``deps_x``."""
     t = _probe_table(log_path)
-    sig = t["v_sigy"] - t["v_sigx"]
-    eps = t["v_epsy"] - t["v_epsx"]
-    ey, ex = t["v_epsy"], t["v_epsx"]
     time = t["v_simt"] - t["v_simt"][0]
-    n = len(sig)
+    n = len(time)
     tail = slice(max(1, n - max(1, n // 5)), n)
     t1 = float(time[tail].mean())
+    first = None
     if hold_s:
         first = (time > 0.8 * hold_s) & (time <= hold_s * (1 + 1e-9))
         if not first.any():
             raise ValueError(f"{log_path}: no thermo rows at the end of the first hold")
-        tf = time[first]
-        if first.sum() >= 3 and np.ptp(tf) > 0:
-            # creep trend at the end of the first hold, extrapolated to the tail
-            def start(v):
-                return np.polyval(np.polyfit(tf, v[first], 1), t1)
+    trend = first is not None and first.sum() >= 3 and np.ptp(time[first]) > 0
+
+    def change(v):
+        """Tail mean minus the first state (its creep trend extrapolated to the tail)."""
+        if first is None:
+            v0 = v[0]
+        elif trend:
+            v0 = np.polyval(np.polyfit(time[first], v[first], 1), t1)
         else:
-            def start(v):
-                return v[first].mean()
-    else:
-        def start(v):
-            return v[0]
-    dsig = sig[tail].mean() - start(sig)
-    deps = eps[tail].mean() - start(eps)
+            v0 = v[first].mean()
+        return float(v[tail].mean() - v0)
+
+    dsig = change(t["v_sigy"] - t["v_sigx"])
+    deps_y, deps_x = change(t["v_epsy"]), change(t["v_epsx"])
+    deps = deps_y - deps_x
     if deps == 0:
         raise ValueError(f"{log_path}: the strain did not change during the G probe")
-    G, d0, d1 = float(dsig / deps), float(t["v_damage"][0]), float(t["v_damage"][-1])
-    if details:
-        return {"G": G, "d0": d0, "d1": d1, "dsig": float(dsig),
-                "deps_y": float(ey[tail].mean() - start(ey)), "deps_x": float(ex[tail].mean() - start(ex))}
-    return G, d0, d1
+    return {"G": dsig / deps, "d0": float(t["v_damage"][0]), "d1": float(t["v_damage"][-1]),
+            "dsig": dsig, "deps_y": deps_y, "deps_x": deps_x}
 
 
 def _creep_rate(t: np.ndarray, eps: np.ndarray) -> tuple[float, float]:
@@ -273,7 +273,7 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
         if not (gl.exists() and el.exists()):
             continue
         try:
-            g = probe_G(gl, hold_s, details=True)
+            g = _G_step(gl, hold_s)
             eta, _, d2, resolved = probe_eta(el)
         except ValueError as exc:       # one unusable probe: say so, keep the other levels
             skipped.append({"level": tag, "reason": str(exc)})
