@@ -95,6 +95,12 @@ if(HIDEM_NATIVE)
   if(HIDEM_HAS_MARCH_NATIVE)
     target_compile_options(hidemplugin PRIVATE -march=native)
     message(STATUS "hidemplugin: optimised for this CPU (-march=native); -D HIDEM_NATIVE=OFF for a portable build")
+    # on an AVX-512 CPU, GCC's default of 256-bit vectors leaves the beam kernel
+    # ~5 % slower (measured, bench/bench_bonds.py); harmless elsewhere
+    check_cxx_compiler_flag(-mprefer-vector-width=512 HIDEM_HAS_VW512)
+    if(HIDEM_HAS_VW512)
+      target_compile_options(hidemplugin PRIVATE -mprefer-vector-width=512)
+    endif()
   endif()
 endif()
 

@@ -67,7 +67,7 @@ BondHidemBeam::BondHidemBeam(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), width(nullptr), eps_crit(nullptr),
     alpha(nullptr), gamma_n(nullptr), gamma_s(nullptr), gamma_r(nullptr), gamma_t(nullptr),
     breakable(nullptr), rotmode(nullptr), torsion(nullptr), ea(nullptr), ei(nullptr), gj(nullptr),
-    store(nullptr), liststore(nullptr), listtype(nullptr), listowner(nullptr), maxlist(0), last_nbondlist(-1), last_bondlist(nullptr), rotcache(nullptr), maxrot(0), logevery(100),
+    store(nullptr), liststore(nullptr), listtype(nullptr), listowner(nullptr), listpartner(nullptr), maxlist(0), last_nbondlist(-1), last_bondlist(nullptr), rotcache(nullptr), maxrot(0), logevery(100),
     r0max(0.0)
 {
   partial_flag = 1;    // broken bonds are kept with type 0
@@ -85,6 +85,7 @@ BondHidemBeam::~BondHidemBeam()
   memory->destroy(liststore);
   memory->destroy(listtype);
   memory->destroy(listowner);
+  memory->destroy(listpartner);
   memory->destroy(rotcache);
   if (allocated) {
     memory->destroy(setflag);
@@ -129,6 +130,11 @@ void BondHidemBeam::allocate()
   memory->create(ei, np1, "bond:ei");
   memory->create(gj, np1, "bond:gj");
   for (int i = 1; i < np1; i++) setflag[i] = 0;
+  // type 0 (a broken bond the kernel still runs over): no force, no break
+  youngs[0] = poisson[0] = width[0] = eps_crit[0] = alpha[0] = 0.0;
+  gamma_n[0] = gamma_s[0] = gamma_r[0] = gamma_t[0] = 0.0;
+  ea[0] = ei[0] = gj[0] = 0.0;
+  breakable[0] = rotmode[0] = torsion[0] = 0;
 }
 
 /* ----------------------------------------------------------------------
@@ -199,62 +205,76 @@ void BondHidemBeam::init_reference(double *s, int ilo, int ihi)
    row-major); sp[k] is its reference slot and tp[k] its type.
 ------------------------------------------------------------------------- */
 
-void BondHidemBeam::kernel(int nb, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
-                           const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT rot,
-                           int damping)
+void BondHidemBeam::kernel(int nb, int base, const double *HIDEM_RESTRICT xb,
+                           const double *HIDEM_RESTRICT vb, const double *HIDEM_RESTRICT wb,
+                           const double *HIDEM_RESTRICT rot, int damping)
 {
-  if (damping)
-    kernel_t<1>(nb, xb, vb, wb, rot);
-  else
-    kernel_t<0>(nb, xb, vb, wb, rot);
+  // one bond type in the block (the usual case): its parameters are loop
+  // constants instead of a gather per bond
+  int uniform = 1;
+  for (int k = 1; k < nb; k++) uniform &= (btype[k] == btype[0]);
+  if (damping) {
+    if (uniform)
+      kernel_t<1, 1>(nb, base, xb, vb, wb, rot);
+    else
+      kernel_t<1, 0>(nb, base, xb, vb, wb, rot);
+  } else {
+    if (uniform)
+      kernel_t<0, 1>(nb, base, xb, vb, wb, rot);
+    else
+      kernel_t<0, 0>(nb, base, xb, vb, wb, rot);
+  }
 }
 
-template <int DAMPING>
-void BondHidemBeam::kernel_t(int nb, const double *HIDEM_RESTRICT xb,
+template <int DAMPING, int UNIFORM>
+void BondHidemBeam::kernel_t(int nb, int base, const double *HIDEM_RESTRICT xb,
                              const double *HIDEM_RESTRICT vb, const double *HIDEM_RESTRICT wb,
                              const double *HIDEM_RESTRICT rot)
 {
-  const int *lo = blo, *hi = bhi, *tp = btype, *so = bsoff;
+  const int *lo = blo, *hi = bhi, *tp = btype;
+  // reference component c of bond k at sb[c * st + base + k]: unit-stride loads
   const double *HIDEM_RESTRICT sb = slotbase;
+  const int st = slotstride;
   Block &o = out;
   const double *ea_ = ea, *ei_ = ei, *gj_ = gj;
   const double *gn_ = gamma_n, *gs_ = gamma_s, *gr_ = gamma_r, *gt_ = gamma_t;
   const double *al_ = alpha, *ec_ = eps_crit;
   const int *brk_ = breakable;
+  const int t0 = (nb > 0) ? tp[0] : 0;
 
 #if defined(_OPENMP) || defined(HIDEM_OMP_SIMD)
 #pragma omp simd
 #endif
   for (int k = 0; k < nb; k++) {
-    const int i = lo[k], j = hi[k], t = tp[k];
-    const int so_k = so[k];    // explicit indices (not derived pointers) let GCC vectorise
+    const int i = lo[k], j = hi[k], t = UNIFORM ? t0 : tp[k];
+    const int so_k = base + k;    // explicit indices (not derived pointers) let GCC vectorise
     const double rx = xb[3 * j] - xb[3 * i];
     const double ry = xb[3 * j + 1] - xb[3 * i + 1];
     const double rz = xb[3 * j + 2] - xb[3 * i + 2];
     const double L = std::sqrt(rx * rx + ry * ry + rz * rz);
     const double rinv = 1.0 / L;
     const double ex = rx * rinv, ey = ry * rinv, ez = rz * rinv;
-    const double L0 = sb[so_k + FixHidemBeamStore::R0];
+    const double L0 = sb[LR0 * st + so_k];
     const double L0inv = 1.0 / L0;
     const double ka = ea_[t] * L0inv, kb = ei_[t] * L0inv, kt = gj_[t] * L0inv;
 
     // nodal triads (a = material bond axis, b, c = a x b) of both ends
     const int ri = 9 * i, rj = 9 * j;
-    const int al0 = so_k + FixHidemBeamStore::ALO, ah0 = so_k + FixHidemBeamStore::AHI;
-    const double alx = rot[ri + 0] * sb[al0 + 0] + rot[ri + 1] * sb[al0 + 1] + rot[ri + 2] * sb[al0 + 2];
-    const double aly = rot[ri + 3] * sb[al0 + 0] + rot[ri + 4] * sb[al0 + 1] + rot[ri + 5] * sb[al0 + 2];
-    const double alz = rot[ri + 6] * sb[al0 + 0] + rot[ri + 7] * sb[al0 + 1] + rot[ri + 8] * sb[al0 + 2];
-    const double blx = rot[ri + 0] * sb[al0 + 3] + rot[ri + 1] * sb[al0 + 4] + rot[ri + 2] * sb[al0 + 5];
-    const double bly = rot[ri + 3] * sb[al0 + 3] + rot[ri + 4] * sb[al0 + 4] + rot[ri + 5] * sb[al0 + 5];
-    const double blz = rot[ri + 6] * sb[al0 + 3] + rot[ri + 7] * sb[al0 + 4] + rot[ri + 8] * sb[al0 + 5];
+    const int al0 = LALO * st + so_k, ah0 = LAHI * st + so_k;
+    const double alx = rot[ri + 0] * sb[al0] + rot[ri + 1] * sb[al0 + 1 * st] + rot[ri + 2] * sb[al0 + 2 * st];
+    const double aly = rot[ri + 3] * sb[al0] + rot[ri + 4] * sb[al0 + 1 * st] + rot[ri + 5] * sb[al0 + 2 * st];
+    const double alz = rot[ri + 6] * sb[al0] + rot[ri + 7] * sb[al0 + 1 * st] + rot[ri + 8] * sb[al0 + 2 * st];
+    const double blx = rot[ri + 0] * sb[al0 + 3 * st] + rot[ri + 1] * sb[al0 + 4 * st] + rot[ri + 2] * sb[al0 + 5 * st];
+    const double bly = rot[ri + 3] * sb[al0 + 3 * st] + rot[ri + 4] * sb[al0 + 4 * st] + rot[ri + 5] * sb[al0 + 5 * st];
+    const double blz = rot[ri + 6] * sb[al0 + 3 * st] + rot[ri + 7] * sb[al0 + 4 * st] + rot[ri + 8] * sb[al0 + 5 * st];
     const double clx = aly * blz - alz * bly, cly = alz * blx - alx * blz,
                  clz = alx * bly - aly * blx;
-    const double ahx = rot[rj + 0] * sb[ah0 + 0] + rot[rj + 1] * sb[ah0 + 1] + rot[rj + 2] * sb[ah0 + 2];
-    const double ahy = rot[rj + 3] * sb[ah0 + 0] + rot[rj + 4] * sb[ah0 + 1] + rot[rj + 5] * sb[ah0 + 2];
-    const double ahz = rot[rj + 6] * sb[ah0 + 0] + rot[rj + 7] * sb[ah0 + 1] + rot[rj + 8] * sb[ah0 + 2];
-    const double bhx = rot[rj + 0] * sb[ah0 + 3] + rot[rj + 1] * sb[ah0 + 4] + rot[rj + 2] * sb[ah0 + 5];
-    const double bhy = rot[rj + 3] * sb[ah0 + 3] + rot[rj + 4] * sb[ah0 + 4] + rot[rj + 5] * sb[ah0 + 5];
-    const double bhz = rot[rj + 6] * sb[ah0 + 3] + rot[rj + 7] * sb[ah0 + 4] + rot[rj + 8] * sb[ah0 + 5];
+    const double ahx = rot[rj + 0] * sb[ah0] + rot[rj + 1] * sb[ah0 + 1 * st] + rot[rj + 2] * sb[ah0 + 2 * st];
+    const double ahy = rot[rj + 3] * sb[ah0] + rot[rj + 4] * sb[ah0 + 1 * st] + rot[rj + 5] * sb[ah0 + 2 * st];
+    const double ahz = rot[rj + 6] * sb[ah0] + rot[rj + 7] * sb[ah0 + 1 * st] + rot[rj + 8] * sb[ah0 + 2 * st];
+    const double bhx = rot[rj + 0] * sb[ah0 + 3 * st] + rot[rj + 1] * sb[ah0 + 4 * st] + rot[rj + 2] * sb[ah0 + 5 * st];
+    const double bhy = rot[rj + 3] * sb[ah0 + 3 * st] + rot[rj + 4] * sb[ah0 + 4 * st] + rot[rj + 5] * sb[ah0 + 5 * st];
+    const double bhz = rot[rj + 6] * sb[ah0 + 3 * st] + rot[rj + 7] * sb[ah0 + 4 * st] + rot[rj + 8] * sb[ah0 + 5 * st];
     const double chx = ahy * bhz - ahz * bhy, chy = ahz * bhx - ahx * bhz,
                  chz = ahx * bhy - ahy * bhx;
 
@@ -381,7 +401,7 @@ void BondHidemBeam::kernel_t(int nb, const double *HIDEM_RESTRICT xb,
    rotation measure of bond k of the last kernel call (rad)
 ------------------------------------------------------------------------- */
 
-double BondHidemBeam::block_dtheta(int k, int type, const double *rot)
+double BondHidemBeam::block_dtheta(int k, int base, int type, const double *rot)
 {
   const double theta = (out.cs[k] > 0.99) ? out.ths[k] : std::atan2(out.sn[k], out.cs[k]);
   if (rotmode[type] == ROT_ANGLE) return theta;
@@ -389,9 +409,9 @@ double BondHidemBeam::block_dtheta(int k, int type, const double *rot)
   // theta n, with n in the lo end's nodal frame turned into space by N_lo
   const double sc = (out.sn[k] > 0.0) ? theta / out.sn[k] : 1.0;
   const double v1 = sc * out.s1[k], v2 = sc * out.s2[k], v3 = sc * out.s3[k];
-  const double *s = slotbase + bsoff[k];
   const double *R = rot + 9 * blo[k];
-  const double *a0 = s + FixHidemBeamStore::ALO;
+  double a0[6];
+  for (int c = 0; c < 6; c++) a0[c] = slotbase[(LALO + c) * slotstride + base + k];
   double a[3], b[3], c[3];
   for (int d = 0; d < 3; d++) {
     a[d] = R[3 * d] * a0[0] + R[3 * d + 1] * a0[1] + R[3 * d + 2] * a0[2];
@@ -412,14 +432,20 @@ void BondHidemBeam::fill_list_entry(int n)
 {
   int **bondlist = neighbor->bondlist;
   tagint *tag = atom->tag;
-  double *dst = &liststore[static_cast<bigint>(n) * FixHidemBeamStore::NDATA];
+
   const int type = bondlist[n][2];
   const int i1 = bondlist[n][0];
   const int i2 = bondlist[n][1];
   listtype[n] = type;
   listowner[n] = tag[i1];
-  dst[FixHidemBeamStore::PARTNER] = -1.0;
-  if (type <= 0) return;
+  listpartner[n] = -1;
+  if (type <= 0) {
+    // not evaluated, but the kernel runs over it: a harmless reference
+    static const double unit[FixHidemBeamStore::NDATA] = {1.0, -1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+                                                         1.0, 0.0, 0.0, 0.0, 1.0, 0.0};
+    pack_list_entry(unit, liststore + n, maxlist);
+    return;
+  }
 
   const int m = find_slot(i1, i2, type);
   if (m < 0)
@@ -447,7 +473,22 @@ void BondHidemBeam::fill_list_entry(int n)
       }
     }
   }
-  for (int k = 0; k < FixHidemBeamStore::NDATA; k++) dst[k] = s[k];
+  pack_list_entry(s, liststore + n, maxlist);
+  listpartner[n] = tag[i2];
+}
+
+/* ----------------------------------------------------------------------
+   the part of a bond slot the kernel reads, into the list layout (component
+   c at entry[c * stride])
+------------------------------------------------------------------------- */
+
+void BondHidemBeam::pack_list_entry(const double *s, double *entry, int stride)
+{
+  entry[LR0 * stride] = s[FixHidemBeamStore::R0];
+  for (int d = 0; d < 6; d++) {
+    entry[(LALO + d) * stride] = s[FixHidemBeamStore::ALO + d];
+    entry[(LAHI + d) * stride] = s[FixHidemBeamStore::AHI + d];
+  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -471,15 +512,17 @@ void BondHidemBeam::compute(int eflag, int vflag)
   int **bondlist = neighbor->bondlist;
   const int nbondlist = neighbor->nbondlist;
 
-  // reference data in bondlist order (contiguous, streamed by the kernel),
-  // refreshed whenever LAMMPS rebuilds the bond list
+  // reference data in bondlist order, one array per component (streamed by
+  // the kernel), refreshed whenever LAMMPS rebuilds the bond list
   if (nbondlist > maxlist) {
     maxlist = nbondlist + nbondlist / 4 + 16;
     memory->destroy(liststore);
     memory->destroy(listtype);
     memory->destroy(listowner);
+    memory->destroy(listpartner);
     memory->create(listowner, maxlist, "hidem/beam:listowner");
-    memory->create(liststore, static_cast<bigint>(maxlist) * FixHidemBeamStore::NDATA,
+    memory->create(listpartner, maxlist, "hidem/beam:listpartner");
+    memory->create(liststore, static_cast<bigint>(maxlist) * LDATA,
                    "hidem/beam:liststore");
     memory->create(listtype, maxlist, "hidem/beam:listtype");
     last_nbondlist = -1;
@@ -505,6 +548,7 @@ void BondHidemBeam::compute(int eflag, int vflag)
     if (setflag[t] && (gamma_n[t] != 0.0 || gamma_s[t] != 0.0 || gamma_r[t] != 0.0 || gamma_t[t] != 0.0))
       damping = 1;
   slotbase = liststore;
+  slotstride = maxlist;
   const double *xb = x[0];
   const double *vb = damping ? atom->v[0] : xb;
   const double *wb = damping ? atom->omega[0] : xb;
@@ -513,42 +557,44 @@ void BondHidemBeam::compute(int eflag, int vflag)
     const int n1 = (n0 + BLOCK < nbondlist) ? n0 + BLOCK : nbondlist;
 
     // gather: check that list entry n still describes bond n (other commands
-    // may rebuild the bond list between neighbor builds), lo/hi by tag
-    int nb = 0;
-    for (int n = n0; n < n1; n++) {
+    // may rebuild the bond list between neighbor builds), lo/hi by tag. The
+    // kernel runs over every entry, broken ones included (their results are
+    // not used), so that the reference streams in without gathers
+    const int nb = n1 - n0;
+    for (int k = 0; k < nb; k++) {
+      const int n = n0 + k;
       const int type = bondlist[n][2];
-      if (type <= 0) continue;
       const int i1 = bondlist[n][0];
       const int i2 = bondlist[n][1];
       // the entry is the bond (owner tag, partner tag, type) it was filled for
-      if (listtype[n] != type || listowner[n] != tag[i1] ||
-          liststore[static_cast<bigint>(n) * FixHidemBeamStore::NDATA + FixHidemBeamStore::PARTNER] !=
-              static_cast<double>(tag[i2]))
+      if (type > 0 && (listtype[n] != type || listowner[n] != tag[i1] || listpartner[n] != tag[i2]))
         fill_list_entry(n);
       int ilo = i1, ihi = i2;
       if (tag[i2] < tag[i1]) {
         ilo = i2;
         ihi = i1;
       }
-      bn[nb] = n;
-      blo[nb] = ilo;
-      bhi[nb] = ihi;
-      btype[nb] = type;
-      bsoff[nb] = n * FixHidemBeamStore::NDATA;
-      nb++;
+      blo[k] = ilo;
+      bhi[k] = ihi;
+      // a broken entry keeps the type it was filled with (one type per block
+      // stays one), or 0, whose parameters are all zero
+      btype[k] = (type > 0) ? type : (listtype[n] > 0 ? listtype[n] : 0);
     }
 
-    kernel(nb, xb, vb, wb, rotcache, damping);
+    kernel(nb, n0, xb, vb, wb, rotcache, damping);
 
     // scatter: fracture, checks, forces, tallies
     for (int k = 0; k < nb; k++) {
-      const int n = bn[k], type = btype[k], ilo = blo[k], ihi = bhi[k];
+      const int n = n0 + k;
+      const int type = bondlist[n][2];
+      if (type <= 0) continue;
+      const int ilo = blo[k], ihi = bhi[k];
       const int i1 = bondlist[n][0], i2 = bondlist[n][1];
       const double L0 = out.l0[k];
 
       // fracture: max(dL,0) + alpha |dtheta| > eps_c L0, in the step it happens
       if (can_break && out.brk[k]) {
-        const double dtheta = block_dtheta(k, type, rotcache);
+        const double dtheta = block_dtheta(k, n0, type, rotcache);
         const double tension = out.dl[k] > 0.0 ? out.dl[k] : 0.0;
         const double limit = eps_crit[type] * L0;
         const double rot_term = alpha[type] * dtheta;
@@ -953,14 +999,18 @@ double BondHidemBeam::single(int type, double /*rsq*/, int i, int j, double &ffo
   blo[0] = 0;
   bhi[0] = 1;
   btype[0] = type;
+  double entry[LDATA];
+  pack_list_entry(s, entry, 1);
   const double *saved = slotbase;
-  slotbase = s;
-  bsoff[0] = 0;
-  kernel(1, xb, zero, zero, rot, 0);
+  const int saved_stride = slotstride;
+  slotbase = entry;
+  slotstride = 1;
+  kernel(1, 0, xb, zero, zero, rot, 0);
 
   const double L = out.l0[0] + out.dl[0];
-  const double dtheta = block_dtheta(0, type, rot);
+  const double dtheta = block_dtheta(0, 0, type, rot);
   slotbase = saved;
+  slotstride = saved_stride;
   double fh[3] = {out.fh[0][0], out.fh[1][0], out.fh[2][0]};
   double r[3] = {out.r[0][0], out.r[1][0], out.r[2][0]};
   fforce = dot3(fh, r) / (L * L);
@@ -992,7 +1042,7 @@ void *BondHidemBeam::extract(const char *str, int &dim)
 double BondHidemBeam::memory_usage()
 {
   double bytes = Bond::memory_usage();
-  bytes += static_cast<double>(maxlist) * (FixHidemBeamStore::NDATA * sizeof(double) + sizeof(int) + sizeof(tagint));
+  bytes += static_cast<double>(maxlist) * (LDATA * sizeof(double) + sizeof(int) + 2 * sizeof(tagint));
   bytes += static_cast<double>(maxrot) * 9 * sizeof(double);
   return bytes;
 }

@@ -57,12 +57,14 @@ class BondHidemBeam : public Bond {
   double *ea, *ei, *gj;
 
   FixHidemBeamStore *store;
-  // the reference of every bondlist entry, in bondlist order, and the bond it
-  // was filled for (type, owner tag; the partner tag is in the reference) so
-  // that an entry left stale by a change of the list is caught and refilled
+  // the reference of every bondlist entry, in bondlist order (only what the
+  // kernel reads: LDATA doubles per bond), and the bond it was filled for
+  // (type, owner and partner tags, in their own compact arrays) so that an
+  // entry left stale by a change of the list is caught and refilled
+  static constexpr int LR0 = 0, LALO = 1, LAHI = 7, LDATA = 13;
   double *liststore;
   int *listtype;
-  tagint *listowner;
+  tagint *listowner, *listpartner;
   int maxlist;
   int last_nbondlist;
   int **last_bondlist;
@@ -72,9 +74,9 @@ class BondHidemBeam : public Bond {
   // bonds are evaluated in blocks: gathered, computed by a vectorisable
   // kernel into per-bond arrays, then scattered
   static constexpr int BLOCK = 128;
-  int bn[BLOCK], blo[BLOCK], bhi[BLOCK], btype[BLOCK];
-  int bsoff[BLOCK];       // offset of the bond's slot from slotbase
-  const double *slotbase;
+  int blo[BLOCK], bhi[BLOCK], btype[BLOCK];
+  const double *slotbase;    // reference component c of list entry n at slotbase[c * slotstride + n]
+  int slotstride;
   struct Block {
     double fh[3][BLOCK], tl[3][BLOCK], th[3][BLOCK], r[3][BLOCK];
     double en[BLOCK], dl[BLOCK], l0[BLOCK], sn[BLOCK], cs[BLOCK], ths[BLOCK];
@@ -90,13 +92,14 @@ class BondHidemBeam : public Bond {
   void make_store();
   int find_slot(int i1, int i2, int type);
   void fill_list_entry(int n);
+  static void pack_list_entry(const double *slot, double *entry, int stride);
   void init_reference(double *s, int ilo, int ihi);
-  void kernel(int nb, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
+  void kernel(int nb, int base, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
               const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT rot, int damping);
-  template <int DAMPING>
-  void kernel_t(int nb, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
+  template <int DAMPING, int UNIFORM>
+  void kernel_t(int nb, int base, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
                 const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT rot);
-  double block_dtheta(int k, int type, const double *rot);
+  double block_dtheta(int k, int base, int type, const double *rot);
 };
 
 }    // namespace LAMMPS_NS
