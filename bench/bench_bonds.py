@@ -99,14 +99,20 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--cells", type=int, nargs=3, default=(20, 20, 10), help="FCC cells nx ny nz")
     ap.add_argument("--ranks", type=int, nargs="+", default=[1])
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="interleaved rounds; the fastest Bond time of each style is kept")
     ap.add_argument("--out", default=str(HERE / "out" / "bonds.md"))
     args = ap.parse_args(argv)
-    rows = []
+    best: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for np_ in args.ranks:
-            for name in STYLES:
-                rows.append(run(name, *args.cells, args.steps, np_, Path(tmp)))
-                print(f"{name:16s} ranks={np_}  {rows[-1]['ns_per_bond']:8.1f} ns/bond", flush=True)
+        for _ in range(args.rounds):
+            for np_ in args.ranks:
+                for name in STYLES:
+                    r = run(name, *args.cells, args.steps, np_, Path(tmp))
+                    print(f"{name:16s} ranks={np_}  {r['ns_per_bond']:8.1f} ns/bond", flush=True)
+                    if (name, np_) not in best or r["bond_s"] < best[(name, np_)]["bond_s"]:
+                        best[(name, np_)] = r
+    rows = [best[(name, np_)] for np_ in args.ranks for name in STYLES]
     ref = {r["ranks"]: r["ns_per_bond"] for r in rows if r["style"] == "bpm/rotational"}
     lines = [
         "## Bond evaluation cost (same slab, same run)",
@@ -114,6 +120,7 @@ def main(argv=None) -> int:
         f"Machine: {platform.node()} ({platform.processor() or platform.machine()}, {os.cpu_count()} cores), "
         f"LAMMPS 22Jul2025 (PyPI wheel), {datetime.date.today().isoformat()}. "
         f"FCC slab {args.cells[0]}x{args.cells[1]}x{args.cells[2]} cells, {args.steps} steps, "
+        f"fastest of {args.rounds} interleaved rounds, "
         "`newton on off`, velocity Verlet (`fix nve/bpm/sphere`), `pair_style zero` (no contact cost). "
         "Time = LAMMPS's `Bond` timer row (s, per rank) x ranks / (bonds x steps).",
         "",

@@ -335,8 +335,8 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     probe_thermo = max(1, creep_steps // 200)
     rest = (f"variable        tck equal $(step*{dt!r})\n"
             "variable        rest0 equal $(v_restmain)\n"
-            "variable        sigc equal $(v_S*(v_rest0-v_epsy))\n"
-            "variable        epsy0 equal $(v_epsy)\n"
+            "variable        sigc equal $(v_S*(v_rest0-v_epsy_now))\n"
+            "variable        epsy0 equal $(v_epsy_now)\n"
             "# the boundary's rest position follows the ice: sigma_y = S (rest - eps_y) = sigc\n"
             "variable        rest equal v_epsy+v_sigc/v_S")
     runaway = ("\n# stop early if the ice runs away under the held stress\n"
