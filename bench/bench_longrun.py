@@ -48,11 +48,11 @@ def floating_deck(folder: Path, steps: int, **overrides) -> tuple[str, object]:
     head = text[:text.index("# --- loading")]
     every = max(1, steps // 200)
     # heave of the slab: stiffness rho_w g per unit area against rho_i H; critical
-    # viscous damping for 5/omega removes the start's offset (to e^-5)
+    # viscous damping for 8/omega removes the start's offset (to e^-8)
     omega = math.sqrt(scene.rho_w * scene.g / (scene.rho_i * scene.thickness))
     gamma = 2.0 * scene.particle_mass * omega
-    damp_steps = int(math.ceil(5.0 / omega / info.dt))
-    deck = head + f"""# --- the settled state: heave damped critically (omega = {omega:.4g} rad/s) for 5/omega
+    damp_steps = int(math.ceil(8.0 / omega / info.dt))
+    deck = head + f"""# --- the settled state: heave damped critically (omega = {omega:.4g} rad/s) for 8/omega
 fix             heave all viscous {gamma:.6g}
 run             {damp_steps}
 unfix           heave

@@ -51,8 +51,10 @@ G_TOL = 0.01            # G within 1 % of the reference
 ETA_FACTOR = 2.0        # eta within a factor 2 of the reference
 PRE = dict(strain_max=1e-4)
 REFERENCE = dict(safety=0.1, strain_rate=0.005, probe_hold_transits=20.0)
-DEFAULT = dict(safety=0.5, strain_rate=0.02, probe_hold_transits=5.0, beam_damping=0.1, d0=2.0)
-VARIANTS = ([("safety", v) for v in (0.1, 0.25, 0.7, 0.9)]
+# the tiny preset's own values of the parameters varied here
+DEFAULT = {k: getattr(preset("sea-ice", "tiny"), k)
+           for k in ("safety", "strain_rate", "probe_hold_transits", "beam_damping", "d0")}
+VARIANTS = ([("safety", v) for v in (0.1, 0.25, 0.5, 0.9)]
             + [("strain_rate", v) for v in (0.005, 0.01, 0.04)]
             + [("probe_hold_transits", v) for v in (1.0, 2.0, 10.0)]
             + [("beam_damping", v) for v in (0.02, 0.05, 0.2, 0.5)]
@@ -85,7 +87,7 @@ def measure(label: str, overrides: dict, work: Path) -> dict:
 
 
 DAMAGED_REF = dict(safety=0.1)
-DAMAGED_VARIANTS = [("default", {}), ("safety=0.25", dict(safety=0.25)), ("safety=0.7", dict(safety=0.7))]
+DAMAGED_VARIANTS = [("default", {}), ("safety=0.25", dict(safety=0.25)), ("safety=0.5", dict(safety=0.5))]
 
 
 def measure_damaged(label: str, overrides: dict, work: Path) -> dict:
@@ -233,8 +235,9 @@ def main(argv=None) -> int:
              f"{REFERENCE['strain_rate']} 1/s, holds of {REFERENCE['probe_hold_transits']:g} transits: "
              f"G = {ref['G_Pa']:.6g} Pa, eta = {ref['eta_Pa_s']:.4g} Pa s"
              f"{'' if ref['eta_resolved'] else ' (creep not resolved: a lower bound, so eta is not judged)'}, cost {ref['atom_steps']:.3g} "
-             f"atom-steps ({ref['wall_s']:.1f} s). Defaults: safety 0.5, strain rate 0.02 1/s, holds 5 "
-             "transits, beam damping 0.1, d0 = 2 m. Acceptance: G within "
+             f"atom-steps ({ref['wall_s']:.1f} s). Defaults: safety {DEFAULT['safety']:g}, strain rate "
+             f"{DEFAULT['strain_rate']:g} 1/s, holds {DEFAULT['probe_hold_transits']:g} transits, beam damping "
+             f"{DEFAULT['beam_damping']:g}, d0 = {DEFAULT['d0']:g} m. Acceptance: G within "
              f"{G_TOL:.0%}, eta within a factor {ETA_FACTOR:g}, no beam broken.", "",
              "| variant | dt (s) | particles | cost (atom-steps) | wall (s) | G (Pa) | G error | eta (Pa s) "
              "| eta / reference | d at the end | on the G front | on the eta front | accepted |",
@@ -257,9 +260,7 @@ def main(argv=None) -> int:
                         ("the defaults are accepted but not the cheapest" if default in ok else
                          "the defaults are NOT accepted")))
     SAFE = 0.7      # half of the measured stability limit (1.4 x the bound, bench_timestep.py)
-    safe_ok = [r for r in ok if r["dt_s"] <= SAFE / 0.5 * default["dt_s"] * (1 + 1e-9)
-               or r["overrides"].get("safety", 0.5) <= SAFE]
-    safe_ok = [r for r in safe_ok if r["overrides"].get("safety", 0.5) <= SAFE]
+    safe_ok = [r for r in ok if r["overrides"].get("safety", DEFAULT["safety"]) <= SAFE]
     if safe_ok:
         c2 = min(safe_ok, key=lambda r: r["atom_steps"])
         lines.append(f"- cheapest accepted variant that keeps the step at most half the measured stability limit "

@@ -166,7 +166,7 @@ class Scene(Settable):
     settle_time: float | None = None
     # time and output
     dt: float | None = None
-    safety: float = 0.5
+    safety: float = 0.7
     thermo_every: int | None = None
     restart_every: int | None = None
     dump_every: int | None = None

@@ -32,11 +32,15 @@ def _check_compression_run(folder: Path, screen: str, min_pre: int = 5):
     d, eps, sig, nb = th["v_damage"], th["v_epsy"], th["v_sigy"], th["f_hidem_beam[1]"]
     run = json.loads((folder / "run.json").read_text())
     assert th["Step"][-1] == run["total_steps"]
-    # before the first break: strain grows, stress grows with it (1e-9 relative slack)
+    # before the first break: strain grows; once the start's transient (the
+    # plates meeting the settled ice: a dip over the first thermo rows) is
+    # over, stress grows with it (1e-9 relative slack)
     pre = np.nonzero(nb > 0)[0][0]
     assert pre > min_pre
     assert np.all(np.diff(eps[:pre]) > 0)
-    assert np.all(np.diff(sig[1:pre]) > -1e-9 * np.abs(sig[:pre]).max())
+    k0 = int(np.argmin(sig[:pre]))
+    assert k0 <= 3 and pre - k0 > min_pre - 2
+    assert np.all(np.diff(sig[k0:pre]) > -1e-9 * np.abs(sig[:pre]).max())
     assert sig[pre - 1] > 0
     # then the ice fractures: damage falls, never rises
     assert np.all(np.diff(d) <= 1e-12) and d[-1] < 0.5
@@ -90,12 +94,14 @@ def test_floating_slab_reaches_its_draft(tmp_path):
 
 
 def test_time_step_far_above_hidem():
-    """The chosen step comes from the stiffest mode (the beams) with safety 0.5,
-    and is several times HiDEM's fixed 1e-4 s for both presets."""
+    """The chosen step comes from the stiffest mode (the beams) with the default
+    safety 0.7 (half the measured stability limit, bench_timestep.py), and is
+    several times HiDEM's fixed 1e-4 s for both presets."""
     for name in ("sea-ice", "ice-shelf"):
         s = preset(name, "demo")
+        assert s.safety == 0.7
         dt, bounds, reason = choose_timestep(s)
-        assert dt == pytest.approx(0.5 * min(bounds.values()))
+        assert dt == pytest.approx(0.7 * min(bounds.values()))
         assert min(bounds, key=bounds.get) == "beams" and "beams" in reason
         assert dt > 3e-4            # > 3x HiDEM (beams damped at ratio 0.1 lower the bound by 0.71)
 
