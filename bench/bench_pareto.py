@@ -266,8 +266,17 @@ def main(argv=None) -> int:
         lines.append(f"- cheapest accepted variant that keeps the step at most half the measured stability limit "
                      f"(safety <= {SAFE}): **{c2['label']}**, {default['atom_steps'] / c2['atom_steps']:.2f}x "
                      "cheaper than the defaults")
-    lines.append(f"- defaults on the Pareto front: G {'yes' if default['front_G'] else 'no'}, "
-                 f"eta {'yes' if default['front_eta'] else 'no'}")
+    lines.append(f"- defaults on the Pareto front of all variants: G {'yes' if default['front_G'] else 'no'}, "
+                 f"eta {'yes' if default['front_eta'] else 'no'}"
+                 + ("" if default["front_G"] else " (cheaper with a smaller G error: " + ", ".join(
+                     f"{r['label']}{'' if r['d_end'] > 0.999 else ' (breaks beams)'}"
+                     f"{' (step above half the stability limit)' if r['overrides'].get('safety', DEFAULT['safety']) > SAFE else ''}"
+                     for r in rows if r is not default and r["atom_steps"] < default["atom_steps"]
+                     and r["G_err"] <= default["G_err"]) + ")"))
+    adm = [r for r in rows if r["d_end"] > 0.999 and r["overrides"].get("safety", DEFAULT["safety"]) <= SAFE]
+    adm_front = dict(zip((id(r) for r in adm), pareto([(r["atom_steps"], r["G_err"]) for r in adm])))
+    lines.append("- defaults on the G front of the variants that break no beam and keep the step at most half "
+                 f"the measured stability limit: {'yes' if adm_front.get(id(default)) else 'no'}")
     lv = [k for k in sorted(dref["levels"], key=lambda k: -float(k[1:]))
           if all(k in r["levels"] for r in drows)]
     lines += ["", "### eta (and G) after fracture: the whole `tiny` protocol, probes at every checkpoint", "",

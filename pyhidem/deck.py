@@ -282,7 +282,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     transit = max(scene.lx, scene.ly) / scene.wave_speed
     probes = {}
 
-    def write_probe(kind, rest, extra, probe_thermo, steps, settle_block, hold, purpose):
+    def write_probe(kind, rest, extra, probe_thermo, steps, settle_block, hold, purpose, instant=""):
         ploading = render("loading", rest=rest, **{**load_vals, "thermo": probe_thermo}).rstrip() + extra
         ploading = (ploading + _energy_block(scene, probe_thermo,
                                              f"probes/energy.{kind}.${{tag}}.txt")).rstrip()
@@ -292,7 +292,8 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
         (out / name).write_text(render(
             "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
             dt=dt, comm_cutoff=comm_cutoff, coeffs=coeffs, physics=physics.rstrip(),
-            loading=ploading, probe_log=probe_log, steps_ramp=steps, settle=settle_block, hold=hold))
+            loading=ploading, probe_log=probe_log, steps_ramp=steps, settle=settle_block, hold=hold,
+            instant=_instant_block(ploading, scene.probe_instant_strain) if instant else "# (no instantaneous step)"))
         return name
 
     # G: hold at the checkpoint's boundary position (the stress of the loading
@@ -323,9 +324,10 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                "G = delta(sigma_y - sigma_x)/delta(eps_y - eps_x), the damaged ice's elastic "
                "stiffness (unloading breaks no beams)")
     name = write_probe("G", rest, "", max(1, (ramp_steps + 2 * hold_steps) // 100), ramp_steps,
-                       settle_block, hold, purpose)
+                       settle_block, hold, purpose, instant=True)
     probes["G"] = {"deck": name, "rate_1_per_s": rate, "strain": strain, "ramp_steps": ramp_steps,
-                   "hold_steps": hold_steps, "hold_s": t_hold, "move_s": t_move}
+                   "hold_steps": hold_steps, "hold_s": t_hold, "move_s": t_move,
+                   "instant_strain": scene.probe_instant_strain}
 
     # eta (creep): the boundary holds the checkpoint's stress; an elastic solid
     # stops straining, ice that flows goes on at eps_dot = sigma / eta
@@ -365,6 +367,47 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                     n_atoms=info.n_atoms, n_bonds=info.n_bonds,
                     n_bonds_left_out=info.n_bonds_left_out, dt=dt, dt_reason=reason,
                     settle_steps=settle, load_steps=load, total_steps=total)
+
+
+def _instant_block(ploading: str, strain: float) -> str:
+    """Deck lines of the instantaneous stiffness G_inf (at the start of the G
+    probe): the whole ice compressed along y by +strain and -strain in one
+    affine step each (``displace_atoms ... ramp``; no time passes, no wave has
+    to cross the domain), the internal (virial) stress of all particles taken
+    in each state by a ``run 0``; G_inf = delta(sigma_y - sigma_x) / (2 strain),
+    a central difference, over the volume that makes it the boundary's stress
+    for a uniform state (the loaded area times the plates' distance). The
+    positions are put back before the probe goes on.
+    The probe's own thermo lines (from ``ploading``) are restored after it."""
+    restore = "\n".join(ln for ln in ploading.splitlines() if ln.startswith(("thermo_style", "thermo_modify")))
+    e = repr(float(strain))
+    ramp = "displace_atoms  all ramp y $({k}*{e}*(v_ginf_yc-v_ginf_yl)) $(-{k}*{e}*(v_ginf_yh-v_ginf_yc)) " \
+           "y ${{ginf_yl}} ${{ginf_yh}} units box"
+    return "\n".join([
+        f"# G_inf: the ice compressed along y by +-{strain:g} in one affine step each (no time",
+        "# passes); internal (virial) stress of all particles over the loaded area x plate distance",
+        "compute         ginf_sa all stress/atom NULL virial",
+        "compute         ginf_sr all reduce sum c_ginf_sa[1] c_ginf_sa[2]",
+        "variable        ginf_s equal (c_ginf_sr[1]-c_ginf_sr[2])/(v_area_y*v_Ly0)",
+        "thermo_style    custom step v_simt v_ginf_s",
+        "thermo_modify   format float %.15g",
+        "variable        ginf_yl equal $(xcm(plo,y))",
+        "variable        ginf_yh equal $(xcm(phi,y))",
+        "variable        ginf_yc equal $(0.5*(v_ginf_yl+v_ginf_yh))",
+        "run             0 post no",
+        "variable        ginf_0 equal $(v_ginf_s)",
+        ramp.format(k="1", e=e),
+        "run             0 post no",
+        "variable        ginf_p equal $(v_ginf_s)",
+        ramp.format(k="-2", e=e),
+        "run             0 post no",
+        "variable        ginf_m equal $(v_ginf_s)",
+        ramp.format(k="1", e=e),
+        f'print           "PROBE G inst strain {e} s0 $(v_ginf_0:%.15g) splus $(v_ginf_p:%.15g) '
+        'sminus $(v_ginf_m:%.15g)"',
+        "uncompute       ginf_sr",
+        "uncompute       ginf_sa",
+        restore])
 
 
 def estimate(scene, atom_steps_per_core_s: float = 1.0e6) -> dict:

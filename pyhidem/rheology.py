@@ -9,7 +9,16 @@ damage d first fell below a level) two probes continue the run
   elastically and breaks no more beams), and holds again, each hold a few elastic
   transit times under damping; ``G = delta(sigma_y - sigma_x) /
   delta(eps_y - eps_x)`` between the ends of the two holds (means of their last
-  fifths);
+  fifths). Before it, **G_inf**, the instantaneous stiffness: the whole ice
+  is compressed along y by +-``probe_instant_strain`` in one affine step
+  each (no time passes, no wave has to cross the domain) and ``G_inf =
+  delta(sigma_y - sigma_x) / (2 strain)`` from the internal (virial) stress of
+  all particles. It is the unrelaxed (infinite-frequency) modulus of the
+  Maxwell reading below, defined for rubble as for a solid; for intact ice
+  it is within a few per cent of the relaxed G (measured: -3 % on a perfect
+  lattice, -1 % on the tiny preset, +7 % on the demo's porous one), for
+  rubble it is the stiffness of the fragments and their contacts before they
+  slide, which relaxes within about eta / G_inf;
 * **eta** (creep, the slow load) -- the boundary holds the checkpoint's stress
   for tens of elastic transit times; ``eta = (sigma_y - sigma_x) /
   (d/dt)(eps_y - eps_x)`` over the second half (mean stress, fitted rate). Ice
@@ -22,7 +31,8 @@ damage d first fell below a level) two probes continue the run
 
 ``analyze(folder)`` writes ``rheology.csv`` (columns ``d``, ``G_Pa``,
 ``eta_Pa_s``, ``tau_s``, one row per probed damage level; ``nan`` for a G that
-is not a stiffness, see :attr:`ProbeResult.G_reliable`) and ``rheology.json``
+is not a stiffness, see :attr:`ProbeResult.G_reliable`; then ``G_inf_Pa`` and
+``tau_inf_s`` = eta / G_inf) and ``rheology.json``
 (every measured value with its flags, units, the probes' settings and the
 theory fit).
 """
@@ -40,7 +50,7 @@ import numpy as np
 
 from .run import run_deck
 
-__all__ = ["ProbeResult", "probe_G", "probe_eta", "run_probes", "analyze", "figures", "read_rheology",
+__all__ = ["ProbeResult", "probe_G", "probe_G_inf", "probe_eta", "run_probes", "analyze", "figures", "read_rheology",
            "format_table", "transition_summary"]
 
 _COLS = ("v_simt", "v_sigx", "v_sigy", "v_epsx", "v_epsy", "v_damage")
@@ -68,6 +78,7 @@ class ProbeResult:
     eta_resolved: bool = True   # False: the creep was below resolution, eta is a lower bound
     d_G_end: float = float("nan")   # damage at the end of the G probe
     lateral_ratio: float = 0.0      # |delta eps_x / delta eps_y| of the G probe's step
+    G_inf_Pa: float = float("nan")  # instantaneous (affine) stiffness, see probe_G_inf
 
     @property
     def G_reliable(self) -> bool:
@@ -83,6 +94,29 @@ class ProbeResult:
     @property
     def tau_s(self) -> float:
         return self.eta_Pa_s / self.G_Pa if self.G_Pa else float("nan")
+
+    @property
+    def tau_inf_s(self) -> float:
+        """eta / G_inf (s): the Maxwell relaxation time with the instantaneous stiffness."""
+        return self.eta_Pa_s / self.G_inf_Pa if self.G_inf_Pa > 0 else float("nan")
+
+
+_INSTANT = re.compile(r"^PROBE G inst strain (\S+) s0 (\S+) splus (\S+) sminus (\S+)", re.M)
+
+
+def probe_G_inf(log_path) -> float:
+    """G_inf (Pa) from a G-probe log: the internal stress difference
+    sigma_y - sigma_x (virial of all particles over the footprint volume) of
+    the ice compressed affinely along y by +strain and by -strain, at one
+    instant: ``(s_plus - s_minus) / (2 strain)``. ``nan`` when the log has no
+    such line (a probe deck from before G_inf)."""
+    m = _INSTANT.findall(Path(log_path).read_text())
+    if not m:
+        return float("nan")
+    strain, _, sp, sm = (float(x) for x in m[-1])
+    if not strain > 0:
+        raise ValueError(f"{log_path}: instantaneous step of strain {strain} (must be > 0)")
+    return (sp - sm) / (2.0 * strain)
 
 
 def probe_G(log_path, hold_s: float | None = None) -> tuple[float, float, float]:
@@ -282,28 +316,33 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
         lateral = abs(g["deps_x"] / g["deps_y"]) if g["deps_y"] else float("inf")
         results.append(ProbeResult(level=tag, d=g["d0"], d_end=min(g["d1"], d2), G_Pa=g["G"],
                                    eta_Pa_s=eta, eta_resolved=resolved, d_G_end=g["d1"],
-                                   lateral_ratio=lateral))
+                                   lateral_ratio=lateral, G_inf_Pa=probe_G_inf(gl)))
     if not results:
         raise FileNotFoundError(f"{folder}: no probe logs (run `pyhidem probe {folder}` first)")
     with open(folder / "rheology.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["d", "G_Pa", "eta_Pa_s", "tau_s"])
+        w.writerow(["d", "G_Pa", "eta_Pa_s", "tau_s", "G_inf_Pa", "tau_inf_s"])
         for r in results:
             # a G probe that did not measure a stiffness (inside an avalanche,
             # rubble rearranging) is written as nan, and so is its tau; the
             # measured value stays in rheology.json
             G = r.G_Pa if r.G_reliable else float("nan")
-            w.writerow([f"{r.d:.6g}", f"{G:.6g}", f"{r.eta_Pa_s:.6g}", f"{r.eta_Pa_s / G:.6g}"])
+            w.writerow([f"{r.d:.6g}", f"{G:.6g}", f"{r.eta_Pa_s:.6g}", f"{r.eta_Pa_s / G:.6g}",
+                        f"{r.G_inf_Pa:.6g}", f"{r.tau_inf_s:.6g}"])
     doc = {
-        "units": {"d": "1 (fraction of intact beams)", "G_Pa": "Pa", "eta_Pa_s": "Pa s", "tau_s": "s"},
-        "rows": [{**asdict(r), "tau_s": r.tau_s, "G_reliable": r.G_reliable} for r in results],
+        "units": {"d": "1 (fraction of intact beams)", "G_Pa": "Pa", "eta_Pa_s": "Pa s", "tau_s": "s",
+                  "G_inf_Pa": "Pa", "tau_inf_s": "s"},
+        "rows": [{**asdict(r), "tau_s": r.tau_s, "tau_inf_s": r.tau_inf_s, "G_reliable": r.G_reliable}
+                 for r in results],
         "skipped": skipped,
         "notes": {"eta_resolved": "False: the creep was below the window's resolution; eta_Pa_s is "
                                   "then a lower bound",
                   "G_reliable": "False: the G probe's step was not elastic: beams kept breaking "
                                 "(d fell by more than 0.5 %: inside an avalanche), G <= 0, or "
                                 "|delta eps_x| > |delta eps_y| (rubble rearranging under the "
-                                "confinement)"},
+                                "confinement)",
+                  "G_inf_Pa": "instantaneous stiffness: delta(sigma_y - sigma_x) / delta eps_y of an "
+                              "affine compression along y at one instant (virial stress; no relaxation)"},
         "run": json.loads((folder / "run.json").read_text()),
         "method": __doc__.strip().split("\n\n")[1],
     }
@@ -356,8 +395,9 @@ def figures(folder, results=None, log=print) -> list[Path]:
     lower = np.array([not r.eta_resolved for r in results])
     ok = (eta > 0) & np.isfinite(eta)
     if ok.any():
+        G_inf = np.array([r.G_inf_Pa for r in results])
         made.append(Path(theory.figure4(d[ok], G[ok], eta[ok], None, folder / "figure4.png",
-                                        eta_lower=lower[ok],
+                                        eta_lower=lower[ok], G_inf=G_inf[ok],
                                         title=f"{folder.name}: G(d), eta(d), tau(d)")))
     n_bad = int(np.sum(~np.isfinite(G)))
     if n_bad and log:
@@ -393,12 +433,14 @@ def format_table(rows) -> str:
     """The rheology table as text (SI units). A lower bound on eta (creep below
     the probe's resolution) is marked ">=", a G measured while beams kept
     breaking "*"."""
-    lines = [f"{'d':>8s} {'G (Pa)':>12s} {'eta (Pa s)':>13s} {'tau (s)':>12s}"]
+    lines = [f"{'d':>8s} {'G (Pa)':>12s} {'eta (Pa s)':>13s} {'tau (s)':>12s} {'G_inf (Pa)':>11s} "
+             f"{'eta/G_inf (s)':>14s}"]
     for r in rows:
         b = ">=" if not r.eta_resolved else "  "
         star = "*" if not r.G_reliable else " "
         tau = f"{b}{r.tau_s:10.4g}" if r.G_reliable else f"{'n/a':>12s}"
-        lines.append(f"{r.d:8.4f} {r.G_Pa:11.4g}{star} {b}{r.eta_Pa_s:11.4g} {tau}")
+        lines.append(f"{r.d:8.4f} {r.G_Pa:11.4g}{star} {b}{r.eta_Pa_s:11.4g} {tau} {r.G_inf_Pa:11.4g} "
+                     f"{b}{r.tau_inf_s:12.4g}")
     if any(not r.eta_resolved for r in rows):
         lines.append(">= : the ice did not creep measurably under the held stress (a solid): eta is a lower bound")
     if any(not r.G_reliable for r in rows):
@@ -433,4 +475,12 @@ def transition_summary(rows) -> str:
         text += (f"; G = {above.G_Pa:.3g} Pa at d = {above.d:.4f} and {below.G_Pa:.3g} Pa at d = "
                  f"{below.d:.4f} (first clean G probe below), a fall of "
                  f"{math.log10(above.G_Pa / below.G_Pa):.2f} orders")
+    if a.G_inf_Pa > 0 and b.G_inf_Pa > 0:
+        last = rows[-1]
+        text += (f"; the instantaneous stiffness G_inf goes from {a.G_inf_Pa:.3g} to {b.G_inf_Pa:.3g} Pa "
+                 f"there ({math.log10(a.G_inf_Pa / b.G_inf_Pa):+.2f} orders)")
+        if last is not b and last.G_inf_Pa > 0 and last.eta_Pa_s > 0:
+            text += (f" and to {last.G_inf_Pa:.3g} Pa at d = {last.d:.4f} "
+                     f"({math.log10(a.G_inf_Pa / last.G_inf_Pa):+.2f} orders, while eta falls "
+                     f"{math.log10(a.eta_Pa_s / last.eta_Pa_s):.2f})")
     return text

@@ -110,7 +110,10 @@ class Scene(Settable):
         G: the boundary moves back (unloads) by ``probe_fast_strain`` at
         ``probe_fast_factor`` x ``strain_rate``, then holds for
         ``probe_hold_transits`` elastic transit times: G = delta(sigma_y -
-        sigma_x) / delta(eps_y - eps_x). eta (creep, the slow load): the
+        sigma_x) / delta(eps_y - eps_x). Before that, G_inf: the whole ice
+        compressed along y by +-``probe_instant_strain`` in one affine step
+        (no time passes): the instantaneous stiffness from the internal
+        (virial) stress, defined for rubble too. eta (creep, the slow load): the
         boundary holds the checkpoint's stress for ``probe_creep_transits``
         elastic transit times (stopping early once eps_y has grown by
         ``probe_creep_max_strain``): eta = (sigma_y - sigma_x) / (d/dt)(eps_y -
@@ -175,6 +178,7 @@ class Scene(Settable):
     # probes from each checkpoint
     probe_fast_factor: float = 2.0
     probe_fast_strain: float = 1.0e-4
+    probe_instant_strain: float = 1.0e-5
     probe_hold_transits: float = 5.0
     probe_creep_transits: float = 40.0
     probe_creep_max_strain: float = 0.01
@@ -319,7 +323,7 @@ class Scene(Settable):
         for c in self.checkpoints:
             if not 0.0 < c < 1.0:
                 raise ParameterError(f"checkpoints must be damage levels in (0, 1), got {c}")
-        for name in ("probe_fast_factor", "probe_fast_strain", "probe_hold_transits",
+        for name in ("probe_fast_factor", "probe_fast_strain", "probe_instant_strain", "probe_hold_transits",
                      "probe_creep_transits", "probe_creep_max_strain"):
             positive(name)
         for name in ("contacts", "floating", "break_log", "energy_tally"):

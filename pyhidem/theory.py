@@ -1401,7 +1401,7 @@ class _NoFit:
 def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = None,
             path: str | Path = "figure4.png", *, title: str | None = None,
             relaxation_panel: bool = True, eta_lower: ArrayLike | None = None,
-            dpi: int = 150) -> Path:
+            G_inf: ArrayLike | None = None, dpi: int = 150) -> Path:
     """The study's Figure 4: G(d) and eta(d) on log axes with the theory over them.
 
     Panels: G (Pa) and eta (Pa s) against d on a logarithmic y axis, and
@@ -1426,6 +1426,9 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
     eta_lower : array_like of bool, optional
         True where eta is only a lower bound (no measurable creep): drawn as
         upward triangles, and so are the eta/G points there.
+    G_inf : array_like, optional
+        The instantaneous (affine) stiffness at the same points: drawn as grey
+        squares in the G panel, and eta/G_inf in the relaxation panel.
     dpi : int
         Resolution.
 
@@ -1483,7 +1486,16 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
             ax.plot(dsel[ok], y[ok], style, lw=1.5, label=label)
 
     axG, axE = axes[0], axes[1]
+    Gi = None if G_inf is None else np.asarray(G_inf, dtype=float).ravel()
+
+    def squares(ax, v, label):
+        ok = fin & np.isfinite(v) & (v > 0)
+        if ok.any():
+            ax.plot(dd[ok], v[ok], "s", ms=3.5, color="0.55", label=label)
+
     points(axG, GG, "G (run)")
+    if Gi is not None:
+        squares(axG, Gi, "G_inf (instantaneous)")
     if fit is None:
         fit = _NoFit()
     if fit.G_sequence is not None:
@@ -1512,6 +1524,8 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         axT = axes[2]
         with np.errstate(divide="ignore", invalid="ignore"):
             points(axT, ee / GG, "η/G (run)", bounds=True)
+            if Gi is not None:
+                squares(axT, ee / Gi, "η/G_inf")
         if fit.G_sequence is not None and seq is not None:
             draw(axT, lambda x: np.asarray(seq.curve(x)) / np.asarray(fit.G_sequence.curve(x)),
                  dense, "C0-", "model ratio")

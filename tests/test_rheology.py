@@ -19,10 +19,10 @@ from pyhidem.scene import preset
 BIN = Path(sys.executable).parent
 
 
-def _elastic_probe(folder: Path, probe_strain: float, strain_max: float):
+def _elastic_probe(folder: Path, probe_strain: float, strain_max: float, **settings):
     """G and creep probes on an unbreakable block loaded to strain_max."""
     scene = preset("sea-ice", "tiny", eps_c=1.0, alpha=0.0, strain_max=strain_max,
-                   probe_fast_strain=probe_strain)
+                   probe_fast_strain=probe_strain, **settings)
     write_scene(scene, folder)
     run_deck(None, folder)
     shutil.copy(folder / "checkpoints" / "final.restart", folder / "checkpoints" / "ckpt.d1.restart")
@@ -51,6 +51,38 @@ def test_G_of_a_linear_elastic_block(tmp_path):
         assert r.eta_Pa_s > 1e10
 
 
+def test_G_inf_of_a_linear_elastic_block(tmp_path):
+    """The instantaneous (affine) stiffness of an unbreakable block against the
+    boundary probe's relaxed G: two measures of one stiffness under different
+    loadings (uniaxial strain at one instant; uniaxial stress after transits of
+    relaxation, free surfaces included). On a perfect FCC lattice (every
+    particle a centre of symmetry: the affine strain is the equilibrium one in
+    the bulk) and on the preset's perturbed lattice they agree within 5 %
+    (measured: -2.8 % and -0.9 %). Central differences of 1e-5 and 1e-6 agree to 1e-3
+    (linear response), and a block loaded twice as far has the same G_inf (2 %)."""
+    perfect = _elastic_probe(tmp_path / "p", 1e-4, 1e-3, perturbation=0.0)
+    assert perfect.G_inf_Pa == pytest.approx(perfect.G_Pa, rel=0.05)
+    r1 = _elastic_probe(tmp_path / "a", 1e-4, 1e-3)
+    r2 = _elastic_probe(tmp_path / "b", 1e-4, 1e-3, probe_instant_strain=1e-6)
+    r3 = _elastic_probe(tmp_path / "c", 1e-4, 2e-3)
+    assert r1.G_inf_Pa == pytest.approx(r1.G_Pa, rel=0.05)
+    assert r2.G_inf_Pa == pytest.approx(r1.G_inf_Pa, rel=1e-3)
+    assert r3.G_inf_Pa == pytest.approx(r1.G_inf_Pa, rel=0.02)
+    assert r1.tau_inf_s == pytest.approx(r1.eta_Pa_s / r1.G_inf_Pa)
+
+
+def test_probe_G_inf_reads_the_central_difference(tmp_path):
+    from pyhidem.rheology import probe_G_inf
+    log = tmp_path / "G.log"
+    log.write_text("x\nPROBE G inst strain 1e-05 s0 1000 splus 5000 sminus -3000\ny\n")
+    assert probe_G_inf(log) == pytest.approx(8000 / 2e-5)
+    log.write_text("no instantaneous step here\n")
+    assert np.isnan(probe_G_inf(log))
+    log.write_text("PROBE G inst strain 0 s0 1 splus 2 sminus 0\n")
+    with pytest.raises(ValueError, match="strain 0"):
+        probe_G_inf(log)
+
+
 def test_analyze_a_tiny_run_end_to_end(tmp_path):
     """deck -> run -> probe -> analyze on the tiny sea-ice preset writes
     rheology.csv (d, G_Pa, eta_Pa_s, tau_s; one row per checkpoint, d falling)
@@ -60,7 +92,10 @@ def test_analyze_a_tiny_run_end_to_end(tmp_path):
                 ["analyze", str(tmp_path)]):
         subprocess.run([str(BIN / "pyhidem")] + cmd, check=True, capture_output=True)
     table = read_rheology(tmp_path)
-    assert list(table) == ["d", "G_Pa", "eta_Pa_s", "tau_s"]
+    assert list(table) == ["d", "G_Pa", "eta_Pa_s", "tau_s", "G_inf_Pa", "tau_inf_s"]
+    # the instantaneous stiffness is measured at every level, rubble included
+    assert np.all(table["G_inf_Pa"] > 0)
+    assert np.allclose(table["tau_inf_s"], table["eta_Pa_s"] / table["G_inf_Pa"], rtol=1e-4)
     n_ckpt = len(list((tmp_path / "checkpoints").glob("ckpt.d*.restart")))
     assert len(table["d"]) == n_ckpt >= 3
     assert np.all(np.diff(table["d"]) < 0)
