@@ -71,6 +71,23 @@ def test_G_inf_of_a_linear_elastic_block(tmp_path):
     assert r1.tau_inf_s == pytest.approx(r1.eta_Pa_s / r1.G_inf_Pa)
 
 
+@pytest.mark.mpi
+def test_G_inf_on_two_ranks(tmp_path):
+    """The affine steps and the virial sum do not depend on the domain
+    decomposition: G_inf of the same checkpoint on 1 and 2 ranks agree to 1e-9."""
+    scene = preset("sea-ice", "tiny", eps_c=1.0, alpha=0.0, strain_max=1e-3)
+    write_scene(scene, tmp_path)
+    run_deck(None, tmp_path)
+    shutil.copy(tmp_path / "checkpoints" / "final.restart", tmp_path / "checkpoints" / "ckpt.d1.restart")
+    from pyhidem.rheology import probe_G_inf
+    got = []
+    for np_ in (1, 2):
+        (log,) = [p for p in run_probes(tmp_path, np=np_, progress=None) if p.name.startswith("G.")]
+        got.append(probe_G_inf(log))
+    assert got[0] > 1e8
+    assert got[1] == pytest.approx(got[0], rel=1e-9)
+
+
 def test_probe_G_inf_reads_the_central_difference(tmp_path):
     from pyhidem.rheology import probe_G_inf
     log = tmp_path / "G.log"
