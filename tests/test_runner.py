@@ -8,6 +8,7 @@ import _thread
 import json
 import os
 import shutil
+import signal
 import stat
 import subprocess
 import threading
@@ -360,8 +361,18 @@ def _interrupt_when_restart_appears(d: Path, limit=20.0):
     return t
 
 
+@pytest.fixture
+def python_sigint():
+    """Python's own SIGINT handler for the test: a job started with SIGINT
+    ignored (``nohup ... &``, some CI runners) inherits SIG_IGN, and then
+    neither Ctrl-C nor ``_thread.interrupt_main`` raises KeyboardInterrupt."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
 @pytest.mark.parametrize("np_", [1, pytest.param(2, marks=pytest.mark.mpi)])
-def test_ctrl_c_stops_lammps_and_next_run_resumes(tmp_path, np_):
+def test_ctrl_c_stops_lammps_and_next_run_resumes(tmp_path, np_, python_sigint):
     long = deck(n=8, run="run 200000", restart="restart 100 restart/restart.*.restart")
     resume = RESUME.replace("run 100 upto", "run 10")
     d = make_dir(tmp_path, long, resume_deck=resume,
