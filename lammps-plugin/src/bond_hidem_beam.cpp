@@ -24,9 +24,11 @@
    GJ/L). Forces and torques below are the exact gradients of U.
 
    Layout of the work per step: a rotation matrix per particle (rotcache);
-   the references copied in bond-list order at every neighbor build
-   (liststore); bonds in blocks of BLOCK gathered, evaluated by kernel_t()
-   (branch-free, vectorised), then fracture, checks and forces scattered.
+   the references copied in bond-list order at every neighbor build, one
+   array per component (liststore, read with unit-stride loads); bonds in
+   blocks of BLOCK gathered, evaluated by kernel_t() (branch-free,
+   vectorised; broken entries too, their results unused), then fracture,
+   checks and forces scattered.
 ------------------------------------------------------------------------- */
 
 #include "bond_hidem_beam.h"
