@@ -204,7 +204,8 @@ void BondHidemBeam::init_reference(double *s, int ilo, int ihi)
    the beam for nb bonds at once, written for the vectoriser: no branches,
    no calls, every output per bond in its own array. For bond k, ends lo[k]
    and hi[k] index xb/vb/wb (stride 3) and rot (stride 9, body-to-space,
-   row-major); sp[k] is its reference slot and tp[k] its type.
+   row-major); its reference is list entry base + k (component c at
+   slotbase[c * slotstride + base + k]) and tp[k] its type.
 ------------------------------------------------------------------------- */
 
 void BondHidemBeam::kernel(int nb, int base, const double *HIDEM_RESTRICT xb,
@@ -518,6 +519,10 @@ void BondHidemBeam::compute(int eflag, int vflag)
   // the kernel), refreshed whenever LAMMPS rebuilds the bond list
   if (nbondlist > maxlist) {
     maxlist = nbondlist + nbondlist / 4 + 16;
+    // the kernel indexes the reference with an int (vectorises): c * maxlist + n
+    if (static_cast<bigint>(maxlist) * LDATA > MAXSMALLINT)
+      error->one(FLERR, "Bond hidem/beam: {} bonds on one MPI rank are more than it can index; use more ranks",
+                 nbondlist);
     memory->destroy(liststore);
     memory->destroy(listtype);
     memory->destroy(listowner);
