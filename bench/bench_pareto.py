@@ -260,20 +260,26 @@ def main(argv=None) -> int:
                         ("the defaults are accepted but not the cheapest" if default in ok else
                          "the defaults are NOT accepted")))
     SAFE = 0.7      # half of the measured stability limit (1.4 x the bound, bench_timestep.py)
-    safe_ok = [r for r in ok if r["overrides"].get("safety", DEFAULT["safety"]) <= SAFE]
+
+    def safety_of(r):
+        return r["overrides"].get("safety", DEFAULT["safety"])
+
+    safe_ok = [r for r in ok if safety_of(r) <= SAFE]
     if safe_ok:
         c2 = min(safe_ok, key=lambda r: r["atom_steps"])
         lines.append(f"- cheapest accepted variant that keeps the step at most half the measured stability limit "
                      f"(safety <= {SAFE}): **{c2['label']}**, {default['atom_steps'] / c2['atom_steps']:.2f}x "
                      "cheaper than the defaults")
-    lines.append(f"- defaults on the Pareto front of all variants: G {'yes' if default['front_G'] else 'no'}, "
-                 f"eta {'yes' if default['front_eta'] else 'no'}"
-                 + ("" if default["front_G"] else " (cheaper with a smaller G error: " + ", ".join(
-                     f"{r['label']}{'' if r['d_end'] > 0.999 else ' (breaks beams)'}"
-                     f"{' (step above half the stability limit)' if r['overrides'].get('safety', DEFAULT['safety']) > SAFE else ''}"
+    front = (f"- defaults on the Pareto front of all variants: G {'yes' if default['front_G'] else 'no'}, "
+             f"eta {'yes' if default['front_eta'] else 'no'}")
+    if not default["front_G"]:
+        beaten_by = [r["label"] + ("" if r["d_end"] > 0.999 else " (breaks beams)")
+                     + (" (step above half the stability limit)" if safety_of(r) > SAFE else "")
                      for r in rows if r is not default and r["atom_steps"] < default["atom_steps"]
-                     and r["G_err"] <= default["G_err"]) + ")"))
-    adm = [r for r in rows if r["d_end"] > 0.999 and r["overrides"].get("safety", DEFAULT["safety"]) <= SAFE]
+                     and r["G_err"] <= default["G_err"]]
+        front += f" (cheaper with a smaller G error: {', '.join(beaten_by)})"
+    lines.append(front)
+    adm = [r for r in rows if r["d_end"] > 0.999 and safety_of(r) <= SAFE]
     adm_front = dict(zip((id(r) for r in adm), pareto([(r["atom_steps"], r["G_err"]) for r in adm])))
     lines.append("- defaults on the G front of the variants that break no beam and keep the step at most half "
                  f"the measured stability limit: {'yes' if adm_front.get(id(default)) else 'no'}")

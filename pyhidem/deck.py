@@ -282,7 +282,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
     transit = max(scene.lx, scene.ly) / scene.wave_speed
     probes = {}
 
-    def write_probe(kind, rest, extra, probe_thermo, steps, settle_block, hold, purpose, instant=""):
+    def write_probe(kind, rest, extra, probe_thermo, steps, settle_block, hold, purpose, instant=False):
         ploading = render("loading", rest=rest, **{**load_vals, "thermo": probe_thermo}).rstrip() + extra
         ploading = (ploading + _energy_block(scene, probe_thermo,
                                              f"probes/energy.{kind}.${{tag}}.txt")).rstrip()
@@ -293,7 +293,8 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
             "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
             dt=dt, comm_cutoff=comm_cutoff, coeffs=coeffs, physics=physics.rstrip(),
             loading=ploading, probe_log=probe_log, steps_ramp=steps, settle=settle_block, hold=hold,
-            instant=_instant_block(ploading, scene.probe_instant_strain) if instant else "# (no instantaneous step)"))
+            instant=(_instant_block(ploading, scene.probe_instant_strain) if instant
+                     else "# (no instantaneous step)")))
         return name
 
     # G: hold at the checkpoint's boundary position (the stress of the loading
@@ -394,8 +395,6 @@ def _instant_block(ploading: str, strain: float) -> str:
         "variable        ginf_yl equal $(xcm(plo,y))",
         "variable        ginf_yh equal $(xcm(phi,y))",
         "variable        ginf_yc equal $(0.5*(v_ginf_yl+v_ginf_yh))",
-        "run             0 post no",
-        "variable        ginf_0 equal $(v_ginf_s)",
         ramp.format(k="1", e=e),
         "run             0 post no",
         "variable        ginf_p equal $(v_ginf_s)",
@@ -403,8 +402,7 @@ def _instant_block(ploading: str, strain: float) -> str:
         "run             0 post no",
         "variable        ginf_m equal $(v_ginf_s)",
         ramp.format(k="1", e=e),
-        f'print           "PROBE G inst strain {e} s0 $(v_ginf_0:%.15g) splus $(v_ginf_p:%.15g) '
-        'sminus $(v_ginf_m:%.15g)"',
+        f'print           "PROBE G inst strain {e} splus $(v_ginf_p:%.15g) sminus $(v_ginf_m:%.15g)"',
         "uncompute       ginf_sr",
         "uncompute       ginf_sa",
         restore])

@@ -101,7 +101,7 @@ class ProbeResult:
         return self.eta_Pa_s / self.G_inf_Pa if self.G_inf_Pa > 0 else float("nan")
 
 
-_INSTANT = re.compile(r"^PROBE G inst strain (\S+) s0 (\S+) splus (\S+) sminus (\S+)", re.M)
+_INSTANT = re.compile(r"^PROBE G inst strain (\S+) splus (\S+) sminus (\S+)", re.M)
 
 
 def probe_G_inf(log_path) -> float:
@@ -113,7 +113,7 @@ def probe_G_inf(log_path) -> float:
     m = _INSTANT.findall(Path(log_path).read_text())
     if not m:
         return float("nan")
-    strain, _, sp, sm = (float(x) for x in m[-1])
+    strain, sp, sm = (float(x) for x in m[-1])
     if not strain > 0:
         raise ValueError(f"{log_path}: instantaneous step of strain {strain} (must be > 0)")
     return (sp - sm) / (2.0 * strain)

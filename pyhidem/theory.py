@@ -1464,9 +1464,12 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
     low = (np.zeros(dd.shape, bool) if eta_lower is None
            else np.asarray(eta_lower, dtype=bool).ravel())
 
-    def points(ax, v, label, bounds=False):
+    def points(ax, v, label, bounds=False, grey=False):
         ok = fin & np.isfinite(v) & (v > 0)
-        if bounds and low.any():
+        if grey:                 # a second measure of the same quantity (G_inf)
+            if ok.any():
+                ax.plot(dd[ok], v[ok], "s", ms=3.5, color="0.55", label=label)
+        elif bounds and low.any():
             ax.plot(dd[ok & ~low], v[ok & ~low], "o", ms=4, mfc="none", color="k", label=label)
             ax.plot(dd[ok & low], v[ok & low], "^", ms=5, mfc="none", color="k",
                     label=label.replace("(run)", "≥ (no creep: lower bound)"))
@@ -1487,15 +1490,9 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
 
     axG, axE = axes[0], axes[1]
     Gi = None if G_inf is None else np.asarray(G_inf, dtype=float).ravel()
-
-    def squares(ax, v, label):
-        ok = fin & np.isfinite(v) & (v > 0)
-        if ok.any():
-            ax.plot(dd[ok], v[ok], "s", ms=3.5, color="0.55", label=label)
-
     points(axG, GG, "G (run)")
     if Gi is not None:
-        squares(axG, Gi, "G_inf (instantaneous)")
+        points(axG, Gi, "G_inf (instantaneous)", grey=True)
     if fit is None:
         fit = _NoFit()
     if fit.G_sequence is not None:
@@ -1525,7 +1522,7 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         with np.errstate(divide="ignore", invalid="ignore"):
             points(axT, ee / GG, "η/G (run)", bounds=True)
             if Gi is not None:
-                squares(axT, ee / Gi, "η/G_inf")
+                points(axT, ee / Gi, "η/G_inf", grey=True)
         if fit.G_sequence is not None and seq is not None:
             draw(axT, lambda x: np.asarray(seq.curve(x)) / np.asarray(fit.G_sequence.curve(x)),
                  dense, "C0-", "model ratio")

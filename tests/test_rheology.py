@@ -91,11 +91,11 @@ def test_G_inf_on_two_ranks(tmp_path):
 def test_probe_G_inf_reads_the_central_difference(tmp_path):
     from pyhidem.rheology import probe_G_inf
     log = tmp_path / "G.log"
-    log.write_text("x\nPROBE G inst strain 1e-05 s0 1000 splus 5000 sminus -3000\ny\n")
+    log.write_text("x\nPROBE G inst strain 1e-05 splus 5000 sminus -3000\ny\n")
     assert probe_G_inf(log) == pytest.approx(8000 / 2e-5)
     log.write_text("no instantaneous step here\n")
     assert np.isnan(probe_G_inf(log))
-    log.write_text("PROBE G inst strain 0 s0 1 splus 2 sminus 0\n")
+    log.write_text("PROBE G inst strain 0 splus 2 sminus 0\n")
     with pytest.raises(ValueError, match="strain 0"):
         probe_G_inf(log)
 
