@@ -2,51 +2,153 @@
 
 ::
 
-    pyhidem deck <preset> --size <tiny|demo|paper> --out DIR [--set name=value ...]
+    pyhidem deck <preset> --size <tiny|demo|paper> --out DIR [--set name=value ...] [--replace]
     pyhidem deck rubble --engine <lammps|liggghts> --size <tiny|demo> --out DIR
-    pyhidem run DIR [--np N] [--launcher "mpiexec" | "srun"]
+    pyhidem run DIR [--np N] [--launcher "mpiexec" | "srun"] [--fresh] [--quiet]
     pyhidem probe DIR [--np N] [--jobs J]  # G and eta probes from every checkpoint
     pyhidem analyze DIR             # rheology.csv / rheology.json
     pyhidem slurm DIR --ntasks N    # a SLURM batch script
-    pyhidem presets
+    pyhidem presets                 # the presets, sizes and every --set parameter
     pyhidem plugin
     pyhidem demo
+
+A bad argument or a folder that cannot be used ends with one line on stderr
+(``pyhidem <command>: ...``) and exit status 2; a LAMMPS error with its ERROR
+line and status 1; Ctrl-C with one line (for ``run``: where to resume) and
+status 130.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import warnings
 
 from . import __version__
+
+#: scene fields set by the command line's own arguments, not by --set
+_NOT_SETTABLE = {"preset": "the preset is the first argument (pyhidem deck sea-ice ...)",
+                 "size": "the size is --size"}
+
+
+class _Usage(Exception):
+    """A bad command-line value: one line, exit status 2."""
+
+
+def _err(cmd: str, msg) -> None:
+    """``pyhidem CMD: message`` on stderr: one line, but a LAMMPS error keeps its
+    ERROR and ``Last input line`` lines."""
+    from .run import LammpsError
+    text = str(msg) if isinstance(msg, LammpsError) else " ".join(str(msg).split())
+    print(f"pyhidem {cmd}: {text}", file=sys.stderr)
+
+
+def _warn(cmd: str, msg: str) -> None:
+    print(f"pyhidem {cmd}: warning: {msg}", file=sys.stderr)
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def _positive(name: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise _Usage(f"{name} must be an integer >= 1, got {value}")
+    return value
+
+
+def _local_launcher(launcher: str | None) -> bool:
+    word = (launcher or "").split()
+    return not word or os.path.basename(word[0]) in ("mpiexec", "mpirun", "mpiexec.hydra")
+
+
+def _check_ranks(cmd: str, ranks: int, what: str, launcher: str | None = "mpiexec") -> None:
+    cores = _cores()
+    if ranks > cores and _local_launcher(launcher):
+        _warn(cmd, f"{what} is more than the {cores} cores here: the ranks share cores "
+                   "and run slower than on fewer")
+
+
+def _settings(cmd: str, items) -> list[str]:
+    """The --set items, with the fields set by other arguments refused."""
+    for item in items or []:
+        name = item.split("=", 1)[0].strip()
+        if name in _NOT_SETTABLE:
+            raise _Usage(f"--set {item}: {name} cannot be set with --set ({_NOT_SETTABLE[name]})")
+    return list(items or [])
+
+
+def _show_warnings(cmd: str, caught) -> None:
+    """Each caught warning once, as one line (a scene warns each time a copy is made)."""
+    seen = set()
+    for w in caught:
+        text = " ".join(str(w.message).split())
+        if text not in seen:
+            seen.add(text)
+            _warn(cmd, text)
+    caught.clear()
 
 
 def _cmd_deck(args) -> int:
     from .deck import estimate, write_scene
+    from .folder import FolderError
     from .scene import ParameterError, preset
+    from .timestep import choose_timestep
 
     if args.preset == "rubble":
         return _cmd_deck_rubble(args)
     if args.engine != "lammps":
-        print(f"pyhidem deck: --engine {args.engine}: only the rubble scene runs on LIGGGHTS "
-              f"(the {args.preset} scene needs bond_style hidem/beam, a LAMMPS plugin; see docs/engines.md)",
-              file=sys.stderr)
+        _err("deck", f"--engine {args.engine}: only the rubble scene runs on LIGGGHTS "
+                     f"(the {args.preset} scene needs bond_style hidem/beam, a LAMMPS plugin; "
+                     "see docs/engines.md)")
         return 2
-    try:
-        scene = preset(args.preset, args.size).with_settings(args.set or [])
-    except ParameterError as exc:
-        print(f"pyhidem deck: {exc}", file=sys.stderr)
-        return 2
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            scene = preset(args.preset, args.size).with_settings(_settings("deck", args.set))
+        except (ParameterError, _Usage) as exc:
+            _show_warnings("deck", caught)
+            _err("deck", exc)
+            return 2
+    _show_warnings("deck", caught)
     est = estimate(scene)
     print(f"{scene.preset} / {scene.size}: about {est['particles']:,} particles, {est['bonds']:,} beams, "
           f"{est['steps']:,} steps of {est['dt_s']:.3g} s ({est['simulated_s']:.3g} s simulated)")
     print(f"  time step: {est['dt_reason']}")
+    if scene.dt is not None:
+        _, bounds, _ = choose_timestep(scene)
+        mode = min(bounds, key=bounds.get)
+        if scene.dt > bounds[mode]:
+            _warn("deck", f"dt = {scene.dt:g} s is {scene.dt / bounds[mode]:.2f} x the stability "
+                          f"bound 2/omega = {bounds[mode]:.3g} s ({mode}): the run will be unstable "
+                          f"(beams break by themselves); leave dt out for {scene.safety:g} x the bound")
     print(f"  estimated cost: {est['core_hours']:.3g} core-hours at 1e6 atom-steps per core-second; "
           f"data file about {est['data_file_GB']:.3g} GB")
     if est["particles"] > 5_000_000 and not args.yes:
         print("  this is a cluster run: add --yes to build and write it "
               f"(needs about {est['memory_GB']:.3g} GB of memory here)")
         return 0
-    info = write_scene(scene, args.out)
+    from .folder import RunFolder, summarize
+    old = RunFolder(args.out).results() if args.replace and os.path.isdir(args.out) else []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            info = write_scene(scene, args.out, replace=args.replace)
+        except (FolderError, ParameterError) as exc:
+            _show_warnings("deck", caught)
+            _err("deck", exc)
+            return 2
+        except OSError as exc:
+            _show_warnings("deck", caught)
+            _err("deck", f"--out {args.out}: {exc.strerror or exc}"
+                         + (f" ({exc.filename})" if exc.filename else ""))
+            return 2
+    _show_warnings("deck", caught)
+    if old:
+        print(f"--replace: deleted the earlier run's results ({summarize(info.folder, old)})")
     print(f"wrote {info.deck} ({info.n_atoms:,} particles, {info.n_bonds:,} beams, "
           f"{info.total_steps:,} steps); run it with: pyhidem run {args.out}  "
           f"or  cd {args.out} && lmp -in {info.deck.name}")
@@ -54,14 +156,24 @@ def _cmd_deck(args) -> int:
 
 
 def _cmd_deck_rubble(args) -> int:
+    from pathlib import Path
+
     from .rubble import rubble_preset, write_rubble
     from .scene import ParameterError
 
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        _err("deck", f"--out {out}: is a file, not a folder")
+        return 2
     try:
-        rubble = rubble_preset(args.size).with_settings(args.set or [])
+        rubble = rubble_preset(args.size).with_settings(_settings("deck", args.set))
         info = write_rubble(rubble, args.out, engine=args.engine)
-    except (ParameterError, ValueError) as exc:
-        print(f"pyhidem deck: {exc}", file=sys.stderr)
+    except (ParameterError, ValueError, _Usage) as exc:
+        _err("deck", exc)
+        return 2
+    except OSError as exc:
+        _err("deck", f"--out {args.out}: {exc.strerror or exc}"
+                     + (f" ({exc.filename})" if exc.filename else ""))
         return 2
     exe = "lmp" if args.engine == "lammps" else "liggghts"
     print(f"rubble / {rubble.size} for {args.engine}: {info.n_fragments:,} fragments of "
@@ -72,30 +184,93 @@ def _cmd_deck_rubble(args) -> int:
     return 0
 
 
+def _resume_hint(dir) -> str:
+    from .runner import find_restart, read_run_json
+    try:
+        cfg = read_run_json(dir)
+        restart = find_restart(dir, cfg["restart_glob"])
+    except (OSError, ValueError):
+        restart = None
+    where = f" from {os.path.relpath(restart, dir)}" if restart is not None else ""
+    return f"resume with: pyhidem run {dir}{where}"
+
+
 def _cmd_run(args) -> int:
     from .run import LammpsError
     from .runner import run
+    _positive("--np", args.np)
+    _check_ranks("run", args.np, f"--np {args.np}", args.launcher)
+    say = None if args.quiet else (lambda m: print(f"pyhidem run: {m}", file=sys.stderr))
     try:
-        result = run(args.dir, np=args.np, launcher=args.launcher, progress=not args.quiet,
-                     resume=not args.fresh)
+        result = run(args.dir, np=args.np, launcher=args.launcher,
+                     progress=None if args.quiet else True, resume=not args.fresh, log=say)
     except LammpsError as exc:
-        print(f"pyhidem run: {exc}", file=sys.stderr)
+        _err("run", exc)
         return 1
-    print(f"done: {result.steps_done} steps in {result.wall_s:.1f} s; log {result.log_path}")
+    except KeyboardInterrupt:
+        print(f"\npyhidem run: interrupted; LAMMPS stopped; {_resume_hint(args.dir)}",
+              file=sys.stderr)
+        return 130
+    for w in result.warnings:
+        _warn("run", w)
+    if not args.quiet:
+        print(f"done: {result.steps_done} steps in {result.wall_s:.1f} s; log {result.log_path}")
     return 0
 
 
 def _cmd_probe(args) -> int:
+    import signal
+
+    from .folder import RunFolder, held_lock
     from .rheology import run_probes
     from .run import LammpsError
+    _positive("--np", args.np)
+    _positive("--jobs", args.jobs)
+    _check_ranks("probe", args.np * args.jobs, f"--np {args.np} x --jobs {args.jobs}")
+    if not os.path.isdir(args.dir):
+        raise _Usage(f"{args.dir} is not a folder")
+    folder = RunFolder(args.dir)
+    if not folder.run_json.is_file():
+        raise _Usage(f"{args.dir} has no run.json (not a folder written by pyhidem deck)")
+
+    def stop(signum, frame):
+        # the probes run in threads: end their LAMMPS groups so that they return
+        lock = held_lock(args.dir)
+        if lock is not None:
+            lock.kill_groups()
+        raise KeyboardInterrupt
+
     try:
-        logs = run_probes(args.dir, np=args.np, levels=args.level or None, jobs=args.jobs,
-                          progress=(None if args.quiet else lambda m: print(m, flush=True)))
+        with folder.lock("probe", log=lambda m: print(m, file=sys.stderr)):
+            old = signal.signal(signal.SIGINT, stop) if _main_thread() else None
+            try:
+                logs = run_probes(args.dir, np=args.np, levels=args.level or None, jobs=args.jobs,
+                                  progress=(None if args.quiet else lambda m: print(m, flush=True)))
+            finally:
+                if old is not None:
+                    signal.signal(signal.SIGINT, old)
     except LammpsError as exc:
-        print(f"pyhidem probe: {exc}", file=sys.stderr)
+        _err("probe", exc)
         return 1
-    print(f"{len(logs)} probe logs in {args.dir}/probes")
+    except KeyboardInterrupt:
+        print(f"\npyhidem probe: interrupted; the probes stopped (complete logs are kept; "
+              f"run pyhidem probe {args.dir} again for the rest)", file=sys.stderr)
+        return 130
+    except (FileNotFoundError, RuntimeError) as exc:
+        _err("probe", exc)
+        return 1
+    if not logs:
+        _err("probe", f"nothing to do: no checkpoint to probe in {args.dir}"
+                      + (f" for --level {' '.join(args.level)}" if args.level else ""))
+        return 1
+    if not args.quiet:
+        print(f"{len(logs)} probe logs in {args.dir}/probes")
     return 0
+
+
+def _main_thread() -> bool:
+    import threading
+    return threading.current_thread() is threading.main_thread()
 
 
 def _cmd_analyze(args) -> int:
@@ -103,7 +278,7 @@ def _cmd_analyze(args) -> int:
     try:
         rows = analyze(args.dir)
     except (FileNotFoundError, ValueError) as exc:
-        print(f"pyhidem analyze: {exc}", file=sys.stderr)
+        _err("analyze", exc)
         return 1
     print(format_table(rows))
     print(transition_summary(rows))
@@ -122,13 +297,52 @@ def _cmd_slurm(args) -> int:
     return 0
 
 
-def _cmd_presets(args) -> int:
-    from .scene import PRESETS, preset
+def _value(v) -> str:
+    if isinstance(v, tuple):
+        return ",".join(f"{x:g}" for x in v)
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+def presets_text() -> str:
+    """What ``pyhidem presets`` prints: every preset and size (footprint,
+    thickness, d0, loading), then every parameter ``--set`` takes, with its
+    type, its default and the presets that change it."""
+    import dataclasses
+
+    from .scene import PRESETS, Scene, preset
+
+    lines = ["presets (pyhidem deck PRESET --size SIZE):"]
     for name, sizes in PRESETS.items():
         for size in sizes:
-            s = preset(name, size)
-            print(f"{name:9s} {size:5s}  {s.lx:g} x {s.ly:g} m, {s.thickness:g} m thick, d0 = {s.d0:g} m, "
-                  f"strain rate {s.strain_rate:g} 1/s to {s.strain_max:g}")
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")      # (a listing, not a scene to run)
+                s = preset(name, size)
+            thick = (f"{s.thickness:g} m thick" if s.thickness_max is None
+                     else f"{s.thickness:g} to {s.thickness_max:g} m thick")
+            lines.append(f"  {name:9s} {size:5s}  {s.lx:g} x {s.ly:g} m, {thick}, d0 = {s.d0:g} m, "
+                         f"strain rate {s.strain_rate:g} 1/s to {s.strain_max:g}")
+    lines.append("  rubble    tiny, demo  beam-free ice fragments (pyhidem deck rubble --engine "
+                 "lammps|liggghts)")
+    lines += ["", "parameters (pyhidem deck ... --set name=value; SI units; see pyhidem.scene.Scene):",
+              f"  {'name':24s} {'type':14s} {'default':16s} set by the presets"]
+    for f in dataclasses.fields(Scene):
+        if f.name in _NOT_SETTABLE:
+            continue
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        by = []
+        for name, sizes in PRESETS.items():
+            for size, vals in sizes.items():
+                if f.name in vals:
+                    by.append(f"{name}/{size} {_value(vals[f.name])}")
+        typ = str(f.type).replace("typing.", "")
+        lines.append(f"  {f.name:24s} {typ:14s} {_value(default):16s} {'; '.join(by)}".rstrip())
+    return "\n".join(lines)
+
+
+def _cmd_presets(args) -> int:
+    print(presets_text())
     return 0
 
 
@@ -146,7 +360,11 @@ def main(argv=None) -> int:
     d.add_argument("--engine", default="lammps", choices=["lammps", "liggghts"],
                    help="engine the decks are written for (liggghts: the rubble scene only)")
     d.add_argument("--set", action="append", metavar="name=value",
-                   help="override a scene parameter (repeatable), e.g. --set strain_rate=0.005")
+                   help="override a scene parameter (repeatable), e.g. --set strain_rate=0.005; "
+                        "pyhidem presets lists them")
+    d.add_argument("--replace", action="store_true",
+                   help="delete the results of an earlier run in --out (restarts, checkpoints, "
+                        "probes, logs, rheology.*) instead of refusing")
     d.add_argument("--yes", action="store_true", help="build even a cluster-size scene here")
     d.set_defaults(func=_cmd_deck)
 
@@ -154,8 +372,9 @@ def main(argv=None) -> int:
     r.add_argument("dir")
     r.add_argument("--np", type=int, default=1, help="MPI ranks")
     r.add_argument("--launcher", default="mpiexec", help='"mpiexec" (default) or "srun ..."')
-    r.add_argument("--fresh", action="store_true", help="start over even if restart files exist")
-    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--fresh", action="store_true",
+                   help="start over even if restart files exist (deletes the earlier run's results)")
+    r.add_argument("--quiet", action="store_true", help="print nothing but warnings and errors")
     r.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("probe", help="run the G and eta probes from every checkpoint of a run")
@@ -163,7 +382,7 @@ def main(argv=None) -> int:
     p.add_argument("--np", type=int, default=1, help="MPI ranks per probe")
     p.add_argument("--jobs", type=int, default=1, help="probes run at the same time (default 1)")
     p.add_argument("--level", action="append", help="only this checkpoint, e.g. d0.9 (repeatable)")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="print nothing but warnings and errors")
     p.set_defaults(func=_cmd_probe)
 
     a = sub.add_parser("analyze", help="G(d), eta(d), tau(d) from the probes: rheology.csv/json")
@@ -179,7 +398,8 @@ def main(argv=None) -> int:
     b.add_argument("--account")
     b.set_defaults(func=_cmd_slurm)
 
-    sub.add_parser("presets", help="list the presets and sizes").set_defaults(func=_cmd_presets)
+    sub.add_parser("presets", help="list the presets, sizes and the parameters --set takes"
+                   ).set_defaults(func=_cmd_presets)
     sub.add_parser("plugin", help="print the folder of the LAMMPS plugin (for LAMMPS_PLUGIN_PATH)")
     sub.add_parser("demo", help="run the demo scene and print what it measured", add_help=False)
 
@@ -196,7 +416,21 @@ def main(argv=None) -> int:
     if args.command is None:
         ap.print_help()
         return 0
-    return args.func(args)
+    try:
+        return args.func(args)
+    except _Usage as exc:
+        _err(args.command, exc)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\npyhidem {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, FileNotFoundError, PermissionError, NotADirectoryError) as exc:
+        # a bad argument or folder (the library's own checks): one line, no
+        # traceback (PYHIDEM_TRACEBACK=1 shows it)
+        if os.environ.get("PYHIDEM_TRACEBACK"):
+            raise
+        _err(args.command, exc)
+        return 2
 
 
 if __name__ == "__main__":

@@ -170,16 +170,21 @@ def _levels(scene, info) -> list[float]:
     return sorted({round(c * d_init, 4) for c in scene.checkpoints}, reverse=True)
 
 
-def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
+def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False) -> DeckInfo:
     """Write the compression run of ``scene`` into folder ``out``: the data file
     ``ice.data``, the deck ``in.lammps`` (``cd out && lmp -in in.lammps``), the
     deck ``in.resume.lammps`` that continues from a restart file, ``run.json``
-    (what ``pyhidem run`` needs) and ``scene.json`` (every parameter)."""
+    (what ``pyhidem run`` needs, with the scene hash) and ``scene.json`` (every
+    parameter). A folder holding another run's results is refused unless
+    ``replace`` (which deletes them), and so is one holding files of pyhidem's
+    names that pyhidem did not write (:meth:`pyhidem.folder.RunFolder.prepare`)."""
     from .datafile import write_data
+    from .folder import RunFolder, scene_hash, scene_json
     from .lattice import RasterBody, Slab
     from .timestep import choose_timestep
 
     out = Path(out)
+    RunFolder(out).prepare(scene, replace=replace)
     out.mkdir(parents=True, exist_ok=True)
     (out / "restart").mkdir(exist_ok=True)
     (out / "checkpoints").mkdir(exist_ok=True)
@@ -361,9 +366,9 @@ def write_scene(scene, out, deck_name: str = "in.lammps") -> DeckInfo:
                      "damage": "1"},
            "restart_glob": "restart/restart.*.restart", "resume_deck": "in.resume.lammps",
            "checkpoint_glob": "checkpoints/ckpt.d*.restart", "break_log": "breaks.txt",
-           "probes": probes}
+           "probes": probes, "scene_hash": scene_hash(scene)}
     (out / "run.json").write_text(json.dumps(run, indent=1) + "\n")
-    (out / "scene.json").write_text(json.dumps(scene.to_dict(), indent=1) + "\n")
+    (out / "scene.json").write_text(scene_json(scene))
     return DeckInfo(folder=out, deck=deck, resume_deck=resume_deck, data_file=out / "ice.data",
                     n_atoms=info.n_atoms, n_bonds=info.n_bonds,
                     n_bonds_left_out=info.n_bonds_left_out, dt=dt, dt_reason=reason,

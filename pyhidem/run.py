@@ -96,8 +96,16 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *,
     """Write ``deck`` (unless None) to ``workdir/name`` and run it with ``lmp``.
 
     Returns LAMMPS's screen output. Raises :class:`LammpsError` quoting the
-    first ``ERROR`` line if LAMMPS fails.
+    first ``ERROR`` line if LAMMPS fails (from the screen output, or from the
+    log when the MPI launcher tore the ranks down before passing it on).
+
+    LAMMPS runs in a process group of its own, recorded in the lock of
+    ``workdir`` when this process holds it (:mod:`pyhidem.folder`), and
+    terminated with all its ranks when this call is interrupted (Ctrl-C, a
+    timeout).
     """
+    from .folder import register_child, unregister_child
+
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     if deck is not None:
@@ -109,9 +117,46 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *,
         cmd = [mpiexec_executable(), "-n", str(np)] + cmd
     env = dict(os.environ)
     env.setdefault("OMP_NUM_THREADS", "1")
-    proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, env=env, timeout=timeout)
-    out = proc.stdout + proc.stderr
+    proc = subprocess.Popen(cmd, cwd=workdir, env=env, stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            errors="replace", start_new_session=True)
+    register_child(workdir, proc.pid, os.path.basename(cmd[0]))
+    try:
+        stdout, stderr = proc.communicate(timeout=timeout)
+    except BaseException:
+        _kill_group(proc)
+        raise
+    finally:
+        unregister_child(workdir, proc.pid)
+    out = stdout + stderr
     if proc.returncode != 0:
+        if not _ERROR_RE.search(out):
+            try:
+                logged = LammpsError.find_error((workdir / log).read_text(errors="replace"))
+            except OSError:
+                logged = None
+            if logged:
+                out = logged + "\n" + out
         raise LammpsError.from_output(out, proc.returncode, log_path=workdir / log,
                                       deck_path=workdir / name)
     return out
+
+
+def _kill_group(proc: subprocess.Popen, grace: float = 5.0) -> None:
+    """Terminate ``proc``'s process group (SIGTERM, then SIGKILL)."""
+    import signal
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.killpg(proc.pid, sig)
+        except (ProcessLookupError, PermissionError):
+            pass
+        try:
+            proc.wait(timeout=grace)
+            break
+        except subprocess.TimeoutExpired:
+            continue
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)        # ranks that outlive the launcher
+    except (ProcessLookupError, PermissionError):
+        pass
+    proc.wait()

@@ -38,19 +38,21 @@ from pathlib import Path
 from typing import IO, Iterable, Mapping, Sequence
 
 from .engine import lmp_executable, mpiexec_executable
+from .folder import (FolderError, RunFolder, cut_back, merge_energy, register_child,
+                     restart_step, unregister_child)
 from .run import LammpsError
 
 __all__ = ["RunResult", "LammpsError", "run", "write_slurm", "read_run_json",
            "find_restart", "launch_command", "ThermoParser"]
 
 #: Deck run by :func:`run` for a fresh start.
-DECK = "in.lammps"
+DECK = RunFolder.DECK
 #: LAMMPS log kept in the run folder.
-LOG = "log.lammps"
+LOG = RunFolder.LOG
 #: Run description written by the deck writer.
-RUN_JSON = "run.json"
+RUN_JSON = RunFolder.RUN_JSON
 DEFAULT_RESTART_GLOB = "restart/*.restart"
-DEFAULT_RESUME_DECK = "in.resume.lammps"
+DEFAULT_RESUME_DECK = RunFolder.RESUME_DECK
 DEFAULT_COLUMNS = {"step": "Step", "time": "Time", "damage": "v_damage"}
 #: Seconds between two plain progress lines (the first and last always show).
 LINE_INTERVAL_S = 30.0
@@ -82,6 +84,13 @@ class RunResult:
         The restart file the run resumed from, None for a fresh start.
     command : list of str
         The command line that was run.
+    notes : list of str
+        What was done to the folder before the run (outputs of an
+        interrupted run cut back to its restart, results of an earlier run
+        deleted by a fresh start).
+    warnings : list of str
+        Problems found in the finished run's outputs (a break log that holds
+        fewer or more breaks than the run counted).
     """
 
     returncode: int
@@ -90,6 +99,8 @@ class RunResult:
     wall_s: float
     resumed_from: Path | None
     command: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)
 
 
 # --------------------------------------------------------------------------
@@ -590,27 +601,48 @@ def _reader(stream, q: queue.Queue) -> None:
 
 
 def run(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True, resume: bool = True,
-        lmp=None, env=None, timeout=None) -> RunResult:
+        lmp=None, env=None, timeout=None, log=None) -> RunResult:
     """Run a folder's deck; see :func:`_run_once` for the parameters.
+
+    The folder is locked while the run works in it (:meth:`RunFolder.lock
+    <pyhidem.folder.RunFolder.lock>`): a second run in it raises
+    :class:`~pyhidem.folder.FolderBusy` naming the live processes (pyhidem,
+    ``mpiexec``, the ``lmp`` ranks); a lock whose processes are all gone is
+    taken over with a note.
 
     A restart file cut short (a run killed while writing it) makes the resumed
     run fail in ``read_restart``; it is then renamed ``*.bad`` and the run
     resumes from the next newest one.
+
+    ``log`` (a callable, or None) gets a one-line note for what was done to
+    the folder before the run (also in :attr:`RunResult.notes`).
     """
-    while True:
-        try:
-            return _run_once(dir, np=np, launcher=launcher, progress=progress, resume=resume,
-                             lmp=lmp, env=env, timeout=timeout)
-        except LammpsError as exc:
-            bad = getattr(exc, "resumed_from", None)
-            if bad is None or "restart" not in str(exc).lower() or not Path(bad).exists():
-                raise
-            Path(bad).rename(Path(str(bad) + ".bad"))
+    d = _check_dir(dir)
+    notes: list[str] = []
+
+    def note(msg: str) -> None:
+        notes.append(msg)
+        if log is not None:
+            log(msg)
+
+    with RunFolder(d).lock("run", log=log):
+        while True:
+            try:
+                return _run_once(d, np=np, launcher=launcher, progress=progress, resume=resume,
+                                 lmp=lmp, env=env, timeout=timeout, note=note, notes=notes)
+            except LammpsError as exc:
+                bad = getattr(exc, "resumed_from", None)
+                if bad is None or "restart" not in str(exc).lower() or not Path(bad).exists():
+                    raise
+                Path(bad).rename(Path(str(bad) + ".bad"))
+                note(f"{Path(bad).relative_to(d)} cannot be read (cut short?): renamed "
+                     f"{Path(bad).name}.bad, resuming from the one before")
 
 
 def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
         resume: bool = True, lmp: str | Sequence[str] | None = None,
-        env: Mapping[str, str] | None = None, timeout: float | None = None) -> RunResult:
+        env: Mapping[str, str] | None = None, timeout: float | None = None,
+        note=None, notes=None) -> RunResult:
     """Run LAMMPS on a run folder, with progress, errors and resume.
 
     Runs ``lmp -in in.lammps -log log.lammps`` in ``dir`` (under the MPI
@@ -643,7 +675,18 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
         Resume from the newest restart file when possible.  False starts from
         ``in.lammps`` and first deletes restart files left by an earlier run
         (those matching ``restart_glob``), so that a later resume cannot pick
-        up a restart of the old trajectory.
+        up a restart of the old trajectory; in a folder written by pyhidem
+        every result of the earlier run goes (checkpoints, probes, dumps, the
+        break log, energy tally, logs, ``rheology.*``).
+
+        A resume in a pyhidem folder first checks that the restart file
+        belongs to the folder's scene (:meth:`RunFolder.check_resume
+        <pyhidem.folder.RunFolder.check_resume>`) and cuts the outputs that
+        the restart has not seen back to its step
+        (:func:`~pyhidem.folder.cut_back`: break-log and energy-tally rows,
+        dumps, checkpoints of later steps), so that the resumed run continues
+        them instead of writing those steps twice.  A fresh start there
+        begins without the outputs of an earlier, unfinished one.
     lmp : str or sequence of str or None
         The LAMMPS executable; default the ``lmp`` of the lammps wheel.
     env : mapping or None
@@ -673,8 +716,12 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
     KeyboardInterrupt
         On Ctrl-C: the LAMMPS process group is terminated first, so that the
         next :func:`run` resumes from the last restart file.
+    pyhidem.folder.FolderError
+        (a ValueError) If the restart file belongs to another scene.
     """
     d = _check_dir(dir)
+    note = note or (lambda msg: None)
+    notes = [] if notes is None else notes
     if timeout is not None and (isinstance(timeout, bool) or
                                 not isinstance(timeout, (int, float)) or not timeout > 0):
         raise ValueError(f"timeout must be a positive number of seconds or None, got {timeout!r}")
@@ -698,33 +745,66 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
     resume_deck = d / cfg["resume_deck"]
     restart = find_restart(d, restart_glob)
     resumed_from: Path | None = None
-    if resume and restart is not None and resume_deck.is_file():
-        resumed_from = restart
-        _rotate_log(d)
-        args = ["-in", cfg["resume_deck"], "-log", LOG,
-                "-var", "restart_file", restart.relative_to(d).as_posix()]
-        deck_path = resume_deck
-        bar.resumed = True
-    else:
-        if not resume:
-            for p in _restart_files(d, restart_glob):
-                p.unlink()
-        args = ["-in", DECK, "-log", LOG]
-        deck_path = d / DECK
+    rf = RunFolder(d)
+    ours = rf.is_pyhidem()
+    break_log = cfg.get("break_log") if isinstance(cfg.get("break_log"), str) else None
+    try:
+        if resume and restart is not None and resume_deck.is_file():
+            rf.check_resume(restart)
+            step = restart_step(restart)
+            if step is None:
+                step = _last_int(restart.name)
+            if ours and step is not None:
+                for msg in cut_back(d, step, restart_glob, break_log=break_log):
+                    note(f"resuming at step {step}: {msg}")
+            resumed_from = restart
+            _rotate_log(d)
+            args = ["-in", cfg["resume_deck"], "-log", LOG,
+                    "-var", "restart_file", restart.relative_to(d).as_posix()]
+            deck_path = resume_deck
+            bar.resumed = True
+        else:
+            if not resume and ours:
+                gone = rf.clear_results()
+                if gone:
+                    note(f"--fresh: deleted the earlier run's results ({gone})")
+            elif not resume:
+                for p in _restart_files(d, restart_glob):
+                    p.unlink()
+            elif ours:
+                gone = rf.clear_run_outputs(restart_glob, break_log)
+                if gone:
+                    note(f"no restart file to resume from: starting over without the "
+                         f"earlier start's outputs ({gone})")
+            args = ["-in", DECK, "-log", LOG]
+            deck_path = d / DECK
+    except BaseException:
+        _close_quietly(bar)
+        raise
     static = _glob_static_dir(restart_glob)
     if static:
         (d / static).mkdir(parents=True, exist_ok=True)
     cmd = base + args
 
     parser = ThermoParser(cfg["thermo_columns"].get("step", "Step"))
+    last_row: dict = {}
     tail: deque[str] = deque(maxlen=400)
     error_lines: list[str] = []  # the first ERROR line and the few after it
     t0 = _time.monotonic()
     deadline = t0 + timeout if timeout is not None else None
-    proc = subprocess.Popen(cmd, cwd=d, env=full_env, stdin=subprocess.DEVNULL,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, errors="replace", bufsize=1,
-                            start_new_session=True)
+    try:
+        proc = subprocess.Popen(cmd, cwd=d, env=full_env, stdin=subprocess.DEVNULL,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True, errors="replace", bufsize=1,
+                                start_new_session=True)
+    except BaseException:
+        _close_quietly(bar)
+        if resumed_from is not None:
+            merge_energy(d)
+        raise
+    # the lock names the launched group (mpiexec and its ranks): a kill -9 of
+    # this process leaves them running, and a second run must see them
+    register_child(d, proc.pid, Path(cmd[0]).name)
     q: queue.Queue = queue.Queue()
     reader = threading.Thread(target=_reader, args=(proc.stdout, q), daemon=True)
     reader.start()
@@ -748,8 +828,10 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
             elif not error_lines and line.lstrip().startswith("ERROR"):
                 error_lines.append(line)
             row = parser.feed(line)
-            if row is not None and bar.update(row):
-                bar.show()
+            if row is not None:
+                last_row = row
+                if bar.update(row):
+                    bar.show()
         rc = proc.wait()
     except BaseException:
         # Ctrl-C, timeout, anything: do not leave LAMMPS running
@@ -760,17 +842,64 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
         reader.join(timeout=1.0)
         if proc.stdout is not None:
             proc.stdout.close()
+        if resumed_from is not None:
+            # the resumed deck wrote its energy tally anew: join the part before
+            merge_energy(d)
+        if proc.poll() is not None:
+            unregister_child(d, proc.pid)
     wall = _time.monotonic() - t0
     _close_quietly(bar)
     if rc != 0 or error_lines:
         # the ERROR block first (it may have scrolled out of the tail), then the tail
         out = "".join(error_lines) + "".join(tail)
+        if not error_lines:
+            # under MPI the launcher may tear the ranks down before it has passed
+            # their ERROR line on; rank 0 may still have written it to the log
+            logged = LammpsError.find_error(_read_text(d / LOG))
+            if logged:
+                out = logged + "\n" + out
         err = LammpsError.from_output(out, rc, log_path=d / LOG, deck_path=deck_path)
         err.resumed_from = resumed_from
         raise err
+    warnings = []
+    if ours and break_log:
+        w = _check_break_log(d / break_log, cfg["thermo_columns"].get("breaks"),
+                             cfg["thermo_columns"].get("step", "Step"), last_row)
+        if w:
+            warnings.append(w)
     return RunResult(returncode=rc, log_path=d / LOG,
                      steps_done=bar.step if bar.step is not None else 0,
-                     wall_s=wall, resumed_from=resumed_from, command=cmd)
+                     wall_s=wall, resumed_from=resumed_from, command=cmd,
+                     notes=list(notes), warnings=warnings)
+
+
+def _check_break_log(path: Path, column: str | None, step_col: str, last_row: dict) -> str | None:
+    """A warning when the break log holds another number of breaks than the
+    run counted at its last thermo row (breaks lost or written twice)."""
+    if not column or not path.is_file() or column not in last_row:
+        return None
+    step, counted = int(last_row.get(step_col, -1)), int(last_row[column])
+    n = 0
+    with open(path, errors="replace") as fh:
+        for line in fh:
+            s = line.split(None, 1)
+            if s and not s[0].startswith("#"):
+                try:
+                    if int(s[0]) <= step:
+                        n += 1
+                except ValueError:
+                    pass
+    if n == counted:
+        return None
+    return (f"{path.name} holds {n} breaks up to step {step}, the run counted {counted} "
+            f"({column}): the break log is {'incomplete' if n < counted else 'duplicated'}")
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(errors="replace")
+    except OSError:
+        return ""
 
 
 def _close_quietly(bar: _Progress) -> None:
