@@ -51,7 +51,7 @@ def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
     scene = preset("sea-ice", size, dump_every=4000 if size == "demo" else 500)
     scene = scene.with_settings(settings)
     t0 = time.perf_counter()
-    info = write_scene(scene, out)
+    info = write_scene(scene, out, replace=True)   # a demo run replaces the last one
     print(f"\nscene sea-ice/{size}: {info.n_atoms:,} particles, {info.n_bonds:,} beams "
           f"(+{info.n_bonds_left_out:,} broken from the start), {info.total_steps:,} steps of "
           f"{info.dt:.3g} s; folder {out}")
