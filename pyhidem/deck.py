@@ -135,20 +135,50 @@ def _floating_block(scene) -> str:
     return text
 
 
-def _confinement_block(scene, x_lo: float, x_hi: float) -> str:
-    """The confining pressure in x: a constant force P d0^2 (the pressure times
-    the side area of one particle) on every particle past the footprint
-    (``x < x_lo`` or ``x > x_hi``), through regions (no per-atom variable to
-    evaluate each step); sigma_x counts them. Left out when P = 0."""
-    if scene.confining_pressure == 0:
-        return ("# confinement: off (confining_pressure = 0)\n"
+def _confinement_block(scene, x_lo: float, x_hi: float, gap: float, n_elo: int, n_ehi: int,
+                       area_x: float) -> str:
+    """The confining pressure in x, as ``scene.confinement`` says (constant
+    ``fix addforce``; no per-atom variable to evaluate each step). Left out when
+    P = 0.
+
+    ``edges``: the force P area_x shared by the particles of each x-edge column
+    (groups ``exlo``, ``exhi``) from the start of the loading; sigma_x is P from
+    t = 0. ``outside``: a force P d0^2 (the pressure times the side area of one
+    particle) on every particle past the footprint (``x < x_lo`` or ``x >
+    x_hi``, regions, ``gap`` m beyond the outermost particles); sigma_x counts
+    them, and is 0 until the ice has spread by ``gap`` on a side."""
+    P = scene.pressure
+    if P == 0:
+        return ("# confinement: off (confining pressure 0)\n"
                 "variable        sigx equal 0.0")
-    f = scene.confining_pressure * scene.d0 ** 2
-    return (f"region          rconfl block INF {_fmt(x_lo)} INF INF INF INF units box\n"
+    if scene.confinement == "edges":
+        flo, fhi = P * area_x / n_elo, P * area_x / n_ehi
+        return (f"# confinement (edges): {_fmt(P)} Pa on the x-edge columns from the start of the loading\n"
+                f"# (a biaxial test: sigma_x is the pressure from t = 0); {n_elo} + {n_ehi} particles\n"
+                f"fix             confl exlo addforce {_fmt(flo)} 0.0 0.0\n"
+                f"fix             confr exhi addforce {_fmt(-fhi)} 0.0 0.0\n"
+                f"variable        sigx equal {_fmt(P)}")
+    f = P * scene.d0 ** 2
+    spread = 2.0 * gap / (x_hi - x_lo - 2.0 * gap)
+    return (f"# confinement (outside, the study's rule): {_fmt(P)} Pa on ice past the footprint: a\n"
+            f"# particle is pushed once it has moved {gap:.4g} m out, an x strain of {spread:.3g} if the\n"
+            f"# ice spreads uniformly (at 10 km the same distance is a strain of {2 * gap / 1e4:.2g}); before\n"
+            "# that sigma_x = 0 and the ice is loaded unconfined\n"
+            f"region          rconfl block INF {_fmt(x_lo)} INF INF INF INF units box\n"
             f"region          rconfr block {_fmt(x_hi)} INF INF INF INF INF units box\n"
             f"fix             confl all addforce {_fmt(f)} 0.0 0.0 region rconfl\n"
             f"fix             confr all addforce {_fmt(-f)} 0.0 0.0 region rconfr\n"
             f"variable        sigx equal {_fmt(f)}*(count(all,rconfl)+count(all,rconfr))/(2*v_area_x)")
+
+
+def _confinement_note(scene) -> str:
+    """The header's line on the confinement: where it acts and why this pressure."""
+    where = ("on the x-edge columns from the start of the loading (a biaxial test)" if scene.confinement == "edges"
+             else "on ice that leaves the original footprint (the study's rule)")
+    if scene.confining_pressure is not None:
+        return where + "; set by the user"
+    return (where + f";\n#      a tenth of the floating layer's ridging scale (rho_w - rho_i) g h = "
+            f"{scene.ridging_stress:.4g} Pa, well below what its rubble carries (measured 0.2-0.5 of it)")
 
 
 def _energy_block(scene, every: int, path: str) -> str:
@@ -168,6 +198,16 @@ def _levels(scene, info) -> list[float]:
     starting damage (1 without porosity, else the fraction of beams written)."""
     d_init = info.n_bonds / max(1, info.n_bonds + info.n_bonds_left_out)
     return sorted({round(c * d_init, 4) for c in scene.checkpoints}, reverse=True)
+
+
+def strain_levels(scene) -> list[str]:
+    """The strain checkpoint levels (eps_y) as written in the deck and in the
+    checkpoint names (``ckpt.e<level>.restart``)."""
+    every = scene.checkpoint_strain_every
+    if every is None:
+        return []
+    n = int(math.floor(scene.strain_max / every * (1 - 1e-9)))
+    return [f"{k * every:.8f}".rstrip("0") for k in range(1, n + 1)]
 
 
 def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False) -> DeckInfo:
@@ -260,19 +300,22 @@ def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False)
     load_vals = dict(strain_rate=scene.strain_rate, S=scene.boundary_stiffness, t_load=settle * dt,
                      t_ramp=t_ramp, Ly0=Ly0, Wx0=Wx0, area_y=lx_eff * H, area_x=ly_eff * H, dt=dt,
                      n_phi=int(phi.sum()), n_plo=int(plo.sum()),
-                     confinement=_confinement_block(scene, xmin - 0.25 * h, xmax + 0.25 * h), thermo=thermo,
+                     confinement=_confinement_block(scene, xmin - 0.25 * h, xmax + 0.25 * h, 0.25 * h,
+                                                    int(elo.sum()), int(ehi.sum()), ly_eff * H),
+                     thermo=thermo,
                      n_left_out=info.n_bonds_left_out)
     loading = render("loading", rest="variable        rest equal v_restmain", **load_vals)
     tally = _energy_block(scene, thermo, "energy.txt")
     deck_vals = dict(preset=scene.preset, size=scene.size, S=scene.boundary_stiffness,
                      comm_cutoff=comm_cutoff, strain_rate=scene.strain_rate,
-                     P=scene.confining_pressure, rho_w=scene.rho_w, rho_i=scene.rho_i,
+                     P=scene.pressure, confinement=_confinement_note(scene), rho_w=scene.rho_w, rho_i=scene.rho_i,
                      n_atoms=info.n_atoms, d0=scene.d0, n_bonds=info.n_bonds,
                      n_bonds_left_out=info.n_bonds_left_out, lx=lx_eff, ly=ly_eff, thickness=H, dt=dt,
                      dt_reason=reason, dt_vs_hidem=f"{dt / 1e-4:.2f}", settle_steps=settle,
                      load_steps=load, strain_max=scene.strain_max, t_ramp=t_ramp,
                      restart_every=restart_every, dumps=dumps.rstrip(),
                      levels=" ".join(f"{c:.4g}" for c in _levels(scene, info)),
+                     elevels=" ".join(strain_levels(scene)),
                      halt_every=scene.checkpoint_every or max(1, min(thermo, 25)),
                      total_steps=total)
     deck = out / deck_name
@@ -282,80 +325,10 @@ def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False)
     resume_deck.write_text(render("compression", deck_name="in.resume.lammps -var restart_file FILE",
                                   begin=resume.rstrip(), loading=(loading.rstrip() + tally).rstrip(),
                                   **deck_vals))
-    # probes: G (fast, then hold) and eta (slow), each continuing a checkpoint
-    (out / "probes").mkdir(exist_ok=True)
-    transit = max(scene.lx, scene.ly) / scene.wave_speed
-    probes = {}
-
-    def write_probe(kind, rest, extra, probe_thermo, steps, settle_block, hold, purpose, instant=False):
-        ploading = render("loading", rest=rest, **{**load_vals, "thermo": probe_thermo}).rstrip() + extra
-        ploading = (ploading + _energy_block(scene, probe_thermo,
-                                             f"probes/energy.{kind}.${{tag}}.txt")).rstrip()
-        name = f"probe_{kind}.lammps"
-        probe_log = (f" log probes/breaks.{kind}.${{tag}}.txt log/every {probe_thermo}"
-                     if scene.break_log else "")
-        (out / name).write_text(render(
-            "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
-            dt=dt, comm_cutoff=comm_cutoff, coeffs=coeffs, physics=physics.rstrip(),
-            loading=ploading, probe_log=probe_log, steps_ramp=steps, settle=settle_block, hold=hold,
-            instant=(_instant_block(ploading, scene.probe_instant_strain) if instant
-                     else "# (no instantaneous step)")))
-        return name
-
-    # G: hold at the checkpoint's boundary position (the stress of the loading
-    # rate relaxes), move back (unloading: the damaged ice answers elastically and
-    # breaks no more beams), hold again; each hold lets the stress settle under
-    # viscous damping, critical for the slowest compression mode (omega = pi c /
-    # L), which removes the elastic waves without changing the static states it
-    # compares
-    rate = -scene.probe_fast_factor * scene.strain_rate
-    strain = scene.probe_fast_strain
-    hold_steps = int(math.ceil(scene.probe_hold_transits * transit / dt))
-    t_move = strain / abs(rate)
-    ramp_steps = int(math.ceil(t_move / dt))
-    t_hold = hold_steps * dt
-    gamma = 2.0 * scene.particle_mass * math.pi * scene.wave_speed / max(scene.lx, scene.ly)
-    hold = (f"fix             settle all viscous {gamma:.6g}\n"
-            f"run             {hold_steps}\n"
-            "unfix           settle")
-    settle_block = (hold + "\n"
-                    'print           "PROBE G held step $(step) t $(v_simt:%.10g) s sigx $(v_sigx:%.10g) '
-                    'sigy $(v_sigy:%.10g) epsx $(v_epsx:%.10g) epsy $(v_epsy:%.10g)"')
-    x = f"(v_simt-v_tck-{t_hold!r})"
-    rest = (f"variable        tck equal $(step*{dt!r})\n"
-            "variable        rest0 equal $(v_restmain)\n"
-            f"variable        rest equal v_rest0+{rate!r}*ternary({x}<0,0,ternary({x}<{t_move!r},{x},{t_move!r}))")
-    purpose = (f"G: the boundary moves back (unloads) by {strain:g} at {-rate:g} 1/s, then holds "
-               f"for {hold_steps} steps ({scene.probe_hold_transits:g} elastic transits); "
-               "G = delta(sigma_y - sigma_x)/delta(eps_y - eps_x), the damaged ice's elastic "
-               "stiffness (unloading breaks no beams)")
-    name = write_probe("G", rest, "", max(1, (ramp_steps + 2 * hold_steps) // 100), ramp_steps,
-                       settle_block, hold, purpose, instant=True)
-    probes["G"] = {"deck": name, "rate_1_per_s": rate, "strain": strain, "ramp_steps": ramp_steps,
-                   "hold_steps": hold_steps, "hold_s": t_hold, "move_s": t_move,
-                   "instant_strain": scene.probe_instant_strain}
-
-    # eta (creep): the boundary holds the checkpoint's stress; an elastic solid
-    # stops straining, ice that flows goes on at eps_dot = sigma / eta
-    strain = scene.probe_creep_max_strain
-    t_creep = scene.probe_creep_transits * transit
-    creep_steps = int(math.ceil(t_creep / dt))
-    probe_thermo = max(1, creep_steps // 200)
-    rest = (f"variable        tck equal $(step*{dt!r})\n"
-            "variable        rest0 equal $(v_restmain)\n"
-            "variable        sigc equal $(v_S*(v_rest0-v_epsy_now))\n"
-            "variable        epsy0 equal $(v_epsy_now)\n"
-            "# the boundary's rest position follows the ice: sigma_y = S (rest - eps_y) = sigc\n"
-            "variable        rest equal v_epsy+v_sigc/v_S")
-    runaway = ("\n# stop early if the ice runs away under the held stress\n"
-               f"fix             runaway all halt {probe_thermo} v_epsy > $(v_epsy0+{strain!r}) error continue")
-    purpose = (f"eta (creep): the boundary holds the checkpoint's stress sigma_y for "
-               f"{scene.probe_creep_transits:g} elastic transits (or until eps_y has grown by "
-               f"{strain:g}); eta = (sigma_y - sigma_x)/((d/dt)(eps_y - eps_x)) over the second half")
-    name = write_probe("eta", rest, runaway, probe_thermo, creep_steps, "# (creep: no hold)",
-                       "# (creep: no hold)", purpose)
-    probes["eta"] = {"deck": name, "kind": "creep", "creep_s": t_creep, "creep_steps": creep_steps,
-                     "max_strain": strain}
+    # the probes, each continuing a checkpoint (pyhidem/probes.py)
+    from .probes import ProbeContext, write_probes
+    probes = write_probes(out, ProbeContext(scene=scene, load_vals=load_vals, coeffs=coeffs, physics=physics,
+                                            comm_cutoff=comm_cutoff, dt=dt))
     run = {"deck": deck_name, "total_steps": total, "dt_s": dt, "settle_steps": settle,
            "load_steps": load, "n_atoms": info.n_atoms, "n_bonds": info.n_bonds,
            "n_bonds_left_out": info.n_bonds_left_out,
@@ -365,7 +338,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False)
            "units": {"time": "s", "sigma_x": "Pa", "sigma_y": "Pa", "eps_x": "1", "eps_y": "1",
                      "damage": "1"},
            "restart_glob": "restart/restart.*.restart", "resume_deck": "in.resume.lammps",
-           "checkpoint_glob": "checkpoints/ckpt.d*.restart", "break_log": "breaks.txt",
+           "checkpoint_glob": "checkpoints/ckpt.*.restart", "break_log": "breaks.txt",
            "probes": probes, "scene_hash": scene_hash(scene)}
     (out / "run.json").write_text(json.dumps(run, indent=1) + "\n")
     (out / "scene.json").write_text(scene_json(scene))
@@ -373,44 +346,6 @@ def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False)
                     n_atoms=info.n_atoms, n_bonds=info.n_bonds,
                     n_bonds_left_out=info.n_bonds_left_out, dt=dt, dt_reason=reason,
                     settle_steps=settle, load_steps=load, total_steps=total)
-
-
-def _instant_block(ploading: str, strain: float) -> str:
-    """Deck lines of the instantaneous stiffness G_inf (at the start of the G
-    probe): the whole ice compressed along y by +strain and -strain in one
-    affine step each (``displace_atoms ... ramp``; no time passes, no wave has
-    to cross the domain), the internal (virial) stress of all particles taken
-    in each state by a ``run 0``; G_inf = delta(sigma_y - sigma_x) / (2 strain),
-    a central difference, over the volume that makes it the boundary's stress
-    for a uniform state (the loaded area times the plates' distance). The
-    positions are put back before the probe goes on.
-    The probe's own thermo lines (from ``ploading``) are restored after it."""
-    restore = "\n".join(ln for ln in ploading.splitlines() if ln.startswith(("thermo_style", "thermo_modify")))
-    e = repr(float(strain))
-    ramp = "displace_atoms  all ramp y $({k}*{e}*(v_ginf_yc-v_ginf_yl)) $(-{k}*{e}*(v_ginf_yh-v_ginf_yc)) " \
-           "y ${{ginf_yl}} ${{ginf_yh}} units box"
-    return "\n".join([
-        f"# G_inf: the ice compressed along y by +-{strain:g} in one affine step each (no time",
-        "# passes); internal (virial) stress of all particles over the loaded area x plate distance",
-        "compute         ginf_sa all stress/atom NULL virial",
-        "compute         ginf_sr all reduce sum c_ginf_sa[1] c_ginf_sa[2]",
-        "variable        ginf_s equal (c_ginf_sr[1]-c_ginf_sr[2])/(v_area_y*v_Ly0)",
-        "thermo_style    custom step v_simt v_ginf_s",
-        "thermo_modify   format float %.15g",
-        "variable        ginf_yl equal $(xcm(plo,y))",
-        "variable        ginf_yh equal $(xcm(phi,y))",
-        "variable        ginf_yc equal $(0.5*(v_ginf_yl+v_ginf_yh))",
-        ramp.format(k="1", e=e),
-        "run             0 post no",
-        "variable        ginf_p equal $(v_ginf_s)",
-        ramp.format(k="-2", e=e),
-        "run             0 post no",
-        "variable        ginf_m equal $(v_ginf_s)",
-        ramp.format(k="1", e=e),
-        f'print           "PROBE G inst strain {e} splus $(v_ginf_p:%.15g) sminus $(v_ginf_m:%.15g)"',
-        "uncompute       ginf_sr",
-        "uncompute       ginf_sa",
-        restore])
 
 
 def estimate(scene, atom_steps_per_core_s: float = 1.0e6) -> dict:

@@ -1,387 +1,344 @@
-"""Effective rheology from the probes: G(d), eta(d) and the relaxation time.
+"""Effective rheology from the probes: G(d), eta(d), the relaxation time, the transition.
 
-From every checkpoint of a compression run (a restart file written when the
-damage d first fell below a level) two probes continue the run
-(``decks/probe.lammps``):
+The probes (:mod:`pyhidem.probes`) continue every checkpoint of a compression
+run; :func:`analyze` reads their logs and writes
 
-* **G** -- the boundary holds still (the stress carried by the loading rate
-  relaxes), moves back by a small strain (unloading: the damaged ice answers
-  elastically and breaks no more beams), and holds again, each hold a few elastic
-  transit times under damping; ``G = delta(sigma_y - sigma_x) /
-  delta(eps_y - eps_x)`` between the ends of the two holds (means of their last
-  fifths). Before it, **G_inf**, the instantaneous stiffness: the whole ice
-  is compressed along y by +-``probe_instant_strain`` in one affine step
-  each (no time passes, no wave has to cross the domain) and ``G_inf =
-  delta(sigma_y - sigma_x) / (2 strain)`` from the internal (virial) stress of
-  all particles. It is the unrelaxed (infinite-frequency) modulus of the
-  Maxwell reading below, defined for rubble as for a solid; for intact ice
-  it is within a few per cent of the relaxed G (measured: -3 % on a perfect
-  lattice, -1 % on the tiny preset, +7 % on the demo's porous one), for
-  rubble it is the stiffness of the fragments and their contacts before they
-  slide, which relaxes within about eta / G_inf;
-* **eta** (creep, the slow load) -- the boundary holds the checkpoint's stress
-  for tens of elastic transit times; ``eta = (sigma_y - sigma_x) /
-  (d/dt)(eps_y - eps_x)`` over the second half (mean stress, fitted rate). Ice
-  that is still a solid stops straining: its creep is below what the window
-  resolves and eta is reported as a lower bound (``eta_resolved`` False in
-  rheology.json); ice that has turned granular flows at sigma/eta. This is
-  the Maxwell elasto-brittle reading of eta (SPEC.md section 2): under a held
-  stress the elastic strain stays put and the viscous strain grows at
-  sigma/eta.
+* ``rheology.csv``: one row per probed damage level, d descending: ``d``,
+  ``G_Pa``, ``G_err_Pa``, ``G_status``, ``eta_Pa_s``, ``eta_err_Pa_s``,
+  ``eta_status``, ``tau_s``, ``tau_status``, ``G_affine_Pa`` (the Voigt upper
+  bound), ``eta_rate_exponent``. A value is written where it was resolved or
+  is a bound (``lower_bound``: eta of a solid, set by the probe's window);
+  ``nan`` where it is ``unresolved``;
+* ``rheology.json``: every measurement with its status, the reason for it,
+  its uncertainty and the probe's own numbers; the levels expected and those
+  missing or incomplete; the ``transition`` (or ``null`` with the reason); the
+  theory fit on resolved values (or why it was left out).
 
-``analyze(folder)`` writes ``rheology.csv`` (columns ``d``, ``G_Pa``,
-``eta_Pa_s``, ``tau_s``, one row per probed damage level; ``nan`` for a G that
-is not a stiffness, see :attr:`ProbeResult.G_reliable`; then ``G_inf_Pa`` and
-``tau_inf_s`` = eta / G_inf) and ``rheology.json``
-(every measured value with its flags, units, the probes' settings and the
-theory fit).
+Statuses (SI units throughout):
+
+* G ``resolved``: the unloading ramp was linear and elastic (see
+  :func:`pyhidem.probes.measure_G`); ``unresolved`` otherwise, with the reason;
+* eta ``resolved``: steady flow under the slow loading; ``lower_bound``: the
+  stress rose elastically through the window (a solid); ``unresolved``: the
+  ice broke on during the probe, the strain ran away, or a transient;
+* tau = eta/G: ``resolved`` when both are, ``lower_bound`` when eta is a lower
+  bound and G resolved, else ``unresolved``.
 """
 from __future__ import annotations
 
 import csv
-import glob
 import json
-import re
+import math
 import warnings
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .run import run_deck
+from .probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, Measurement, checkpoints, is_complete, log_path,
+                     measure_eta_creep, measure_eta_rate, measure_G, measure_G_affine, run_probes, unresolved)
 
-__all__ = ["ProbeResult", "probe_G", "probe_G_inf", "probe_eta", "run_probes", "analyze", "figures", "read_rheology",
-           "format_table", "transition_summary"]
+__all__ = ["ProbeResult", "analyze", "figures", "read_rheology", "format_table", "transition",
+           "transition_summary", "run_probes", "MIN_FIT_POINTS"]
 
-_COLS = ("v_simt", "v_sigx", "v_sigy", "v_epsx", "v_epsy", "v_damage")
-
-
-def _probe_table(log_path) -> dict[str, np.ndarray]:
-    """Thermo rows of a probe log, columns ``Step`` and _COLS, runs joined."""
-    from .dumps import merge_thermo, parse_thermo
-    blocks = [b for b in parse_thermo(Path(log_path).read_text()) if all(c in b for c in _COLS)]
-    if not blocks:
-        raise ValueError(f"{log_path}: no probe thermo rows with columns {_COLS}")
-    t = merge_thermo(blocks, _COLS)
-    return {c: np.asarray(t[c], dtype=float) for c in ("Step",) + _COLS}
+MIN_FIT_POINTS = 4
 
 
 @dataclass
 class ProbeResult:
-    """One probed damage level (SI units)."""
+    """One probed damage level: its measurements (:class:`~pyhidem.probes.Measurement`)."""
 
-    level: str          # the checkpoint's level, e.g. "d0.9"
-    d: float            # damage at the checkpoint (fraction of intact beams)
-    d_end: float        # damage at the end of the probes (the lower of the two)
-    G_Pa: float
-    eta_Pa_s: float
-    eta_resolved: bool = True   # False: the creep was below resolution, eta is a lower bound
-    d_G_end: float = float("nan")   # damage at the end of the G probe
-    lateral_ratio: float = 0.0      # |delta eps_x / delta eps_y| of the G probe's step
-    G_inf_Pa: float = float("nan")  # instantaneous (affine) stiffness, see probe_G_inf
+    level: str              # the checkpoint's level, e.g. "d0.9"
+    d: float                # damage at the checkpoint (fraction of intact beams)
+    G: Measurement
+    G_affine: Measurement
+    eta: Measurement
+    eta2: Measurement | None = None      # the second rate (rate probes)
 
     @property
-    def G_reliable(self) -> bool:
-        """False when the G probe's step was not an elastic response: beams
-        kept breaking during it (d fell by more than 0.5 % of d: a checkpoint
-        inside an avalanche), G <= 0, or the ice moved sideways more than it
-        was unloaded (|delta eps_x| > |delta eps_y|; an elastic solid gives
-        its Poisson ratio, about 0.25: loose rubble rearranging under the
-        confinement gives more)."""
-        return (not (self.d - self.d_G_end > 0.005 * self.d) and self.G_Pa > 0
-                and self.lateral_ratio <= 1.0)
+    def G_Pa(self) -> float:
+        return self.G.value if self.G.resolved else float("nan")
 
     @property
-    def tau_s(self) -> float:
-        return self.eta_Pa_s / self.G_Pa if self.G_Pa else float("nan")
+    def eta_Pa_s(self) -> float:
+        return self.eta.value if self.eta.status in (RESOLVED, LOWER_BOUND) else float("nan")
 
     @property
-    def tau_inf_s(self) -> float:
-        """eta / G_inf (s): the Maxwell relaxation time with the instantaneous stiffness."""
-        return self.eta_Pa_s / self.G_inf_Pa if self.G_inf_Pa > 0 else float("nan")
+    def G_affine_Pa(self) -> float:
+        return self.G_affine.value
+
+    @property
+    def eta_resolved(self) -> bool:
+        return self.eta.resolved
+
+    @property
+    def d_end(self) -> float:
+        """The lowest damage any probe of this level reached."""
+        ch = [m.info.get("d_change", 0.0) for m in (self.G, self.eta, self.eta2) if m is not None]
+        return self.d * (1.0 - max(ch))
+
+    @property
+    def tau(self) -> Measurement:
+        """eta / G (s)."""
+        if not self.G.resolved:
+            return unresolved(f"G {self.G.status}")
+        if self.eta.status == RESOLVED:
+            v = self.eta.value / self.G.value
+            rel = math.hypot(self.eta.uncertainty / self.eta.value, self.G.uncertainty / self.G.value)
+            return Measurement(v, RESOLVED, v * rel, "eta / G")
+        if self.eta.status == LOWER_BOUND:
+            return Measurement(self.eta.value / self.G.value, LOWER_BOUND, float("nan"),
+                               "eta is a lower bound: so is eta / G")
+        return unresolved(f"eta {self.eta.status}")
+
+    @property
+    def rate_exponent(self) -> float:
+        """n of sigma ~ eps_dot^n from the two rates (both resolved), else nan.
+        1: a Newtonian viscosity; 0: a rate-independent flow stress (eta ~ 1/eps_dot)."""
+        a, b = self.eta, self.eta2
+        if b is None or not (a.resolved and b.resolved):
+            return float("nan")
+        r1, r2 = a.info["strain_rate_1_per_s"], b.info["strain_rate_1_per_s"]
+        s1, s2 = a.info["stress_Pa"], b.info["stress_Pa"]
+        if not (r1 > 0 and r2 > 0 and s1 > 0 and s2 > 0) or r1 == r2:
+            return float("nan")
+        return math.log(s2 / s1) / math.log(r2 / r1)
+
+    def to_dict(self) -> dict:
+        out = {"level": self.level, "d": self.d, "d_end": self.d_end, "G": self.G.to_dict(),
+               "G_affine": self.G_affine.to_dict(), "eta": self.eta.to_dict(), "tau": self.tau.to_dict(),
+               "eta_rate_exponent": self.rate_exponent}
+        if self.eta2 is not None:
+            out["eta2"] = self.eta2.to_dict()
+        return out
 
 
-_INSTANT = re.compile(r"^PROBE G inst strain (\S+) splus (\S+) sminus (\S+)", re.M)
+# ---------------------------------------------------------------------------- reading a folder
+def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResult:
+    """The measurements of one level (every probe log complete)."""
+    g_log = log_path(folder, "G", tag)
+    G = measure_G(g_log, probes["G"], d_tolerance=0.25 * d_tol)
+    G_aff = measure_G_affine(g_log)
+    d = float(_start_damage(g_log))
+    G_ref = G.value if G.resolved else G_aff.value
+    if "creep" in probes:
+        return ProbeResult(tag, d, G, G_aff, measure_eta_creep(log_path(folder, "creep", tag), probes["creep"],
+                                                               d_tolerance=d_tol))
+    eta = measure_eta_rate(log_path(folder, "eta", tag), probes["eta"], G_ref, d_tolerance=d_tol)
+    eta2 = measure_eta_rate(log_path(folder, "eta2", tag), probes["eta2"], G_ref, d_tolerance=d_tol)
+    return ProbeResult(tag, d, G, G_aff, eta, eta2)
 
 
-def probe_G_inf(log_path) -> float:
-    """G_inf (Pa) from a G-probe log: the internal stress difference
-    sigma_y - sigma_x (virial of all particles over the footprint volume) of
-    the ice compressed affinely along y by +strain and by -strain, at one
-    instant: ``(s_plus - s_minus) / (2 strain)``. ``nan`` when the log has no
-    such line (a probe deck from before G_inf)."""
-    m = _INSTANT.findall(Path(log_path).read_text())
-    if not m:
-        return float("nan")
-    strain, sp, sm = (float(x) for x in m[-1])
-    if not strain > 0:
-        raise ValueError(f"{log_path}: instantaneous step of strain {strain} (must be > 0)")
-    return (sp - sm) / (2.0 * strain)
+def _start_damage(log) -> float:
+    from .probes import probe_table
+    return float(probe_table(log)["v_damage"][0])
 
 
-def probe_G(log_path, hold_s: float | None = None) -> tuple[float, float, float]:
-    """(G in Pa, d at start, d at end) from a G-probe log: the states at the
-    ends of its two holds (means over the last fifth of each), before and after
-    the unloading step. ``hold_s`` is the hold time (s, from run.json); without
-    it the first state is the probe's start.
-
-    Ice that flows (fragmented ice under its confinement) goes on creeping
-    through the probe: the drift of stress and strain over the end of the first
-    hold (fitted lines) is extrapolated to the second state and taken off, so
-    that only the step's own response counts. A solid does not drift and is
-    unaffected."""
-    g = _G_step(log_path, hold_s)
-    return g["G"], g["d0"], g["d1"]
-
-
-def _G_step(log_path, hold_s: float | None) -> dict:
-    """The G probe's step (see :func:`probe_G`): ``G`` (Pa), ``d0``, ``d1``,
-    and the step's own changes ``dsig`` (Pa), ``deps_y``, ``deps_x``."""
-    t = _probe_table(log_path)
-    time = t["v_simt"] - t["v_simt"][0]
-    n = len(time)
-    tail = slice(max(1, n - max(1, n // 5)), n)
-    t1 = float(time[tail].mean())
-    first = None
-    if hold_s:
-        first = (time > 0.8 * hold_s) & (time <= hold_s * (1 + 1e-9))
-        if not first.any():
-            raise ValueError(f"{log_path}: no thermo rows at the end of the first hold")
-    trend = first is not None and first.sum() >= 3 and np.ptp(time[first]) > 0
-
-    def change(v):
-        """Tail mean minus the first state (its creep trend extrapolated to the tail)."""
-        if first is None:
-            v0 = v[0]
-        elif trend:
-            v0 = np.polyval(np.polyfit(time[first], v[first], 1), t1)
-        else:
-            v0 = v[first].mean()
-        return float(v[tail].mean() - v0)
-
-    dsig = change(t["v_sigy"] - t["v_sigx"])
-    deps_y, deps_x = change(t["v_epsy"]), change(t["v_epsx"])
-    deps = deps_y - deps_x
-    if deps == 0:
-        raise ValueError(f"{log_path}: the strain did not change during the G probe")
-    return {"G": dsig / deps, "d0": float(t["v_damage"][0]), "d1": float(t["v_damage"][-1]),
-            "dsig": dsig, "deps_y": deps_y, "deps_x": deps_x}
-
-
-def _creep_rate(t: np.ndarray, eps: np.ndarray) -> tuple[float, float]:
-    """(rate, uncertainty) of ``eps(t)``, 1/s: a least-squares fit of a line
-    plus the elastic ringing (a sinusoid at the dominant frequency of the
-    detrended signal, its amplitude allowed to drift linearly in time). The
-    uncertainty is the fit's standard error, inflated for the correlation of
-    neighbouring residuals (AR(1): sqrt((1 + r1)/(1 - r1)))."""
-    t = t - t[0]
-    n = len(t)
-
-    def fit(omega):
-        cols = [np.ones(n), t]
-        if omega:
-            s_, c_ = np.sin(omega * t), np.cos(omega * t)
-            cols += [s_, c_, t * s_, t * c_]
-        A = np.vstack(cols).T
-        coef, *_ = np.linalg.lstsq(A, eps, rcond=None)
-        resid = eps - A @ coef
-        return float(resid @ resid), coef, A, resid
-
-    omega = 0.0
-    if n >= 16 and t[-1] > 0:
-        lin = eps - np.polyval(np.polyfit(t, eps, 1), t)
-        spec = np.abs(np.fft.rfft(lin * np.hanning(n)))
-        freqs = np.fft.rfftfreq(n, d=t[-1] / (n - 1))
-        k = int(np.argmax(spec[1:])) + 1
-        if freqs[k] * t[-1] >= 1.0:                 # at least one period in the window
-            grid = 2 * np.pi * np.linspace(max(freqs[k - 1], 0.5 / t[-1]), freqs[min(k + 1, len(freqs) - 1)], 41)
-            omega = min(grid, key=lambda w: fit(w)[0])
-            if fit(omega)[0] > 0.9 * fit(0.0)[0]:   # no ringing worth fitting
-                omega = 0.0
-    ssr, coef, A, resid = fit(omega)
-    dof = max(1, n - A.shape[1])
-    cov = np.linalg.pinv(A.T @ A) * (ssr / dof)
-    se = float(np.sqrt(max(cov[1, 1], 0.0)))
-    r1 = float(np.corrcoef(resid[:-1], resid[1:])[0, 1]) if n > 3 and np.std(resid) > 0 else 0.0
-    r1 = min(max(r1, 0.0), 0.99)
-    return float(coef[1]), se * float(np.sqrt((1 + r1) / (1 - r1)))
-
-
-def probe_eta(log_path, k_sigma: float = 3.0) -> tuple[float, float, float, bool]:
-    """(eta in Pa s, d at start, d at end, resolved) from a creep log.
-
-    Over the second half of the creep, ``eta = mean(sigma_y - sigma_x) /
-    rate`` with ``rate`` the slope of ``eps_y - eps_x`` fitted through the
-    elastic ringing (:func:`_creep_rate`). When the rate is not above
-    ``k_sigma`` times its uncertainty (a solid that stopped straining), the
-    creep is not resolved and the value returned is the lower bound ``sigma /
-    (k_sigma uncertainty)``, with ``resolved`` False."""
-    t = _probe_table(log_path)
-    sig = t["v_sigy"] - t["v_sigx"]
-    eps = t["v_epsy"] - t["v_epsx"]
-    time = t["v_simt"]
-    n = len(time)
-    if n < 3:
-        raise ValueError(f"{log_path}: too few thermo rows ({n}) for the creep probe")
-    ran_away = n < 32
-    if not ran_away:
-        half = slice(n // 2, n)
-        rate, unc = _creep_rate(time[half], eps[half])
-    else:
-        # the ice ran away under the held stress (the probe stopped early at its
-        # strain limit): the mean rate over the whole creep
-        half = slice(0, n)
-        if not time[-1] > time[0]:
-            raise ValueError(f"{log_path}: the creep probe has no time span ({n} rows)")
-        rate, unc = (eps[-1] - eps[0]) / (time[-1] - time[0]), 0.0
-        if not rate > 0:
-            raise ValueError(f"{log_path}: the creep probe stopped early ({n} thermo rows) but the "
-                             f"strain did not grow (rate {rate:g} 1/s)")
-    stress = float(sig[half].mean())
-    d0, d1 = float(t["v_damage"][0]), float(t["v_damage"][-1])
-    if stress <= 0:
-        raise ValueError(f"{log_path}: the held stress sigma_y - sigma_x = {stress:g} Pa is not compressive")
-    if rate > k_sigma * unc:
-        return stress / rate, d0, d1, True
-    return stress / (k_sigma * unc), d0, d1, False
-
-
-def _checkpoints(folder: Path) -> list[tuple[str, Path]]:
-    run = json.loads((folder / "run.json").read_text())
-    out = []
-    for path in glob.glob(str(folder / run.get("checkpoint_glob", "checkpoints/ckpt.d*.restart"))):
-        m = re.search(r"ckpt\.(d[0-9.]+?)\.restart$", path)
-        if m:
-            out.append((m.group(1), Path(path)))
-    return sorted(out, key=lambda x: -float(x[0][1:]))
-
-
-def run_probes(folder, np: int = 1, levels=None, progress=print, jobs: int = 1) -> list[Path]:
-    """Run the G and eta probes from every checkpoint of the run in ``folder``
-    (or the checkpoints named in ``levels``, e.g. ``["d0.9"]``); return the logs.
-
-    ``jobs`` probes run at the same time, each on ``np`` MPI ranks (for small
-    scenes ``jobs = cores, np = 1`` uses the cores better than one probe on all
-    of them). A failed probe raises :class:`~pyhidem.run.LammpsError` after the
-    others have finished."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    folder = Path(folder)
-    if int(jobs) < 1:
-        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
-    (folder / "probes").mkdir(exist_ok=True)
-    tasks = []
-    for tag, ckpt in _checkpoints(folder):
-        if levels is not None and tag not in levels:
-            continue
-        for kind in ("G", "eta"):
-            tasks.append((kind, tag, ckpt))
-
-    def one(task):
-        kind, tag, ckpt = task
-        log = f"probes/{kind}.{tag}.log"
-        if progress:
-            progress(f"probe {kind} from {ckpt.name}")
-        run_deck(None, folder, np=np, name=f"probe_{kind}.lammps", log=log,
-                 variables={"ckpt": ckpt.relative_to(folder), "tag": tag})
-        return folder / log
-
-    if int(jobs) == 1:
-        return [one(t) for t in tasks]
-    with ThreadPoolExecutor(max_workers=int(jobs)) as pool:
-        futures = [pool.submit(one, t) for t in tasks]
-        errors = [f.exception() for f in futures if f.exception() is not None]
-    if errors:
-        raise errors[0]
-    return [f.result() for f in futures]
+def _scene_d_tolerance(folder: Path) -> float:
+    try:
+        return float(json.loads((folder / "scene.json").read_text())["probe_d_tolerance"])
+    except (OSError, ValueError, KeyError):
+        return 0.01
 
 
 def analyze(folder, fit: bool = True) -> list[ProbeResult]:
-    """Measure G, eta and tau at every probed checkpoint of ``folder``; write
-    ``rheology.csv`` and ``rheology.json`` there; return the rows (d descending)."""
+    """Measure G, G_affine, eta and tau at every probed checkpoint of
+    ``folder``; write ``rheology.csv`` and ``rheology.json`` there; return the
+    rows (d descending). A level whose probe logs are missing or incomplete
+    (no end line) is left out, with a warning, and listed in rheology.json."""
     folder = Path(folder)
-    hold_s = json.loads((folder / "run.json").read_text()).get("probes", {}).get("G", {}).get("hold_s")
-    results, skipped = [], []
-    for tag, _ in _checkpoints(folder):
-        gl, el = folder / "probes" / f"G.{tag}.log", folder / "probes" / f"eta.{tag}.log"
-        if not (gl.exists() and el.exists()):
+    run = json.loads((folder / "run.json").read_text())
+    probes = run.get("probes", {})
+    if "G" not in probes:
+        raise ValueError(f"{folder}/run.json names no G probe (a deck from an older pyhidem: write it again)")
+    d_tol = _scene_d_tolerance(folder)
+    expected = checkpoints(folder, run.get("checkpoint_glob", "checkpoints/ckpt.*.restart"))
+    if not expected:
+        raise FileNotFoundError(f"{folder}: no checkpoints (run `pyhidem run {folder}` first)")
+    results, missing = [], []
+    for tag, _ in expected:
+        bad = [k for k in probes if not is_complete(log_path(folder, k, tag), k)]
+        if bad:
+            why = ", ".join(f"{k} {'incomplete' if log_path(folder, k, tag).exists() else 'missing'}" for k in bad)
+            missing.append({"level": tag, "reason": why})
+            warnings.warn(f"pyhidem analyze: level {tag} left out: {why} (run `pyhidem probe {folder} "
+                          f"--level {tag}`)", stacklevel=2)
             continue
-        try:
-            g = _G_step(gl, hold_s)
-            eta, _, d2, resolved = probe_eta(el)
-        except ValueError as exc:       # one unusable probe: say so, keep the other levels
-            skipped.append({"level": tag, "reason": str(exc)})
-            warnings.warn(f"pyhidem analyze: level {tag} left out: {exc}", stacklevel=2)
-            continue
-        lateral = abs(g["deps_x"] / g["deps_y"]) if g["deps_y"] else float("inf")
-        results.append(ProbeResult(level=tag, d=g["d0"], d_end=min(g["d1"], d2), G_Pa=g["G"],
-                                   eta_Pa_s=eta, eta_resolved=resolved, d_G_end=g["d1"],
-                                   lateral_ratio=lateral, G_inf_Pa=probe_G_inf(gl)))
+        results.append(_read_level(folder, tag, probes, d_tol))
+    results.sort(key=lambda r: -r.d)
     if not results:
-        raise FileNotFoundError(f"{folder}: no probe logs (run `pyhidem probe {folder}` first)")
-    with open(folder / "rheology.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["d", "G_Pa", "eta_Pa_s", "tau_s", "G_inf_Pa", "tau_inf_s"])
-        for r in results:
-            # a G probe that did not measure a stiffness (inside an avalanche,
-            # rubble rearranging) is written as nan, and so is its tau; the
-            # measured value stays in rheology.json
-            G = r.G_Pa if r.G_reliable else float("nan")
-            w.writerow([f"{r.d:.6g}", f"{G:.6g}", f"{r.eta_Pa_s:.6g}", f"{r.eta_Pa_s / G:.6g}",
-                        f"{r.G_inf_Pa:.6g}", f"{r.tau_inf_s:.6g}"])
+        raise FileNotFoundError(f"{folder}: none of the {len(expected)} checkpoint level(s) has complete probe "
+                                f"logs (run `pyhidem probe {folder}` first)")
+    _write_csv(folder / "rheology.csv", results)
     doc = {
         "units": {"d": "1 (fraction of intact beams)", "G_Pa": "Pa", "eta_Pa_s": "Pa s", "tau_s": "s",
-                  "G_inf_Pa": "Pa", "tau_inf_s": "s"},
-        "rows": [{**asdict(r), "tau_s": r.tau_s, "tau_inf_s": r.tau_inf_s, "G_reliable": r.G_reliable}
-                 for r in results],
-        "skipped": skipped,
-        "notes": {"eta_resolved": "False: the creep was below the window's resolution; eta_Pa_s is "
-                                  "then a lower bound",
-                  "G_reliable": "False: the G probe's step was not elastic: beams kept breaking "
-                                "(d fell by more than 0.5 %: inside an avalanche), G <= 0, or "
-                                "|delta eps_x| > |delta eps_y| (rubble rearranging under the "
-                                "confinement)",
-                  "G_inf_Pa": "instantaneous stiffness: delta(sigma_y - sigma_x) / delta eps_y of an "
-                              "affine compression along y at one instant (virial stress; no relaxation)"},
-        "run": json.loads((folder / "run.json").read_text()),
-        "method": __doc__.strip().split("\n\n")[1],
+                  "G_affine_Pa": "Pa", "eta_rate_exponent": "1 (sigma ~ eps_dot^n)"},
+        "statuses": {"resolved": "measured, with its one-sigma uncertainty",
+                     "lower_bound": "the true value is at least this (eta of a solid, set by the window)",
+                     "upper_bound": "the true value is at most this (G_affine, the Voigt bound)",
+                     "unresolved": "not measured; the reason says why"},
+        "levels_expected": [t for t, _ in expected],
+        "levels_missing": missing,
+        "rows": [r.to_dict() for r in results],
+        "transition": transition(results),
+        "run": run,
+        "method": __doc__.strip().split("\n\n")[0],
     }
     if fit:
-        doc["fit"] = _fit(results)
-    (folder / "rheology.json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
+        doc["fit"] = fit_theory(results)
+    (folder / "rheology.json").write_text(json.dumps(doc, indent=1, default=_json_default) + "\n")
     return results
 
 
-def _fit(results) -> dict:
-    """The theory fit (pyhidem.theory) when there are enough points; else why not."""
+def _json_default(v):
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    if isinstance(v, np.bool_):
+        return bool(v)
+    raise TypeError(f"not JSON serialisable: {type(v).__name__}")
+
+
+def _write_csv(path: Path, results: list[ProbeResult]) -> None:
+    def val(m: Measurement) -> str:
+        return f"{m.value:.6g}" if m.status != UNRESOLVED else "nan"
+
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["d", "G_Pa", "G_err_Pa", "G_status", "eta_Pa_s", "eta_err_Pa_s", "eta_status", "tau_s",
+                    "tau_status", "G_affine_Pa", "eta_rate_exponent"])
+        for r in results:
+            tau = r.tau
+            w.writerow([f"{r.d:.6g}", val(r.G), f"{r.G.uncertainty:.3g}", r.G.status, val(r.eta),
+                        f"{r.eta.uncertainty:.3g}", r.eta.status, val(tau), tau.status,
+                        f"{r.G_affine.value:.6g}", f"{r.rate_exponent:.3g}"])
+
+
+def read_rheology(folder) -> dict[str, np.ndarray]:
+    """Columns of ``folder/rheology.csv`` as arrays (status columns as strings)."""
+    with open(Path(folder) / "rheology.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    out = {}
+    for k in rows[0] if rows else []:
+        col = [row[k] for row in rows]
+        out[k] = np.array(col) if k.endswith("_status") else np.array([float(x) for x in col])
+    return out
+
+
+# ---------------------------------------------------------------------------- the transition
+def transition(rows: list[ProbeResult]) -> dict:
+    """The largest fall of eta between neighbouring probed levels whose lower
+    side is resolved (a drop onto a bound or an unresolved value is no drop).
+    ``orders_is_lower_bound`` when the upper side is a lower bound. With no
+    such pair: ``{"found": False, "reason": ...}``; a run in which eta rises
+    as d falls says so."""
+    best = None
+    for a, b in zip(rows[:-1], rows[1:]):
+        if b.eta.status != RESOLVED or a.eta.status not in (RESOLVED, LOWER_BOUND):
+            continue
+        orders = math.log10(a.eta.value / b.eta.value)
+        if best is None or orders > best[0]:
+            best = (orders, a, b)
+    if best is None:
+        n_res = sum(r.eta.status == RESOLVED for r in rows)
+        return {"found": False, "reason": f"no pair of neighbouring levels with eta resolved below and "
+                                          f"resolved or a lower bound above ({n_res} resolved eta of {len(rows)})"}
+    orders, a, b = best
+    out = {"found": orders > 0, "d_before": a.d, "d_after": b.d, "eta_before": a.eta.value,
+           "eta_after": b.eta.value, "eta_before_status": a.eta.status, "eta_after_status": b.eta.status,
+           "orders": orders, "orders_is_lower_bound": a.eta.status == LOWER_BOUND,
+           "G_before": a.G_Pa, "G_after": b.G_Pa, "G_before_status": a.G.status, "G_after_status": b.G.status,
+           "G_orders": (math.log10(a.G.value / b.G.value) if a.G.resolved and b.G.resolved else None)}
+    if orders <= 0:
+        out["reason"] = "eta does not fall between any two neighbouring levels with a resolved lower side"
+    return out
+
+
+def transition_summary(rows: list[ProbeResult]) -> str:
+    """The transition as one line of text, saying what each number is."""
+    tr = transition(rows)
+    if not tr.get("found"):
+        return f"transition: none measured ({tr['reason']})"
+    bound = "at least " if tr["orders_is_lower_bound"] else ""
+    text = (f"transition: eta falls {bound}{tr['orders']:.2f} orders of magnitude between d = {tr['d_before']:.4f} "
+            f"({'>= ' if tr['orders_is_lower_bound'] else ''}{tr['eta_before']:.3g} Pa s) and d = "
+            f"{tr['d_after']:.4f} ({tr['eta_after']:.3g} Pa s, resolved)")
+    if tr["G_orders"] is not None:
+        text += (f"; G (resolved on both sides) {tr['G_before']:.3g} -> {tr['G_after']:.3g} Pa, "
+                 f"{tr['G_orders']:+.2f} orders")
+    else:
+        text += f"; G not resolved on both sides ({tr['G_before_status']}, {tr['G_after_status']})"
+    return text
+
+
+# ---------------------------------------------------------------------------- the theory fit
+def fit_theory(rows: list[ProbeResult]) -> dict:
+    """The theory fit (:func:`pyhidem.theory.fit_run`) on resolved values only.
+
+    Lower bounds are censored data, never values: they are left out of the
+    least squares and checked against the fitted curve afterwards (a bound
+    above the fitted eta is listed in ``censored_violations``). Left out, with
+    the reason, when fewer than :data:`MIN_FIT_POINTS` resolved eta values
+    constrain it. Errors of the fit that mean "these points cannot be
+    fitted" (:class:`~pyhidem.theory.TheoryError`) are reported; anything else
+    is a bug and raises."""
+    from . import theory
+
+    d = np.array([r.d for r in rows])
+    eta_res = np.array([r.eta.status == RESOLVED for r in rows])
+    n = int(eta_res.sum())
+    if n < MIN_FIT_POINTS:
+        return {"status": "not fitted", "reason": f"{n} resolved eta value(s), need at least {MIN_FIT_POINTS} "
+                f"({int(sum(r.eta.status == LOWER_BOUND for r in rows))} lower bounds are censored, not values)"}
+    eta = np.array([r.eta.value if ok else np.nan for r, ok in zip(rows, eta_res)])
+    eta_err = np.array([r.eta.uncertainty if ok else np.nan for r, ok in zip(rows, eta_res)])
+    G = np.array([r.G_Pa for r in rows])
+    G_err = np.array([r.G.uncertainty if r.G.resolved else np.nan for r in rows])
+    eta_err = np.where(np.isfinite(eta_err) & (eta_err > 0), eta_err, np.nan)
+    use_err = bool(np.all(np.isfinite(eta_err[eta_res])))
     try:
-        from . import theory
-    except ImportError as exc:          # pragma: no cover
-        return {"status": f"theory module not available: {exc}"}
-    d = np.array([r.d for r in results])
-    # G measured inside an avalanche is failure, not stiffness: left out (NaN)
-    G = np.array([r.G_Pa if r.G_reliable else np.nan for r in results])
-    eta = np.array([r.eta_Pa_s for r in results])
-    ok = (eta > 0) & np.isfinite(eta) & ~(G <= 0)
-    if ok.sum() < 2:
-        return {"status": f"not fitted: {int(ok.sum())} usable points"}
-    try:
-        res = theory.fit_run(d[ok], G[ok], eta[ok])
-    except Exception as exc:            # too few or degenerate points: say so, don't fail
-        return {"status": f"not fitted: {exc}"}
-    n_lb = sum(1 for r, k in zip(results, ok) if k and not r.eta_resolved)
-    if n_lb:
-        return {"status": "fitted", "note": f"{n_lb} eta value(s) are lower bounds (no measurable creep) "
-                "used as values: the fitted drop of eta is a lower bound", **res.to_dict()}
-    return {"status": "fitted", **res.to_dict()}
+        res = theory.fit_run(d, G, eta, G_err=G_err if use_err else None,
+                             eta_err=eta_err if use_err else None)
+    except theory.TheoryError as exc:
+        return {"status": "not fitted", "reason": f"{type(exc).__name__}: {exc}", "n_resolved_eta": n}
+    out = {"status": "fitted", "n_resolved_eta": n, "uncertainties": "one sigma" if use_err else
+           "from the scatter (covariance)", **res.to_dict()}
+    low = [r for r in rows if r.eta.status == LOWER_BOUND]
+    if low and res.eta_sequence is not None:
+        model = np.asarray(res.eta_sequence.curve(np.array([r.d for r in low])), dtype=float)
+        out["censored_violations"] = [{"level": r.level, "d": r.d, "eta_lower_bound": r.eta.value,
+                                       "eta_fitted": float(m)} for r, m in zip(low, model) if m < r.eta.value]
+    return out
+
+
+# ---------------------------------------------------------------------------- output
+def format_table(rows: list[ProbeResult]) -> str:
+    """The rheology table as text (SI units), every value with its status:
+    ``>=`` a lower bound, ``?`` unresolved (the reason is in rheology.json)."""
+    def cell(m: Measurement, width: int = 11) -> str:
+        if m.status == UNRESOLVED:
+            return f"{'?':>{width + 2}s}"
+        mark = ">=" if m.status == LOWER_BOUND else ("<=" if m.status == "upper_bound" else "  ")
+        return f"{mark}{m.value:{width}.4g}"
+
+    lines = [f"{'d':>7s} {'G (Pa)':>13s} {'eta (Pa s)':>13s} {'tau (s)':>13s} {'G_affine (Pa)':>14s} "
+             f"{'n (sigma~rate^n)':>16s}"]
+    for r in rows:
+        n = r.rate_exponent
+        lines.append(f"{r.d:7.4f} {cell(r.G)} {cell(r.eta)} {cell(r.tau)} {cell(r.G_affine, 12)} "
+                     f"{(f'{n:.2f}' if math.isfinite(n) else '?'):>16s}")
+    lines.append(">= lower bound (eta of a solid: the stress rose elastically through the probe's window); "
+                 "<= upper bound (G_affine: every particle moved with the mean strain, the Voigt bound, not G); "
+                 "? unresolved (reason in rheology.json)")
+    return "\n".join(lines)
 
 
 def figures(folder, results=None, log=print) -> list[Path]:
-    """The figures of a run folder (PNG, SI units): Figure 4 (G, eta, tau against
-    d with the theory) from the probes and, when the run wrote per-atom dumps,
-    Figure 3 (fragment sizes, keel depths, strain changes, spectrum) and the
-    damage and strain maps of its last dump. A part that cannot be made is said
-    through ``log`` and skipped."""
+    """The figures of a run folder (PNG, SI units): Figure 4 (G, eta, tau
+    against d with the theory; resolved values as circles, lower bounds as
+    triangles, G_affine as grey squares) and, when the run wrote per-atom
+    dumps, Figure 3 (fragment sizes, keel depths, strain changes, spectrum)
+    and the damage and strain maps of its last dump. A part that cannot be
+    made is said through ``log`` and skipped."""
     from . import theory
 
     folder = Path(folder)
@@ -389,25 +346,31 @@ def figures(folder, results=None, log=print) -> list[Path]:
     if results is None:
         results = analyze(folder, fit=False)
     d = np.array([r.d for r in results])
-    # G that is not a stiffness (inside an avalanche, rubble rearranging) is not drawn
-    G = np.array([r.G_Pa if r.G_reliable else np.nan for r in results])
+    G = np.array([r.G_Pa for r in results])
     eta = np.array([r.eta_Pa_s for r in results])
-    lower = np.array([not r.eta_resolved for r in results])
-    ok = (eta > 0) & np.isfinite(eta)
+    lower = np.array([r.eta.status == LOWER_BOUND for r in results])
+    ok = np.isfinite(eta) & (eta > 0)
     if ok.any():
-        G_inf = np.array([r.G_inf_Pa for r in results])
-        made.append(Path(theory.figure4(d[ok], G[ok], eta[ok], None, folder / "figure4.png",
-                                        eta_lower=lower[ok], G_inf=G_inf[ok],
+        G_aff = np.array([r.G_affine.value for r in results])
+        fit = None
+        if int(np.sum([r.eta.resolved for r in results])) >= MIN_FIT_POINTS:
+            try:
+                eta_fit = np.where(lower, np.nan, eta)
+                fit = theory.fit_run(d, G, eta_fit)
+            except theory.TheoryError:
+                fit = None
+        made.append(Path(theory.figure4(d[ok], G[ok], eta[ok], fit if fit is not None else theory._NoFit(),
+                                        folder / "figure4.png", eta_lower=lower[ok], G_inf=G_aff[ok],
                                         title=f"{folder.name}: G(d), eta(d), tau(d)")))
     n_bad = int(np.sum(~np.isfinite(G)))
     if n_bad and log:
-        log(f"figure4: {n_bad} probed level(s) without a clean G probe (G not drawn there)")
+        log(f"figure4: {n_bad} probed level(s) without a resolved G (not drawn there)")
     if list((folder / "dumps").glob("atoms.*.txt")):
         from .figures import damage_map_figure, figure3, strain_map_figure
         from .fragments import run_statistics
         try:
             st = run_statistics(folder)
-        except Exception as exc:             # a statistic that cannot be computed here
+        except (ValueError, FileNotFoundError) as exc:     # a statistic that cannot be computed here
             if log:
                 log(f"figure3: not made ({exc})")
             return made
@@ -421,66 +384,3 @@ def figures(folder, results=None, log=print) -> list[Path]:
     elif log:
         log("figure3: the run wrote no per-atom dumps (deck option dump_every)")
     return made
-
-
-def read_rheology(folder) -> dict[str, np.ndarray]:
-    """Columns of ``folder/rheology.csv`` as arrays."""
-    data = np.genfromtxt(Path(folder) / "rheology.csv", delimiter=",", names=True)
-    return {k: np.atleast_1d(data[k]) for k in data.dtype.names}
-
-
-def format_table(rows) -> str:
-    """The rheology table as text (SI units). A lower bound on eta (creep below
-    the probe's resolution) is marked ">=", a G measured while beams kept
-    breaking "*"."""
-    lines = [f"{'d':>8s} {'G (Pa)':>12s} {'eta (Pa s)':>13s} {'tau (s)':>12s} {'G_inf (Pa)':>11s} "
-             f"{'eta/G_inf (s)':>14s}"]
-    for r in rows:
-        b = ">=" if not r.eta_resolved else "  "
-        star = "*" if not r.G_reliable else " "
-        tau = f"{b}{r.tau_s:10.4g}" if r.G_reliable else f"{'n/a':>12s}"
-        lines.append(f"{r.d:8.4f} {r.G_Pa:11.4g}{star} {b}{r.eta_Pa_s:11.4g} {tau} {r.G_inf_Pa:11.4g} "
-                     f"{b}{r.tau_inf_s:12.4g}")
-    if any(not r.eta_resolved for r in rows):
-        lines.append(">= : the ice did not creep measurably under the held stress (a solid): eta is a lower bound")
-    if any(not r.G_reliable for r in rows):
-        lines.append("*  : the G probe's step was not elastic (beams kept breaking inside an avalanche, "
-                     "or rubble moved sideways more than it was unloaded): not a stiffness")
-    return "\n".join(lines)
-
-
-def transition_summary(rows) -> str:
-    """The largest fall of eta between neighbouring probed levels (the
-    fragmentation transition), and G on either side of it: at the level above
-    and at the first level below whose G probe was clean (no beams breaking)."""
-    import math
-    if len(rows) < 2:
-        return "transition: fewer than two probed levels"
-    best = None
-    for i, (a, b) in enumerate(zip(rows[:-1], rows[1:])):
-        if a.eta_Pa_s > 0 and b.eta_Pa_s > 0:
-            drop = math.log10(a.eta_Pa_s / b.eta_Pa_s)
-            if best is None or drop > best[0]:
-                best = (drop, i)
-    if best is None:
-        return "transition: no two levels with eta > 0"
-    drop, i = best
-    a, b = rows[i], rows[i + 1]
-    bound = " at least" if not a.eta_resolved else ""
-    text = (f"transition: eta falls{bound} {drop:.2f} orders of magnitude between d = {a.d:.4f} and "
-            f"d = {b.d:.4f} (delta d = {a.d - b.d:.4f})")
-    above = a if a.G_reliable and a.G_Pa > 0 else None
-    below = next((r for r in rows[i + 1:] if r.G_reliable and r.G_Pa > 0), None)
-    if above and below:
-        text += (f"; G = {above.G_Pa:.3g} Pa at d = {above.d:.4f} and {below.G_Pa:.3g} Pa at d = "
-                 f"{below.d:.4f} (first clean G probe below), a fall of "
-                 f"{math.log10(above.G_Pa / below.G_Pa):.2f} orders")
-    if a.G_inf_Pa > 0 and b.G_inf_Pa > 0:
-        last = rows[-1]
-        text += (f"; the instantaneous stiffness G_inf goes from {a.G_inf_Pa:.3g} to {b.G_inf_Pa:.3g} Pa "
-                 f"there ({math.log10(a.G_inf_Pa / b.G_inf_Pa):+.2f} orders)")
-        if last is not b and last.G_inf_Pa > 0 and last.eta_Pa_s > 0:
-            text += (f" and to {last.G_inf_Pa:.3g} Pa at d = {last.d:.4f} "
-                     f"({math.log10(a.G_inf_Pa / last.G_inf_Pa):+.2f} orders, while eta falls "
-                     f"{math.log10(a.eta_Pa_s / last.eta_Pa_s):.2f})")
-    return text

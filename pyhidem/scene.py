@@ -96,8 +96,15 @@ class Scene(Settable):
     Loading (SPEC.md section 4)
         ``strain_rate`` (1/s): rate at which the y boundary's rest position
         moves in; ``strain_max``: the loading stops there; ``boundary_stiffness``
-        S (Pa); ``confining_pressure`` (Pa) in x; ``settle_time`` (s) before the
-        load, with fracture off.
+        S (Pa); ``confining_pressure`` (Pa) in x (None = a tenth of the floating
+        layer's ridging scale, see :attr:`pressure`), applied as ``confinement``
+        says: ``edges`` (default) on the x-edge particles (the outer columns)
+        from the start of the loading, so that sigma_x is the pressure from
+        t = 0 (a biaxial test), or ``outside`` (the study's literal rule, for
+        ``paper`` scenes): on every particle that has moved a quarter of a
+        lattice spacing past the footprint, which confines only once the ice
+        has spread by that much; ``settle_time`` (s) before the load, with
+        fracture off.
     Time and output
         ``dt`` (s, None = chosen from the stiffest mode), ``safety`` (fraction of
         the stability bound), ``thermo_every``, ``restart_every``, ``dump_every``
@@ -106,20 +113,23 @@ class Scene(Settable):
         restart files for the probes; ``checkpoint_every``: steps between
         checks of the damage against the next level (None = 25, or thermo_every
         if smaller), short enough to catch levels inside an avalanche.
-    Probes (from each checkpoint, ``pyhidem probe``)
-        G: the boundary moves back (unloads) by ``probe_fast_strain`` at
-        ``probe_fast_factor`` x ``strain_rate``, then holds for
-        ``probe_hold_transits`` elastic transit times: G = delta(sigma_y -
-        sigma_x) / delta(eps_y - eps_x). Before that, G_inf: the whole ice
-        compressed along y by +-``probe_instant_strain`` in one affine step
-        (no time passes): the instantaneous stiffness from the internal
-        (virial) stress, defined for rubble too. eta (creep, the slow load): the
-        boundary holds the checkpoint's stress for ``probe_creep_transits``
-        elastic transit times (stopping early once eps_y has grown by
-        ``probe_creep_max_strain``): eta = (sigma_y - sigma_x) / (d/dt)(eps_y -
-        eps_x) over the second half -- an elastic solid stops straining (eta
-        beyond what the window resolves), ice that flows creeps at sigma/eta
-        (the Maxwell elasto-brittle reading of SPEC.md section 2).
+    Probes (from each checkpoint, ``pyhidem probe``; :mod:`pyhidem.probes`)
+        G_affine: the whole ice compressed along y by +-``probe_instant_strain``
+        in one affine step (the Voigt upper bound of the stiffness). G: the
+        boundary unloads by at most ``probe_fast_strain`` and at most
+        ``probe_G_fraction`` of the elastic range (sigma_y - sigma_x)/G_affine
+        over ``probe_G_transits`` elastic transit times; G = slope of
+        (sigma_y - sigma_x) against (eps_y - eps_x) from
+        ``probe_G_skip_transits`` transits on. eta (``probe_eta_kind =
+        "rate"``, the study's slow loading): the boundary goes on loading at
+        ``probe_eta_rate`` (None = ``strain_rate``) and at
+        ``probe_eta_rate_factor`` times it, each until the boundary has added
+        ``probe_eta_strain`` (at least ``probe_eta_min_transits`` elastic
+        transits); eta = stress / the ice's strain rate where the stress is
+        steady, a lower bound where it rises elastically. ``"creep"``: the
+        checkpoint's stress held instead for the slow probe's window (stopping
+        once eps_y has grown by ``probe_eta_max_strain``). A probe in which d falls by more than
+        ``probe_d_tolerance`` (relative; 0.5 % for G) is unresolved.
     Optional parts (a scene pays only for what it uses; the defaults keep all of
     them but the energy tally, as before these switches existed)
         ``contacts``: Hertz-Mindlin contacts (``pair_style granular``; off: no
@@ -165,7 +175,8 @@ class Scene(Settable):
     strain_rate: float = 0.01
     strain_max: float = 0.03
     boundary_stiffness: float = 1.0e10
-    confining_pressure: float = 1.0e4
+    confining_pressure: float | None = None
+    confinement: str = "edges"
     settle_time: float | None = None
     # time and output
     dt: float | None = None
@@ -175,13 +186,20 @@ class Scene(Settable):
     dump_every: int | None = None
     checkpoints: tuple = (0.99, 0.97, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.6, 0.5)
     checkpoint_every: int | None = None
-    # probes from each checkpoint
-    probe_fast_factor: float = 2.0
+    checkpoint_strain_every: float | None = None
+    # probes from each checkpoint (pyhidem/probes.py)
     probe_fast_strain: float = 1.0e-4
+    probe_G_fraction: float = 0.3
+    probe_G_transits: float = 10.0
+    probe_G_skip_transits: float = 2.0
     probe_instant_strain: float = 1.0e-5
-    probe_hold_transits: float = 5.0
-    probe_creep_transits: float = 40.0
-    probe_creep_max_strain: float = 0.01
+    probe_eta_kind: str = "rate"
+    probe_eta_rate: float | None = None
+    probe_eta_rate_factor: float = 0.25
+    probe_eta_strain: float = 1.0e-4
+    probe_eta_min_transits: float = 5.0
+    probe_eta_max_strain: float = 0.01
+    probe_d_tolerance: float = 0.01
     # optional parts of the decks
     contacts: bool = True
     floating: bool = True
@@ -211,6 +229,32 @@ class Scene(Settable):
     @property
     def contact_modulus(self) -> float:
         return self.E if self.contact_E is None else self.contact_E
+
+    @property
+    def ridging_stress(self) -> float:
+        """(rho_w - rho_i) g h, Pa: the scale of the stress a floating rubble
+        layer of the ice's thickness carries before it thickens (ridges);
+        10.6 kPa for 10 m of sea ice."""
+        return (self.rho_w - self.rho_i) * self.g * self.thickness
+
+    @property
+    def pressure(self) -> float:
+        """The confining pressure in x, Pa: ``confining_pressure``, or by
+        default a tenth of :attr:`ridging_stress` (1.06 kPa for 10 m sea ice).
+
+        Why a tenth: fragmented floating ice is a cohesionless granular layer
+        whose strength is set by ridging, not by the pressure put on it. In the
+        demo scene (sea ice, 50 m, edges confinement) the rubble after the
+        avalanche carried sigma_y of 2-5 kPa (0.2-0.5 of the ridging scale) at
+        both 3 and 10 kPa of confinement; at 3 kPa sigma_y - sigma_x turned
+        negative at times, at 10 kPa the rubble gave way to the confinement
+        itself (it shortened by 100 % in x). A measurement of the flowing
+        rubble needs sigma_y - sigma_x > 0, so the pressure stays well below
+        what the rubble can carry; it still confines the intact ice from the
+        start (a biaxial test)."""
+        if self.confining_pressure is not None:
+            return float(self.confining_pressure)
+        return 0.1 * self.ridging_stress
 
     def beam_damping_coefficients(self) -> tuple[float, float, float, float]:
         """(gamma_n, gamma_s, gamma_r, gamma_t) of ``bond_coeff ... damp``: the
@@ -283,7 +327,12 @@ class Scene(Settable):
         if self.rho_i >= self.rho_w:
             raise ParameterError(f"rho_i = {self.rho_i} must be < rho_w = {self.rho_w} kg/m^3 for "
                                  "floating ice")
-        for name in ("beam_damping", "water_drag", "confining_pressure", "friction"):
+        if self.confinement not in CONFINEMENTS:
+            raise ParameterError(f"confinement must be one of {list(CONFINEMENTS)}, got {self.confinement!r}")
+        if self.confining_pressure is not None and not (math.isfinite(self.confining_pressure)
+                                                        and self.confining_pressure >= 0):
+            raise ParameterError(f"confining_pressure must be >= 0 (Pa) or None, got {self.confining_pressure!r}")
+        for name in ("beam_damping", "water_drag", "friction"):
             if getattr(self, name) < 0:
                 raise ParameterError(f"{name} must be >= 0, got {getattr(self, name)}")
         if not 0.0 < self.restitution <= 1.0:
@@ -323,12 +372,25 @@ class Scene(Settable):
         for c in self.checkpoints:
             if not 0.0 < c < 1.0:
                 raise ParameterError(f"checkpoints must be damage levels in (0, 1), got {c}")
-        for name in ("probe_fast_factor", "probe_fast_strain", "probe_instant_strain", "probe_hold_transits",
-                     "probe_creep_transits", "probe_creep_max_strain"):
+        for name in ("probe_fast_strain", "probe_G_fraction", "probe_G_transits", "probe_instant_strain",
+                     "probe_eta_rate_factor", "probe_eta_strain", "probe_eta_min_transits", "probe_eta_max_strain", "probe_d_tolerance"):
             positive(name)
+        if not self.probe_G_skip_transits < self.probe_G_transits:
+            raise ParameterError(f"probe_G_skip_transits = {self.probe_G_skip_transits} must be < "
+                                 f"probe_G_transits = {self.probe_G_transits} (the fit needs part of the ramp)")
+        if self.probe_eta_kind not in ("rate", "creep"):
+            raise ParameterError(f"probe_eta_kind must be 'rate' or 'creep', got {self.probe_eta_kind!r}")
+        if self.probe_eta_rate is not None and not self.probe_eta_rate > 0:
+            raise ParameterError(f"probe_eta_rate must be > 0 (1/s) or None, got {self.probe_eta_rate!r}")
+        if self.probe_eta_rate_factor == 1.0:
+            raise ParameterError("probe_eta_rate_factor must differ from 1 (the second rate gives the rate "
+                                 "exponent)")
         for name in ("contacts", "floating", "break_log", "energy_tally"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be True or False, got {getattr(self, name)!r}")
+        if self.checkpoint_strain_every is not None and not 0 < self.checkpoint_strain_every < self.strain_max:
+            raise ParameterError(f"checkpoint_strain_every must be in (0, strain_max = {self.strain_max}) or "
+                                 f"None, got {self.checkpoint_strain_every!r}")
         for name in ("thermo_every", "restart_every", "dump_every", "checkpoint_every"):
             v = getattr(self, name)
             if v is not None and (not isinstance(v, int) or v < 1):
@@ -374,12 +436,16 @@ def _parse(name: str, value: str, typ: str):
 
 
 SIZES = ("tiny", "demo", "paper")
+CONFINEMENTS = ("edges", "outside")
 
 # per preset and size: footprint, thickness, d0 and what differs (SI)
 PRESETS: dict[str, dict[str, dict]] = {
     "sea-ice": {
-        "tiny": dict(lx=24.0, ly=24.0, thickness=10.0, d0=2.0, strain_rate=0.02, strain_max=0.02,
-                     checkpoints=(0.99, 0.95, 0.9, 0.8, 0.7)),
+        # tiny: the test scene (seconds); quasi-static for fracture (1e-3 1/s: 0.1 eps_c per
+        # transit of its 5 thicknesses), strain levels every 2.5e-4 sample the phases between
+        # its avalanches, where the damage levels cannot (d jumps past them)
+        "tiny": dict(lx=24.0, ly=24.0, thickness=10.0, d0=2.0, strain_rate=1e-3, strain_max=0.003,
+                     checkpoints=(0.99, 0.9, 0.7), checkpoint_strain_every=2.5e-4),
         # demo: slow enough for quasi-static fracture (2e-4 1/s adds 1e-5 = 0.05 eps_c per
         # transit), alpha = 0.1 m (HiDEM's later runs: 0.05), porosity 0.1; checkpoints
         # dense where the avalanche comes (d / d_init ~ 0.67) and through it
@@ -388,7 +454,7 @@ PRESETS: dict[str, dict[str, dict]] = {
                      checkpoints=(0.99, 0.95, 0.9, 0.85, 0.8, 0.75, 0.72, 0.7, 0.68, 0.66, 0.64,
                                   0.6, 0.5, 0.4, 0.3, 0.25, 0.2)),
         "paper": dict(lx=10000.0, ly=10000.0, thickness=10.0, d0=2.0, strain_rate=2.8e-5,
-                      strain_max=0.10, alpha=0.1, porosity=0.1),
+                      strain_max=0.10, alpha=0.1, porosity=0.1, confinement="outside"),
     },
     "ice-shelf": {
         "tiny": dict(lx=240.0, ly=240.0, thickness=100.0, thickness_max=140.0, d0=20.0,
@@ -397,7 +463,7 @@ PRESETS: dict[str, dict[str, dict]] = {
         "demo": dict(lx=1000.0, ly=1000.0, thickness=100.0, thickness_max=200.0, d0=20.0,
                      strain_rate=5e-4, strain_max=0.05, alpha=3.5),
         "paper": dict(lx=10000.0, ly=10000.0, thickness=100.0, thickness_max=200.0, d0=10.0,
-                      strain_rate=2.8e-5, strain_max=0.10, alpha=1.75),
+                      strain_rate=2.8e-5, strain_max=0.10, alpha=1.75, confinement="outside"),
     },
 }
 

@@ -1,0 +1,561 @@
+"""The probes: decks that continue a checkpoint, and what is read from their logs.
+
+From every checkpoint of a compression run (a restart file written when the
+damage d first fell below a level) the probes continue the run
+(``decks/probe.lammps``, one deck per kind, written by :func:`write_probes`):
+
+* ``G`` -- first **G_affine**: the whole ice compressed along y by
+  +-``probe_instant_strain`` in one affine step each (no time passes) and
+  ``delta(sigma_y - sigma_x) / (2 strain)`` from the internal (virial) stress.
+  Every particle displaced with the mean strain is the Voigt (affine) bound:
+  an **upper bound** of the stiffness, proportional to d by construction (it
+  cannot show a drop). Then **G**, the study's stiffness: the boundary
+  reverses and unloads the ice by a small strain over a few elastic transits
+  (fast against the relaxation time eta/G, slow against an elastic transit),
+  and ``G = delta(sigma_y - sigma_x) / delta(eps_y - eps_x)`` is the slope of
+  stress against the ice's own strain over the ramp. Unloading breaks no beams
+  and stops rubble from flowing, so the response is the elastic one; the
+  amplitude is at most ``probe_G_fraction`` of the elastic range
+  ``(sigma_y - sigma_x) / G_affine`` (rubble at its flow stress can be unloaded
+  only that far before it flows back).
+* ``eta`` and ``eta2`` -- **eta under slow loading**, as the study defines it:
+  the boundary goes on loading at the scene's ``strain_rate`` (``eta``; or
+  ``probe_eta_rate``) and at ``probe_eta_rate_factor`` times it (``eta2``),
+  each until it has added ``probe_eta_strain`` (at least
+  ``probe_eta_min_transits`` elastic transits); over the second half, ``eta =
+  mean(sigma_y - sigma_x) / (d/dt)(eps_y - eps_x)`` from the ice's own strain
+  rate when the stress is steady (it flows). Ice whose stress keeps rising
+  elastically is still a solid: its eta is a lower bound (stress over strain
+  rate at the window's end). The two rates give the rate exponent n of
+  ``sigma ~ eps_dot^n`` (1: a Newtonian viscosity; 0: a flow stress, eta ~
+  1/eps_dot).
+* ``creep`` (optional, ``probe_eta_kind = "creep"``, instead of ``eta``/``eta2``)
+  -- the checkpoint's stress held: valid only where the ice is below its flow
+  stress; where it runs away, the strain rate is the boundary's inertia and
+  the probe is unresolved.
+
+Every measurement is a :class:`Measurement`: a value in SI units, its status
+(``resolved``, ``lower_bound``, ``upper_bound`` or ``unresolved``), a one-sigma
+uncertainty and the reason for the status. A log is written under a temporary
+name and moved into place when LAMMPS printed its end line.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Measurement", "ProbeContext", "write_probes", "probe_kinds", "run_probes", "probe_table",
+           "measure_G", "measure_G_affine", "measure_eta_rate", "measure_eta_creep", "RESOLVED",
+           "LOWER_BOUND", "UPPER_BOUND", "UNRESOLVED", "END_MARKER"]
+
+RESOLVED, LOWER_BOUND, UPPER_BOUND, UNRESOLVED = "resolved", "lower_bound", "upper_bound", "unresolved"
+END_MARKER = re.compile(r"^PROBE (\S+) end step", re.M)
+_COLS = ("v_simt", "v_sigx", "v_sigy", "v_epsx", "v_epsy", "v_damage")
+
+
+@dataclass
+class Measurement:
+    """One measured quantity (SI units) and what it is worth."""
+
+    value: float
+    status: str                      # resolved | lower_bound | upper_bound | unresolved
+    uncertainty: float = float("nan")  # one sigma, same unit as value
+    reason: str = ""
+    info: dict = field(default_factory=dict)
+
+    @property
+    def resolved(self) -> bool:
+        return self.status == RESOLVED
+
+    def to_dict(self) -> dict:
+        return {"value": self.value, "status": self.status, "uncertainty": self.uncertainty,
+                "reason": self.reason, **self.info}
+
+
+def unresolved(reason: str, value: float = float("nan"), **info) -> Measurement:
+    return Measurement(value, UNRESOLVED, float("nan"), reason, info)
+
+
+# ---------------------------------------------------------------------------- decks
+@dataclass
+class ProbeContext:
+    """What the probe decks share with the main run (from :func:`pyhidem.deck.write_scene`)."""
+
+    scene: object
+    load_vals: dict           # values of decks/loading.lammps
+    coeffs: str               # bond_coeff lines
+    physics: str              # contacts, integrator, floating
+    comm_cutoff: float
+    dt: float
+
+
+def probe_kinds(scene) -> tuple[str, ...]:
+    """The probe decks a scene gets."""
+    return ("G", "creep") if scene.probe_eta_kind == "creep" else ("G", "eta", "eta2")
+
+
+def write_probes(out: Path, ctx: ProbeContext) -> dict:
+    """Write ``probe_<kind>.lammps`` into ``out`` for every kind of
+    :func:`probe_kinds`; return their settings for run.json."""
+    from .deck import render
+
+    scene, dt = ctx.scene, ctx.dt
+    transit = max(scene.lx, scene.ly) / scene.wave_speed
+    specs = {"G": _G_spec, "eta": _eta_spec, "eta2": _eta_spec, "creep": _creep_spec}
+    probes = {}
+    for kind in probe_kinds(scene):
+        rest, before, steps, purpose, spec = specs[kind](scene, kind, dt, transit)
+        thermo = max(1, steps // 200)
+        loading = render("loading", rest=rest, **{**ctx.load_vals, "thermo": thermo}).rstrip()
+        if kind != "G":
+            loading += ("\n# stop if the ice runs away (a safeguard: the boundary controls the strain)\n"
+                        f"fix             runaway all halt {thermo} v_epsy > $(v_epsy_now+"
+                        f"{spec['max_strain']!r}) error continue")
+        if scene.energy_tally:
+            from .deck import _energy_block
+            loading += _energy_block(scene, thermo, f"probes/energy.{kind}.${{tag}}.txt")
+        name = f"probe_{kind}.lammps"
+        probe_log = (f" log probes/breaks.{kind}.${{tag}}.txt log/every {thermo}" if scene.break_log else "")
+        before = before(loading) if callable(before) else before
+        (out / name).write_text(render(
+            "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
+            dt=dt, comm_cutoff=ctx.comm_cutoff, coeffs=ctx.coeffs, physics=ctx.physics.rstrip(),
+            loading=loading, probe_log=probe_log, steps=steps, before=before))
+        probes[kind] = {"deck": name, "steps": steps, "thermo": thermo, "transit_s": transit, **spec}
+    return probes
+
+
+def _G_spec(scene, kind, dt, transit):
+    t_ramp = scene.probe_G_transits * transit
+    steps = int(math.ceil(t_ramp / dt))
+    x = "(v_simt-v_tck)"
+    rest = (f"variable        tck equal $(step*{dt!r})\n"
+            "variable        rest0 equal $(v_restmain)\n"
+            "# the unloading amplitude, set after G_affine below\n"
+            "variable        gamp equal 0.0\n"
+            "# the boundary's rest position moves back (unloads) by gamp over the ramp\n"
+            f"variable        rest equal v_rest0-v_gamp*ternary({x}<{t_ramp!r},{x}/{t_ramp!r},1)")
+    e, frac, cap = scene.probe_instant_strain, scene.probe_G_fraction, scene.probe_fast_strain
+
+    def before(loading):
+        amp = (f"(({frac!r})*(v_sigy-v_sigx)/v_gaff)")
+        return (_affine_block(loading, e) + "\n"
+                "variable        gaff equal $((v_ginf_p-v_ginf_m)/(2*" + repr(float(e)) + "))\n"
+                f"# unload by at most {cap:g}, and by at most {frac:g} of the elastic range (sigma_y - sigma_x)/G_affine\n"
+                f"variable        gamp equal $(ternary(v_gaff>0&&(v_sigy-v_sigx)>0,ternary({amp}<{cap!r},{amp},{cap!r}),{cap!r}))\n"
+                'print           "PROBE G amplitude $(v_gamp:%.10g) ramp ' + repr(t_ramp) + ' s"')
+
+    purpose = (f"G: G_affine (affine step of +-{e:g}, the Voigt upper bound), then the boundary unloads by "
+               f"at most {cap:g} (and {frac:g} of the elastic range) over {scene.probe_G_transits:g} elastic "
+               "transits; G = slope of (sigma_y - sigma_x) against (eps_y - eps_x) over the ramp")
+    spec = {"ramp_s": t_ramp, "fit_from_s": scene.probe_G_skip_transits * transit,
+            "max_strain": cap, "fraction": frac, "instant_strain": e}
+    return rest, before, steps, purpose, spec
+
+
+def _eta_rate(scene, kind) -> float:
+    r = scene.probe_eta_rate if scene.probe_eta_rate is not None else scene.strain_rate
+    return r * (scene.probe_eta_rate_factor if kind == "eta2" else 1.0)
+
+
+def _eta_window(scene, kind, transit) -> float:
+    """s: the time in which the boundary adds ``probe_eta_strain`` at the
+    probe's rate, at least ``probe_eta_min_transits`` elastic transits."""
+    return max(scene.probe_eta_strain / _eta_rate(scene, kind), scene.probe_eta_min_transits * transit)
+
+
+def _eta_spec(scene, kind, dt, transit):
+    rate = _eta_rate(scene, kind)
+    t_win = _eta_window(scene, kind, transit)
+    steps = int(math.ceil(t_win / dt))
+    rest = (f"variable        tck equal $(step*{dt!r})\n"
+            "variable        rest0 equal $(v_restmain)\n"
+            f"# the boundary goes on loading at {rate:g} 1/s\n"
+            f"variable        rest equal v_rest0+{rate!r}*(v_simt-v_tck)")
+    purpose = (f"eta ({kind}): the boundary goes on loading at {rate:g} 1/s for {t_win:.4g} s "
+               f"({t_win / transit:.3g} elastic transits); over the second half eta = mean(sigma_y - sigma_x) / (d/dt)(eps_y - eps_x) "
+               "where the stress is steady (flow), a lower bound where it rises elastically (a solid)")
+    spec = {"rate_1_per_s": rate, "window_s": t_win, "max_strain": rate * t_win + scene.probe_eta_max_strain}
+    return rest, "# (no step before the window)", steps, purpose, spec
+
+
+def _creep_spec(scene, kind, dt, transit):
+    t_win = _eta_window(scene, "eta", transit)
+    steps = int(math.ceil(t_win / dt))
+    rest = (f"variable        tck equal $(step*{dt!r})\n"
+            "variable        rest0 equal $(v_restmain)\n"
+            "variable        sigc equal $(v_S*(v_rest0-v_epsy_now))\n"
+            "# the boundary's rest position follows the ice: sigma_y = S (rest - eps_y) = sigc\n"
+            "variable        rest equal v_epsy+v_sigc/v_S")
+    purpose = (f"creep: the boundary holds the checkpoint's stress for {t_win:.4g} s "
+               f"(or until eps_y has grown by {scene.probe_eta_max_strain:g})")
+    spec = {"window_s": t_win, "max_strain": scene.probe_eta_max_strain}
+    return rest, "# (no step before the window)", steps, purpose, spec
+
+
+def _affine_block(ploading: str, strain: float) -> str:
+    """Deck lines of G_affine: the whole ice compressed along y by +strain and
+    -strain in one affine step each (``displace_atoms ... ramp``; no time
+    passes), the internal (virial) stress of all particles taken in each state
+    by a ``run 0``, over the loaded area times the plates' distance. The
+    positions are put back and the probe's own thermo lines restored."""
+    restore = "\n".join(ln for ln in ploading.splitlines() if ln.startswith(("thermo_style", "thermo_modify")))
+    e = repr(float(strain))
+    ramp = "displace_atoms  all ramp y $({k}*{e}*(v_ginf_yc-v_ginf_yl)) $(-{k}*{e}*(v_ginf_yh-v_ginf_yc)) " \
+           "y ${{ginf_yl}} ${{ginf_yh}} units box"
+    return "\n".join([
+        f"# G_affine: the ice compressed along y by +-{strain:g} in one affine step each (no time",
+        "# passes; the Voigt upper bound); virial stress of all particles over the loaded area x plate distance",
+        "compute         ginf_sa all stress/atom NULL virial",
+        "compute         ginf_sr all reduce sum c_ginf_sa[1] c_ginf_sa[2]",
+        "variable        ginf_s equal (c_ginf_sr[1]-c_ginf_sr[2])/(v_area_y*v_Ly0)",
+        "thermo_style    custom step v_simt v_ginf_s",
+        "thermo_modify   format float %.15g",
+        "variable        ginf_yl equal $(xcm(plo,y))",
+        "variable        ginf_yh equal $(xcm(phi,y))",
+        "variable        ginf_yc equal $(0.5*(v_ginf_yl+v_ginf_yh))",
+        ramp.format(k="1", e=e),
+        "run             0 post no",
+        "variable        ginf_p equal $(v_ginf_s)",
+        ramp.format(k="-2", e=e),
+        "run             0 post no",
+        "variable        ginf_m equal $(v_ginf_s)",
+        ramp.format(k="1", e=e),
+        f'print           "PROBE G inst strain {e} splus $(v_ginf_p:%.15g) sminus $(v_ginf_m:%.15g)"',
+        "uncompute       ginf_sr",
+        "uncompute       ginf_sa",
+        restore])
+
+
+# ---------------------------------------------------------------------------- running
+def checkpoints(folder: Path, pattern: str = "checkpoints/ckpt.*.restart") -> list[tuple[str, Path]]:
+    """(level tag, path) of every checkpoint of a run folder: damage levels
+    (``d0.9``, d descending) first, then strain levels (``e0.0005``, eps_y
+    ascending), i.e. in the order the run reaches them when d falls steadily."""
+    out = []
+    for path in Path(folder).glob(pattern):
+        m = re.search(r"ckpt\.([de][0-9.]+?)\.restart$", path.name)
+        if m:
+            out.append((m.group(1), path))
+    return sorted(out, key=lambda x: (x[0][0] == "e", (1 if x[0][0] == "e" else -1) * float(x[0][1:])))
+
+
+def log_path(folder: Path, kind: str, tag: str) -> Path:
+    return Path(folder) / "probes" / f"{kind}.{tag}.log"
+
+
+def is_complete(path: Path, kind: str) -> bool:
+    """True when the log holds the probe's end line (LAMMPS finished it)."""
+    return path.exists() and any(m == kind for m in END_MARKER.findall(path.read_text()))
+
+
+def run_probes(folder, np: int = 1, levels=None, progress=print, jobs: int = 1) -> list[Path]:
+    """Run every probe of run.json from every checkpoint of the run in
+    ``folder`` (or the checkpoints named in ``levels``, e.g. ``["d0.9"]``);
+    return the logs.
+
+    ``jobs`` probes run at the same time, each on ``np`` MPI ranks. Each log is
+    written as ``<name>.part`` and moved into place once LAMMPS printed its end
+    line, so a failed probe never replaces an earlier good log. A failed probe
+    raises :class:`~pyhidem.run.LammpsError` after the others have finished;
+    a folder with no checkpoints, or a level it does not have, is an error."""
+    import json
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .run import run_deck
+
+    folder = Path(folder)
+    if isinstance(jobs, bool) or int(jobs) < 1:
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    run = json.loads((folder / "run.json").read_text())
+    kinds = list(run.get("probes", {}))
+    found = checkpoints(folder, run.get("checkpoint_glob", "checkpoints/ckpt.*.restart"))
+    if not found:
+        raise FileNotFoundError(f"{folder}: no checkpoints to probe (run `pyhidem run {folder}` first)")
+    if levels is not None:
+        unknown = sorted(set(levels) - {t for t, _ in found})
+        if unknown:
+            raise ValueError(f"{folder}: no checkpoint for level(s) {unknown}; have {[t for t, _ in found]}")
+        found = [(t, p) for t, p in found if t in levels]
+    (folder / "probes").mkdir(exist_ok=True)
+    tasks = [(kind, tag, ckpt) for tag, ckpt in found for kind in kinds]
+
+    def one(task):
+        kind, tag, ckpt = task
+        final = log_path(folder, kind, tag)
+        part = final.with_name(final.name + ".part")
+        if progress:
+            progress(f"probe {kind} from {ckpt.name}")
+        run_deck(None, folder, np=np, name=run["probes"][kind]["deck"], log=part.relative_to(folder),
+                 variables={"ckpt": ckpt.relative_to(folder), "tag": tag})
+        if not is_complete(part, kind):
+            raise RuntimeError(f"{part}: the probe ended without its end line (log kept as .part)")
+        os.replace(part, final)
+        return final
+
+    if int(jobs) == 1:
+        return [one(t) for t in tasks]
+    with ThreadPoolExecutor(max_workers=int(jobs)) as pool:
+        futures = [pool.submit(one, t) for t in tasks]
+        errors = [f.exception() for f in futures if f.exception() is not None]
+    if errors:
+        raise errors[0]
+    return [f.result() for f in futures]
+
+
+# ---------------------------------------------------------------------------- reading
+def probe_table(log_path) -> dict[str, np.ndarray]:
+    """Thermo rows of a probe log (columns ``Step`` and the loading's), runs joined."""
+    from .dumps import merge_thermo, parse_thermo
+    blocks = [b for b in parse_thermo(Path(log_path).read_text()) if all(c in b for c in _COLS)]
+    if not blocks:
+        raise ValueError(f"{log_path}: no probe thermo rows with columns {_COLS}")
+    t = merge_thermo(blocks, _COLS)
+    return {c: np.asarray(t[c], dtype=float) for c in ("Step",) + _COLS}
+
+
+_INSTANT = re.compile(r"^PROBE G inst strain (\S+) splus (\S+) sminus (\S+)", re.M)
+
+
+def measure_G_affine(log_path) -> Measurement:
+    """G_affine (Pa) of a G-probe log: the affine (Voigt) bound, an upper
+    bound of the stiffness, ``(s_plus - s_minus) / (2 strain)``."""
+    m = _INSTANT.findall(Path(log_path).read_text())
+    if not m:
+        return unresolved("the log has no affine step (a probe deck from before G_affine)")
+    strain, sp, sm = (float(x) for x in m[-1])
+    if not strain > 0:
+        raise ValueError(f"{log_path}: affine step of strain {strain} (must be > 0)")
+    return Measurement((sp - sm) / (2.0 * strain), UPPER_BOUND, float("nan"),
+                       "every particle displaced with the mean strain (Voigt bound): an upper bound of "
+                       "the stiffness, proportional to d by construction", {"strain": strain})
+
+
+def _ar1_factor(resid: np.ndarray) -> float:
+    """sqrt((1 + r1)/(1 - r1)): the inflation of a standard error for
+    correlated neighbouring residuals (AR(1))."""
+    if resid.size < 4 or not np.std(resid) > 0:
+        return 1.0
+    r1 = float(np.corrcoef(resid[:-1], resid[1:])[0, 1])
+    r1 = min(max(r1, 0.0), 0.99)
+    return math.sqrt((1 + r1) / (1 - r1))
+
+
+def _line(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
+    """(slope, intercept, standard error of the slope, AR(1)-inflated)."""
+    A = np.vstack([x, np.ones_like(x)]).T
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    resid = y - A @ coef
+    dof = max(1, x.size - 2)
+    sxx = float(((x - x.mean()) ** 2).sum())
+    se = math.sqrt(float(resid @ resid) / dof / sxx) if sxx > 0 else float("inf")
+    return float(coef[0]), float(coef[1]), se * _ar1_factor(resid)
+
+
+def _d_change(t: dict) -> float:
+    """How far d fell during the probe (absolute, fraction of all beams)."""
+    return float(t["v_damage"][0]) - float(t["v_damage"][-1])
+
+
+def measure_G(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlinearity: float = 0.25
+              ) -> Measurement:
+    """G (Pa) of a G-probe log: the slope of ``sigma_y - sigma_x`` against
+    ``eps_y - eps_x`` over the unloading ramp (from ``fit_from_s`` to
+    ``ramp_s`` of ``spec``, run.json's G entry).
+
+    Resolved when the unloading is elastic: the slopes of the fit window's two
+    halves agree within ``max_nonlinearity``, d fell by at most
+    ``d_tolerance`` (absolute: unloading should break nothing), the ice stayed in compression, and it moved
+    sideways less than it was unloaded. The uncertainty is the larger of the
+    slope's standard error and half the difference of the halves."""
+    t = probe_table(log_path)
+    time = t["v_simt"] - t["v_simt"][0]
+    sig = t["v_sigy"] - t["v_sigx"]
+    ey, ex = t["v_epsy"] - t["v_epsy"][0], t["v_epsx"] - t["v_epsx"][0]
+    eps = ey - ex
+    win = (time >= spec["fit_from_s"] * (1 - 1e-9)) & (time <= spec["ramp_s"] * (1 + 1e-9))
+    info = {"method": "unloading ramp", "d_change": _d_change(t), "ramp_s": spec["ramp_s"]}
+    if win.sum() < 32:
+        return unresolved(f"{int(win.sum())} thermo rows on the ramp (need 32)", **info)
+    idx = np.nonzero(win)[0]
+    h = idx.size // 2
+
+    def slope(rows):
+        """d sigma / d eps over ``rows``: the ratio of the two rates, each fitted
+        through the elastic ringing (robust where sigma and eps ring out of phase)."""
+        r_eps, u_eps = _rate_fit(time[rows], eps[rows])
+        r_sig, u_sig = _rate_fit(time[rows], sig[rows])
+        g = r_sig / r_eps if r_eps else float("nan")
+        return g, abs(g) * math.hypot(u_sig / r_sig if r_sig else 0.0, u_eps / r_eps if r_eps else 0.0)
+
+    G, se = slope(idx)
+    G1, G2 = slope(idx[:h])[0], slope(idx[h:])[0]
+    deps_y, deps_x = float(ey[idx[-1]] - ey[idx[0]]), float(ex[idx[-1]] - ex[idx[0]])
+    info.update(G_first_half=G1, G_second_half=G2, strain=float(eps[idx[-1]] - eps[idx[0]]),
+                lateral_ratio=abs(deps_x / deps_y) if deps_y else float("inf"))
+    nonlin = abs(G1 - G2) / abs(G) if G else float("inf")
+    unc = max(se, 0.5 * abs(G1 - G2))
+    if info["d_change"] > d_tolerance:
+        return unresolved(f"beams broke during the unloading: d fell by {info['d_change']:.4f} "
+                          f"(tolerance {d_tolerance:g})", G, **info)
+    if not deps_y < 0:
+        return unresolved("the ice did not unload along y (eps_y did not fall on the ramp)", G, **info)
+    if info["lateral_ratio"] > 1.0:
+        return unresolved(f"the ice moved sideways {info['lateral_ratio']:.2f} x as much as it was unloaded "
+                          "(rubble rearranging, not an elastic response)", G, **info)
+    if not float(sig[idx[-1]]) > 0:
+        return unresolved("unloaded out of compression (sigma_y - sigma_x <= 0 at the ramp's end)", G, **info)
+    if not G > 0:
+        return unresolved(f"G = {G:.3g} Pa is not a stiffness", G, **info)
+    if nonlin > max_nonlinearity:
+        return unresolved(f"the unloading is not linear: slopes {G1:.3g} and {G2:.3g} Pa over the two "
+                          f"halves of the ramp (differ by {nonlin:.0%}, tolerance {max_nonlinearity:.0%})",
+                          G, **info)
+    return Measurement(G, RESOLVED, unc, f"linear elastic unloading by {info['strain']:.3g} over "
+                       f"{spec['ramp_s']:.3g} s", info)
+
+
+def _rate_fit(t: np.ndarray, eps: np.ndarray) -> tuple[float, float]:
+    """(rate, uncertainty) of ``eps(t)``, 1/s: a least-squares line plus the
+    elastic ringing (a sinusoid at the dominant frequency of the detrended
+    signal, its amplitude allowed to drift linearly in time), the standard
+    error inflated for correlated residuals."""
+    t = t - t[0]
+    n = len(t)
+
+    def fit(omega):
+        cols = [np.ones(n), t]
+        if omega:
+            s_, c_ = np.sin(omega * t), np.cos(omega * t)
+            cols += [s_, c_, t * s_, t * c_]
+        A = np.vstack(cols).T
+        coef, *_ = np.linalg.lstsq(A, eps, rcond=None)
+        resid = eps - A @ coef
+        return float(resid @ resid), coef, A, resid
+
+    omega = 0.0
+    if n >= 16 and t[-1] > 0:
+        lin = eps - np.polyval(np.polyfit(t, eps, 1), t)
+        spec = np.abs(np.fft.rfft(lin * np.hanning(n)))
+        freqs = np.fft.rfftfreq(n, d=t[-1] / (n - 1))
+        k = int(np.argmax(spec[1:])) + 1
+        if freqs[k] * t[-1] >= 1.0:                 # at least one period in the window
+            grid = 2 * np.pi * np.linspace(max(freqs[k - 1], 0.5 / t[-1]), freqs[min(k + 1, len(freqs) - 1)], 41)
+            omega = min(grid, key=lambda w: fit(w)[0])
+            if fit(omega)[0] > 0.9 * fit(0.0)[0]:   # no ringing worth fitting
+                omega = 0.0
+    ssr, coef, A, resid = fit(omega)
+    dof = max(1, n - A.shape[1])
+    cov = np.linalg.pinv(A.T @ A) * (ssr / dof)
+    se = float(np.sqrt(max(cov[1, 1], 0.0)))
+    return float(coef[1]), se * _ar1_factor(resid)
+
+
+def measure_eta_rate(log_path, spec: dict, G_ref: float, d_tolerance: float = 0.01,
+                     steady: float = 0.1, elastic: float = 0.5) -> Measurement:
+    """eta (Pa s) of a rate-controlled probe log (``eta``/``eta2``): over the
+    window's second half, the ice's own strain rate (fitted through the
+    elastic ringing), the stress and its loading modulus M = (d sigma/dt) /
+    (d eps/dt), compared with the stiffness ``G_ref`` (G where resolved, else
+    G_affine, an upper bound):
+
+    * resolved (flow): M <= ``steady`` G_ref, the stress no longer follows the
+      strain (and changed by less than half its mean; in a body with no
+      stiffness at all, G_ref <= 0: the stress changed by less than
+      ``steady``); eta = mean stress / strain rate, its uncertainty from the
+      rate's and the stress's, plus half the stress change over the half window;
+    * lower bound (a solid): M >= ``elastic`` G_ref, the stress rose
+      elastically through the window; eta >= stress at the window's end /
+      strain rate;
+    * unresolved: d fell by more than ``d_tolerance`` (absolute), the probe
+      stopped early (the strain ran to its stop), the ice did not strain or
+      was not in compression, or M lies between the two (a transient)."""
+    t = probe_table(log_path)
+    time = t["v_simt"]
+    sig = t["v_sigy"] - t["v_sigx"]
+    eps = t["v_epsy"] - t["v_epsx"]
+    n = len(time)
+    info = {"method": "rate-controlled loading", "rate_imposed_1_per_s": spec["rate_1_per_s"],
+            "window_s": spec["window_s"], "d_change": _d_change(t), "G_ref_Pa": G_ref}
+    span = float(time[-1] - time[0])
+    if span < 0.95 * spec["window_s"]:
+        return unresolved(f"the probe stopped after {span:.3g} s of its {spec['window_s']:.3g} s window "
+                          "(the strain ran away to its stop)", **info)
+    if n < 20:
+        return unresolved(f"{n} thermo rows (need 20)", **info)
+    half = slice(n // 2, n)
+    th = time[half] - time[half][0]
+    rate, u_rate = _rate_fit(th, eps[half])
+    s_slope, s0, _ = _line(th, sig[half])
+    mean = float(sig[half].mean())
+    end = s0 + s_slope * float(th[-1])
+    change = s_slope * float(th[-1])
+    M = s_slope / rate if rate else float("nan")
+    info.update(strain_rate_1_per_s=rate, strain_rate_uncertainty=u_rate, stress_Pa=mean,
+                stress_end_Pa=end, stress_change_Pa=change, loading_modulus_Pa=M)
+    if info["d_change"] > d_tolerance:
+        return unresolved(f"d fell by {info['d_change']:.4f} during the probe (tolerance "
+                          f"{d_tolerance:g}): the ice broke on, it was not measured at one damage", **info)
+    if not mean > 0:
+        return unresolved(f"the stress sigma_y - sigma_x = {mean:.3g} Pa is not compressive", **info)
+    if not (rate > 0 and rate > 3.0 * u_rate):
+        return unresolved(f"the ice did not strain measurably ({rate:.3g} +- {u_rate:.2g} 1/s)", **info)
+    stiff = math.isfinite(G_ref) and G_ref > 0
+    # flow: the stress no longer follows the strain (against the stiffness), or,
+    # in a body with no elastic stiffness at all, the stress is steady
+    flows = (M <= steady * G_ref and abs(change) <= 0.5 * mean) if stiff else abs(change) <= steady * mean
+    if flows:
+        resid = sig[half] - (s0 + s_slope * th)
+        s_unc = float(np.std(resid)) / math.sqrt(resid.size) * _ar1_factor(resid)
+        eta = mean / rate
+        rel = math.sqrt((u_rate / rate) ** 2 + (s_unc / mean) ** 2 + (0.5 * change / mean) ** 2)
+        return Measurement(eta, RESOLVED, eta * rel, f"flow: the stress changed {change / mean:+.1%} over "
+                           f"{th[-1]:.3g} s at {rate:.3g} 1/s (d sigma/d eps = {M:.3g} Pa, G_ref {G_ref:.3g} Pa)",
+                           info)
+    if not stiff:
+        return unresolved(f"the stress changed {change / mean:+.0%} over {th[-1]:.3g} s in a body with no "
+                          f"measured stiffness (G_ref {G_ref:.3g} Pa)", **info)
+    if M >= elastic * G_ref:
+        return Measurement(end / rate, LOWER_BOUND, float("nan"),
+                           f"a solid: the stress rose elastically ({M:.3g} Pa per unit strain, G_ref "
+                           f"{G_ref:.3g} Pa) through the {spec['window_s']:.3g} s window; eta >= stress / strain "
+                           "rate at its end", info)
+    return unresolved(f"a transient: the stress follows the strain with {M / G_ref:.0%} of G_ref ({M:.3g} Pa), "
+                      f"neither flow (<= {steady:.0%}) nor elastic loading (>= {elastic:.0%})", **info)
+
+
+def measure_eta_creep(log_path, spec: dict, d_tolerance: float = 0.01, k_sigma: float = 3.0
+                      ) -> Measurement:
+    """eta (Pa s) of a creep log (the checkpoint's stress held): over the
+    second half, mean stress over the strain rate fitted through the ringing.
+    Resolved when the rate is above ``k_sigma`` uncertainties and d held; a
+    lower bound ``stress / (k_sigma uncertainty)`` when the ice did not creep
+    measurably; unresolved when the strain ran away to its stop (the ratio is
+    then the boundary's inertia) or d changed."""
+    t = probe_table(log_path)
+    time, n = t["v_simt"], len(t["v_simt"])
+    sig = t["v_sigy"] - t["v_sigx"]
+    eps = t["v_epsy"] - t["v_epsx"]
+    info = {"method": "creep (held stress)", "window_s": spec["window_s"], "d_change": _d_change(t)}
+    span = float(time[-1] - time[0])
+    if span < 0.95 * spec["window_s"]:
+        return unresolved(f"the strain ran away to its stop within {span:.3g} s under the held stress: the "
+                          "rate is the boundary's inertia, not a viscosity", **info)
+    if info["d_change"] > d_tolerance:
+        return unresolved(f"d fell by {info['d_change']:.4f} during the creep (tolerance {d_tolerance:g})",
+                          **info)
+    half = slice(n // 2, n)
+    rate, unc = _rate_fit(time[half], eps[half])
+    stress = float(sig[half].mean())
+    info.update(strain_rate_1_per_s=rate, stress_Pa=stress)
+    if not stress > 0:
+        return unresolved(f"the held stress {stress:.3g} Pa is not compressive", **info)
+    if rate > k_sigma * unc:
+        return Measurement(stress / rate, RESOLVED, stress / rate * unc / rate, "creep resolved", info)
+    return Measurement(stress / (k_sigma * unc), LOWER_BOUND, float("nan"),
+                       f"no measurable creep over {span:.3g} s (rate {rate:.2g} +- {unc:.2g} 1/s): a solid", info)

@@ -1,0 +1,280 @@
+"""The probes measured on materials whose answer is known independently.
+
+* G and G_affine of the intact beam lattice against its elastic constants,
+  computed here from the lattice geometry and the beam stiffnesses alone
+  (every FCC site is a centre of symmetry, so a uniform strain is the
+  equilibrium one and the lattice's constants are a sum over its bonds);
+* eta of a lattice of dashpots (beams of negligible stiffness with normal and
+  shear damping of known coefficient), whose viscosity is the same sum with
+  the damping coefficients in place of the stiffnesses;
+* the classification of eta, G and tau on synthetic logs (flow, a solid, a
+  transient, a probe that broke on or stopped early).
+"""
+from __future__ import annotations
+
+import json
+import re
+import shutil
+
+import numpy as np
+import pytest
+
+from pyhidem.bpm import beam_section
+from pyhidem.deck import write_scene
+from pyhidem.lattice import particle_volume
+from pyhidem.probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, measure_eta_rate, measure_G)
+from pyhidem.rheology import analyze, run_probes
+from pyhidem.run import run_deck
+from pyhidem.scene import preset
+
+FCC_NEIGHBOURS = np.array([(a, b, 0) for a in (1, -1) for b in (1, -1)]
+                          + [(a, 0, b) for a in (1, -1) for b in (1, -1)]
+                          + [(0, a, b) for a in (1, -1) for b in (1, -1)], dtype=float) / np.sqrt(2.0)
+
+
+def lattice_constants(k_axial: float, k_transverse: float, d0: float) -> np.ndarray:
+    """Voigt 6x6 constants (Pa, or Pa s for dashpots) of an FCC lattice of
+    bonds of length d0, each a spring ``k_axial`` along it and
+    ``k_transverse`` across it, under a uniform strain (no site rotations):
+    sigma = (1/V) sum over the 6 bonds of one site of f (x) r, with u = eps r."""
+    voigt = [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)]
+    C = np.zeros((6, 6))
+    for j, (a, b) in enumerate(voigt):
+        eps = np.zeros((3, 3))
+        eps[a, b] = eps[b, a] = 1.0 if a == b else 0.5
+        sig = np.zeros((3, 3))
+        for n in FCC_NEIGHBOURS:
+            r = d0 * n
+            u = eps @ r
+            un = (u @ n) * n
+            f = k_axial * un + k_transverse * (u - un)
+            sig += 0.5 * np.outer(f, r)          # each bond is shared by two sites
+        sig /= particle_volume(d0)
+        C[:, j] = [sig[p, q] for p, q in voigt]
+    return C
+
+
+def uniaxial_moduli(C: np.ndarray) -> tuple[float, float]:
+    """(G, G_affine) as the probes define them, from the constants: G =
+    delta(sigma_y - sigma_x)/delta(eps_y - eps_x) under a load along y with
+    sigma_x and sigma_z held (the unloading probe); G_affine the same under a
+    strain along y alone (the affine step)."""
+    S = np.linalg.inv(C)
+    return 1.0 / (S[1, 1] - S[0, 1]), C[1, 1] - C[0, 1]
+
+
+def test_lattice_constants_of_central_springs():
+    """The bond sum reproduces the textbook FCC result for central springs:
+    C11 = 2k/a, C12 = C44 = k/a with a = sqrt(2) d0 the cube edge."""
+    k, d0 = 3.0e8, 2.0
+    C = lattice_constants(k, 0.0, d0)
+    a = np.sqrt(2.0) * d0
+    assert C[0, 0] == pytest.approx(2 * k / a, rel=1e-12)
+    assert C[0, 1] == pytest.approx(k / a, rel=1e-12)
+    assert C[3, 3] == pytest.approx(k / a, rel=1e-12)
+
+
+def affine_bond_sum(folder, k_axial: float, k_transverse: float, strain: float = 1e-5) -> float:
+    """delta(sigma_y - sigma_x) / strain of the body of a run folder under a
+    uniform strain along y, summed here over the data file's own bonds
+    (springs as in :func:`lattice_constants`), over the volume the probes
+    use (the loaded area times the plates' distance, from the deck): the
+    finite body's affine modulus, surfaces included, computed without LAMMPS."""
+    from pyhidem.datafile import read_data
+    data = read_data(folder / "ice.data")
+    index = {int(i): k for k, i in enumerate(data.ids)}
+    pos = data.positions
+    bonds = np.array([[index[int(a)], index[int(b)]] for a, b in data.bonds])
+    deck = (folder / "in.lammps").read_text()
+    area_y = float(re.search(r"variable\s+area_y equal (\S+)", deck).group(1))
+    Ly0 = float(re.search(r"variable\s+Ly0 equal (\S+)", deck).group(1))
+    r = pos[bonds[:, 1]] - pos[bonds[:, 0]]
+    L = np.linalg.norm(r, axis=1)
+    n = r / L[:, None]
+    u = np.zeros_like(r)
+    u[:, 1] = -strain * r[:, 1]                      # compression along y
+    un = (u * n).sum(axis=1)[:, None] * n
+    f = k_axial * un + k_transverse * (u - un)
+    sxx, syy = -(f[:, 0] * r[:, 0]).sum(), -(f[:, 1] * r[:, 1]).sum()
+    return (syy - sxx) / (area_y * Ly0) / strain
+
+
+def _beam_springs(scene) -> tuple[float, float]:
+    sec = beam_section(scene.E, scene.nu, scene.w)
+    L = scene.d0
+    return scene.E * sec["A"] / L, 12.0 * scene.E * sec["I"] / L**3
+
+
+def _probe_one_state(folder, scene, np_=1):
+    """Run ``scene`` to its strain_max, make its final state checkpoint d1,
+    probe it; the one row of analyze()."""
+    write_scene(scene, folder)
+    run_deck(None, folder, np=np_)
+    shutil.copy(folder / "checkpoints" / "final.restart", folder / "checkpoints" / "ckpt.d1.restart")
+    for p in (folder / "checkpoints").glob("ckpt.[de]0*.restart"):
+        p.unlink()
+    run_probes(folder, np=np_, progress=None)
+    (row,) = analyze(folder, fit=False)
+    return row
+
+
+ELASTIC = dict(eps_c=1.0, alpha=0.0, strain_rate=2e-3, strain_max=1e-3, perturbation=0.0, contacts=False,
+               floating=False, confining_pressure=0.0, checkpoints=(0.5,), checkpoint_strain_every=None,
+               porosity=0.0)
+
+
+def test_G_and_G_affine_of_the_intact_lattice_against_its_elastic_constants(tmp_path):
+    """An unbreakable perfect lattice (beams only: no contacts, no floating)
+    loaded to eps_y = 1e-3, probed. Independent answers: the bulk lattice's
+    constants (axial E A/L and transverse 12 E I/L^3 springs on the FCC bonds;
+    for cubic symmetry the unloading G = 1/(S22 - S12) and the affine
+    C22 - C12 coincide, 5.29e8 Pa, Poisson ratio -S12/S22 = 0.190), and the
+    same springs summed over the finite body's own bonds (its free surfaces
+    miss bonds: 4.69e8 Pa). Error budget: G_affine is that sum evaluated by
+    LAMMPS (measured -0.4 %), allowed 0.5 %; the unloading G (+0.1 %, its
+    uncertainty 1.8 %) allowed 3 %; the lateral strain of the unloading gives
+    the lattice's Poisson ratio (measured 0.188), allowed 5 %."""
+    scene = preset("sea-ice", "tiny", **ELASTIC)
+    k_a, k_t = _beam_springs(scene)
+    C = lattice_constants(k_a, k_t, scene.d0)
+    G_bulk, Gaff_bulk = uniaxial_moduli(C)
+    S = np.linalg.inv(C)
+    row = _probe_one_state(tmp_path, scene)
+    G_body = affine_bond_sum(tmp_path, k_a, k_t)
+    assert G_body < G_bulk                               # surfaces miss bonds
+    assert row.G_affine.value == pytest.approx(G_body, rel=5e-3)
+    assert row.G.status == RESOLVED, row.G.reason
+    assert row.G.value == pytest.approx(G_body, rel=0.03)
+    assert row.G.value <= row.G_affine.value + 2 * row.G.uncertainty    # the affine bound is above
+    assert row.G.uncertainty < 0.03 * row.G.value
+    assert row.G.info["lateral_ratio"] == pytest.approx(-S[0, 1] / S[1, 1], rel=0.05)
+    # an elastic solid under slow loading: eta is a lower bound, never a value
+    assert row.eta.status == LOWER_BOUND and row.eta2.status == LOWER_BOUND
+
+
+def _dashpot_coeffs(deck_text: str, gn: float, gs: float) -> str:
+    """The decks' beams turned into dashpots: a stiffness E of 1e3 Pa (1e-6 of
+    ice) and normal/shear damping gn, gs (N s/m; no rolling or twisting
+    damping: an affine flow does not rotate the sites)."""
+    return re.sub(r"^(bond_coeff\s+\S+)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+).*$",
+                  lambda m: f"{m.group(1)} 1000.0 {m.group(3)} {m.group(4)} {m.group(5)} {m.group(6)} "
+                            f"damp {gn!r} {gs!r} 0.0 0.0",
+                  deck_text, flags=re.M)
+
+
+def test_eta_of_a_lattice_of_dashpots(tmp_path):
+    """A body whose deformation is carried by dashpots of known coefficient,
+    loaded at 1e-3 1/s: the rate probes' eta against the same dashpots summed
+    over the body's own bonds (the affine flow of a centrosymmetric lattice;
+    the bulk lattice gives 1.24e7 Pa s, the finite body's surfaces miss
+    bonds), and its rate exponent n = 1 (Newtonian). Error budget: surfaces
+    relax a little (as for G, < 1 %), the residual elastic stress of the
+    1e3 Pa beams (< 1e-4 of the viscous one) and the flow's transient after
+    the slower probe starts (momentum diffuses across the body in rho L^2 /
+    eta = 0.05 s of its 0.115 s window); measured -0.5 % (1.085e7 against
+    1.090e7 Pa s), allowed 3 %."""
+    gn, gs = 2.0e7, 5.0e6
+    scene = preset("sea-ice", "tiny", **{**ELASTIC, "strain_rate": 1e-3, "strain_max": 2e-4, "dt": 2e-5,
+                                         "settle_time": 0.0, "probe_eta_strain": 2e-5})
+    write_scene(scene, tmp_path)
+    for deck in ["in.lammps"] + [p.name for p in tmp_path.glob("probe_*.lammps")]:
+        path = tmp_path / deck
+        path.write_text(_dashpot_coeffs(path.read_text(), gn, gs))
+    run_deck(None, tmp_path)
+    shutil.copy(tmp_path / "checkpoints" / "final.restart", tmp_path / "checkpoints" / "ckpt.d1.restart")
+    run_probes(tmp_path, progress=None)
+    (row,) = analyze(tmp_path, fit=False)
+    eta_body = affine_bond_sum(tmp_path, gn, gs)
+    assert eta_body < uniaxial_moduli(lattice_constants(gn, gs, scene.d0))[0]
+    for m in (row.eta, row.eta2):
+        assert m.status == RESOLVED, m.reason
+        assert m.value == pytest.approx(eta_body, rel=0.03)
+        assert m.uncertainty < 0.03 * m.value
+    assert row.rate_exponent == pytest.approx(1.0, abs=0.03)
+
+
+# ---------------------------------------------------------------------------- synthetic logs
+def _log(path, t, eps, sig, damage=None, kind="eta"):
+    damage = np.ones_like(t) if damage is None else damage
+    lines = ["   Step         v_simt         v_sigx         v_sigy         v_epsx         v_epsy        v_damage"]
+    for k, (ti, ei, si, di) in enumerate(zip(t, eps, sig, damage)):
+        lines.append(f"{k} {ti:.12g} 0 {si:.12g} 0 {ei:.12g} {di:.12g}")
+    lines += ["Loop time of 0.1 on 1 procs for 10 steps", f"PROBE {kind} end step 10"]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+SPEC = {"rate_1_per_s": 1e-3, "window_s": 1.0}
+
+
+def test_eta_of_steady_flow_is_resolved(tmp_path):
+    """Rubble flowing at its flow stress (5 kPa, steady) under 1e-3 1/s with
+    elastic ringing: eta = 5e6 Pa s within its uncertainty, and the
+    uncertainty is small."""
+    t = np.linspace(0.0, 1.0, 401)
+    eps = 1e-3 * t + 2e-6 * np.sin(60 * t) * np.exp(-t)
+    sig = 5e3 + 50 * np.sin(60 * t)
+    m = measure_eta_rate(_log(tmp_path / "a.log", t, eps, sig), SPEC, G_ref=3e8)
+    assert m.status == RESOLVED, m.reason
+    assert abs(m.value - 5e6) < 3 * m.uncertainty and m.uncertainty < 0.05 * m.value
+
+
+def test_eta_of_a_solid_is_a_lower_bound(tmp_path):
+    """Ice loading elastically (stress rising at G times the strain rate):
+    eta is the lower bound stress_end / rate, never a value."""
+    t = np.linspace(0.0, 1.0, 401)
+    eps = 1e-3 * t
+    sig = 3e5 + 4e8 * eps
+    m = measure_eta_rate(_log(tmp_path / "s.log", t, eps, sig), SPEC, G_ref=4e8)
+    assert m.status == LOWER_BOUND
+    assert m.value == pytest.approx((3e5 + 4e5) / 1e-3, rel=1e-3)
+
+
+@pytest.mark.parametrize("case", ["transient", "broke", "stopped", "no_G"])
+def test_eta_unresolved_cases(tmp_path, case):
+    """A transient (stress following the strain at 30 % of G), a probe in
+    which d fell by 0.025, one that stopped at a quarter of its window, and a
+    rising stress with no stiffness to compare it with: unresolved, each with
+    its reason."""
+    t = np.linspace(0.0, 1.0, 401)
+    eps = 1e-3 * t
+    sig = 3e5 + 0.3 * 4e8 * eps
+    damage = None
+    G_ref = 4e8
+    if case == "broke":
+        sig = np.full_like(t, 5e3)
+        damage = np.linspace(0.5, 0.475, t.size)       # d falls by 0.025
+    if case == "stopped":
+        t, eps, sig = t[:100], eps[:100], np.full(100, 5e3)
+    if case == "no_G":
+        sig, G_ref = 5e3 * (1 + 0.6 * t), float("nan")
+    m = measure_eta_rate(_log(tmp_path / "u.log", t, eps, sig, damage), SPEC, G_ref=G_ref)
+    assert m.status == UNRESOLVED
+    assert {"transient": "transient", "broke": "d fell by 0.0250", "stopped": "stopped after",
+            "no_G": "no measured stiffness"}[case] in m.reason
+
+
+def test_G_of_an_elastic_unloading_and_of_rubble_that_rearranges(tmp_path):
+    """An unloading ramp on a linear solid gives its slope (resolved, 1e-6);
+    one whose slope doubles along the ramp is not linear (unresolved)."""
+    spec = {"ramp_s": 1.0, "fit_from_s": 0.2}
+    t = np.linspace(0.0, 1.0, 201)
+    eps = 1e-3 - 1e-4 * t
+    sig = 4e5 - 3e8 * (1e-3 - eps)
+    m = measure_G(_log(tmp_path / "g.log", t, eps, sig, kind="G"), spec)
+    assert m.status == RESOLVED and m.value == pytest.approx(3e8, rel=1e-6)
+    sig2 = 4e5 - 3e8 * (1e-3 - eps) * (1 + 2 * t)
+    m2 = measure_G(_log(tmp_path / "g2.log", t, eps, sig2, kind="G"), spec)
+    assert m2.status == UNRESOLVED and "not linear" in m2.reason
+
+
+def test_run_json_names_every_probe(tmp_path):
+    """The default scene gets the G probe and the two rate probes (the second
+    at a quarter of the rate, each over the same added strain); the creep
+    option replaces them by one creep probe."""
+    info = write_scene(preset("sea-ice", "tiny"), tmp_path / "a")
+    probes = json.loads((info.folder / "run.json").read_text())["probes"]
+    assert set(probes) == {"G", "eta", "eta2"}
+    assert probes["eta2"]["rate_1_per_s"] == pytest.approx(0.25 * probes["eta"]["rate_1_per_s"])
+    info = write_scene(preset("sea-ice", "tiny", probe_eta_kind="creep"), tmp_path / "b")
+    assert set(json.loads((info.folder / "run.json").read_text())["probes"]) == {"G", "creep"}
