@@ -207,7 +207,7 @@ def test_failing_two_rank_run_always_quotes_its_error(tmp_path, capsys):
     text = (d / "in.lammps").read_text()
     lines = [ln + " break no" if ln.startswith("bond_coeff      1 ") else ln for ln in text.splitlines()]
     (d / "in.lammps").write_text("\n".join(lines) + "\n")
-    for _ in range(8):
+    for _ in range(12):      # (without the log's ERROR line 1 run in 6 to 10 lost it here)
         rc, out, err = main(capsys, "run", str(d), "--np", "2", "--fresh", "--quiet")
         assert rc == 1
         assert err.startswith("pyhidem run: ERROR"), err[-2000:]
