@@ -28,16 +28,20 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     rows = [r for run in args.runs for r in analyze(run, fit=False)]
     d = np.array([r.d for r in rows])
+    # resolved values only (nan otherwise); lower bounds of eta are drawn, never fitted
     G = np.array([r.G_Pa for r in rows])
     eta = np.array([r.eta_Pa_s for r in rows])
-    ok = (G > 0) & (eta > 0)
+    lower = np.array([r.eta.status == "lower_bound" for r in rows])
+    ok = eta > 0
     fit = None
     try:
-        fit = theory.fit_run(d[ok], G[ok], eta[ok])
+        fit = theory.fit_run(d[ok], G[ok], np.where(lower, np.nan, eta)[ok])
         print(json.dumps(fit.to_dict(), indent=1, default=str))
     except theory.TheoryError as exc:
         print(f"no theory fit: {exc}")
-    path = theory.figure4(d[ok], G[ok], eta[ok], fit, args.out, title=", ".join(Path(r).name for r in args.runs))
+    path = theory.figure4(d[ok], G[ok], eta[ok], fit if fit is not None else theory._NoFit(), args.out,
+                          eta_lower=lower[ok], G_inf=np.array([r.G_affine.value for r in rows])[ok],
+                          title=", ".join(Path(r).name for r in args.runs))
     print(f"wrote {path} ({int(ok.sum())} probed levels from {len(args.runs)} run(s))")
     return 0
 

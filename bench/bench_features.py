@@ -29,12 +29,12 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from benchutil import cpu_model, write_report  # noqa: E402
 from pyhidem.deck import write_scene  # noqa: E402
-from pyhidem.rheology import probe_G  # noqa: E402
+from pyhidem.probes import measure_G  # noqa: E402
 from pyhidem.run import run_deck  # noqa: E402
 from pyhidem.scene import preset  # noqa: E402
 
 _LOOP = re.compile(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms")
-PRE = dict(strain_max=1e-4)
+PRE = dict(strain_max=5e-4)
 FULL = dict(contacts=True, beam_damping=0.1, floating=True, break_log=True, energy_tally=True, dump_every=50)
 OFF = {"contacts": dict(contacts=False), "beam damping": dict(beam_damping=0.0),
        "gravity + buoyancy": dict(floating=False), "break log": dict(break_log=False),
@@ -75,11 +75,12 @@ def measure(label: str, settings: dict, work: Path, rewrite=None) -> dict:
     out = run_deck(None, folder, name="probe_G.lammps", log="probes/G.d1.log",
                    variables={"ckpt": "checkpoints/ckpt.d1.restart", "tag": "d1"})
     tp, ap = loops(out)
-    hold = json.loads((folder / "run.json").read_text())["probes"]["G"]["hold_s"]
-    G = probe_G(folder / "probes" / "G.d1.log", hold)[0]
+    spec = json.loads((folder / "run.json").read_text())["probes"]["G"]
+    Gm = measure_G(folder / "probes" / "G.d1.log", spec)
+    G, G_err = Gm.value, Gm.uncertainty
     deck = (folder / "in.lammps").read_text()
     return {"label": label, "settings": settings, "dt_s": info.dt, "loop_s": t + tp,
-            "atom_steps": a + ap, "us_per_atom_step": 1e6 * (t + tp) / (a + ap), "G_Pa": G,
+            "atom_steps": a + ap, "us_per_atom_step": 1e6 * (t + tp) / (a + ap), "G_Pa": G, "G_err_Pa": G_err,
             "deck_has": {"pair_style": _has(deck, "pair_style"), "buoyancy": _has(deck, "fix", "buoyancy"),
                          "gravity": _has(deck, "fix", "gravity"), "log": "breaks.txt" in deck,
                          "energy": _has(deck, "fix", "ave/time"), "dump": _has(deck, "dump")}}

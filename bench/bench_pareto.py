@@ -5,7 +5,7 @@ reference, as a function of cost.
 G and eta (pre-fracture): the scene is loaded to eps_y = 1e-4 (no beam breaks;
 the first break of the full run comes at eps_y = 5.7e-4), its final restart is
 the checkpoint, and the probes of ``pyhidem.rheology`` run from it
-(``probe_G``: hold, unload by 1e-4, hold; ``probe_eta``: two slow probes,
+(:mod:`pyhidem.probes`: G from an unloading ramp; eta from rate-controlled slow loading,
 here over a strain of 1e-4, at two rates). One knob changes at a time from
 pyhidem's defaults: the time-step safety factor (fraction of the Verlet
 bound), the loading rate (the probes' rates follow it), the probes' hold
@@ -50,13 +50,13 @@ _LOOP = re.compile(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+
 G_TOL = 0.01            # G within 1 % of the reference
 ETA_FACTOR = 2.0        # eta within a factor 2 of the reference
 PRE = dict(strain_max=1e-4)
-REFERENCE = dict(safety=0.1, strain_rate=0.005, probe_hold_transits=20.0)
+REFERENCE = dict(safety=0.1, strain_rate=0.005, probe_G_transits=30.0)
 # the tiny preset's own values of the parameters varied here
 DEFAULT = {k: getattr(preset("sea-ice", "tiny"), k)
-           for k in ("safety", "strain_rate", "probe_hold_transits", "beam_damping", "d0")}
+           for k in ("safety", "strain_rate", "probe_G_transits", "beam_damping", "d0")}
 VARIANTS = ([("safety", v) for v in (0.1, 0.25, 0.5, 0.9)]
             + [("strain_rate", v) for v in (0.005, 0.01, 0.04)]
-            + [("probe_hold_transits", v) for v in (1.0, 2.0, 10.0)]
+            + [("probe_G_transits", v) for v in (4.0, 6.0, 20.0)]
             + [("beam_damping", v) for v in (0.02, 0.05, 0.2, 0.5)]
             + [("d0", 1.0)]
             + [("dt", 1.0e-4)])          # HiDEM's fixed step, the same physics
@@ -232,11 +232,11 @@ def main(argv=None) -> int:
              "### G and eta of the sea-ice `tiny` preset (pre-fracture, probes of `pyhidem.rheology`)", "",
              f"Loaded to eps_y = {PRE['strain_max']:g}, probes (`pyhidem.rheology.run_probes`, `analyze`) from "
              f"the final restart. Reference: safety {REFERENCE['safety']}, strain rate "
-             f"{REFERENCE['strain_rate']} 1/s, holds of {REFERENCE['probe_hold_transits']:g} transits: "
+             f"{REFERENCE['strain_rate']} 1/s, G ramps of {REFERENCE['probe_G_transits']:g} transits: "
              f"G = {ref['G_Pa']:.6g} Pa, eta = {ref['eta_Pa_s']:.4g} Pa s"
              f"{'' if ref['eta_resolved'] else ' (creep not resolved: a lower bound, so eta is not judged)'}, cost {ref['atom_steps']:.3g} "
              f"atom-steps ({ref['wall_s']:.1f} s). Defaults: safety {DEFAULT['safety']:g}, strain rate "
-             f"{DEFAULT['strain_rate']:g} 1/s, holds {DEFAULT['probe_hold_transits']:g} transits, beam damping "
+             f"{DEFAULT['strain_rate']:g} 1/s, G ramps {DEFAULT['probe_G_transits']:g} transits, beam damping "
              f"{DEFAULT['beam_damping']:g}, d0 = {DEFAULT['d0']:g} m. Acceptance: G within "
              f"{G_TOL:.0%}, eta within a factor {ETA_FACTOR:g}, no beam broken.", "",
              "| variant | dt (s) | particles | cost (atom-steps) | wall (s) | G (Pa) | G error | eta (Pa s) "

@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import sys
 import tempfile
@@ -60,7 +61,9 @@ def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
     logs = run_probes(out, np=1, jobs=np, progress=None)   # small scenes: one rank per probe, np at once
     t_probe = time.perf_counter() - t0 - t_run
     rows = analyze(out)
-    print(f"run {t_run:.0f} s, {len(logs) // 2} checkpoints probed in {t_probe:.0f} s ({np} probes at a time)\n")
+    n_kinds = len(json.loads((out / "run.json").read_text())["probes"])
+    print(f"run {t_run:.0f} s, {len(logs) // n_kinds} checkpoints probed in {t_probe:.0f} s "
+          f"({np} probes at a time)\n")
     print(format_table(rows))
     print(transition_summary(rows))
     from .rheology import figures
@@ -68,7 +71,29 @@ def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
     print(f"\ntable: {out / 'rheology.csv'} (and rheology.json)")
     for f in figs:
         print(f"figure: {f}")
-    return 0 if res.returncode == 0 else 1
+    verdict = measured_enough(rows)
+    print(verdict)
+    return 0 if res.returncode == 0 and not verdict.startswith("NOTHING") else 1
+
+
+def measured_enough(rows) -> str:
+    """What the demo measured, in one line; starts with NOTHING (and the demo
+    fails) when no G and no eta was resolved at any level."""
+    from .probes import RESOLVED
+    from .rheology import transition
+    n_G = sum(r.G.status == RESOLVED for r in rows)
+    n_eta = sum(r.eta.status == RESOLVED for r in rows)
+    if n_G == 0 and n_eta == 0:
+        return (f"NOTHING MEASURED: none of the {len(rows)} probed levels has a resolved G or eta "
+                "(see the reasons in rheology.json)")
+    tr = transition(rows)
+    text = f"measured: resolved G at {n_G} and resolved eta at {n_eta} of {len(rows)} levels"
+    if tr.get("found"):
+        text += (f"; eta drop {'>= ' if tr['orders_is_lower_bound'] else ''}{tr['orders']:.2f} orders "
+                 f"({'G on both sides: ' + format(tr['G_orders'], '+.2f') + ' orders' if tr['G_orders'] is not None else 'G not resolved on both sides'})")
+    else:
+        text += f"; no transition measured ({tr['reason']})"
+    return text
 
 
 def main(argv=None) -> int:

@@ -429,7 +429,7 @@ class RunFolder:
     DATA = "ice.data"
     DECK = "in.lammps"
     RESUME_DECK = "in.resume.lammps"
-    PROBE_DECKS = ("probe_G.lammps", "probe_eta.lammps")
+    PROBE_DECKS = ("probe_G.lammps", "probe_eta.lammps", "probe_eta2.lammps", "probe_creep.lammps")
     LOG = "log.lammps"
     BREAKS = "breaks.txt"
     ENERGY = "energy.txt"

@@ -388,9 +388,8 @@ class Scene(Settable):
         for name in ("contacts", "floating", "break_log", "energy_tally"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be True or False, got {getattr(self, name)!r}")
-        if self.checkpoint_strain_every is not None and not 0 < self.checkpoint_strain_every < self.strain_max:
-            raise ParameterError(f"checkpoint_strain_every must be in (0, strain_max = {self.strain_max}) or "
-                                 f"None, got {self.checkpoint_strain_every!r}")
+        if self.checkpoint_strain_every is not None and not self.checkpoint_strain_every > 0:
+            raise ParameterError(f"checkpoint_strain_every must be > 0 or None, got {self.checkpoint_strain_every!r}")
         for name in ("thermo_every", "restart_every", "dump_every", "checkpoint_every"):
             v = getattr(self, name)
             if v is not None and (not isinstance(v, int) or v < 1):

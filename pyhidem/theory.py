@@ -1427,8 +1427,9 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         True where eta is only a lower bound (no measurable creep): drawn as
         upward triangles, and so are the eta/G points there.
     G_inf : array_like, optional
-        The instantaneous (affine) stiffness at the same points: drawn as grey
-        squares in the G panel, and eta/G_inf in the relaxation panel.
+        G_affine, the affine (Voigt) upper bound of the stiffness at the same
+        points: drawn as grey squares in the G panel (an upper bound, not G),
+        and eta/G_affine in the relaxation panel.
     dpi : int
         Resolution.
 
@@ -1466,13 +1467,13 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
 
     def points(ax, v, label, bounds=False, grey=False):
         ok = fin & np.isfinite(v) & (v > 0)
-        if grey:                 # a second measure of the same quantity (G_inf)
+        if grey:                 # an upper bound of the same quantity (G_affine)
             if ok.any():
                 ax.plot(dd[ok], v[ok], "s", ms=3.5, color="0.55", label=label)
         elif bounds and low.any():
             ax.plot(dd[ok & ~low], v[ok & ~low], "o", ms=4, mfc="none", color="k", label=label)
             ax.plot(dd[ok & low], v[ok & low], "^", ms=5, mfc="none", color="k",
-                    label=label.replace("(run)", "≥ (no creep: lower bound)"))
+                    label=label.replace("(run)", "≥ (a solid: lower bound)"))
         else:
             ax.plot(dd[ok], v[ok], "o", ms=4, mfc="none", color="k", label=label)
 
@@ -1492,7 +1493,7 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
     Gi = None if G_inf is None else np.asarray(G_inf, dtype=float).ravel()
     points(axG, GG, "G (run)")
     if Gi is not None:
-        points(axG, Gi, "G_inf (instantaneous)", grey=True)
+        points(axG, Gi, "G_affine (Voigt upper bound)", grey=True)
     if fit is None:
         fit = _NoFit()
     if fit.G_sequence is not None:
@@ -1522,7 +1523,7 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         with np.errstate(divide="ignore", invalid="ignore"):
             points(axT, ee / GG, "η/G (run)", bounds=True)
             if Gi is not None:
-                points(axT, ee / Gi, "η/G_inf", grey=True)
+                points(axT, ee / Gi, "η/G_affine (lower bound of τ)", grey=True)
         if fit.G_sequence is not None and seq is not None:
             draw(axT, lambda x: np.asarray(seq.curve(x)) / np.asarray(fit.G_sequence.curve(x)),
                  dense, "C0-", "model ratio")

@@ -320,3 +320,37 @@ def test_dynamic_loading_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error", DynamicLoadingWarning)
         preset("sea-ice", "demo")
+
+
+def test_edges_confinement_acts_from_the_start_of_the_loading(tmp_path):
+    """confinement = edges: thermo sigma_x is the set pressure at every row of
+    the loading, and the ice really carries it: the internal (virial) stress
+    sigma_xx of all particles, averaged over the loading of an unbreakable
+    slab (no gravity, so that only the edges load it in x) over the volume
+    area_x Wx0 (the edge force times the edge columns' distance is its
+    virial in equilibrium), is the pressure within 10 % (the time mean after
+    the first tenth of the loading; measured -0.4 %, rows scattering by 21 %
+    as the step load rings). With ``outside`` the same
+    slab feels no pressure (sigma_x = 0: the ice never leaves the footprint)."""
+    from pyhidem.dumps import merge_thermo
+    P = 2.0e4
+    scene = preset("sea-ice", "tiny", eps_c=1.0, alpha=0.0, strain_max=1e-3, confining_pressure=P,
+                   floating=False, contacts=False, checkpoint_strain_every=None)
+    info = write_scene(scene, tmp_path / "edges")
+    deck = info.deck.read_text()
+    deck = deck.replace("thermo_style    custom step v_simt", "compute         vir all stress/atom NULL virial\n"
+                        "compute         virsum all reduce sum c_vir[1]\n"
+                        "variable        sxx_int equal -c_virsum/(v_area_x*v_Wx0)\n"
+                        "thermo_style    custom step v_simt v_sxx_int")
+    info.deck.write_text(deck)
+    run_deck(None, info.folder)
+    blocks = [b for b in read_thermo((info.folder / "log.lammps").read_text()) if "v_sigy" in b]
+    th = merge_thermo(blocks, list(blocks[0]))
+    assert np.all(th["v_sigx"] == pytest.approx(P, rel=1e-12))
+    n = len(th["v_sxx_int"])
+    mean = float(np.mean(th["v_sxx_int"][n // 10:]))
+    assert mean == pytest.approx(P, rel=0.10), mean
+    out = write_scene(scene.replace(confinement="outside"), tmp_path / "outside")
+    run_deck(None, out.folder)
+    blocks = [b for b in read_thermo((out.folder / "log.lammps").read_text()) if "v_sigy" in b]
+    assert np.all(merge_thermo(blocks, list(blocks[0]))["v_sigx"] == 0.0)
