@@ -52,7 +52,7 @@ install: $(STAMP)
 plugin: $(STAMP)
 
 test: $(STAMP) $(ENGINE_TARGETS)
-	PYHIDEM_REQUIRE_ENGINES=$(REQUIRED_ENGINES) $(PY) -m pytest -q tests
+	PYHIDEM_REQUIRE_ENGINES=$(REQUIRED_ENGINES) $(PY) -m pytest -q -rs tests
 
 demo: $(STAMP)
 	$(PY) -m pyhidem.demo

@@ -9,7 +9,7 @@ sea-ice deck (about 2 s) and checks the readers on the real files.
 from __future__ import annotations
 
 import math
-import shutil
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -630,25 +630,27 @@ def test_map_figures(tmp_path):
 
 
 # --------------------------------------------------------------------------- a real run
-def _pyhidem_exe() -> str | None:
-    exe = Path(sys.executable).parent / "pyhidem"
-    return str(exe) if exe.exists() else shutil.which("pyhidem")
+def _pyhidem(*args: str, timeout: float) -> None:
+    """The ``pyhidem`` command of this source tree (``python -m pyhidem.cli``);
+    a failure fails the test with the command's output, it is never a skip."""
+    import pyhidem
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(Path(pyhidem.__file__).resolve().parent.parent) + os.pathsep + \
+        env.get("PYTHONPATH", "")
+    cmd = [sys.executable, "-m", "pyhidem.cli", *args]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+    if proc.returncode != 0:
+        pytest.fail(f"pyhidem {' '.join(args)} failed (exit status {proc.returncode}):\n"
+                    f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
 
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
-    exe = _pyhidem_exe()
-    if exe is None:
-        pytest.skip("pyhidem console script not installed")
     d = tmp_path_factory.mktemp("tiny")
     run = d / "run"
-    try:
-        subprocess.run([exe, "deck", "sea-ice", "--size", "tiny", "--out", str(run), "--set",
-                        "dump_every=200"], check=True, capture_output=True, timeout=120)
-        subprocess.run([exe, "run", str(run), "--quiet"], check=True, capture_output=True,
-                       timeout=300)
-    except (subprocess.CalledProcessError, FileNotFoundError) as exc:
-        pytest.skip(f"could not run the tiny deck: {exc}")
+    _pyhidem("deck", "sea-ice", "--size", "tiny", "--out", str(run), "--set", "dump_every=200",
+             timeout=120)
+    _pyhidem("run", str(run), "--quiet", timeout=300)
     return run
 
 

@@ -329,7 +329,12 @@ def test_lammps_read_data_round_trip(tmp_path, newton):
         assert lammps_error(out) is None
         assert re.search(rf"^\s+{b.n_particles} atoms$", out, re.M)
         assert re.search(rf"^\s+{b.n_bonds} bonds$", out, re.M)
-        assert re.search(r"^\s+12 = max bonds/atom$", out, re.M) or newton == "on"
+        # read_data stores a bond on both atoms with newton_bond off, on its first
+        # atom (atom1 of the Bonds row) with newton_bond on
+        per_atom = (b.bonds_per_particle().max() if newton == "off"
+                    else np.bincount(b.bonds[:, 0]).max())
+        assert per_atom == (12 if newton == "off" else 6)
+        assert re.search(rf"^\s+{per_atom} = max bonds/atom$", out, re.M), newton
         # special_bonds lj 0 1 1 coul 1 1 1: only the 1-2 list is built
         assert re.search(r"^\s+12 = max # of special neighbors$", out, re.M)
         row = re.search(r"^\s+0\s+(\d+)\s+(\d+)\s+(\S+)\s+(\S+)\s*$", out, re.M)

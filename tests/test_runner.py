@@ -348,15 +348,19 @@ def test_find_restart_by_number_then_mtime(tmp_path):
 
 
 def _interrupt_when_restart_appears(d: Path, limit=20.0):
+    """A thread that interrupts the main thread once a restart file exists;
+    ``thread.fired`` says whether it did (within ``limit`` s)."""
     def watch():
         end = time.monotonic() + limit
         while time.monotonic() < end:
             if list((d / "restart").glob("*.restart")):
                 time.sleep(0.2)
+                t.fired = True
                 _thread.interrupt_main()
                 return
             time.sleep(0.02)
     t = threading.Thread(target=watch, daemon=True)
+    t.fired = False
     t.start()
     return t
 
@@ -379,9 +383,12 @@ def test_ctrl_c_stops_lammps_and_next_run_resumes(tmp_path, np_, python_sigint):
                  run_json=dict(RUN_JSON, total_steps=200000))
     watcher = _interrupt_when_restart_appears(d)
     t0 = time.monotonic()
+    # the timeout ends the run if the watcher never fires (a TimeoutExpired, not
+    # a KeyboardInterrupt: the test fails instead of running on)
     with pytest.raises(KeyboardInterrupt):
-        run(d, np=np_, progress=None)
+        run(d, np=np_, progress=None, timeout=40)
     watcher.join()
+    assert watcher.fired
     assert time.monotonic() - t0 < 25
     assert wait_gone(d) == []
     res = run(d, np=np_, progress=None)
