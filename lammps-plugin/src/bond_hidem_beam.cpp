@@ -52,6 +52,11 @@ using namespace LAMMPS_NS;
 using namespace HidemMath;
 
 static constexpr double SAINT_VENANT_J = 0.1406;    // J/w^4 of a square section
+// default of the settings keyword overshoot (see settings() and the doc page)
+static constexpr double OVERSHOOT_DEFAULT = 1.0;
+// first value of the bond style's part of a restart file (layout 2: tag,
+// settings, coefficients with the tension mode)
+static constexpr double RESTART_FORMAT = -2.0;
 
 // body-to-space rotation matrix of a unit quaternion, row-major
 static inline void quat_rowmajor(const double *q, double *R)
@@ -68,9 +73,9 @@ static inline void quat_rowmajor(const double *q, double *R)
 BondHidemBeam::BondHidemBeam(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), width(nullptr), eps_crit(nullptr),
     alpha(nullptr), gamma_n(nullptr), gamma_s(nullptr), gamma_r(nullptr), gamma_t(nullptr),
-    breakable(nullptr), rotmode(nullptr), torsion(nullptr), ea(nullptr), ei(nullptr), gj(nullptr),
+    breakable(nullptr), rotmode(nullptr), torsion(nullptr), tensmode(nullptr), ea(nullptr), ei(nullptr), gj(nullptr),
     store(nullptr), liststore(nullptr), listtype(nullptr), listowner(nullptr), listpartner(nullptr), maxlist(0), last_nbondlist(-1), last_bondlist(nullptr), rotcache(nullptr), maxrot(0), logevery(100),
-    r0max(0.0)
+    overshoot(OVERSHOOT_DEFAULT), r0max(0.0)
 {
   partial_flag = 1;    // broken bonds are kept with type 0
   writedata = 1;
@@ -103,6 +108,7 @@ BondHidemBeam::~BondHidemBeam()
     memory->destroy(breakable);
     memory->destroy(rotmode);
     memory->destroy(torsion);
+    memory->destroy(tensmode);
     memory->destroy(ea);
     memory->destroy(ei);
     memory->destroy(gj);
@@ -128,6 +134,7 @@ void BondHidemBeam::allocate()
   memory->create(breakable, np1, "bond:breakable");
   memory->create(rotmode, np1, "bond:rotmode");
   memory->create(torsion, np1, "bond:torsion");
+  memory->create(tensmode, np1, "bond:tensmode");
   memory->create(ea, np1, "bond:ea");
   memory->create(ei, np1, "bond:ei");
   memory->create(gj, np1, "bond:gj");
@@ -136,7 +143,7 @@ void BondHidemBeam::allocate()
   youngs[0] = poisson[0] = width[0] = eps_crit[0] = alpha[0] = 0.0;
   gamma_n[0] = gamma_s[0] = gamma_r[0] = gamma_t[0] = 0.0;
   ea[0] = ei[0] = gj[0] = 0.0;
-  breakable[0] = rotmode[0] = torsion[0] = 0;
+  breakable[0] = rotmode[0] = torsion[0] = tensmode[0] = 0;
 }
 
 /* ----------------------------------------------------------------------
@@ -392,7 +399,10 @@ void BondHidemBeam::kernel_t(int nb, int base, const double *HIDEM_RESTRICT xb,
     o.s2[k] = s2;
     o.s3[k] = s3;
     // 1 if the bond may break (criterion crossed on the series angle, or an
-    // angle too large for the series): the scatter loop then decides exactly
+    // angle too large for the series): the scatter loop then decides exactly.
+    // The tension term is clipped at 0 here whatever the type's `tension`
+    // mode: the signed term dL is never larger, so this flags every bond that
+    // can break under either rule (a superset, no per-type branch)
     const double crit = (dL > 0.0 ? dL : 0.0) + al_[t] * ths - ec_[t] * L0;
     o.brk[k] = (brk_[t] != 0) & ((crit > 0.0) | (cs <= 0.99));
     // any NaN or Inf in the bond's output makes this non-finite
@@ -424,6 +434,52 @@ double BondHidemBeam::block_dtheta(int k, int base, int type, const double *rot)
   double m = 0.0;
   for (int d = 0; d < 3; d++) m = std::fmax(m, std::fabs(v1 * a[d] + v2 * b[d] + v3 * c[d]));
   return m;
+}
+
+/* ----------------------------------------------------------------------
+   the rise of the fracture criterion of bond k of the last kernel call in
+   the step just made (length units): dt (|e.(v_hi - v_lo)| + alpha
+   |omega_hi - omega_lo|). Velocity Verlet moved the particles and turned
+   them with these (half-step) velocities, so this bounds the change of
+   dL + alpha |dtheta| since the last step, to first order in dt
+------------------------------------------------------------------------- */
+
+double BondHidemBeam::step_rise(int k, int type) const
+{
+  double **v = atom->v;
+  double **omega = atom->omega;
+  const int i = blo[k], j = bhi[k];
+  const double r[3] = {out.r[0][k], out.r[1][k], out.r[2][k]};
+  const double dv[3] = {v[j][0] - v[i][0], v[j][1] - v[i][1], v[j][2] - v[i][2]};
+  const double dw[3] = {omega[j][0] - omega[i][0], omega[j][1] - omega[i][1],
+                        omega[j][2] - omega[i][2]};
+  const double L = std::sqrt(dot3(r, r));
+  const double rate = std::fabs(dot3(dv, r)) / L + alpha[type] * std::sqrt(dot3(dw, dw));
+  return update->dt * rate;
+}
+
+/* ----------------------------------------------------------------------
+   velocity Verlet's stability bound 2/omega_max (time units) of the lighter
+   end of a beam of this type and rest length, held by 12 such beams
+   (Gershgorin row sums, undamped; the same bound as pyhidem.timestep), 0 if
+   per-atom masses are unknown
+------------------------------------------------------------------------- */
+
+double BondHidemBeam::verlet_bound(int type, double L0, int i, int j) const
+{
+  if (!atom->rmass_flag || !atom->radius_flag) return 0.0;
+  const int lighter = (atom->rmass[j] < atom->rmass[i]) ? j : i;
+  const double m = atom->rmass[lighter], rad = atom->radius[lighter];
+  if (!(m > 0.0) || !(rad > 0.0) || !(L0 > 0.0)) return 0.0;
+  const double inertia = 0.4 * m * rad * rad;
+  const double ka = ea[type] / L0, kb = ei[type] / L0, kt = gj[type] / L0;
+  const double k12 = 12.0 * ei[type] / (L0 * L0 * L0), k6 = 6.0 * ei[type] / (L0 * L0);
+  const double cross = k6 / std::sqrt(m * inertia);
+  double row = 2.0 * ka / m;
+  row = std::fmax(row, 2.0 * k12 / m + 2.0 * cross);
+  row = std::fmax(row, 6.0 * kb / inertia + 2.0 * cross);
+  row = std::fmax(row, 2.0 * kt / inertia);
+  return 2.0 / std::sqrt(12.0 * row);
 }
 
 /* ----------------------------------------------------------------------
@@ -599,10 +655,12 @@ void BondHidemBeam::compute(int eflag, int vflag)
       const int i1 = bondlist[n][0], i2 = bondlist[n][1];
       const double L0 = out.l0[k];
 
-      // fracture: max(dL,0) + alpha |dtheta| > eps_c L0, in the step it happens
+      // fracture: dL + alpha |dtheta| > eps_c L0 (tension signed; max(dL,0)
+      // with tension positive), in the step it happens
       if (can_break && out.brk[k]) {
         const double dtheta = block_dtheta(k, n0, type, rotcache);
-        const double tension = out.dl[k] > 0.0 ? out.dl[k] : 0.0;
+        const double tension =
+            (tensmode[type] == TENSION_POSITIVE && out.dl[k] < 0.0) ? 0.0 : out.dl[k];
         const double limit = eps_crit[type] * L0;
         const double rot_term = alpha[type] * dtheta;
         if (tension + rot_term > limit) {
@@ -628,6 +686,12 @@ void BondHidemBeam::compute(int eflag, int vflag)
                 rot_term / limit,
                 static_cast<double>(type)};
             store->record_break(rec, tension >= rot_term);
+            // how far the criterion rose in this one step: the time-step check
+            const double info[FixHidemBeamStore::NRISE - 1] = {
+                static_cast<double>(tag[ilo]), static_cast<double>(tag[ihi]),
+                static_cast<double>(type), (tension + rot_term) / limit,
+                verlet_bound(type, L0, ilo, ihi)};
+            store->note_rise(step_rise(k, type) / limit, info);
           }
           continue;
         }
@@ -678,6 +742,7 @@ void BondHidemBeam::compute(int eflag, int vflag)
 
 /* ----------------------------------------------------------------------
    bond_style hidem/beam [log FILE | log/append FILE] [log/every N]
+                         [overshoot X|off]
 ------------------------------------------------------------------------- */
 
 void BondHidemBeam::settings(int narg, char **arg)
@@ -695,8 +760,22 @@ void BondHidemBeam::settings(int narg, char **arg)
       if (logevery < 1)
         error->all(FLERR, "Bond style hidem/beam: log/every must be >= 1, got {}", logevery);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "overshoot") == 0) {
+      if (iarg + 2 > narg)
+        error->all(FLERR, "Bond style hidem/beam: keyword overshoot needs a value or off");
+      if (strcmp(arg[iarg + 1], "off") == 0) {
+        overshoot = 0.0;
+      } else {
+        overshoot = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+        if (!(overshoot > 0.0))
+          error->all(FLERR, "Bond style hidem/beam: overshoot must be > 0 or off, got {}",
+                     arg[iarg + 1]);
+      }
+      iarg += 2;
     } else {
-      error->all(FLERR, "Bond style hidem/beam: unknown keyword {} (expected log, log/append, log/every)",
+      error->all(FLERR,
+                 "Bond style hidem/beam: unknown keyword {} (expected log, log/append, log/every, "
+                 "overshoot)",
                  arg[iarg]);
     }
   }
@@ -705,6 +784,7 @@ void BondHidemBeam::settings(int narg, char **arg)
 /* ----------------------------------------------------------------------
    bond_coeff type E nu w eps_c alpha [damp gn gs gr gt] [break yes|no]
               [rotation angle|maxcomp] [torsion hidem|saint-venant]
+              [tension signed|positive]
 ------------------------------------------------------------------------- */
 
 void BondHidemBeam::coeff(int narg, char **arg)
@@ -732,7 +812,7 @@ void BondHidemBeam::coeff(int narg, char **arg)
   if (!(al >= 0.0)) error->all(FLERR, "Bond hidem/beam: rotation coefficient alpha must be >= 0, got {}", al);
 
   double gn = 0.0, gs = 0.0, gr = 0.0, gt = 0.0;
-  int brk = 1, rot = ROT_ANGLE, tor = TORSION_HIDEM;
+  int brk = 1, rot = ROT_ANGLE, tor = TORSION_HIDEM, ten = TENSION_SIGNED;
   int iarg = 6;
   while (iarg < narg) {
     if (strcmp(arg[iarg], "damp") == 0) {
@@ -770,10 +850,21 @@ void BondHidemBeam::coeff(int narg, char **arg)
         error->all(FLERR, "Bond hidem/beam: torsion must be hidem or saint-venant, got {}",
                    arg[iarg + 1]);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "tension") == 0) {
+      if (iarg + 2 > narg)
+        error->all(FLERR, "Bond hidem/beam: keyword tension needs signed or positive");
+      if (strcmp(arg[iarg + 1], "signed") == 0)
+        ten = TENSION_SIGNED;
+      else if (strcmp(arg[iarg + 1], "positive") == 0)
+        ten = TENSION_POSITIVE;
+      else
+        error->all(FLERR, "Bond hidem/beam: tension must be signed or positive, got {}",
+                   arg[iarg + 1]);
+      iarg += 2;
     } else {
       error->all(FLERR,
                  "Bond hidem/beam: unknown bond_coeff keyword {} (expected damp, break, rotation, "
-                 "torsion)",
+                 "torsion, tension)",
                  arg[iarg]);
     }
   }
@@ -797,6 +888,7 @@ void BondHidemBeam::coeff(int narg, char **arg)
     breakable[i] = brk;
     rotmode[i] = rot;
     torsion[i] = tor;
+    tensmode[i] = ten;
     ea[i] = E * A;
     ei[i] = E * I;
     gj[i] = G * J;
@@ -823,6 +915,7 @@ void BondHidemBeam::init_style()
 
   make_store();
   store->open_log(logfile, logevery);
+  store->set_overshoot(overshoot);
 }
 
 /* ----------------------------------------------------------------------
@@ -865,6 +958,12 @@ double BondHidemBeam::equilibrium_distance(int /*type*/)
 
 void BondHidemBeam::write_restart(FILE *fp)
 {
+  // LAMMPS calls only write_restart()/read_restart(): the settings go first
+  // (as upstream styles do), after a format tag that an older file, whose
+  // first value is a Young's modulus (> 0), cannot have
+  const double format = RESTART_FORMAT;
+  fwrite(&format, sizeof(double), 1, fp);
+  write_restart_settings(fp);
   const int n = atom->nbondtypes;
   fwrite(&youngs[1], sizeof(double), n, fp);
   fwrite(&poisson[1], sizeof(double), n, fp);
@@ -878,6 +977,7 @@ void BondHidemBeam::write_restart(FILE *fp)
   fwrite(&breakable[1], sizeof(int), n, fp);
   fwrite(&rotmode[1], sizeof(int), n, fp);
   fwrite(&torsion[1], sizeof(int), n, fp);
+  fwrite(&tensmode[1], sizeof(int), n, fp);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -886,8 +986,22 @@ void BondHidemBeam::read_restart(FILE *fp)
 {
   allocate();
   const int n = atom->nbondtypes;
+  double format = 0.0;
+  if (comm->me == 0) utils::sfread(FLERR, &format, sizeof(double), 1, fp, nullptr, error);
+  MPI_Bcast(&format, 1, MPI_DOUBLE, 0, world);
+  // a file of the older layout starts with the first type's E (no tag, no
+  // settings, no tension mode: those runs clipped the tension term)
+  const int legacy = (format != RESTART_FORMAT);
+  if (legacy && !(format > 0.0))
+    error->all(FLERR, "Bond hidem/beam: restart file has an unknown layout (tag {})", format);
+  if (!legacy) read_restart_settings(fp);
   if (comm->me == 0) {
-    utils::sfread(FLERR, &youngs[1], sizeof(double), n, fp, nullptr, error);
+    if (legacy) {
+      youngs[1] = format;
+      if (n > 1) utils::sfread(FLERR, &youngs[2], sizeof(double), n - 1, fp, nullptr, error);
+    } else {
+      utils::sfread(FLERR, &youngs[1], sizeof(double), n, fp, nullptr, error);
+    }
     utils::sfread(FLERR, &poisson[1], sizeof(double), n, fp, nullptr, error);
     utils::sfread(FLERR, &width[1], sizeof(double), n, fp, nullptr, error);
     utils::sfread(FLERR, &eps_crit[1], sizeof(double), n, fp, nullptr, error);
@@ -899,6 +1013,10 @@ void BondHidemBeam::read_restart(FILE *fp)
     utils::sfread(FLERR, &breakable[1], sizeof(int), n, fp, nullptr, error);
     utils::sfread(FLERR, &rotmode[1], sizeof(int), n, fp, nullptr, error);
     utils::sfread(FLERR, &torsion[1], sizeof(int), n, fp, nullptr, error);
+    if (legacy)
+      for (int i = 1; i <= n; i++) tensmode[i] = TENSION_POSITIVE;
+    else
+      utils::sfread(FLERR, &tensmode[1], sizeof(int), n, fp, nullptr, error);
   }
   MPI_Bcast(&youngs[1], n, MPI_DOUBLE, 0, world);
   MPI_Bcast(&poisson[1], n, MPI_DOUBLE, 0, world);
@@ -912,6 +1030,11 @@ void BondHidemBeam::read_restart(FILE *fp)
   MPI_Bcast(&breakable[1], n, MPI_INT, 0, world);
   MPI_Bcast(&rotmode[1], n, MPI_INT, 0, world);
   MPI_Bcast(&torsion[1], n, MPI_INT, 0, world);
+  MPI_Bcast(&tensmode[1], n, MPI_INT, 0, world);
+  if (legacy && comm->me == 0)
+    error->warning(FLERR,
+                   "Bond hidem/beam: restart file of an older plugin version: tension positive "
+                   "(its fracture rule) for every bond type, log settings not restored");
   for (int i = 1; i <= n; i++) {
     const double w = width[i];
     const double J = (torsion[i] == TORSION_HIDEM ? 1.0 / 6.0 : SAINT_VENANT_J) * w * w * w * w;
@@ -927,6 +1050,7 @@ void BondHidemBeam::read_restart(FILE *fp)
 void BondHidemBeam::write_restart_settings(FILE *fp)
 {
   fwrite(&logevery, sizeof(int), 1, fp);
+  fwrite(&overshoot, sizeof(double), 1, fp);
   std::string name = logfile;
   if (!name.empty() && name[0] == '+') name = name.substr(1);
   int len = static_cast<int>(name.size());
@@ -941,9 +1065,11 @@ void BondHidemBeam::read_restart_settings(FILE *fp)
   int len = 0;
   if (comm->me == 0) {
     utils::sfread(FLERR, &logevery, sizeof(int), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &overshoot, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &len, sizeof(int), 1, fp, nullptr, error);
   }
   MPI_Bcast(&logevery, 1, MPI_INT, 0, world);
+  MPI_Bcast(&overshoot, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&len, 1, MPI_INT, 0, world);
   std::string name(len, '\0');
   if (len) {
@@ -958,11 +1084,14 @@ void BondHidemBeam::read_restart_settings(FILE *fp)
 void BondHidemBeam::write_data(FILE *fp)
 {
   for (int i = 1; i <= atom->nbondtypes; i++)
-    fprintf(fp, "%d %.15g %.15g %.15g %.15g %.15g damp %.15g %.15g %.15g %.15g break %s rotation %s torsion %s\n",
+    fprintf(fp,
+            "%d %.15g %.15g %.15g %.15g %.15g damp %.15g %.15g %.15g %.15g break %s rotation %s "
+            "torsion %s tension %s\n",
             i, youngs[i], poisson[i], width[i], eps_crit[i], alpha[i], gamma_n[i], gamma_s[i],
             gamma_r[i], gamma_t[i], breakable[i] ? "yes" : "no",
             rotmode[i] == ROT_ANGLE ? "angle" : "maxcomp",
-            torsion[i] == TORSION_HIDEM ? "hidem" : "saint-venant");
+            torsion[i] == TORSION_HIDEM ? "hidem" : "saint-venant",
+            tensmode[i] == TENSION_SIGNED ? "signed" : "positive");
 }
 
 /* ----------------------------------------------------------------------
@@ -1023,7 +1152,8 @@ double BondHidemBeam::single(int type, double /*rsq*/, int i, int j, double &ffo
   fforce = dot3(fh, r) / (L * L);
   double fsh[3];
   for (int d = 0; d < 3; d++) fsh[d] = fh[d] - fforce * r[d];
-  const double tension = out.dl[0] > 0.0 ? out.dl[0] : 0.0;
+  const double tension =
+      (tensmode[type] == TENSION_POSITIVE && out.dl[0] < 0.0) ? 0.0 : out.dl[0];
   svector[0] = out.dl[0] / out.l0[0];
   svector[1] = dtheta;
   svector[2] = (tension + alpha[type] * dtheta) / (eps_crit[type] * out.l0[0]);

@@ -47,12 +47,13 @@ class BondHidemBeam : public Bond {
 
   enum { ROT_ANGLE = 0, ROT_MAXCOMP = 1 };
   enum { TORSION_HIDEM = 0, TORSION_SAINT_VENANT = 1 };
+  enum { TENSION_SIGNED = 0, TENSION_POSITIVE = 1 };
 
  protected:
   // per-type input
   double *youngs, *poisson, *width, *eps_crit, *alpha;
   double *gamma_n, *gamma_s, *gamma_r, *gamma_t;
-  int *breakable, *rotmode, *torsion;
+  int *breakable, *rotmode, *torsion, *tensmode;
   // per-type derived stiffness factors (multiplied by 1/L0, 1/L0^3 ... per bond)
   double *ea, *ei, *gj;
 
@@ -86,6 +87,8 @@ class BondHidemBeam : public Bond {
 
   std::string logfile;    // break log, "" = none; settings keyword "log"
   int logevery;
+  double overshoot;    // settings keyword "overshoot": largest allowed criterion rise per step
+                       // over eps_c L0 of a breaking beam; 0 = off
   double r0max;
 
   void allocate();
@@ -100,6 +103,8 @@ class BondHidemBeam : public Bond {
   void kernel_t(int nb, int base, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
                 const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT rot);
   double block_dtheta(int k, int base, int type, const double *rot);
+  double step_rise(int k, int type) const;
+  double verlet_bound(int type, double L0, int i, int j) const;
 };
 
 }    // namespace LAMMPS_NS

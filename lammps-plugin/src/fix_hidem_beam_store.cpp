@@ -16,15 +16,20 @@
 #include "update.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
+// the overshoot check's mean over a step's breaks counts at least this many
+static constexpr int RISE_MINCOUNT = 4;
+
 /* ---------------------------------------------------------------------- */
 
 FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), nslot(0), nmax_alloc(0), ref(nullptr), logfp(nullptr), logevery(100), last_flush(-1)
+    Fix(lmp, narg, arg), nslot(0), nmax_alloc(0), ref(nullptr), logfp(nullptr), logevery(100),
+    last_flush(-1), overshoot(0.0), rise_sum(0.0), rise_step(0.0), rise_max(0.0)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix {} command: it takes no arguments", style);
   if (!atom->molecular) error->all(FLERR, "Fix {} requires an atom style with bonds", style);
@@ -34,10 +39,15 @@ FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
   create_attribute = 1;
   scalar_flag = 1;
   vector_flag = 1;
-  size_vector = 6;
+  size_vector = 7;
   global_freq = 1;
   extscalar = 1;
-  extvector = 1;
+  extvector = -1;    // counts extensive, [7] (a ratio) intensive
+  extlist = new int[size_vector];
+  for (int k = 0; k < size_vector; k++) extlist[k] = 1;
+  extlist[6] = 0;
+  for (int k = 0; k < NRISE; k++) rise_info[k] = 0.0;
+  rise_info[5] = -1.0;
   nevery = 1;
 
   nbreak[0] = nbreak[1] = nbreak[2] = 0;
@@ -61,6 +71,7 @@ FixHidemBeamStore::~FixHidemBeamStore()
     atom->delete_callback(id, Atom::RESTART);
   }
   memory->destroy(ref);
+  delete[] extlist;
   if (logfp) fclose(logfp);
 }
 
@@ -85,6 +96,8 @@ void FixHidemBeamStore::init()
 void FixHidemBeamStore::setup(int)
 {
   nstep_breaks = 0;
+  rise_sum = rise_step = rise_max = 0.0;
+  rise_info[5] = -1.0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -117,6 +130,22 @@ void FixHidemBeamStore::record_break(const double *rec, int tension_dominated)
     records.insert(records.end(), rec, rec + NRECORD);
 }
 
+/* ----------------------------------------------------------------------
+   the rise of the fracture criterion over eps_c L0, in the step it broke, of
+   a bond just broken and counted here (info: the first NRISE - 1 values of
+   rise_info); summed, and the largest kept, until the end of the step
+------------------------------------------------------------------------- */
+
+void FixHidemBeamStore::note_rise(double rise, const double *info)
+{
+  if (!std::isfinite(rise)) rise = HUGE_VAL;    // not a step that resolves anything
+  rise_sum += rise;
+  if (rise > rise_info[NRISE - 1]) {
+    for (int k = 0; k < NRISE - 1; k++) rise_info[k] = info[k];
+    rise_info[NRISE - 1] = rise;
+  }
+}
+
 /* ---------------------------------------------------------------------- */
 
 void FixHidemBeamStore::sync_counts()
@@ -128,6 +157,56 @@ void FixHidemBeamStore::sync_counts()
     nlocal_new[k] = 0;
   }
   nstep_breaks = all[0];
+
+  // the mean criterion rise of the step's breaks, fewer than RISE_MINCOUNT
+  // counted as that many: a lone beam hit hard in a resolved run does not
+  // stop it (a second sum, only in the steps with breaks)
+  rise_step = 0.0;
+  if (all[0] > 0) {
+    double sum = 0.0;
+    MPI_Allreduce(&rise_sum, &sum, 1, MPI_DOUBLE, MPI_SUM, world);
+    rise_step = sum / static_cast<double>(std::max(all[0], static_cast<bigint>(RISE_MINCOUNT)));
+    rise_max = std::max(rise_max, rise_step);
+    if (overshoot > 0.0 && rise_step > overshoot) stop_overshoot(all[0]);
+  }
+  rise_sum = 0.0;
+  rise_info[NRISE - 1] = -1.0;
+}
+
+/* ----------------------------------------------------------------------
+   the beams that broke in this step did so with their criterion risen by
+   more than `overshoot` times the threshold in this one step, on average: the
+   time step does not resolve their motion. An unstable integration breaks
+   beams this way (with the rise growing every step) and would otherwise
+   break them all without an error. Collective.
+------------------------------------------------------------------------- */
+
+void FixHidemBeamStore::stop_overshoot(bigint nbreaks)
+{
+  // the break with the largest rise, from the rank that has it
+  struct {
+    double value;
+    int rank;
+  } mine = {rise_info[NRISE - 1], comm->me}, top;
+  MPI_Allreduce(&mine, &top, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
+  MPI_Bcast(rise_info, NRISE, MPI_DOUBLE, top.rank, world);
+  if (!logfile.empty()) flush_log();    // the breaks so far stay in the log
+
+  const double dt = update->dt, bound = rise_info[4];
+  std::string bound_text = "the beams' Verlet bound is not known (no per-atom mass)";
+  if (bound > 0.0)
+    bound_text = fmt::format("it is {:.3g} x the beams' Verlet bound of about {:.4g} (a particle "
+                             "held by 12 such beams, undamped; damping and contacts lower it)",
+                             dt / bound, bound);
+  error->all(FLERR,
+             "Bond hidem/beam: the {} beams that broke in step {} had their fracture criterion "
+             "rise by {:.3g} x eps_c*L0 on average in that one step (counting at least {}; "
+             "overshoot limit {}; most: bond {}-{} of type {}, {:.3g} x, criterion {:.3g} x the "
+             "threshold): the time step {} is too large for the beams or for the loading; {}. "
+             "Use a smaller timestep, or bond_style hidem/beam overshoot off to allow it",
+             nbreaks, update->ntimestep, rise_step, RISE_MINCOUNT, overshoot, static_cast<bigint>(rise_info[0]),
+             static_cast<bigint>(rise_info[1]), static_cast<int>(rise_info[2]), rise_info[5],
+             rise_info[3], dt, bound_text);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -164,8 +243,9 @@ void FixHidemBeamStore::open_log(const std::string &file, int every)
               "# hidem/beam break log (SI when units si)\n"
               "# step time tag_lo tag_hi x y z strain dtheta_rad tension_term rotation_term "
               "type dominant\n"
-              "# tension_term, rotation_term: max(dL,0) and alpha*dtheta over eps_c*L0; "
-              "dominant: t = tension, r = rotation\n");
+              "# tension_term, rotation_term: dL = L-L0 (max(dL,0) for bond types with "
+              "tension positive) and alpha*dtheta over eps_c*L0; dominant: t = tension, "
+              "r = rotation\n");
   }
   logfile = name;
   last_flush = update->ntimestep;
@@ -224,13 +304,16 @@ double FixHidemBeamStore::compute_scalar()
 
 /* ----------------------------------------------------------------------
    1 = breaks so far, 2 = tension-dominated, 3 = rotation-dominated,
-   4 = breaks in the last step, 5 = intact bonds, 6 = all bonds (intact + broken)
+   4 = breaks in the last step, 5 = intact bonds, 6 = all bonds (intact + broken),
+   7 = largest mean rise (over the breaks of a step) of the criterion over
+   eps_c L0 in the step of the break, in this run
 ------------------------------------------------------------------------- */
 
 double FixHidemBeamStore::compute_vector(int n)
 {
   if (n < 3) return static_cast<double>(nbreak[n]);
   if (n == 3) return static_cast<double>(nstep_breaks);
+  if (n == 6) return rise_max;
   // bond counts: every bond sits on one atom with newton_bond on, on both without
   bigint count[2] = {0, 0}, all[2];
   const int nlocal = atom->nlocal;

@@ -29,6 +29,9 @@ class FixHidemBeamStore : public Fix {
   // one break record: step, tag_lo, tag_hi, x, y, z, strain, dtheta,
   // tension term / (eps_c L0), rotation term / (eps_c L0), bond type
   static constexpr int NRECORD = 11;
+  // the break with the largest criterion rise of a step: tag_lo, tag_hi,
+  // type, criterion / (eps_c L0) at the break, Verlet bound of the beam, rise
+  static constexpr int NRISE = 6;
 
   FixHidemBeamStore(class LAMMPS *, int, char **);
   ~FixHidemBeamStore() override;
@@ -60,6 +63,8 @@ class FixHidemBeamStore : public Fix {
   int nslot_per_atom() const { return nslot; }
   void record_break(const double *rec, int tension_dominated);
   void open_log(const std::string &file, int every);
+  void note_rise(double rise, const double *info);
+  void set_overshoot(double limit) { overshoot = limit; }
 
  private:
   int nslot;            // bond slots per atom (atom->bond_per_atom)
@@ -73,8 +78,17 @@ class FixHidemBeamStore : public Fix {
   std::string logfile;
   int logevery;
   bigint last_flush;
+  // the time-step check (bond_style hidem/beam overshoot): the rise of the
+  // criterion over eps_c L0 in the step a beam broke, averaged over the
+  // breaks of a step (at least 4 counted), may not exceed overshoot (0 = off)
+  double overshoot;
+  double rise_sum;             // sum of the rises of this rank's breaks since the last sync
+  double rise_info[NRISE];     // this rank's break with the largest rise since then
+  double rise_step;            // global mean rise of the breaks of the last completed step
+  double rise_max;             // largest rise_step of this run
 
   void sync_counts();
+  void stop_overshoot(bigint nbreaks);
   void flush_log();
   void resize_slots(int);
 };
