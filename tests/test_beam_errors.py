@@ -27,6 +27,8 @@ def _coeff_deck(coeff: str, style_args: str = "") -> str:
     ("1 1e9 0.3 0.6 2e-4 0.35 damp 1 -2 3 4", "damp coefficients must be >= 0"),
     ("1 1e9 0.3 0.6 2e-4 0.35 rotation euler", "rotation must be angle or maxcomp"),
     ("1 1e9 0.3 0.6 2e-4 0.35 torsion round", "torsion must be hidem or saint-venant"),
+    ("1 1e9 0.3 0.6 2e-4 0.35 tension clipped", "tension must be signed or positive, got clipped"),
+    ("1 1e9 0.3 0.6 2e-4 0.35 tension", "keyword tension needs signed or positive"),
     ("1 1e9 0.3 0.6 2e-4 0.35 stiff 3", "unknown bond_coeff keyword stiff"),
     ("1 1e9 0.3 0.6 abc 0.35", "Expected floating point parameter instead of 'abc'"),
     ("3 1e9 0.3 0.6 2e-4 0.35", "Numeric index 3 is out of bounds"),
@@ -42,6 +44,10 @@ def test_bad_bond_coeff(tmp_path, coeff, needle):
     ("log", "keyword log needs a file name"),
     ("log/every 0", "log/every must be >= 1"),
     ("colour red", "unknown keyword colour"),
+    ("overshoot", "keyword overshoot needs a value or off"),
+    ("overshoot 0", "overshoot must be > 0 or off, got 0"),
+    ("overshoot -2", "overshoot must be > 0 or off, got -2"),
+    ("overshoot lots", "Expected floating point parameter instead of 'lots'"),
 ])
 def test_bad_bond_style_args(tmp_path, args, needle):
     deck = _coeff_deck("1 1e9 0.3 0.6 2e-4 0.35").replace("bond_style hidem/beam ", f"bond_style hidem/beam {args}")
