@@ -111,15 +111,16 @@ def rotational_coefficients(E, nu, w, L0, eps_c, alpha, damp=(0.0, 0.0, 0.0, 0.0
       then (true after ``create_atoms``/``read_data``); hidem/beam stores the
       reference in the body frames and accepts any orientation.
 
-    Fracture: hidem/beam breaks when ``max(L - L0, 0) + alpha |dtheta| >
-    eps_c L0``.  bpm/rotational breaks when ``B = Fr/Fcr + |Fs|/Fcs +
+    Fracture: hidem/beam breaks when ``(L - L0) + alpha |dtheta| > eps_c L0``
+    (``tension signed``, the default; ``max(L - L0, 0)`` with ``tension
+    positive``).  bpm/rotational breaks when ``B = Fr/Fcr + |Fs|/Fcs +
     |Tb|/Tcb + |Tt|/Tct >= 1`` (B clipped at 0).  With ``Fcr = EA eps_c``
     (``Fr/Fcr = (L - L0)/(eps_c L0)``), ``Tcb = Kb theta_c``, ``Tct = Kt
     theta_c``, ``theta_c = eps_c L0 / alpha`` and ``Fcs`` = :data:`NO_BREAK`
     (the beam has no shear-force criterion) the two agree for pure tension,
-    pure bending, pure twist and for tension plus either of them.  They
-    differ (a) under compression, which lowers bpm's B (``Fr < 0``) but not
-    the beam's criterion; (b) for combined bending and twist, where bpm sums
+    pure bending, pure twist and for tension or compression plus either of
+    them (compression lowers both: bpm's ``Fr < 0``, the beam's signed
+    ``L - L0``; with ``tension positive`` only bpm's); they differ (b) for combined bending and twist, where bpm sums
     the two angles (l1 norm) and the beam takes the rotation angle (about
     the l2 norm; *rotation maxcomp* the largest component), so bpm breaks
     up to sqrt(2) earlier; (c) in the force just before the break: unless

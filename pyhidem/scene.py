@@ -456,9 +456,10 @@ PRESETS: dict[str, dict[str, dict]] = {
                       strain_max=0.10, alpha=0.1, porosity=0.1, confinement="outside"),
     },
     "ice-shelf": {
+        # tiny: quasi-static for fracture (1e-4 1/s: 0.1 eps_c per transit of the 240 m scene)
         "tiny": dict(lx=240.0, ly=240.0, thickness=100.0, thickness_max=140.0, d0=20.0,
-                     strain_rate=0.002, strain_max=0.02, alpha=3.5,
-                     checkpoints=(0.99, 0.95, 0.9, 0.8, 0.7)),
+                     strain_rate=1e-4, strain_max=0.003, alpha=3.5,
+                     checkpoints=(0.99, 0.9, 0.7), checkpoint_strain_every=2.5e-4),
         "demo": dict(lx=1000.0, ly=1000.0, thickness=100.0, thickness_max=200.0, d0=20.0,
                      strain_rate=5e-4, strain_max=0.05, alpha=3.5),
         "paper": dict(lx=10000.0, ly=10000.0, thickness=100.0, thickness_max=200.0, d0=10.0,

@@ -255,13 +255,15 @@ def test_damping_mapping(lmp_factory):
     ("bend_1.01", 0, 0), ("twist_1.01", 0, 0),
     # bending+twist, each 0.6 of theta_c: angle 0.85 theta_c (beam holds), B-sum 1.2 (bpm breaks)
     ("bend_twist_0.6", 1, 0),
-    # compression 1 eps_c plus 1.5 theta_c of bending: bpm's B = -1 + 1.5 < 1, the beam breaks
-    ("compress_bend", 0, 1),
+    # compression 1 eps_c plus 1.5 theta_c of bending: bpm's B = -1 + 1.5 < 1 and the beam's
+    # signed criterion -1 + 1.5 < 1 (eps_c L0 units): both hold
+    ("compress_bend", 1, 1),
 ])
 def test_break_thresholds(lmp_factory, case, expect_h, expect_b):
     """Break mapping Fcr = EA eps_c, Tcb = Kb theta_c, Tct = Kt theta_c,
     theta_c = eps_c L0/alpha: same for tension/bending/twist alone; different
-    (documented) for combined rotation and under compression."""
+    (documented) for combined rotation; under compression both hold (the
+    signed tension term, as bpm's Fr)."""
     axis = np.array([1.0, 0, 0])
     p = np.array([0, 0, 1.0])
     thc = EPS_C * L0 / ALPHA

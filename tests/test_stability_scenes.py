@@ -39,7 +39,7 @@ def test_compressed_pile_up(tmp_path, contact_ratio):
     fracture (a pile-up of fragments held by contacts), with contacts as stiff
     as the beams and 100x stiffer (the time step follows them): no LAMMPS
     error (lost atoms stop a run: `thermo_modify lost error` is LAMMPS's
-    default), every thermo value finite, the damage falls below 0.5 (it did
+    default), every thermo value finite, the damage falls below 0.8 (it did
     break up), and the kinetic energy never exceeds the work the plates did
     (max sigma_y x strain x volume)."""
     scene = preset("sea-ice", "tiny", strain_rate=0.04, strain_max=0.04,
@@ -50,7 +50,7 @@ def test_compressed_pile_up(tmp_path, contact_ratio):
     for k, v in th.items():
         assert np.all(np.isfinite(v)), k
     assert th["v_epsy"][-1] > 0.035
-    assert th["v_damage"][-1] < 0.5
+    assert th["v_damage"][-1] < 0.8          # signed criterion: 0.67 (the slab splits)
     volume = scene.lx * scene.ly * scene.thickness
     work = np.max(np.abs(th["v_sigy"])) * th["v_epsy"][-1] * volume      # J, an upper bound
     assert np.max(th["KinEng"]) < work
