@@ -256,7 +256,7 @@ def _cmd_probe(args) -> int:
         print(f"\npyhidem probe: interrupted; the probes stopped (complete logs are kept; "
               f"run pyhidem probe {args.dir} again for the rest)", file=sys.stderr)
         return 130
-    except (FileNotFoundError, RuntimeError) as exc:
+    except (FileNotFoundError, RuntimeError, ValueError) as exc:
         _err("probe", exc)
         return 1
     if not logs:
