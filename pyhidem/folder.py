@@ -773,10 +773,10 @@ class RunFolder:
                 live = _lock_live(info)
                 if live:
                     raise FolderBusy(self._busy_message(live, info)) from None
-                note = (f"pyhidem: {self.path}: taking over the lock of a {info.get('what', 'run')} "
+                note = (f"{self.path}: taking over the lock of a {info.get('what', 'run')} "
                         f"that is no longer running (pid {info.get('pid', '?')}"
                         f"{', started ' + info['since'] if info.get('since') else ''})")
-                (log or (lambda m: print(m, file=sys.stderr)))(note)
+                (log or (lambda m: print(f"pyhidem: {m}", file=sys.stderr)))(note)
                 stale = self.lock_path.with_name(f".{self.LOCK}.stale.{os.getpid()}")
                 with contextlib.suppress(FileNotFoundError):
                     os.replace(self.lock_path, stale)

@@ -9,7 +9,19 @@ from pathlib import Path
 
 from .engine import lmp_executable, mpiexec_executable
 
-__all__ = ["LammpsError", "run_deck"]
+__all__ = ["LammpsError", "run_deck", "RANK_FILES", "rank_wrapper", "rank_error"]
+
+#: Files the ranks other than 0 write their screen output to (see :func:`rank_wrapper`).
+RANK_FILES = "log.rank*.txt"
+# rank 0 keeps the launcher's pipe (progress, the thermo lines); every other
+# rank writes its output straight to log.rank<N>.txt in the run folder. When a
+# rank aborts, the launcher (MPICH's hydra) tears the others down and may drop
+# output it had not yet passed on -- a rank's ERROR line among it (1 run in 10
+# to 30 here); a file the rank writes itself keeps it. The rank comes from the
+# launcher's environment (hydra, Open MPI, SLURM); without one every process
+# keeps the pipe, as before.
+_RANK_SH = ('r="${PMI_RANK:-${OMPI_COMM_WORLD_RANK:-${SLURM_PROCID:-0}}}"; '
+            'if [ "$r" = 0 ]; then exec "$@"; fi; exec "$@" > "log.rank$r.txt" 2>&1')
 
 
 _ERROR_RE = re.compile(r"^\s*(ERROR(?: on proc \d+)?:.*)$", re.M)
@@ -91,6 +103,30 @@ class LammpsError(RuntimeError):
                    deck_path=deck_path, output_tail=tail)
 
 
+def rank_wrapper(lmp_cmd: list[str]) -> list[str]:
+    """``lmp_cmd`` wrapped so that ranks other than 0 write their output to
+    ``log.rank<N>.txt`` (for the command after ``mpiexec -n N``)."""
+    return ["sh", "-c", _RANK_SH, "sh", *lmp_cmd]
+
+
+def rank_error(workdir, remove: bool = False) -> str | None:
+    """The first ERROR line in the rank files of ``workdir`` (or None); with
+    ``remove``, the files are deleted."""
+    msg = None
+    for p in sorted(Path(workdir).glob(RANK_FILES)):
+        if msg is None:
+            try:
+                msg = LammpsError.find_error(p.read_text(errors="replace"))
+            except OSError:
+                pass
+        if remove:
+            try:
+                p.unlink()
+            except OSError:
+                pass
+    return msg
+
+
 def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *, variables=None,
              log: str = "log.lammps", timeout: float | None = None) -> str:
     """Write ``deck`` (unless None) to ``workdir/name`` and run it with ``lmp``.
@@ -114,7 +150,8 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *,
     for key, value in (variables or {}).items():
         cmd += ["-var", str(key), str(value)]
     if np > 1:
-        cmd = [mpiexec_executable(), "-n", str(np)] + cmd
+        rank_error(workdir, remove=True)
+        cmd = [mpiexec_executable(), "-n", str(np)] + rank_wrapper(cmd)
     env = dict(os.environ)
     env.setdefault("OMP_NUM_THREADS", "1")
     proc = subprocess.Popen(cmd, cwd=workdir, env=env, stdin=subprocess.DEVNULL,
@@ -131,12 +168,17 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *,
     out = stdout + stderr
     if proc.returncode != 0:
         if not _ERROR_RE.search(out):
-            try:
-                logged = LammpsError.find_error((workdir / log).read_text(errors="replace"))
-            except OSError:
-                logged = None
+            # the launcher may have dropped it: the other ranks' files, rank 0's log
+            logged = rank_error(workdir)
+            if logged is None:
+                try:
+                    logged = LammpsError.find_error((workdir / log).read_text(errors="replace"))
+                except OSError:
+                    logged = None
             if logged:
                 out = logged + "\n" + out
+    elif np > 1:
+        rank_error(workdir, remove=True)
         raise LammpsError.from_output(out, proc.returncode, log_path=workdir / log,
                                       deck_path=workdir / name)
     return out

@@ -40,7 +40,7 @@ from typing import IO, Iterable, Mapping, Sequence
 from .engine import lmp_executable, mpiexec_executable
 from .folder import (FolderError, RunFolder, cut_back, merge_energy, register_child,
                      restart_step, unregister_child)
-from .run import LammpsError
+from .run import LammpsError, rank_error, rank_wrapper
 
 __all__ = ["RunResult", "LammpsError", "run", "write_slurm", "read_run_json",
            "find_restart", "launch_command", "ThermoParser"]
@@ -547,7 +547,8 @@ def launch_command(np: int = 1, launcher: str | None = "mpiexec",
         exe = _which(words[0], env)
         if exe is None:
             raise FileNotFoundError(f"launcher {launcher!r}: {words[0]!r} not found on PATH")
-    return [exe] + words[1:] + ["-n", str(np)] + lmp_cmd
+    # ranks other than 0 write their output to files of their own (run.rank_wrapper)
+    return [exe] + words[1:] + ["-n", str(np)] + rank_wrapper(lmp_cmd)
 
 
 def _check_dir(dir) -> Path:
@@ -754,6 +755,8 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
             step = restart_step(restart)
             if step is None:
                 step = _last_int(restart.name)
+            note(f"resuming from {restart.relative_to(d).as_posix()}"
+                 + (f" (step {step})" if step is not None else ""))
             if ours and step is not None:
                 for msg in cut_back(d, step, restart_glob, break_log=break_log):
                     note(f"resuming at step {step}: {msg}")
@@ -792,6 +795,7 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
     error_lines: list[str] = []  # the first ERROR line and the few after it
     t0 = _time.monotonic()
     deadline = t0 + timeout if timeout is not None else None
+    rank_error(d, remove=True)                 # an earlier run's rank files
     try:
         proc = subprocess.Popen(cmd, cwd=d, env=full_env, stdin=subprocess.DEVNULL,
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -854,13 +858,15 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
         out = "".join(error_lines) + "".join(tail)
         if not error_lines:
             # under MPI the launcher may tear the ranks down before it has passed
-            # their ERROR line on; rank 0 may still have written it to the log
-            logged = LammpsError.find_error(_read_text(d / LOG))
+            # their ERROR line on: the other ranks wrote theirs to their own
+            # files, rank 0 to its log
+            logged = rank_error(d) or LammpsError.find_error(_read_text(d / LOG))
             if logged:
                 out = logged + "\n" + out
         err = LammpsError.from_output(out, rc, log_path=d / LOG, deck_path=deck_path)
         err.resumed_from = resumed_from
         raise err
+    rank_error(d, remove=True)
     warnings = []
     if ours and break_log:
         w = _check_break_log(d / break_log, cfg["thermo_columns"].get("breaks"),

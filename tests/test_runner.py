@@ -421,7 +421,8 @@ def test_srun_launcher_with_extra_words(tmp_path):
     assert res.command[:4] == [str(bindir / "srun"), "--mpi=pmi2", "-n", "2"]
     args = args_file.read_text().split("\n")
     assert args[:3] == ["--mpi=pmi2", "-n", "2"]
-    assert args[3].endswith("lmp") and "in.lammps" in args
+    # each rank runs lmp through the rank wrapper (ranks > 0 write log.rank<N>.txt)
+    assert args[3:5] == ["sh", "-c"] and args[7].endswith("lmp") and "in.lammps" in args
 
 
 def test_launch_command_shapes():
