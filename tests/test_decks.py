@@ -71,17 +71,26 @@ def test_tiny_compression_end_to_end(tmp_path, np_):
 
 
 def test_resume_deck_continues_from_a_restart(tmp_path):
+    """The resume deck from a restart in the middle ends with the uninterrupted
+    run's DONE line (step, time, damage, breaks) and break log, to the last
+    digit (more in test_folder_resume.py)."""
+    from pyhidem.folder import cut_back
     info = write_scene(preset("sea-ice", "tiny"), tmp_path)
-    run_lmp(info.deck.read_text(), tmp_path)
+    first = run_lmp(info.deck.read_text(), tmp_path).stdout
+    done = re.findall(r"^DONE step .*$", first, re.M)[-1]
+    breaks = (tmp_path / "breaks.txt").read_text()
     restarts = sorted((tmp_path / "restart").glob("restart.*.restart"),
                       key=lambda p: int(p.name.split(".")[1]))
     mid = restarts[len(restarts) // 2]
+    # what pyhidem run does before a resume: the break log (and the rest) back to its step
+    cut_back(tmp_path, int(mid.name.split(".")[1]), "restart/restart.*.restart")
     cmd = [str(Path(sys.executable).parent / "lmp"), "-in", "in.resume.lammps", "-var",
            "restart_file", str(mid.relative_to(tmp_path)), "-log", "log.resume"]
     out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, check=True).stdout
-    assert "DONE step" in out
     total = json.loads((tmp_path / "run.json").read_text())["total_steps"]
-    assert f"DONE step {total} " in out
+    assert f"DONE step {total} " in done
+    assert re.findall(r"^DONE step .*$", out, re.M)[-1] == done
+    assert (tmp_path / "breaks.txt").read_text() == breaks
 
 
 def test_floating_slab_reaches_its_draft(tmp_path):
