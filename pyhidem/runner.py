@@ -919,6 +919,52 @@ def _close_quietly(bar: _Progress) -> None:
 # SLURM
 
 
+def _slurm_cut_back(break_log: str | None) -> list[str]:
+    """Bash lines of job.slurm's resume branch that do what :func:`run` does
+    before a resume: refuse a restart of another scene (``restart/SCENE``
+    against run.json's ``scene_hash``) and cut the outputs the restart has not
+    seen back to its step (break-log and energy-tally rows, later dumps and
+    checkpoints; :func:`pyhidem.folder.cut_back`)."""
+    lines = [
+        "    # the restart must belong to this folder's scene",
+        "    if [ -f restart/SCENE ] && [ -f run.json ]; then",
+        "        want=$(grep -o '\"scene_hash\": *\"[0-9a-f]*\"' run.json | grep -o '[0-9a-f]\\{16\\}' || true)",
+        "        have=$(cat restart/SCENE)",
+        '        if [ -n "$want" ] && [ "$want" != "$have" ]; then',
+        '            echo "job.slurm: $restart was written by another scene ($have; run.json: $want)" >&2',
+        "            exit 1",
+        "        fi",
+        "    fi",
+        "    # cut what the restart has not seen back to its step",
+    ]
+    if break_log:
+        q = shlex.quote(break_log)
+        lines += [f"    if [ -f {q} ]; then",
+                  f"        awk -v s=\"$restart_step\" '/^#/ || $1 <= s' {q} > {q}.tmp && mv {q}.tmp {q}",
+                  "    fi"]
+    lines += [
+        "    # (an energy tally set aside by a resume that was killed: joined first)",
+        "    if [ -f .energy.txt.before ] && [ -f energy.txt ]; then",
+        "        last=$(awk '!/^#/ {s = $1} END {print s + 0}' .energy.txt.before)",
+        "        awk -v s=\"$last\" '!/^#/ && $1 > s' energy.txt >> .energy.txt.before",
+        "        mv .energy.txt.before energy.txt",
+        "    fi",
+        "    if [ -f energy.txt ]; then",
+        "        awk -v s=\"$restart_step\" '/^#/ || $1 <= s' energy.txt > .energy.txt.before && rm energy.txt",
+        "    fi",
+        "    if [ -d dumps ]; then",
+        "        for f in dumps/*; do",
+        '            m=$(basename "$f" | grep -o "[0-9][0-9]*" | tail -n 1 || true)',
+        '            if [ -n "$m" ] && [ "$((10#$m))" -gt "$restart_step" ]; then rm -f "$f"; fi',
+        "        done",
+        "    fi",
+        "    if [ -d checkpoints ]; then",
+        '        find checkpoints -name "*.restart" -newer "$restart" -delete',
+        "    fi",
+    ]
+    return lines
+
+
 _TIME_RE = re.compile(r"^(\d+-\d{1,2}(:\d{2}){0,2}|\d+(:\d{2}){0,2})$")
 _SAFE_GLOB_RE = re.compile(r"^[A-Za-z0-9_./*?\[\]-]+$")
 
@@ -941,7 +987,11 @@ def write_slurm(dir, ntasks: int, time: str = "24:00:00", partition: str | None 
     deck, it runs ``srun lmp -in in.resume.lammps -var restart_file <newest>``
     instead (the newest by the last number in the file name), keeping the
     previous log as ``log.lammps.K``, so resubmitting a job that ran out of
-    time continues it.  Submit it from the run folder: ``cd DIR && sbatch
+    time continues it. Before a resume it does what :func:`run` does: it
+    refuses a restart of another scene (``restart/SCENE`` against run.json's
+    ``scene_hash``) and cuts the break log, energy tally, dumps and
+    checkpoints back to the restart's step (with awk; checkpoints by their
+    time, newer than the restart file).  Submit it from the run folder: ``cd DIR && sbatch
     job.slurm``.  Nothing is printed.
 
     Parameters
@@ -987,6 +1037,10 @@ def write_slurm(dir, ntasks: int, time: str = "24:00:00", partition: str | None 
         raise ValueError(f"lmp must name an executable, got {lmp!r}")
     cfg = read_run_json(d)
     restart_glob, resume_deck = cfg["restart_glob"], cfg["resume_deck"]
+    break_log = cfg.get("break_log") if isinstance(cfg.get("break_log"), str) else None
+    if break_log is not None and not _SAFE_GLOB_RE.match(break_log):
+        raise ValueError(f"break_log {break_log!r} in {d / RUN_JSON} has characters the batch "
+                         "script cannot use safely")
     if not _SAFE_GLOB_RE.match(restart_glob):
         raise ValueError(f"restart_glob {restart_glob!r} in {d / RUN_JSON} has characters "
                          "the batch script cannot glob safely")
@@ -1054,7 +1108,16 @@ def write_slurm(dir, ntasks: int, time: str = "24:00:00", partition: str | None 
         f"        mv {q_log} {q_log}.$k",
         "    fi",
         '    echo "resuming from $restart"',
-        f'    srun {lmp_q} -in {q_resume} -log {q_log} -var restart_file "$restart"',
+        *_slurm_cut_back(break_log),
+        "    rc=0",
+        f'    srun {lmp_q} -in {q_resume} -log {q_log} -var restart_file "$restart" || rc=$?',
+        "    # the resumed deck wrote its energy tally anew: join the part before",
+        "    if [ -f .energy.txt.before ]; then",
+        '        if [ -f energy.txt ]; then awk -v s="$restart_step" \'!/^#/ && $1 > s\' energy.txt '
+        ">> .energy.txt.before; fi",
+        "        mv .energy.txt.before energy.txt",
+        "    fi",
+        '    exit "$rc"',
         "else",
         f"    srun {lmp_q} -in {q_deck} -log {q_log}",
         "fi",

@@ -553,3 +553,52 @@ def test_write_slurm_bad_arguments(tmp_path, kwargs, name):
     assert not (d / "job.slurm").exists()
     with pytest.raises(ValueError, match="dir"):
         write_slurm(tmp_path / "nowhere", 4)
+
+
+def test_write_slurm_resume_cuts_back_and_checks_the_scene(tmp_path):
+    """job.slurm's resume does what pyhidem run does first: it refuses a
+    restart of another scene, and cuts the break log, energy tally, dumps and
+    checkpoints back to the restart's step; the energy tally the resumed deck
+    writes anew is joined to the part before."""
+    if shutil.which("bash") is None or shutil.which("awk") is None:
+        pytest.fail("job.slurm needs bash and awk")
+    rj = dict(RUN_JSON, restart_glob="restart/restart.*.restart", break_log="breaks.txt",
+              scene_hash="0123456789abcdef")
+    d = make_dir(tmp_path, resume_deck=RESUME, run_json=rj)
+    (d / "restart").mkdir()
+    (d / "restart" / "SCENE").write_text("0123456789abcdef\n")
+    for n in (20, 30):
+        (d / "restart" / f"restart.{n}.restart").write_text("x")
+    head = "# hidem/beam break log\n# step time tag_lo tag_hi x\n"
+    (d / "breaks.txt").write_text(head + "".join(f"{s} 0.1 {s} {s + 1} 0\n" for s in (10, 30, 40, 50)))
+    (d / "energy.txt").write_text("# TimeStep pe ke\n" + "".join(f"{s} 1 2\n" for s in (10, 20, 30, 40)))
+    (d / "dumps").mkdir()
+    for s in (10, 30, 45):
+        (d / "dumps" / f"atoms.{s}.txt").write_text("x")
+    (d / "checkpoints").mkdir()
+    old, new = d / "checkpoints" / "ckpt.d0.9.restart", d / "checkpoints" / "ckpt.d0.8.restart"
+    old.write_text("x")
+    new.write_text("x")
+    t = time.time()
+    os.utime(old, (t - 100, t - 100))
+    os.utime(d / "restart" / "restart.30.restart", (t - 50, t - 50))
+    path = write_slurm(d, 4)
+    bindir = tmp_path / "bin"
+    bindir.mkdir()
+    # a resumed deck: writes its energy tally anew from the restart's step on
+    executable(bindir / "srun", "#!/bin/sh\necho \"srun $*\"\nprintf '# TimeStep pe ke\\n30 1 2\\n"
+                                "40 3 4\\n50 5 6\\n' > energy.txt\n")
+    env = dict(os.environ, PATH=f"{bindir}{os.pathsep}{os.environ.get('PATH', '')}")
+    out = subprocess.run(["bash", str(path)], cwd=d, env=env, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "-var restart_file restart/restart.30.restart" in out.stdout
+    assert [ln.split()[0] for ln in (d / "breaks.txt").read_text().splitlines()
+            if not ln.startswith("#")] == ["10", "30"]
+    assert (d / "energy.txt").read_text() == "# TimeStep pe ke\n10 1 2\n20 1 2\n30 1 2\n40 3 4\n50 5 6\n"
+    assert sorted(p.name for p in (d / "dumps").iterdir()) == ["atoms.10.txt", "atoms.30.txt"]
+    assert sorted(p.name for p in (d / "checkpoints").iterdir()) == ["ckpt.d0.9.restart"]
+    # another scene's restart: refused before srun
+    (d / "restart" / "SCENE").write_text("fedcba9876543210\n")
+    out = subprocess.run(["bash", str(path)], cwd=d, env=env, capture_output=True, text=True)
+    assert out.returncode == 1 and "written by another scene" in out.stderr
+    assert "srun" not in out.stdout
