@@ -714,6 +714,21 @@ class RunFolder:
             p.unlink()
         return summarize(self.path, gone) if gone else ""
 
+    def check_scene(self, sub: str = PROBES) -> None:
+        """Refuse (:class:`FolderError`) when ``sub/SCENE`` (default
+        ``probes/``) names another scene than run.json (for ``analyze``: only
+        this scene's probe logs). A folder without a scene hash in run.json
+        is not checked; a missing tag is an error."""
+        stored = self.stored_hash()
+        if stored is None:
+            return
+        tag = self.tag(sub)
+        if tag != stored:
+            raise FolderError(f"{self.path / sub}: " + (
+                f"holds files of another scene ({tag}; run.json: {stored})" if tag else
+                f"cannot tell which scene wrote it (no {self.SCENE_TAG})")
+                + "; write the deck again with pyhidem deck ... --replace")
+
     # -- pyhidem run's check --------------------------------------------
     def check_resume(self, restart: Path) -> None:
         """Refuse (:class:`FolderError`) to resume ``restart`` unless it belongs

@@ -383,3 +383,14 @@ def test_kill_9_of_pyhidem_leaves_lmp_and_the_lock_names_it(tmp_path, np_):
     assert third.returncode == 0, third.stderr
     assert "taking over the lock" in third.stderr
     assert not (d / RunFolder.LOCK).exists()
+
+
+def test_check_scene_of_the_probes(decked):
+    rf = RunFolder(decked)
+    rf.check_scene()                              # the deck tagged probes/ with its scene
+    (decked / "probes" / "SCENE").write_text("0123456789abcdef\n")
+    with pytest.raises(FolderError, match="another scene"):
+        rf.check_scene()
+    (decked / "probes" / "SCENE").unlink()
+    with pytest.raises(FolderError, match="cannot tell"):
+        rf.check_scene("probes")
