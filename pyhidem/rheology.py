@@ -146,8 +146,12 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
     ``folder``; write ``rheology.csv`` and ``rheology.json`` there; return the
     rows (d descending). A level whose probe logs are missing or incomplete
     (no end line) is left out, with a warning, and listed in rheology.json."""
+    from .folder import RunFolder
+
     folder = Path(folder)
     run = json.loads((folder / "run.json").read_text())
+    if (folder / "probes").is_dir():
+        RunFolder(folder).check_scene()        # only this scene's probe logs
     probes = run.get("probes", {})
     if "G" not in probes:
         raise ValueError(f"{folder}/run.json names no G probe (a deck from an older pyhidem: write it again)")
