@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import IO, Iterable, Mapping, Sequence
 
 from .engine import lmp_executable, mpiexec_executable
-from .folder import (FolderError, RunFolder, cut_back, merge_energy, register_child,
+from .folder import (RunFolder, cut_back, merge_energy, register_child,
                      restart_step, unregister_child)
 from .run import LammpsError, rank_error, rank_wrapper
 

@@ -33,6 +33,22 @@ def _env() -> dict:
     return env
 
 
+def source_env() -> dict:
+    """The environment for a ``python -m pyhidem.cli`` subprocess that imports
+    this source tree's pyhidem (the console script imports the installed copy)."""
+    import pyhidem
+    env = _env()
+    env["PYTHONPATH"] = str(Path(pyhidem.__file__).resolve().parent.parent) + os.pathsep + \
+        env.get("PYTHONPATH", "")
+    return env
+
+
+def cli_command(*args: str) -> list[str]:
+    """``pyhidem ARGS`` as a command line for :func:`source_env`."""
+    import sys
+    return [sys.executable, "-m", "pyhidem.cli", *args]
+
+
 class LammpsFailed(RuntimeError):
     pass
 

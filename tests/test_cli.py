@@ -5,10 +5,8 @@ lists every parameter, a failing 2-rank run keeps its ERROR text."""
 from __future__ import annotations
 
 import dataclasses
-import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -19,6 +17,7 @@ from pyhidem.deck import write_scene
 from pyhidem.folder import RunFolder
 from pyhidem.scene import Scene, preset
 
+from conftest import cli_command as _cli, source_env as _env
 from test_runner import RESUME, RUN_JSON, deck, make_dir
 
 
@@ -37,16 +36,6 @@ def one_line_error(err: str, *words):
     return lines[0]
 
 
-def _cli(*args):
-    return [sys.executable, "-m", "pyhidem.cli", *args]
-
-
-def _env():
-    import pyhidem
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(Path(pyhidem.__file__).resolve().parent.parent) + os.pathsep + \
-        env.get("PYTHONPATH", "")
-    return env
 
 
 # --------------------------------------------------------------------------

@@ -10,7 +10,6 @@ import os
 import signal
 import struct
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -22,6 +21,7 @@ from pyhidem.folder import FolderBusy, FolderError, RunFolder
 from pyhidem.runner import run
 from pyhidem.scene import preset
 
+from conftest import cli_command as _cli, source_env as _env
 from test_runner import RESUME, RUN_JSON, deck, make_dir
 
 
@@ -316,16 +316,6 @@ def test_the_lock_names_the_launched_group_while_running(tmp_path):
     assert not (d / RunFolder.LOCK).exists()
 
 
-def _cli(*args) -> list[str]:
-    return [sys.executable, "-m", "pyhidem.cli", *args]
-
-
-def _env() -> dict:
-    import pyhidem
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(Path(pyhidem.__file__).resolve().parent.parent) + os.pathsep + \
-        env.get("PYTHONPATH", "")
-    return env
 
 
 def _wait_for(pred, timeout=60.0):

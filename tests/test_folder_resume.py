@@ -20,7 +20,6 @@ import re
 import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -30,15 +29,10 @@ from pyhidem import cli
 from pyhidem.folder import RunFolder
 from pyhidem.runner import run
 
+from conftest import cli_command, source_env as _env
+
 SETTINGS = ["energy_tally=true", "dump_every=250", "strain_max=0.0016"]
 
-
-def _env() -> dict:
-    import pyhidem
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(Path(pyhidem.__file__).resolve().parent.parent) + os.pathsep + \
-        env.get("PYTHONPATH", "")
-    return env
 
 
 def make_deck(d: Path) -> Path:
@@ -151,7 +145,7 @@ def test_killed_twice_at_random_points_then_resumed(reference, tmp_path, seed):
     rng = random.Random(seed * 10 + np_)
     # two kill points: after the k-th restart file appeared, plus a random delay
     ks = sorted(rng.sample(range(1, n_restarts - 1), 2))
-    cmd = [sys.executable, "-m", "pyhidem.cli", "run", str(d), "--np", str(np_), "--quiet"]
+    cmd = cli_command("run", str(d), "--np", str(np_), "--quiet")
     killed_at = []
     for k in ks:
         proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.DEVNULL,

@@ -9,10 +9,7 @@ sea-ice deck (about 2 s) and checks the readers on the real files.
 from __future__ import annotations
 
 import math
-import os
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -633,12 +630,9 @@ def test_map_figures(tmp_path):
 def _pyhidem(*args: str, timeout: float) -> None:
     """The ``pyhidem`` command of this source tree (``python -m pyhidem.cli``);
     a failure fails the test with the command's output, it is never a skip."""
-    import pyhidem
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(Path(pyhidem.__file__).resolve().parent.parent) + os.pathsep + \
-        env.get("PYTHONPATH", "")
-    cmd = [sys.executable, "-m", "pyhidem.cli", *args]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+    from conftest import cli_command, source_env
+    proc = subprocess.run(cli_command(*args), capture_output=True, text=True, timeout=timeout,
+                          env=source_env())
     if proc.returncode != 0:
         pytest.fail(f"pyhidem {' '.join(args)} failed (exit status {proc.returncode}):\n"
                     f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
