@@ -237,7 +237,7 @@ def _cmd_probe(args) -> int:
         # the probes run in threads: end their LAMMPS groups so that they return
         lock = held_lock(args.dir)
         if lock is not None:
-            lock.kill_groups()
+            lock.stop()                     # and no queued probe starts
         raise KeyboardInterrupt
 
     try:

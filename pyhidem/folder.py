@@ -254,6 +254,15 @@ class Lock:
                      "command": " ".join([Path(sys.argv[0]).name] + sys.argv[1:]) if sys.argv else "",
                      "since": _dt.datetime.now().isoformat(timespec="seconds"), "groups": []}
         self.guard = threading.Lock()
+        #: set by :meth:`stop`: no new LAMMPS may start under this lock
+        self.stopped = False
+
+    def stop(self, sig=signal.SIGTERM) -> None:
+        """Stop the work under this lock (Ctrl-C of a probe run in threads):
+        no new process group may start (:func:`register_child` raises
+        KeyboardInterrupt), the recorded ones get ``sig``."""
+        self.stopped = True
+        self.kill_groups(sig)
 
     def _write(self) -> None:
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
@@ -359,10 +368,15 @@ def held_lock(dir) -> Lock | None:
 
 def register_child(dir, pgid: int, what: str = "lmp") -> None:
     """Record a process group launched in ``dir`` in the lock this process
-    holds there (nothing when it holds none)."""
+    holds there (nothing when it holds none). When that lock was stopped
+    (:meth:`Lock.stop`) the group is terminated at once and KeyboardInterrupt
+    raised."""
     lock = held_lock(dir)
     if lock is not None:
         lock.add_group(pgid, what)
+        if lock.stopped:
+            lock.kill_groups()
+            raise KeyboardInterrupt
 
 
 def unregister_child(dir, pgid: int) -> None:
@@ -594,7 +608,8 @@ class RunFolder:
         names = []
         for p in sorted(self.path.iterdir()):
             n = p.name
-            if n in self.known() or n.startswith("log.") or re.fullmatch(r"slurm-\d+\.out", n):
+            if (n in self.known() or n.startswith("log.") or re.fullmatch(r"slurm-\d+\.out", n)
+                    or re.fullmatch(r"(probe_\w+|in\.[\w.]+)\.lammps", n)):
                 if p.is_dir() and n in self.RESULT_DIRS and \
                         not any(q.name != self.SCENE_TAG for q in p.iterdir()):
                     continue                       # an empty restart/ etc. overwrites nothing

@@ -157,8 +157,8 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *,
     proc = subprocess.Popen(cmd, cwd=workdir, env=env, stdin=subprocess.DEVNULL,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             errors="replace", start_new_session=True)
-    register_child(workdir, proc.pid, os.path.basename(cmd[0]))
     try:
+        register_child(workdir, proc.pid, os.path.basename(cmd[0]))
         stdout, stderr = proc.communicate(timeout=timeout)
     except BaseException:
         _kill_group(proc)

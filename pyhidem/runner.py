@@ -806,13 +806,13 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
         if resumed_from is not None:
             merge_energy(d)
         raise
-    # the lock names the launched group (mpiexec and its ranks): a kill -9 of
-    # this process leaves them running, and a second run must see them
-    register_child(d, proc.pid, Path(cmd[0]).name)
     q: queue.Queue = queue.Queue()
     reader = threading.Thread(target=_reader, args=(proc.stdout, q), daemon=True)
     reader.start()
     try:
+        # the lock names the launched group (mpiexec and its ranks): a kill -9
+        # of this process leaves them running, and a second run must see them
+        register_child(d, proc.pid, Path(cmd[0]).name)
         while True:
             wait = 0.2
             if deadline is not None:

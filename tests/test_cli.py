@@ -201,3 +201,39 @@ def test_failing_two_rank_run_always_quotes_its_error(tmp_path, capsys):
         assert rc == 1
         assert err.startswith("pyhidem run: ERROR"), err[-2000:]
         assert "Traceback" not in err
+
+
+def test_ctrl_c_of_probe_stops_every_probe_at_once(tmp_path):
+    """probe --jobs 2 on Ctrl-C: the running probes' LAMMPS groups end, no
+    queued probe starts, one line, status 130, the lock is gone."""
+    d = tmp_path / "run"
+    (d / "checkpoints").mkdir(parents=True)
+    for tag in ("d0.99", "d0.9", "d0.8", "d0.7", "d0.6", "d0.5"):
+        (d / "checkpoints" / f"ckpt.{tag}.restart").write_text("x")
+    import json
+    (d / "run.json").write_text(json.dumps({
+        "deck": "in.lammps", "thermo_columns": {"step": "Step"},
+        "checkpoint_glob": "checkpoints/ckpt.*.restart",
+        "probes": {"G": {"deck": "probe_G.lammps"}}}))
+    (d / "probe_G.lammps").write_text(deck(n=8, run="run 2000000", restart=""))
+    proc = subprocess.Popen(_cli("probe", str(d), "--jobs", "2"), env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        end = time.monotonic() + 60
+        while len((RunFolder(d).lock_info() or {}).get("groups", [])) < 2:
+            assert time.monotonic() < end and proc.poll() is None, proc.stderr.read()
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        t0 = time.monotonic()
+        out, err = proc.communicate(timeout=60)
+        assert time.monotonic() - t0 < 15
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130
+    one_line_error(err, "pyhidem probe: interrupted")
+    assert not (d / RunFolder.LOCK).exists()
+    from test_runner import wait_gone
+    assert wait_gone(d) == []
