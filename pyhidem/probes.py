@@ -474,7 +474,9 @@ def measure_eta_rate(log_path, spec: dict, G_ref: float, d_tolerance: float = 0.
       strain rate;
     * unresolved: d fell by more than ``d_tolerance`` (absolute), the probe
       stopped early (the strain ran to its stop), the ice did not strain or
-      was not in compression, or M lies between the two (a transient)."""
+      was not in compression, it strained at less than 0.2 or more than 5
+      times the imposed rate (it moves on its own, not under the loading), or
+      M lies between the two (a transient)."""
     t = probe_table(log_path)
     time = t["v_simt"]
     sig = t["v_sigy"] - t["v_sigx"]
@@ -505,6 +507,11 @@ def measure_eta_rate(log_path, spec: dict, G_ref: float, d_tolerance: float = 0.
         return unresolved(f"the stress sigma_y - sigma_x = {mean:.3g} Pa is not compressive", **info)
     if not (rate > 0 and rate > 3.0 * u_rate):
         return unresolved(f"the ice did not strain measurably ({rate:.3g} +- {u_rate:.2g} 1/s)", **info)
+    ratio = rate / spec["rate_1_per_s"]
+    if not 0.2 <= ratio <= 5.0:
+        return unresolved(f"the ice strained at {rate:.3g} 1/s, {ratio:.3g} x the imposed rate: it moves on its "
+                          "own (e.g. rubble spreading under gravity past its confinement), not under the "
+                          "loading", **info)
     stiff = math.isfinite(G_ref) and G_ref > 0
     # flow: the stress no longer follows the strain (against the stiffness), or,
     # in a body with no elastic stiffness at all, the stress is steady

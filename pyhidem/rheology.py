@@ -93,7 +93,8 @@ class ProbeResult:
 
     @property
     def rate_exponent(self) -> float:
-        """n of sigma ~ eps_dot^n from the two rates (both resolved), else nan.
+        """n of sigma ~ eps_dot^n from the two rates (both resolved), else nan;
+        nan too when its uncertainty (from the two stresses') exceeds 0.5.
         1: a Newtonian viscosity; 0: a rate-independent flow stress (eta ~ 1/eps_dot)."""
         a, b = self.eta, self.eta2
         if b is None or not (a.resolved and b.resolved):
@@ -101,6 +102,10 @@ class ProbeResult:
         r1, r2 = a.info["strain_rate_1_per_s"], b.info["strain_rate_1_per_s"]
         s1, s2 = a.info["stress_Pa"], b.info["stress_Pa"]
         if not (r1 > 0 and r2 > 0 and s1 > 0 and s2 > 0) or r1 == r2:
+            return float("nan")
+        span = abs(math.log(r2 / r1))
+        unc = math.hypot(a.uncertainty / a.value, b.uncertainty / b.value) / span
+        if not unc <= 0.5:
             return float("nan")
         return math.log(s2 / s1) / math.log(r2 / r1)
 
@@ -230,24 +235,32 @@ def read_rheology(folder) -> dict[str, np.ndarray]:
 
 # ---------------------------------------------------------------------------- the transition
 def transition(rows: list[ProbeResult]) -> dict:
-    """The largest fall of eta between neighbouring probed levels whose lower
-    side is resolved (a drop onto a bound or an unresolved value is no drop).
+    """The largest fall of eta between a level with a value (resolved or a
+    lower bound) and the next level below it whose eta is resolved (a drop
+    onto a bound or an unresolved value is no drop; unresolved levels between
+    the two, e.g. inside an avalanche, are counted in
+    ``levels_between_unresolved``).
     ``orders_is_lower_bound`` when the upper side is a lower bound. With no
     such pair: ``{"found": False, "reason": ...}``; a run in which eta rises
     as d falls says so."""
     best = None
-    for a, b in zip(rows[:-1], rows[1:]):
-        if b.eta.status != RESOLVED or a.eta.status not in (RESOLVED, LOWER_BOUND):
+    for j, b in enumerate(rows):
+        if b.eta.status != RESOLVED:
             continue
+        # the nearest level above with a value (unresolved levels inside an avalanche are skipped, and counted)
+        i = next((k for k in range(j - 1, -1, -1) if rows[k].eta.status in (RESOLVED, LOWER_BOUND)), None)
+        if i is None:
+            continue
+        a = rows[i]
         orders = math.log10(a.eta.value / b.eta.value)
         if best is None or orders > best[0]:
-            best = (orders, a, b)
+            best = (orders, a, b, j - i - 1)
     if best is None:
         n_res = sum(r.eta.status == RESOLVED for r in rows)
-        return {"found": False, "reason": f"no pair of neighbouring levels with eta resolved below and "
-                                          f"resolved or a lower bound above ({n_res} resolved eta of {len(rows)})"}
-    orders, a, b = best
-    out = {"found": orders > 0, "d_before": a.d, "d_after": b.d, "eta_before": a.eta.value,
+        return {"found": False, "reason": f"no level with a resolved eta below a level with a value "
+                                          f"(resolved or a lower bound) ({n_res} resolved eta of {len(rows)})"}
+    orders, a, b, skipped = best
+    out = {"found": orders > 0, "levels_between_unresolved": skipped, "d_before": a.d, "d_after": b.d, "eta_before": a.eta.value,
            "eta_after": b.eta.value, "eta_before_status": a.eta.status, "eta_after_status": b.eta.status,
            "orders": orders, "orders_is_lower_bound": a.eta.status == LOWER_BOUND,
            "G_before": a.G_Pa, "G_after": b.G_Pa, "G_before_status": a.G.status, "G_after_status": b.G.status,
@@ -265,7 +278,9 @@ def transition_summary(rows: list[ProbeResult]) -> str:
     bound = "at least " if tr["orders_is_lower_bound"] else ""
     text = (f"transition: eta falls {bound}{tr['orders']:.2f} orders of magnitude between d = {tr['d_before']:.4f} "
             f"({'>= ' if tr['orders_is_lower_bound'] else ''}{tr['eta_before']:.3g} Pa s) and d = "
-            f"{tr['d_after']:.4f} ({tr['eta_after']:.3g} Pa s, resolved)")
+            f"{tr['d_after']:.4f} ({tr['eta_after']:.3g} Pa s, resolved)"
+            + (f", {tr['levels_between_unresolved']} unresolved level(s) between" if tr["levels_between_unresolved"]
+               else ""))
     if tr["G_orders"] is not None:
         text += (f"; G (resolved on both sides) {tr['G_before']:.3g} -> {tr['G_after']:.3g} Pa, "
                  f"{tr['G_orders']:+.2f} orders")
