@@ -177,10 +177,10 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *,
                     logged = None
             if logged:
                 out = logged + "\n" + out
-    elif np > 1:
-        rank_error(workdir, remove=True)
         raise LammpsError.from_output(out, proc.returncode, log_path=workdir / log,
                                       deck_path=workdir / name)
+    if np > 1:
+        rank_error(workdir, remove=True)
     return out
 
 

@@ -602,3 +602,20 @@ def test_write_slurm_resume_cuts_back_and_checks_the_scene(tmp_path):
     out = subprocess.run(["bash", str(path)], cwd=d, env=env, capture_output=True, text=True)
     assert out.returncode == 1 and "written by another scene" in out.stderr
     assert "srun" not in out.stdout
+
+
+# --------------------------------------------------------------------------
+# run_deck (the probes' runner)
+
+
+@pytest.mark.parametrize("np_", [1, pytest.param(2, marks=pytest.mark.mpi)])
+def test_run_deck_returns_output_or_raises_the_error(tmp_path, np_):
+    from pyhidem.run import run_deck
+    out = run_deck(deck(run="run 20", restart=""), tmp_path, np=np_)
+    assert "Loop time" in out
+    assert not list(tmp_path.glob("log.rank*.txt"))        # rank files go after success
+    with pytest.raises(LammpsError) as ei:
+        run_deck(deck(run="run 20", restart="", extra="bogus_command 1\n"), tmp_path, np=np_)
+    assert ei.value.message.startswith("ERROR") and "bogus_command" in ei.value.message
+    assert ei.value.returncode != 0
+    assert wait_gone(tmp_path) == []
