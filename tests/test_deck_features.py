@@ -45,7 +45,8 @@ def test_parts_off_leave_their_commands_out(tmp_path):
         assert not _has(text, "fix", "ave/time") and "etally" not in text, name
         assert not _has(text, "dump") and not _has(text, "dump_modify"), name
         for ln in _bond_style_lines(text):
-            assert ln.split() == ["bond_style", "hidem/beam"], (name, ln)
+            # no break log: only the decks' time-step check keyword is left
+            assert ln.split() == ["bond_style", "hidem/beam", "overshoot", "3"], (name, ln)
         for ln in _bond_coeff_lines(text):
             assert "damp" not in ln.split(), (name, ln)
         # what every deck keeps: beams, integrator, loading
