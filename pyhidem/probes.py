@@ -357,9 +357,11 @@ def _line(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
     return float(coef[0]), float(coef[1]), se * _ar1_factor(resid)
 
 
-def _d_change(t: dict) -> float:
-    """How far d fell during the probe (absolute, fraction of all beams)."""
-    return float(t["v_damage"][0]) - float(t["v_damage"][-1])
+def _damage(t: dict) -> dict:
+    """d at the probe's start and how far it fell during the probe (absolute,
+    fraction of all beams)."""
+    d0 = float(t["v_damage"][0])
+    return {"d_start": d0, "d_change": d0 - float(t["v_damage"][-1])}
 
 
 def measure_G(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlinearity: float = 0.25
@@ -379,7 +381,7 @@ def measure_G(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlinearit
     ey, ex = t["v_epsy"] - t["v_epsy"][0], t["v_epsx"] - t["v_epsx"][0]
     eps = ey - ex
     win = (time >= spec["fit_from_s"] * (1 - 1e-9)) & (time <= spec["ramp_s"] * (1 + 1e-9))
-    info = {"method": "unloading ramp", "d_change": _d_change(t), "ramp_s": spec["ramp_s"]}
+    info = {"method": "unloading ramp", **_damage(t), "ramp_s": spec["ramp_s"]}
     if win.sum() < 32:
         return unresolved(f"{int(win.sum())} thermo rows on the ramp (need 32)", **info)
     idx = np.nonzero(win)[0]
@@ -483,7 +485,7 @@ def measure_eta_rate(log_path, spec: dict, G_ref: float, d_tolerance: float = 0.
     eps = t["v_epsy"] - t["v_epsx"]
     n = len(time)
     info = {"method": "rate-controlled loading", "rate_imposed_1_per_s": spec["rate_1_per_s"],
-            "window_s": spec["window_s"], "d_change": _d_change(t), "G_ref_Pa": G_ref}
+            "window_s": spec["window_s"], **_damage(t), "G_ref_Pa": G_ref}
     span = float(time[-1] - time[0])
     if span < 0.95 * spec["window_s"]:
         return unresolved(f"the probe stopped after {span:.3g} s of its {spec['window_s']:.3g} s window "
@@ -548,7 +550,7 @@ def measure_eta_creep(log_path, spec: dict, d_tolerance: float = 0.01, k_sigma: 
     time, n = t["v_simt"], len(t["v_simt"])
     sig = t["v_sigy"] - t["v_sigx"]
     eps = t["v_epsy"] - t["v_epsx"]
-    info = {"method": "creep (held stress)", "window_s": spec["window_s"], "d_change": _d_change(t)}
+    info = {"method": "creep (held stress)", "window_s": spec["window_s"], **_damage(t)}
     span = float(time[-1] - time[0])
     if span < 0.95 * spec["window_s"]:
         return unresolved(f"the strain ran away to its stop within {span:.3g} s under the held stress: the "

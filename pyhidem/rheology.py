@@ -124,7 +124,7 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
     g_log = log_path(folder, "G", tag)
     G = measure_G(g_log, probes["G"], d_tolerance=0.25 * d_tol)
     G_aff = measure_G_affine(g_log)
-    d = float(_start_damage(g_log))
+    d = G.info["d_start"]
     G_ref = G.value if G.resolved else G_aff.value
     if "creep" in probes:
         return ProbeResult(tag, d, G, G_aff, measure_eta_creep(log_path(folder, "creep", tag), probes["creep"],
@@ -132,11 +132,6 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
     eta = measure_eta_rate(log_path(folder, "eta", tag), probes["eta"], G_ref, d_tolerance=d_tol)
     eta2 = measure_eta_rate(log_path(folder, "eta2", tag), probes["eta2"], G_ref, d_tolerance=d_tol)
     return ProbeResult(tag, d, G, G_aff, eta, eta2)
-
-
-def _start_damage(log) -> float:
-    from .probes import probe_table
-    return float(probe_table(log)["v_damage"][0])
 
 
 def _scene_d_tolerance(folder: Path) -> float:
@@ -290,6 +285,30 @@ def transition_summary(rows: list[ProbeResult]) -> str:
 
 
 # ---------------------------------------------------------------------------- the theory fit
+def _fit_resolved(rows: list[ProbeResult]):
+    """(RunFit or None, why not): :func:`pyhidem.theory.fit_run` on resolved
+    values only, with their uncertainties where every resolved eta has one."""
+    from . import theory
+
+    d = np.array([r.d for r in rows])
+    eta_res = np.array([r.eta.status == RESOLVED for r in rows])
+    n = int(eta_res.sum())
+    if n < MIN_FIT_POINTS:
+        return None, (f"{n} resolved eta value(s), need at least {MIN_FIT_POINTS} "
+                      f"({int(sum(r.eta.status == LOWER_BOUND for r in rows))} lower bounds are censored, not values)")
+    eta = np.array([r.eta.value if ok else np.nan for r, ok in zip(rows, eta_res)])
+    eta_err = np.array([r.eta.uncertainty if ok else np.nan for r, ok in zip(rows, eta_res)])
+    G = np.array([r.G_Pa for r in rows])
+    G_err = np.array([r.G.uncertainty if r.G.resolved else np.nan for r in rows])
+    eta_err = np.where(np.isfinite(eta_err) & (eta_err > 0), eta_err, np.nan)
+    use_err = bool(np.all(np.isfinite(eta_err[eta_res])))
+    try:
+        return theory.fit_run(d, G, eta, G_err=G_err if use_err else None,
+                              eta_err=eta_err if use_err else None), ""
+    except theory.TheoryError as exc:
+        return None, f"{type(exc).__name__}: {exc}"
+
+
 def fit_theory(rows: list[ProbeResult]) -> dict:
     """The theory fit (:func:`pyhidem.theory.fit_run`) on resolved values only.
 
@@ -300,26 +319,12 @@ def fit_theory(rows: list[ProbeResult]) -> dict:
     constrain it. Errors of the fit that mean "these points cannot be
     fitted" (:class:`~pyhidem.theory.TheoryError`) are reported; anything else
     is a bug and raises."""
-    from . import theory
-
-    d = np.array([r.d for r in rows])
-    eta_res = np.array([r.eta.status == RESOLVED for r in rows])
-    n = int(eta_res.sum())
-    if n < MIN_FIT_POINTS:
-        return {"status": "not fitted", "reason": f"{n} resolved eta value(s), need at least {MIN_FIT_POINTS} "
-                f"({int(sum(r.eta.status == LOWER_BOUND for r in rows))} lower bounds are censored, not values)"}
-    eta = np.array([r.eta.value if ok else np.nan for r, ok in zip(rows, eta_res)])
-    eta_err = np.array([r.eta.uncertainty if ok else np.nan for r, ok in zip(rows, eta_res)])
-    G = np.array([r.G_Pa for r in rows])
-    G_err = np.array([r.G.uncertainty if r.G.resolved else np.nan for r in rows])
-    eta_err = np.where(np.isfinite(eta_err) & (eta_err > 0), eta_err, np.nan)
-    use_err = bool(np.all(np.isfinite(eta_err[eta_res])))
-    try:
-        res = theory.fit_run(d, G, eta, G_err=G_err if use_err else None,
-                             eta_err=eta_err if use_err else None)
-    except theory.TheoryError as exc:
-        return {"status": "not fitted", "reason": f"{type(exc).__name__}: {exc}", "n_resolved_eta": n}
-    out = {"status": "fitted", "n_resolved_eta": n, "uncertainties": "one sigma" if use_err else
+    res, why = _fit_resolved(rows)
+    n = sum(r.eta.status == RESOLVED for r in rows)
+    if res is None:
+        return {"status": "not fitted", "reason": why, "n_resolved_eta": n}
+    errs = all(math.isfinite(r.eta.uncertainty) and r.eta.uncertainty > 0 for r in rows if r.eta.resolved)
+    out = {"status": "fitted", "n_resolved_eta": n, "uncertainties": "one sigma" if errs else
            "from the scatter (covariance)", **res.to_dict()}
     low = [r for r in rows if r.eta.status == LOWER_BOUND]
     if low and res.eta_sequence is not None:
@@ -371,13 +376,7 @@ def figures(folder, results=None, log=print) -> list[Path]:
     ok = np.isfinite(eta) & (eta > 0)
     if ok.any():
         G_aff = np.array([r.G_affine.value for r in results])
-        fit = None
-        if int(np.sum([r.eta.resolved for r in results])) >= MIN_FIT_POINTS:
-            try:
-                eta_fit = np.where(lower, np.nan, eta)
-                fit = theory.fit_run(d, G, eta_fit)
-            except theory.TheoryError:
-                fit = None
+        fit, _ = _fit_resolved(results)
         made.append(Path(theory.figure4(d[ok], G[ok], eta[ok], fit if fit is not None else theory._NoFit(),
                                         folder / "figure4.png", eta_lower=lower[ok], G_inf=G_aff[ok],
                                         title=f"{folder.name}: G(d), eta(d), tau(d)")))
