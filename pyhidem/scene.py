@@ -322,6 +322,14 @@ class Scene(Settable):
         if isinstance(self.strength_types, bool) or not isinstance(self.strength_types, int) \
                 or not 1 <= self.strength_types <= 1000:
             raise ParameterError(f"strength_types must be an integer in [1, 1000], got {self.strength_types!r}")
+        if self.strength_weibull is not None:
+            weakest = min(self.strength_levels()) / self.eps_c
+            if weakest < MIN_STRENGTH_RATIO:
+                raise ParameterError(
+                    f"strength_weibull = {self.strength_weibull:g} with strength_types = {self.strength_types} "
+                    f"gives a weakest class with eps_c = {weakest:.2e} x the mean (below "
+                    f"{MIN_STRENGTH_RATIO:g}): those beams break at the first vibration, they are porosity, "
+                    "not strength; use a larger modulus, fewer types, or porosity")
         if self.alpha < 0:
             raise ParameterError(f"alpha must be >= 0 (m), got {self.alpha}")
         if self.rho_i >= self.rho_w:
@@ -436,6 +444,9 @@ def _parse(name: str, value: str, typ: str):
 
 SIZES = ("tiny", "demo", "paper")
 CONFINEMENTS = ("edges", "outside")
+# the weakest strength class may not fall below this fraction of the mean eps_c
+# (Weibull moduli under ~0.15 with many classes): such beams break at rest
+MIN_STRENGTH_RATIO = 1e-3
 
 # per preset and size: footprint, thickness, d0 and what differs (SI)
 PRESETS: dict[str, dict[str, dict]] = {

@@ -93,3 +93,21 @@ def test_non_finite_force_stops_naming_the_bond(lmp_factory):
     with pytest.raises(Exception) as info:
         lmp.command("run 0 post no")
     assert "non-finite force on bond 1-2" in str(info.value)
+
+
+@pytest.mark.parametrize("gap,warned", [(0.3, True), (0.49, True), (0.6, False), (1.0, False)])
+def test_overlapping_particles_are_warned_of(tmp_path, gap, warned):
+    """A beam formed between particles closer than half their mean diameter
+    (overlapping particles, e.g. a duplicated atom in a data file) gives one
+    warning at setup naming the count and the closest distance in diameters;
+    particles half a diameter apart or more give none."""
+    deck = pair_commands((0, 0, 0), (gap, 0, 0)) + "run 0\n"
+    proc = run_lmp(deck, tmp_path, check=False)
+    out = proc.stdout + proc.stderr
+    assert lammps_error(out) is None
+    lines = [ln for ln in out.splitlines() if "closer than half their mean diameter" in ln]
+    if warned:
+        assert len(lines) == 1 and "1 beam(s)" in lines[0]
+        assert f"closest {gap:.3g} x the diameter" in lines[0]
+    else:
+        assert lines == []

@@ -282,9 +282,15 @@ def test_strength_classes_weibull_levels_and_validation():
     assert wide.std() > lv.std()
     assert preset("sea-ice", "tiny").strength_levels() == [2e-4]
     for bad, msg in ((dict(strength_weibull=0.0), "strength_weibull"),
-                     (dict(strength_weibull=2.0, strength_types=0), "strength_types")):
+                     (dict(strength_weibull=2.0, strength_types=0), "strength_types"),
+                     # weakest of 10 classes at m = 0.3: (-ln 0.95)^(1/0.3) / mean = 1.1e-4 x eps_c
+                     (dict(strength_weibull=0.3, strength_types=10), "weakest class")):
         with pytest.raises(ParameterError, match=msg):
             preset("sea-ice", "tiny", **bad)
+    # the limit is the weakest class against 1e-3 of the mean, not the modulus alone:
+    # m = 1 with 100 classes puts the weakest at 5.0e-3 of the mean and is allowed
+    weakest = min(preset("sea-ice", "tiny", strength_weibull=1.0, strength_types=100).strength_levels())
+    assert weakest / 2e-4 == pytest.approx(5.03e-3, rel=0.01)
 
 
 def test_strength_classes_in_the_data_file_and_the_run(tmp_path):

@@ -205,6 +205,8 @@ void BondHidemBeam::init_reference(double *s, int ilo, int ihi)
   }
   s[FixHidemBeamStore::R0] = L;
   if (L > r0max) r0max = L;
+  const double diameter = atom->radius[ilo] + atom->radius[ihi];    // the two radii: a mean diameter
+  if (diameter > 0.0) store->note_close_bond(L / diameter);
 }
 
 /* ----------------------------------------------------------------------

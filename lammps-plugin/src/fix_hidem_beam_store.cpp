@@ -24,6 +24,9 @@ using namespace FixConst;
 
 // the overshoot check's mean over a step's breaks counts at least this many
 static constexpr int RISE_MINCOUNT = 4;
+// beams shorter than this fraction of their particles' mean diameter are warned of
+static constexpr double CLOSE_RATIO = 0.5;
+static constexpr double BIG_RATIO = 1.0e300;
 
 /* ---------------------------------------------------------------------- */
 
@@ -53,6 +56,8 @@ FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
   nbreak[0] = nbreak[1] = nbreak[2] = 0;
   nlocal_new[0] = nlocal_new[1] = nlocal_new[2] = 0;
   nstep_breaks = 0;
+  nclose = 0;
+  close_min = BIG_RATIO;
 
   nslot = atom->bond_per_atom;
   maxexchange = 1 + nslot * NDATA;    // Comm sizes its exchange buffers from this
@@ -95,9 +100,39 @@ void FixHidemBeamStore::init()
 
 void FixHidemBeamStore::setup(int)
 {
+  warn_close_bonds();
   nstep_breaks = 0;
   rise_sum = rise_step = rise_max = 0.0;
   rise_info[5] = -1.0;
+}
+
+/* ----------------------------------------------------------------------
+   a beam whose rest length is under half its particles' mean diameter:
+   the particles overlap (a data file with duplicated or misplaced atoms,
+   or the wrong diameters); the run goes on, with a warning at setup
+------------------------------------------------------------------------- */
+
+void FixHidemBeamStore::note_close_bond(double ratio)
+{
+  if (!(ratio < CLOSE_RATIO)) return;
+  nclose++;
+  if (ratio < close_min) close_min = ratio;
+}
+
+void FixHidemBeamStore::warn_close_bonds()
+{
+  bigint all = 0;
+  double cmin = 0.0;
+  MPI_Allreduce(&nclose, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  MPI_Allreduce(&close_min, &cmin, 1, MPI_DOUBLE, MPI_MIN, world);
+  nclose = 0;
+  close_min = BIG_RATIO;
+  if (all > 0 && comm->me == 0)
+    error->warning(FLERR,
+                   "Bond hidem/beam: {} beam(s) formed between particles closer than half their "
+                   "mean diameter (closest {:.3g} x the diameter): overlapping particles in the data "
+                   "file? Their contact force and the beam's rest length are not those of the lattice",
+                   all, cmin);
 }
 
 /* ---------------------------------------------------------------------- */

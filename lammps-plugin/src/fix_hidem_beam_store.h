@@ -65,6 +65,7 @@ class FixHidemBeamStore : public Fix {
   void open_log(const std::string &file, int every);
   void note_rise(double rise, const double *info);
   void set_overshoot(double limit) { overshoot = limit; }
+  void note_close_bond(double ratio);
 
  private:
   int nslot;            // bond slots per atom (atom->bond_per_atom)
@@ -86,6 +87,12 @@ class FixHidemBeamStore : public Fix {
   double rise_info[NRISE];     // this rank's break with the largest rise since then
   double rise_step;            // global mean rise of the breaks of the last completed step
   double rise_max;             // largest rise_step of this run
+  // beams formed between particles closer than half their mean diameter
+  // (overlapping particles in a data file): counted here, warned at setup
+  bigint nclose;
+  double close_min;            // smallest rest length / mean diameter among them
+
+  void warn_close_bonds();
 
   void sync_counts();
   void stop_overshoot(bigint nbreaks);
