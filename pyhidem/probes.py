@@ -50,7 +50,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["Measurement", "ProbeContext", "write_probes", "probe_kinds", "run_probes", "probe_table",
-           "measure_G", "measure_G_affine", "measure_eta_rate", "measure_eta_creep", "RESOLVED",
+           "measure_G", "measure_G_affine", "measure_G_tail", "measure_eta_rate", "measure_eta_creep", "RESOLVED",
            "LOWER_BOUND", "UPPER_BOUND", "UNRESOLVED", "END_MARKER"]
 
 RESOLVED, LOWER_BOUND, UPPER_BOUND, UNRESOLVED = "resolved", "lower_bound", "upper_bound", "unresolved"
@@ -110,8 +110,12 @@ def write_probes(out: Path, ctx: ProbeContext) -> dict:
     probes = {}
     for kind in probe_kinds(scene):
         rest, before, steps, purpose, spec = specs[kind](scene, kind, dt, transit)
+        after = spec.pop("after", "# (nothing after the window)")
         thermo = max(1, steps // 200)
-        loading = render("loading", rest=rest, **{**ctx.load_vals, "thermo": thermo}).rstrip()
+        vals = {**ctx.load_vals, "thermo": thermo}
+        if scene.probe_x == "held":
+            vals["confinement"] = _held_x_block()
+        loading = render("loading", rest=rest, **vals).rstrip()
         if kind != "G":
             loading += ("\n# stop if the ice runs away (a safeguard: the boundary controls the strain)\n"
                         f"fix             runaway all halt {thermo} v_epsy > $(v_epsy_now+"
@@ -122,12 +126,27 @@ def write_probes(out: Path, ctx: ProbeContext) -> dict:
         name = f"probe_{kind}.lammps"
         probe_log = (f" log probes/breaks.{kind}.${{tag}}.txt log/every {thermo}" if scene.break_log else "")
         before = before(loading) if callable(before) else before
+        after = after(loading, thermo) if callable(after) else after
         (out / name).write_text(render(
             "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
             dt=dt, comm_cutoff=ctx.comm_cutoff, coeffs=ctx.coeffs, physics=ctx.physics.rstrip(),
-            loading=loading, probe_log=probe_log, steps=steps, before=before))
+            loading=loading, probe_log=probe_log, steps=steps, before=before, after=after))
         probes[kind] = {"deck": name, "steps": steps, "thermo": thermo, "transit_s": transit, **spec}
     return probes
+
+
+def _held_x_block() -> str:
+    """Deck lines of ``probe_x = held``: the x-edge columns stay where the
+    checkpoint left them (x velocity and force zeroed every step) and sigma_x is
+    their reaction, the x force the ice puts on them (``fix setforce``'s vector
+    holds the group's force before it is zeroed), over the x-loaded area."""
+    return ("# x held (Scene.probe_x = held): the x-edge columns stay where the checkpoint left them;\n"
+            "# sigma_x = their reaction (compressive positive) over the x-loaded area\n"
+            "velocity        exlo set 0.0 NULL NULL units box\n"
+            "velocity        exhi set 0.0 NULL NULL units box\n"
+            "fix             confl exlo setforce 0.0 NULL NULL\n"
+            "fix             confr exhi setforce 0.0 NULL NULL\n"
+            "variable        sigx equal (f_confr[1]-f_confl[1])/(2*v_area_x)")
 
 
 def _G_spec(scene, kind, dt, transit):
@@ -172,16 +191,71 @@ def _eta_window(scene, kind, transit) -> float:
 def _eta_spec(scene, kind, dt, transit):
     rate = _eta_rate(scene, kind)
     t_win = _eta_window(scene, kind, transit)
+    t_flow = max(t_win, scene.probe_eta_flow_strain / rate)
     steps = int(math.ceil(t_win / dt))
+    ext = int(math.ceil((t_flow - t_win) / dt))
     rest = (f"variable        tck equal $(step*{dt!r})\n"
             "variable        rest0 equal $(v_restmain)\n"
             f"# the boundary goes on loading at {rate:g} 1/s\n"
             f"variable        rest equal v_rest0+{rate!r}*(v_simt-v_tck)")
+    tol = scene.probe_d_tolerance
+    before = ("# d may fall by at most the probe's tolerance: past it the flow extension stops\n"
+              f"variable        dstop equal $(v_damage-{tol!r})")
+    tail = kind == "eta"
     purpose = (f"eta ({kind}): the boundary goes on loading at {rate:g} 1/s for {t_win:.4g} s "
-               f"({t_win / transit:.3g} elastic transits); over the second half eta = mean(sigma_y - sigma_x) / (d/dt)(eps_y - eps_x) "
-               "where the stress is steady (flow), a lower bound where it rises elastically (a solid)")
-    spec = {"rate_1_per_s": rate, "window_s": t_win, "max_strain": rate * t_win + scene.probe_eta_max_strain}
-    return rest, "# (no step before the window)", steps, purpose, spec
+               f"({t_win / transit:.3g} elastic transits), then on to {t_flow:.4g} s (a strain of "
+               f"{scene.probe_eta_flow_strain:g}, rubble's way to its flow stress) while d holds; eta = "
+               "mean(sigma_y - sigma_x) / (d/dt)(eps_y - eps_x) over a window's second half where the stress is "
+               "steady (flow), a lower bound where it rises elastically (a solid)"
+               + ("; then the boundary unloads (G of the flowing state)" if tail else ""))
+
+    def after(loading, thermo):
+        lines = ['print           "PROBE eta window end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"',
+                 f"# flow extension to a strain of {scene.probe_eta_flow_strain:g}, stopped once d falls past dstop",
+                 f"fix             dhold all halt {thermo} v_damage < ${{dstop}} error continue",
+                 f"run             {ext}",
+                 "unfix           dhold",
+                 'print           "PROBE eta flow end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"']
+        if tail:
+            lines += _tail_lines(scene, loading, dt, 2.0 * t_flow)
+        return "\n".join(lines)
+
+    spec = {"rate_1_per_s": rate, "window_s": t_win, "flow_s": t_flow,
+            "max_strain": rate * t_flow + scene.probe_eta_max_strain, "after": after}
+    if tail:
+        spec.update(tail_transits=scene.probe_G_transits, tail_skip_transits=scene.probe_G_skip_transits,
+                    tail_fraction=scene.probe_G_tail_fraction)
+    return rest, before, steps, purpose, spec
+
+
+def _tail_lines(scene, loading: str, dt: float, cap_s: float) -> list[str]:
+    """Deck lines of the eta probe's tail: where d held through the flow
+    extension, G_affine of the flowing state, then the boundary unloads by
+    ``probe_G_tail_fraction`` (sigma_y - sigma_x)/G_affine (at most
+    ``probe_fast_strain``) over ``probe_G_transits`` transits at the speed
+    sqrt(G_affine/rho_i) of that state (rubble carries waves far slower than
+    intact ice): G of the flowing state, where the G probe from the
+    checkpoint cannot see it (rubble at rest under the run's confinement)."""
+    frac, cap, n = scene.probe_G_tail_fraction, scene.probe_fast_strain, scene.probe_G_transits
+    e = scene.probe_instant_strain
+    amp = f"(({frac!r})*(v_sigy-v_sigx)/v_gaff)"
+    return [
+        'if              "$(v_damage) < ${dstop}" then "jump SELF tail_skip"',
+        "# the tail: G of the flowing state (read by pyhidem.probes.measure_G_tail)",
+        _affine_block(loading, e),
+        "variable        gaff equal $((v_ginf_p-v_ginf_m)/(2*" + repr(float(e)) + "))",
+        f"variable        gamp equal $(ternary(v_gaff>0&&(v_sigy-v_sigx)>0,ternary({amp}<{cap!r},{amp},{cap!r}),0))",
+        "variable        restp equal $(v_rest)",
+        "variable        tck2 equal $(v_simt)",
+        f"# {n:g} transits at sqrt(G_affine/rho_i), at most {cap_s:.4g} s",
+        f"variable        tr2 equal {n!r}*v_Ly0/sqrt(ternary(v_gaff>0,v_gaff,1.0)/{scene.rho_i!r})",
+        f"variable        tramp2 equal $(ternary(v_tr2<{cap_s!r},v_tr2,{cap_s!r}))",
+        "variable        rest equal v_restp-v_gamp*ternary((v_simt-v_tck2)<v_tramp2,(v_simt-v_tck2)/v_tramp2,1)",
+        f"variable        tsteps equal $(ceil(v_tramp2/{dt!r}))",
+        'print           "PROBE eta tail start step $(step) t $(v_simt:%.10g) s amplitude $(v_gamp:%.10g) '
+        'ramp $(v_tramp2:%.10g) s"',
+        "run             ${tsteps}",
+        "label           tail_skip"]
 
 
 def _creep_spec(scene, kind, dt, transit):
@@ -375,13 +449,50 @@ def measure_G(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlinearit
     ``d_tolerance`` (absolute: unloading should break nothing), the ice stayed in compression, and it moved
     sideways less than it was unloaded. The uncertainty is the larger of the
     slope's standard error and half the difference of the halves."""
+    return _G_of_table(probe_table(log_path), spec, d_tolerance, max_nonlinearity, "unloading ramp")
+
+
+_MARK = re.compile(r"^PROBE \S+ (window end|flow end|tail start) step \S+ t (\S+) s(?: amplitude (\S+) ramp (\S+) s)?",
+                   re.M)
+
+
+def _marks(log_path) -> dict[str, tuple[float, ...]]:
+    """The phase marks of an eta log: name -> (time, amplitude, ramp) (s; the
+    last two only for the tail)."""
+    return {m[0]: tuple(float(v) for v in m[1:] if v) for m in _MARK.findall(Path(log_path).read_text())}
+
+
+def _rows(t: dict, keep: np.ndarray) -> dict:
+    return {c: v[keep] for c, v in t.items()}
+
+
+def measure_G_tail(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlinearity: float = 0.25
+                   ) -> Measurement:
+    """G (Pa) of the tail of an ``eta`` log: the unloading from the state the
+    slow loading reached (flowing rubble), judged as :func:`measure_G` judges
+    the G probe; unresolved when the log has no tail (d fell during the flow
+    extension, or a probe deck from before the tail)."""
+    marks = _marks(log_path)
+    if "tail start" not in marks:
+        return unresolved("no unloading after the slow loading (d fell past the tolerance during it, or a "
+                          "probe deck from before the tail)")
+    t0, amp, ramp = marks["tail start"]
     t = probe_table(log_path)
+    tail = _rows(t, t["v_simt"] >= t0 - 1e-12)
+    if not amp > 0:
+        return unresolved("the tail did not unload (no compressive stress to unload from)", **_damage(tail))
+    sub = {"fit_from_s": ramp * spec["tail_skip_transits"] / spec["tail_transits"], "ramp_s": ramp}
+    return _G_of_table(tail, sub, d_tolerance, max_nonlinearity,
+                       "unloading after the slow loading (the flowing state)")
+
+
+def _G_of_table(t: dict, spec: dict, d_tolerance: float, max_nonlinearity: float, method: str) -> Measurement:
     time = t["v_simt"] - t["v_simt"][0]
     sig = t["v_sigy"] - t["v_sigx"]
     ey, ex = t["v_epsy"] - t["v_epsy"][0], t["v_epsx"] - t["v_epsx"][0]
     eps = ey - ex
     win = (time >= spec["fit_from_s"] * (1 - 1e-9)) & (time <= spec["ramp_s"] * (1 + 1e-9))
-    info = {"method": "unloading ramp", **_damage(t), "ramp_s": spec["ramp_s"]}
+    info = {"method": method, **_damage(t), "ramp_s": spec["ramp_s"]}
     if win.sum() < 32:
         return unresolved(f"{int(win.sum())} thermo rows on the ramp (need 32)", **info)
     idx = np.nonzero(win)[0]
@@ -398,8 +509,11 @@ def measure_G(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlinearit
     G, se = slope(idx)
     G1, G2 = slope(idx[:h])[0], slope(idx[h:])[0]
     deps_y, deps_x = float(ey[idx[-1]] - ey[idx[0]]), float(ex[idx[-1]] - ex[idx[0]])
+    r_sx, r_sy = _rate_fit(time[idx], t["v_sigx"][idx])[0], _rate_fit(time[idx], t["v_sigy"][idx])[0]
     info.update(G_first_half=G1, G_second_half=G2, strain=float(eps[idx[-1]] - eps[idx[0]]),
-                lateral_ratio=abs(deps_x / deps_y) if deps_y else float("inf"))
+                lateral_ratio=abs(deps_x / deps_y) if deps_y else float("inf"),
+                # x held: the reaction's share of the unloading (an elastic solid's Poisson ratio)
+                sigma_x_ratio=r_sx / r_sy if r_sy else float("nan"))
     nonlin = abs(G1 - G2) / abs(G) if G else float("inf")
     unc = max(se, 0.5 * abs(G1 - G2))
     if info["d_change"] > d_tolerance:
@@ -478,17 +592,43 @@ def measure_eta_rate(log_path, spec: dict, G_ref: float, d_tolerance: float = 0.
       stopped early (the strain ran to its stop), the ice did not strain or
       was not in compression, it strained at less than 0.2 or more than 5
       times the imposed rate (it moves on its own, not under the loading), or
-      M lies between the two (a transient)."""
+      M lies between the two (a transient).
+
+    The window is the first ``window_s``; where it is unresolved and the log
+    goes on (the flow extension, to ``flow_s``, while d held), the whole
+    extension is judged the same way, and its result is taken unless it is
+    unresolved too (then both reasons are given)."""
     t = probe_table(log_path)
+    marks = _marks(log_path)
+    first_end = marks.get("window end", (np.inf,))[0]
+    first = _eta_of_table(_rows(t, t["v_simt"] <= first_end + 1e-12), spec, spec["window_s"], G_ref,
+                          d_tolerance, steady, elastic)
+    if first.status != UNRESOLVED or "flow end" not in marks or not spec.get("flow_s", 0) > spec["window_s"]:
+        return first
+    flow = _eta_of_table(_rows(t, t["v_simt"] <= marks["flow end"][0] + 1e-12), spec, spec["flow_s"], G_ref,
+                         d_tolerance, steady, elastic)
+    flow.info["window_unresolved_because"] = first.reason
+    if flow.status == UNRESOLVED:
+        return unresolved(f"{first.reason}; over the {spec['flow_s']:.3g} s extension: {flow.reason}",
+                          flow.value, **flow.info)
+    flow.reason += f" (over the {spec['flow_s']:.3g} s extension; the {spec['window_s']:.3g} s window: {first.reason})"
+    return flow
+
+
+def _eta_of_table(t: dict, spec: dict, window_s: float, G_ref: float, d_tolerance: float, steady: float,
+                  elastic: float) -> Measurement:
     time = t["v_simt"]
     sig = t["v_sigy"] - t["v_sigx"]
     eps = t["v_epsy"] - t["v_epsx"]
     n = len(time)
     info = {"method": "rate-controlled loading", "rate_imposed_1_per_s": spec["rate_1_per_s"],
-            "window_s": spec["window_s"], **_damage(t), "G_ref_Pa": G_ref}
+            "window_s": window_s, **_damage(t), "G_ref_Pa": G_ref}
     span = float(time[-1] - time[0])
-    if span < 0.95 * spec["window_s"]:
-        return unresolved(f"the probe stopped after {span:.3g} s of its {spec['window_s']:.3g} s window "
+    if info["d_change"] > d_tolerance:
+        return unresolved(f"d fell by {info['d_change']:.4f} during the probe (tolerance "
+                          f"{d_tolerance:g}): the ice broke on, it was not measured at one damage", **info)
+    if span < 0.95 * window_s:
+        return unresolved(f"the probe stopped after {span:.3g} s of its {window_s:.3g} s window "
                           "(the strain ran away to its stop)", **info)
     if n < 20:
         return unresolved(f"{n} thermo rows (need 20)", **info)
@@ -502,9 +642,6 @@ def measure_eta_rate(log_path, spec: dict, G_ref: float, d_tolerance: float = 0.
     M = s_slope / rate if rate else float("nan")
     info.update(strain_rate_1_per_s=rate, strain_rate_uncertainty=u_rate, stress_Pa=mean,
                 stress_end_Pa=end, stress_change_Pa=change, loading_modulus_Pa=M)
-    if info["d_change"] > d_tolerance:
-        return unresolved(f"d fell by {info['d_change']:.4f} during the probe (tolerance "
-                          f"{d_tolerance:g}): the ice broke on, it was not measured at one damage", **info)
     if not mean > 0:
         return unresolved(f"the stress sigma_y - sigma_x = {mean:.3g} Pa is not compressive", **info)
     if not (rate > 0 and rate > 3.0 * u_rate):
@@ -532,7 +669,7 @@ def measure_eta_rate(log_path, spec: dict, G_ref: float, d_tolerance: float = 0.
     if M >= elastic * G_ref:
         return Measurement(end / rate, LOWER_BOUND, float("nan"),
                            f"a solid: the stress rose elastically ({M:.3g} Pa per unit strain, G_ref "
-                           f"{G_ref:.3g} Pa) through the {spec['window_s']:.3g} s window; eta >= stress / strain "
+                           f"{G_ref:.3g} Pa) through the {window_s:.3g} s window; eta >= stress / strain "
                            "rate at its end", info)
     return unresolved(f"a transient: the stress follows the strain with {M / G_ref:.0%} of G_ref ({M:.3g} Pa), "
                       f"neither flow (<= {steady:.0%}) nor elastic loading (>= {elastic:.0%})", **info)

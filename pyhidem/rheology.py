@@ -36,7 +36,8 @@ from pathlib import Path
 import numpy as np
 
 from .probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, Measurement, checkpoints, is_complete, log_path,
-                     measure_eta_creep, measure_eta_rate, measure_G, measure_G_affine, run_probes, unresolved)
+                     measure_eta_creep, measure_eta_rate, measure_G, measure_G_affine, measure_G_tail,
+                     run_probes, unresolved)
 
 __all__ = ["ProbeResult", "analyze", "figures", "read_rheology", "format_table", "transition",
            "transition_summary", "run_probes", "MIN_FIT_POINTS"]
@@ -125,6 +126,13 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
     G = measure_G(g_log, probes["G"], d_tolerance=0.25 * d_tol)
     G_aff = measure_G_affine(g_log)
     d = G.info["d_start"]
+    if not G.resolved and "tail_transits" in probes.get("eta", {}):
+        # rubble: G of the state the slow loading reached, where the checkpoint's
+        # own state (at rest under the run's confinement) gave none
+        tail = measure_G_tail(log_path(folder, "eta", tag), probes["eta"], d_tolerance=0.25 * d_tol)
+        if tail.resolved:
+            tail.info["G_probe_unresolved_because"] = G.reason
+            G = tail
     G_ref = G.value if G.resolved else G_aff.value
     if "creep" in probes:
         return ProbeResult(tag, d, G, G_aff, measure_eta_creep(log_path(folder, "creep", tag), probes["creep"],

@@ -126,10 +126,29 @@ class Scene(Settable):
         ``probe_eta_rate_factor`` times it, each until the boundary has added
         ``probe_eta_strain`` (at least ``probe_eta_min_transits`` elastic
         transits); eta = stress / the ice's strain rate where the stress is
-        steady, a lower bound where it rises elastically. ``"creep"``: the
+        steady, a lower bound where it rises elastically. Where that window
+        shows neither, each goes on to a strain of ``probe_eta_flow_strain``
+        while d holds (rubble reaches its flow stress only after ~1e-3 of
+        strain: in the demo's rubble with x held, sigma_y - sigma_x rose from
+        < 0 to its flow value over 2 s at 2e-4 1/s), and that longer window
+        is measured. The first (``eta``) then unloads by
+        ``probe_G_tail_fraction`` of (sigma_y - sigma_x)/G_affine over
+        ``probe_G_transits`` transits at sqrt(G_affine/rho_i): G of the
+        flowing state, taken where the G probe from the checkpoint is
+        unresolved. ``"creep"``: the
         checkpoint's stress held instead for the slow probe's window (stopping
         once eps_y has grown by ``probe_eta_max_strain``). A probe in which d falls by more than
-        ``probe_d_tolerance`` (relative; 0.5 % for G) is unresolved.
+        ``probe_d_tolerance`` (relative; 0.5 % for G) is unresolved. ``probe_x``:
+        the x boundary during a probe, ``"held"`` (default: the x-edge columns
+        stay where the checkpoint left them and sigma_x is their reaction) or
+        ``"pressure"`` (the run's confinement goes on). Held, because floating
+        rubble under a held pressure is at rest only at its own spreading
+        pressure (about rho_i g h (1 - rho_i/rho_w) / 2, 4.7 kPa for 10 m ice):
+        in the demo it spread in x at 25-180 x the imposed rate under 1.06 kPa
+        and thickened (x shortened 23 % in 10 s) under 4.7 kPa, so a pressure
+        probe of rubble measures that drift, not the load. For an elastic or
+        viscous body of cubic or isotropic symmetry, held or free x give the
+        same (sigma_y - sigma_x)/(eps_y - eps_x) (tests/test_probes.py).
     Optional parts (a scene pays only for what it uses; the defaults keep all of
     them but the energy tally, as before these switches existed)
         ``contacts``: Hertz-Mindlin contacts (``pair_style granular``; off: no
@@ -195,11 +214,14 @@ class Scene(Settable):
     probe_instant_strain: float = 1.0e-5
     probe_eta_kind: str = "rate"
     probe_eta_rate: float | None = None
-    probe_eta_rate_factor: float = 0.25
+    probe_eta_rate_factor: float = 4.0
     probe_eta_strain: float = 1.0e-4
+    probe_eta_flow_strain: float = 1.0e-3
+    probe_G_tail_fraction: float = 1.0
     probe_eta_min_transits: float = 5.0
     probe_eta_max_strain: float = 0.01
     probe_d_tolerance: float = 0.01
+    probe_x: str = "held"
     # optional parts of the decks
     contacts: bool = True
     floating: bool = True
@@ -381,11 +403,14 @@ class Scene(Settable):
             if not 0.0 < c < 1.0:
                 raise ParameterError(f"checkpoints must be damage levels in (0, 1), got {c}")
         for name in ("probe_fast_strain", "probe_G_fraction", "probe_G_transits", "probe_instant_strain",
-                     "probe_eta_rate_factor", "probe_eta_strain", "probe_eta_min_transits", "probe_eta_max_strain", "probe_d_tolerance"):
+                     "probe_eta_rate_factor", "probe_eta_strain", "probe_eta_min_transits", "probe_eta_max_strain",
+                     "probe_d_tolerance", "probe_eta_flow_strain", "probe_G_tail_fraction"):
             positive(name)
         if not self.probe_G_skip_transits < self.probe_G_transits:
             raise ParameterError(f"probe_G_skip_transits = {self.probe_G_skip_transits} must be < "
                                  f"probe_G_transits = {self.probe_G_transits} (the fit needs part of the ramp)")
+        if self.probe_x not in PROBE_X:
+            raise ParameterError(f"probe_x must be one of {list(PROBE_X)}, got {self.probe_x!r}")
         if self.probe_eta_kind not in ("rate", "creep"):
             raise ParameterError(f"probe_eta_kind must be 'rate' or 'creep', got {self.probe_eta_kind!r}")
         if self.probe_eta_rate is not None and not self.probe_eta_rate > 0:
@@ -444,6 +469,7 @@ def _parse(name: str, value: str, typ: str):
 
 SIZES = ("tiny", "demo", "paper")
 CONFINEMENTS = ("edges", "outside")
+PROBE_X = ("held", "pressure")
 # the weakest strength class may not fall below this fraction of the mean eps_c
 # (Weibull moduli under ~0.15 with many classes): such beams break at rest
 MIN_STRENGTH_RATIO = 1e-3

@@ -22,7 +22,7 @@ import pytest
 from pyhidem.bpm import beam_section
 from pyhidem.deck import write_scene
 from pyhidem.lattice import particle_volume
-from pyhidem.probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, measure_eta_rate, measure_G)
+from pyhidem.probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, measure_eta_rate, measure_G, measure_G_tail)
 from pyhidem.rheology import analyze, run_probes
 from pyhidem.run import run_deck
 from pyhidem.scene import preset
@@ -123,7 +123,8 @@ ELASTIC = dict(eps_c=1.0, alpha=0.0, strain_rate=2e-3, strain_max=1e-3, perturba
                porosity=0.0)
 
 
-def test_G_and_G_affine_of_the_intact_lattice_against_its_elastic_constants(tmp_path):
+@pytest.mark.parametrize("probe_x", ["held", "pressure"])
+def test_G_and_G_affine_of_the_intact_lattice_against_its_elastic_constants(tmp_path, probe_x):
     """An unbreakable perfect lattice (beams only: no contacts, no floating)
     loaded to eps_y = 1e-3, probed. Independent answers: the bulk lattice's
     constants (axial E A/L and transverse 12 E I/L^3 springs on the FCC bonds;
@@ -132,9 +133,15 @@ def test_G_and_G_affine_of_the_intact_lattice_against_its_elastic_constants(tmp_
     same springs summed over the finite body's own bonds (its free surfaces
     miss bonds: 4.69e8 Pa). Error budget: G_affine is that sum evaluated by
     LAMMPS (measured -0.4 %), allowed 0.5 %; the unloading G (+0.1 %, its
-    uncertainty 1.8 %) allowed 3 %; the lateral strain of the unloading gives
-    the lattice's Poisson ratio (measured 0.188), allowed 5 %."""
-    scene = preset("sea-ice", "tiny", **ELASTIC)
+    uncertainty 1.8 %) allowed 3 %, with the x edges held (the probes' default)
+    or free (the run's pressure, here 0): for cubic symmetry both give
+    1/(S22 - S12). The lattice's Poisson ratio -S12/S22 = 0.190 comes back as
+    the lateral strain of the unloading with x free (measured 0.188, allowed
+    5 %) and as the x reaction's share of the unloading stress with x held
+    (measured 0.2035, +6.8 %: the reaction of the finite body's edge columns
+    over the nominal area ly H, corners and free top and bottom included;
+    allowed 10 %)."""
+    scene = preset("sea-ice", "tiny", **ELASTIC, probe_x=probe_x)
     k_a, k_t = _beam_springs(scene)
     C = lattice_constants(k_a, k_t, scene.d0)
     G_bulk, Gaff_bulk = uniaxial_moduli(C)
@@ -147,7 +154,16 @@ def test_G_and_G_affine_of_the_intact_lattice_against_its_elastic_constants(tmp_
     assert row.G.value == pytest.approx(G_body, rel=0.03)
     assert row.G.value <= row.G_affine.value + 2 * row.G.uncertainty    # the affine bound is above
     assert row.G.uncertainty < 0.03 * row.G.value
-    assert row.G.info["lateral_ratio"] == pytest.approx(-S[0, 1] / S[1, 1], rel=0.05)
+    # the eta probe's tail unloads the state its slow loading reached: the same G
+    tail = measure_G_tail(tmp_path / "probes" / "eta.d1.log", json.loads((tmp_path / "run.json").read_text())
+                          ["probes"]["eta"])
+    assert tail.status == RESOLVED, tail.reason
+    assert tail.value == pytest.approx(G_body, rel=0.03)
+    if probe_x == "pressure":
+        assert row.G.info["lateral_ratio"] == pytest.approx(-S[0, 1] / S[1, 1], rel=0.05)
+    else:
+        assert row.G.info["lateral_ratio"] < 1e-9                # the edges did not move
+        assert row.G.info["sigma_x_ratio"] == pytest.approx(-S[0, 1] / S[1, 1], rel=0.10)
     # an elastic solid under slow loading: eta is a lower bound, never a value
     assert row.eta.status == LOWER_BOUND and row.eta2.status == LOWER_BOUND
 
@@ -254,6 +270,53 @@ def test_eta_unresolved_cases(tmp_path, case):
             "no_G": "no measured stiffness"}[case] in m.reason
 
 
+def _with_marks(path, marks):
+    """Insert the eta probe's phase lines (``PROBE eta window end ... t T s``)
+    after the thermo row whose time first reaches each T."""
+    lines = path.read_text().splitlines()
+    header = lines[0]
+    out, pending = [], sorted(marks.items(), key=lambda kv: kv[1])
+    for ln in lines:
+        out.append(ln)
+        parts = ln.split()
+        if pending and len(parts) == 7 and parts[0].isdigit() and float(parts[1]) >= pending[0][1] - 1e-12:
+            name, tm = pending.pop(0)
+            # as LAMMPS writes it: the run ends, the mark, the next run's header and first row
+            out += ["Loop time of 0.1 on 1 procs for 10 steps", f"PROBE eta {name} step 0 t {tm!r} s damage 1",
+                    header, ln]
+    path.write_text("\n".join(out) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("rubble", ["flows_later", "never_steady"])
+def test_eta_of_rubble_over_the_flow_extension(tmp_path, rubble):
+    """Rubble whose stress builds up over 0.4 s at 1e-3 1/s and then flows at
+    1 kPa: the 0.2 s window sees a transient (unresolved), the 1 s extension a
+    steady flow, eta = 1e6 Pa s within its uncertainty, with both windows in
+    the reason. A stress that keeps building at the same pace through the
+    extension is unresolved, with both reasons."""
+    spec = {"rate_1_per_s": 1e-3, "window_s": 0.2, "flow_s": 1.0}
+    t = np.linspace(0.0, 1.0, 801)
+    eps = 1e-3 * t
+    G_ref = 1e7
+    build = 0.3 * G_ref * eps                          # 30 % of G_ref: a transient
+    sig = np.minimum(build, 1e3) if rubble == "flows_later" else 1e2 + build
+    path = _with_marks(_log(tmp_path / "r.log", t, eps, sig), {"window end": 0.2, "flow end": 1.0})
+    m = measure_eta_rate(path, spec, G_ref=G_ref)
+    if rubble == "flows_later":
+        assert m.status == RESOLVED, m.reason
+        assert abs(m.value - 1e6) < 3 * m.uncertainty + 1e-9 and m.uncertainty < 0.05 * m.value
+        assert "extension" in m.reason and "transient" in m.reason
+        assert m.info["window_s"] == 1.0
+    else:
+        assert m.status == UNRESOLVED
+        assert m.reason.count("transient") == 2 and "extension" in m.reason
+    # without the marks (a log of a probe deck from before the extension) the
+    # whole log is the window: the same log read with window_s = flow_s
+    plain = measure_eta_rate(_log(tmp_path / "p.log", t, eps, sig), {**spec, "window_s": 1.0}, G_ref=G_ref)
+    assert plain.status == m.status
+
+
 def test_G_of_an_elastic_unloading_and_of_rubble_that_rearranges(tmp_path):
     """An unloading ramp on a linear solid gives its slope (resolved, 1e-6);
     one whose slope doubles along the ramp is not linear (unresolved)."""
@@ -270,11 +333,16 @@ def test_G_of_an_elastic_unloading_and_of_rubble_that_rearranges(tmp_path):
 
 def test_run_json_names_every_probe(tmp_path):
     """The default scene gets the G probe and the two rate probes (the second
-    at a quarter of the rate, each over the same added strain); the creep
-    option replaces them by one creep probe."""
+    at 4 x the rate, both extended to the same strain, the first with the
+    unloading tail); the creep option replaces them by one creep probe."""
     info = write_scene(preset("sea-ice", "tiny"), tmp_path / "a")
     probes = json.loads((info.folder / "run.json").read_text())["probes"]
     assert set(probes) == {"G", "eta", "eta2"}
-    assert probes["eta2"]["rate_1_per_s"] == pytest.approx(0.25 * probes["eta"]["rate_1_per_s"])
+    eta, eta2 = probes["eta"], probes["eta2"]
+    assert eta2["rate_1_per_s"] == pytest.approx(4.0 * eta["rate_1_per_s"])
+    assert eta["flow_s"] * eta["rate_1_per_s"] == pytest.approx(eta2["flow_s"] * eta2["rate_1_per_s"])
+    assert "tail_transits" in eta and "tail_transits" not in eta2
+    assert "tail start" in (info.folder / "probe_eta.lammps").read_text()
+    assert "tail start" not in (info.folder / "probe_eta2.lammps").read_text()
     info = write_scene(preset("sea-ice", "tiny", probe_eta_kind="creep"), tmp_path / "b")
     assert set(json.loads((info.folder / "run.json").read_text())["probes"]) == {"G", "creep"}
