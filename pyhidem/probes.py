@@ -26,9 +26,16 @@ damage d first fell below a level) the probes continue the run
   mean(sigma_y - sigma_x) / (d/dt)(eps_y - eps_x)`` from the ice's own strain
   rate when the stress is steady (it flows). Ice whose stress keeps rising
   elastically is still a solid: its eta is a lower bound (stress over strain
-  rate at the window's end). The two rates give the rate exponent n of
-  ``sigma ~ eps_dot^n`` (1: a Newtonian viscosity; 0: a flow stress, eta ~
-  1/eps_dot).
+  rate at the window's end). Where the window shows neither, both go on
+  (while d holds) for as long as the slower needs to add
+  ``probe_eta_flow_strain``, and that window is judged the same way: rubble
+  reaches its flow stress only after ~1e-3 of strain. The two rates give the
+  rate exponent n of ``sigma ~ eps_dot^n`` (1: a Newtonian viscosity; 0: a
+  flow stress, eta ~ 1/eps_dot). ``eta`` ends with an unloading from the state
+  it reached (:func:`measure_G_tail`): G of flowing rubble, whose checkpoint
+  state has no load to unload.
+* x during every probe (``probe_x``): held by default (sigma_x the edge
+  columns' reaction), or the run's confinement.
 * ``creep`` (optional, ``probe_eta_kind = "creep"``, instead of ``eta``/``eta2``)
   -- the checkpoint's stress held: valid only where the ice is below its flow
   stress; where it runs away, the strain rate is the boundary's inertia and
@@ -191,7 +198,10 @@ def _eta_window(scene, kind, transit) -> float:
 def _eta_spec(scene, kind, dt, transit):
     rate = _eta_rate(scene, kind)
     t_win = _eta_window(scene, kind, transit)
-    t_flow = max(t_win, scene.probe_eta_flow_strain / rate)
+    # both rates extend for as long as the slower needs for probe_eta_flow_strain: rubble
+    # switched from the run's confinement to held x settles over a time (~2 s in the
+    # demo), not over a strain
+    t_flow = max(t_win, scene.probe_eta_flow_strain / min(rate, _eta_rate(scene, "eta")))
     steps = int(math.ceil(t_win / dt))
     ext = int(math.ceil((t_flow - t_win) / dt))
     rest = (f"variable        tck equal $(step*{dt!r})\n"
@@ -204,14 +214,14 @@ def _eta_spec(scene, kind, dt, transit):
     tail = kind == "eta"
     purpose = (f"eta ({kind}): the boundary goes on loading at {rate:g} 1/s for {t_win:.4g} s "
                f"({t_win / transit:.3g} elastic transits), then on to {t_flow:.4g} s (a strain of "
-               f"{scene.probe_eta_flow_strain:g}, rubble's way to its flow stress) while d holds; eta = "
+               f"{rate * t_flow:g}, rubble's way to its flow stress) while d holds; eta = "
                "mean(sigma_y - sigma_x) / (d/dt)(eps_y - eps_x) over a window's second half where the stress is "
                "steady (flow), a lower bound where it rises elastically (a solid)"
                + ("; then the boundary unloads (G of the flowing state)" if tail else ""))
 
     def after(loading, thermo):
         lines = ['print           "PROBE eta window end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"',
-                 f"# flow extension to a strain of {scene.probe_eta_flow_strain:g}, stopped once d falls past dstop",
+                 f"# flow extension to {t_flow:.4g} s (a strain of {rate * t_flow:.3g}), stopped once d falls past dstop",
                  f"fix             dhold all halt {thermo} v_damage < ${{dstop}} error continue",
                  f"run             {ext}",
                  "unfix           dhold",
@@ -526,6 +536,13 @@ def _G_of_table(t: dict, spec: dict, d_tolerance: float, max_nonlinearity: float
                           "(rubble rearranging, not an elastic response)", G, **info)
     if not float(sig[idx[-1]]) > 0:
         return unresolved("unloaded out of compression (sigma_y - sigma_x <= 0 at the ramp's end)", G, **info)
+    r_sig, _, rms = _rate_fit_rms(time[idx], sig[idx])
+    change = abs(r_sig) * float(time[idx[-1]] - time[idx[0]])
+    info.update(stress_change_Pa=change, stress_fluctuation_Pa=rms)
+    if not change > 2.0 * rms:
+        return unresolved(f"the unloading changed the stress by {change:.3g} Pa, within its fluctuations "
+                          f"({rms:.3g} Pa rms beyond the line and the ringing): the contacts rearrange, "
+                          "no elastic response stands out", G, **info)
     if not G > 0:
         return unresolved(f"G = {G:.3g} Pa is not a stiffness", G, **info)
     if nonlin > max_nonlinearity:
@@ -541,6 +558,11 @@ def _rate_fit(t: np.ndarray, eps: np.ndarray) -> tuple[float, float]:
     elastic ringing (a sinusoid at the dominant frequency of the detrended
     signal, its amplitude allowed to drift linearly in time), the standard
     error inflated for correlated residuals."""
+    return _rate_fit_rms(t, eps)[:2]
+
+
+def _rate_fit_rms(t: np.ndarray, eps: np.ndarray) -> tuple[float, float, float]:
+    """:func:`_rate_fit` and the rms of what the line and the ringing leave."""
     t = t - t[0]
     n = len(t)
 
@@ -569,7 +591,7 @@ def _rate_fit(t: np.ndarray, eps: np.ndarray) -> tuple[float, float]:
     dof = max(1, n - A.shape[1])
     cov = np.linalg.pinv(A.T @ A) * (ssr / dof)
     se = float(np.sqrt(max(cov[1, 1], 0.0)))
-    return float(coef[1]), se * _ar1_factor(resid)
+    return float(coef[1]), se * _ar1_factor(resid), float(np.sqrt(ssr / n))
 
 
 def measure_eta_rate(log_path, spec: dict, G_ref: float, d_tolerance: float = 0.01,

@@ -319,7 +319,9 @@ def test_eta_of_rubble_over_the_flow_extension(tmp_path, rubble):
 
 def test_G_of_an_elastic_unloading_and_of_rubble_that_rearranges(tmp_path):
     """An unloading ramp on a linear solid gives its slope (resolved, 1e-6);
-    one whose slope doubles along the ramp is not linear (unresolved)."""
+    one whose slope doubles along the ramp is not linear (unresolved); one
+    whose stress change is within the stress's fluctuations is unresolved,
+    and resolved once the fluctuations are small."""
     spec = {"ramp_s": 1.0, "fit_from_s": 0.2}
     t = np.linspace(0.0, 1.0, 201)
     eps = 1e-3 - 1e-4 * t
@@ -329,18 +331,30 @@ def test_G_of_an_elastic_unloading_and_of_rubble_that_rearranges(tmp_path):
     sig2 = 4e5 - 3e8 * (1e-3 - eps) * (1 + 2 * t)
     m2 = measure_G(_log(tmp_path / "g2.log", t, eps, sig2, kind="G"), spec)
     assert m2.status == UNRESOLVED and "not linear" in m2.reason
+    # rubble: a 300 Pa unloading in 400 Pa rms of contact rearrangement (as in
+    # the demo's rubble) is no elastic response, whatever slope the fit finds
+    noise = np.random.default_rng(1).normal(0.0, 400.0, t.size)
+    sig3 = 2e3 - 3e6 * (1e-3 - eps) + noise
+    m3 = measure_G(_log(tmp_path / "g3.log", t, eps, sig3, kind="G"), spec)
+    assert m3.status == UNRESOLVED and "within its fluctuations" in m3.reason
+    # the same unloading with 10 Pa rms is resolved, within its uncertainty
+    sig4 = 2e3 - 3e6 * (1e-3 - eps) + noise / 40
+    m4 = measure_G(_log(tmp_path / "g4.log", t, eps, sig4, kind="G"), spec)
+    assert m4.status == RESOLVED and abs(m4.value - 3e6) < 3 * m4.uncertainty
 
 
 def test_run_json_names_every_probe(tmp_path):
     """The default scene gets the G probe and the two rate probes (the second
-    at 4 x the rate, both extended to the same strain, the first with the
+    at 4 x the rate, both extended for the time the first needs to reach a
+    strain of 1e-3, the first with the
     unloading tail); the creep option replaces them by one creep probe."""
     info = write_scene(preset("sea-ice", "tiny"), tmp_path / "a")
     probes = json.loads((info.folder / "run.json").read_text())["probes"]
     assert set(probes) == {"G", "eta", "eta2"}
     eta, eta2 = probes["eta"], probes["eta2"]
     assert eta2["rate_1_per_s"] == pytest.approx(4.0 * eta["rate_1_per_s"])
-    assert eta["flow_s"] * eta["rate_1_per_s"] == pytest.approx(eta2["flow_s"] * eta2["rate_1_per_s"])
+    assert eta["flow_s"] == pytest.approx(eta2["flow_s"])       # as long as the slower one needs
+    assert eta["flow_s"] * eta["rate_1_per_s"] == pytest.approx(1e-3)
     assert "tail_transits" in eta and "tail_transits" not in eta2
     assert "tail start" in (info.folder / "probe_eta.lammps").read_text()
     assert "tail start" not in (info.folder / "probe_eta2.lammps").read_text()
