@@ -12,13 +12,15 @@ from pyhidem.validation import Cantilever
 
 
 def test_cantilever_tip_deflection(tmp_path):
-    """A chain of 10 beams clamped at one end reproduces F L^3/(3EI) to 0.5 %
-    (measured: far better, the EB element is exact for nodal loads)."""
+    """A chain of 10 beams clamped at one end reproduces F L^3/(3EI). Error
+    budget: the Euler-Bernoulli element is exact for nodal loads; what is left
+    is the co-rotational geometry at a tip deflection of 1e-3 of the length
+    ((delta/L)^2 ~ 1e-6) and the damped settling; measured -1.75e-6, allowed
+    1e-5."""
     c = Cantilever(n_beams=10)
     proc = run_lmp(c.deck(), tmp_path)
     got = float(re.search(r"TIP_DEFLECTION_M (\S+)", proc.stdout).group(1))
-    assert got == pytest.approx(c.expected(), rel=5e-3)
-    assert got == pytest.approx(c.expected(), rel=1e-4)      # what it actually reaches
+    assert got == pytest.approx(c.expected(), rel=1e-5)
 
 
 def _cluster_omega_max(lmp, E, nu, w, d0, rho):

@@ -299,7 +299,10 @@ fix b all buoyancy {RHO_W} {RHO_I} 0.0 {G} linear {c_lin}
 
 
 def test_bonded_slab_draft(lmp_factory):
-    """A bonded FCC slab of thickness H floats with draft rho_i/rho_w*H (2 %)."""
+    """A bonded FCC slab of thickness H floats with draft rho_i/rho_w*H. Error
+    budget: H is taken from the layers' mean spacing (the slab's compression
+    under its own weight and buoyancy, E = 1e8 Pa, is ~1e-4 of it), the heave
+    is damped out (velocities < 1e-6 m/s); measured 0.105 %, allowed 0.3 %."""
     d0, nlayers = 1.0, 6
     lmp = lmp_factory(slab_commands(2, 2, nlayers // 2, d0=d0, z_bottom=-3.3), """
 timestep 5e-4
@@ -318,7 +321,7 @@ run 20000
     err = abs(draft - target) / target
     assert np.max(np.abs(v)) < 1e-6
     assert abs(spacing - d0 / math.sqrt(2)) < 0.01 * d0
-    assert err < 0.02
+    assert err < 0.003
     print(f"\nslab draft {draft:.5f} m vs rho_i/rho_w*H = {target:.5f} m (H = {H:.5f}): err {100 * err:.3f} %")
 
 

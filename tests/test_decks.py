@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from conftest import read_thermo, run_lmp
+from pyhidem.bpm import beam_section
 from pyhidem.deck import estimate, write_scene
 from pyhidem.run import run_deck
 from pyhidem.scene import ParameterError, Scene, preset
@@ -62,12 +63,18 @@ def test_tiny_compression_end_to_end(tmp_path, np_):
     info = write_scene(preset("sea-ice", "tiny"), tmp_path)
     proc = run_lmp(None if False else info.deck.read_text(), tmp_path, np_=np_)
     th = _check_compression_run(tmp_path, proc.stdout)
-    # the lattice's small-strain modulus along y is of the order of E times the
-    # beam area fraction (here within a factor 3 of E A/d0^2 = 3.6e8 Pa)
+    # the small-strain modulus along y (x under a constant pressure, z free) is
+    # the lattice's Young's modulus 1/S22 = (1 + nu) (C22 - C12) for its cubic
+    # symmetry: (C22 - C12) summed over the data file's own bonds (the finite,
+    # porous body; tests/test_probes.py), nu = 0.190. Error budget: the
+    # perturbed lattice relaxes below the affine sum, the contacts add to it;
+    # measured +1.8 %, allowed 5 %
+    from test_probes import _beam_springs, affine_bond_sum
     pre = np.nonzero(th["f_hidem_beam[1]"] > 0)[0][0]
     k = pre // 2
     modulus = th["v_sigy"][k] / th["v_epsy"][k]
-    assert 1.2e8 < modulus < 1.1e9
+    scene = preset("sea-ice", "tiny")
+    assert modulus == pytest.approx(1.190 * affine_bond_sum(tmp_path, *_beam_springs(scene)), rel=0.05)
 
 
 def test_resume_deck_continues_from_a_restart(tmp_path):
@@ -95,12 +102,13 @@ def test_resume_deck_continues_from_a_restart(tmp_path):
 
 def test_floating_slab_reaches_its_draft(tmp_path):
     """A bonded slab dropped 0.3 m above its floating position rests with draft
-    rho_i/rho_w H within 2 % (measured: about 0.2 %)."""
+    rho_i/rho_w H. Error budget: the heave left after the deck's settling and
+    the slab's thickness taken from its layers; measured +0.17 %, allowed
+    0.5 %."""
     slab = FloatingSlab()
     deck, expected = slab.write(tmp_path)
     proc = run_lmp(deck, tmp_path)
     got = float(re.search(r"DRAFT_M (\S+)", proc.stdout).group(1))
-    assert got == pytest.approx(expected, rel=0.02)
     assert got == pytest.approx(expected, rel=0.005)
 
 
@@ -199,9 +207,14 @@ def test_pyhidem_run_equals_running_by_hand(tmp_path):
 
 def test_tension_bar_validation_scene(tmp_path):
     """The uniaxial tension bar: stress linear in strain before the first break
-    (fit residual < 25 % of the stress scale: elastic waves ride on it), a
-    lattice modulus between 1e8 and 1e9 Pa, first break between eps_c and 3 eps_c,
-    no stress left once the bar has come apart, every break logged."""
+    (fit residual < 25 % of the stress scale: elastic waves ride on it); its
+    slope against the bulk lattice's Young's modulus along [100], 1/S11 from
+    the beams' springs (6.30e8 Pa): the 4 x 4 d0 section's surfaces miss
+    bonds, measured 0.771 of it, allowed 0.72-0.82; the first break where the
+    strain concentrates next to the pulled layers, measured at 1.58 eps_c of
+    bar strain, allowed 1.4-1.8 eps_c (the dynamic overshoot of the loading
+    at 0.005 1/s); no stress left once the bar has come apart, every break
+    logged."""
     from pyhidem.validation import TensionBar
     bar = TensionBar()
     run_lmp(bar.write(tmp_path), tmp_path)
@@ -210,9 +223,13 @@ def test_tension_bar_validation_scene(tmp_path):
     first = np.nonzero(nb > 0)[0][0]
     slope, icpt = np.polyfit(eps[:first], sig[:first], 1)
     resid = sig[:first] - (slope * eps[:first] + icpt)
-    assert 1e8 < slope < 1e9
+    from test_probes import lattice_constants
+    sec = beam_section(bar.E, 0.0, 0.6 * bar.d0)
+    C = lattice_constants(bar.E * sec["A"] / bar.d0, 12.0 * bar.E * sec["I"] / bar.d0**3, bar.d0)
+    E100 = 1.0 / np.linalg.inv(C)[0, 0]
+    assert 0.72 < slope / E100 < 0.82
     assert np.abs(resid).max() < 0.25 * np.abs(sig[:first]).max()
-    assert bar.eps_c < eps[first] < 3 * bar.eps_c
+    assert 1.4 * bar.eps_c < eps[first] < 1.8 * bar.eps_c
     assert abs(sig[-1]) < 1e-3 * np.abs(sig[:first]).max()
     breaks = [ln for ln in open(tmp_path / "breaks.txt") if not ln.startswith("#")]
     assert len(breaks) == int(nb[-1])

@@ -126,7 +126,7 @@ def test_cantilever_tip_deflection(tmp_path):
     err = got / c.expected() - 1.0
     print(f"\n[openmpi -np 2] cantilever: tip {got:.9g} m vs F L^3/3EI {c.expected():.9g} m, "
           f"rel err {err:.2e}")
-    assert abs(err) < 5e-3
+    assert abs(err) < 1e-5          # as on the wheel engine (measured -1.75e-6 there)
 
 
 def _read_dump(path: Path) -> np.ndarray:
