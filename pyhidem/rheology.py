@@ -267,7 +267,10 @@ def transition(rows: list[ProbeResult]) -> dict:
            "eta_after": b.eta.value, "eta_before_status": a.eta.status, "eta_after_status": b.eta.status,
            "orders": orders, "orders_is_lower_bound": a.eta.status == LOWER_BOUND,
            "G_before": a.G_Pa, "G_after": b.G_Pa, "G_before_status": a.G.status, "G_after_status": b.G.status,
-           "G_orders": (math.log10(a.G.value / b.G.value) if a.G.resolved and b.G.resolved else None)}
+           "G_orders": (math.log10(a.G.value / b.G.value) if a.G.resolved and b.G.resolved else None),
+           # G after unresolved but bounded above by G_affine: G falls at least this far
+           "G_orders_at_least": (math.log10(a.G.value / b.G_affine.value)
+                                 if a.G.resolved and not b.G.resolved and b.G_affine.value > 0 else None)}
     if orders <= 0:
         out["reason"] = "eta does not fall between any two neighbouring levels with a resolved lower side"
     return out
@@ -289,6 +292,9 @@ def transition_summary(rows: list[ProbeResult]) -> str:
                  f"{tr['G_orders']:+.2f} orders")
     else:
         text += f"; G not resolved on both sides ({tr['G_before_status']}, {tr['G_after_status']})"
+        if tr.get("G_orders_at_least") is not None:
+            text += (f", but G after is at most its G_affine, so G falls at least {tr['G_orders_at_least']:.2f} "
+                     f"orders ({tr['G_before']:.3g} Pa -> <= {10 ** -tr['G_orders_at_least'] * tr['G_before']:.3g} Pa)")
     return text
 
 

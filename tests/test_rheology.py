@@ -51,6 +51,20 @@ def test_transition_needs_a_resolved_lower_side():
     assert table.count(">=") >= 2 and "?" in table and "<=" in table
 
 
+def test_transition_bounds_the_fall_of_G_by_G_affine():
+    """Rubble whose G is unresolved: its G_affine (the Voigt upper bound, here
+    1.1 x 2e7) bounds G after, so G falls at least log10(6e8 / 2.2e7) orders;
+    with G after resolved there is no bound, the measured fall is given."""
+    rows = [_row("d0.6", 0.60, 6e8, 5e9, eta_status=LOWER_BOUND), _row("e0.004", 0.01, 2e7, 1e7, G_status=UNRESOLVED)]
+    tr = transition(rows)
+    assert tr["G_orders"] is None
+    assert tr["G_orders_at_least"] == pytest.approx(math.log10(6e8 / 2.2e7))
+    assert f"G falls at least {math.log10(6e8 / 2.2e7):.2f} orders" in transition_summary(rows)
+    rows[1] = _row("e0.004", 0.01, 2e7, 1e7)
+    assert transition(rows)["G_orders_at_least"] is None
+    assert transition(rows)["G_orders"] == pytest.approx(math.log10(30))
+
+
 def test_transition_says_when_eta_rises_or_nothing_is_resolved():
     rising = [_row("a", 0.9, 9e8, 1e9), _row("b", 0.8, 8e8, 1e10)]
     tr = transition(rising)
