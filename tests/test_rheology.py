@@ -135,6 +135,29 @@ def test_G_affine_on_two_ranks(tmp_path):
     assert got[1] == pytest.approx(got[0], rel=1e-9)
 
 
+@pytest.mark.mpi
+def test_ice_shelf_tiny_end_to_end_on_two_ranks(tmp_path):
+    """The ice-shelf tiny preset, run on 2 ranks and probed: at least three
+    levels with a resolved G (each at most 1.1 x its affine bound), no
+    unresolved level without a reason, and no LAMMPS warning but the known
+    ones (a restart read on another rank count; a new thermo_style after
+    thermo_modify): the comm-cutoff warning of the keeled body is gone."""
+    for cmd in (["deck", "ice-shelf", "--size", "tiny", "--out", str(tmp_path)],
+                ["run", str(tmp_path), "--np", "2", "--quiet"], ["probe", str(tmp_path), "--quiet"],
+                ["analyze", str(tmp_path), "--no-figures"]):
+        proc = subprocess.run([str(BIN / "pyhidem")] + cmd, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+    table = read_rheology(tmp_path)
+    res_G = table["G_status"] == RESOLVED
+    assert res_G.sum() >= 3
+    assert np.all(table["G_Pa"][res_G] <= 1.1 * table["G_affine_Pa"][res_G])
+    known = ("Restart file used different # of processors", "New thermo_style command")
+    logs = [tmp_path / "log.lammps"] + sorted((tmp_path / "probes").glob("*.log"))
+    warnings = {ln.strip() for f in logs for ln in f.read_text().splitlines()
+                if ln.startswith("WARNING") and not any(k in ln for k in known)}
+    assert warnings == set()
+
+
 def test_analyze_a_tiny_run_end_to_end(tmp_path):
     """deck -> run -> probe -> analyze on the tiny sea-ice preset (the CLI):
     every checkpoint level is in rheology.csv with a status for G, eta and
