@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, Measurement, checkpoints, is_complete, log_path,
+from .probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, UPPER_BOUND, Measurement, checkpoints, is_complete, log_path,
                      measure_eta_creep, measure_eta_rate, measure_G, measure_G_affine, measure_G_tail,
                      run_probes, unresolved)
 
@@ -80,8 +80,14 @@ class ProbeResult:
 
     @property
     def tau(self) -> Measurement:
-        """eta / G (s)."""
+        """eta / G (s). Where G is unresolved but eta is resolved or a lower
+        bound, G_affine (an upper bound of G) makes eta / G_affine a lower
+        bound of tau."""
         if not self.G.resolved:
+            if (self.eta.status in (RESOLVED, LOWER_BOUND) and self.G_affine is not None
+                    and self.G_affine.status == UPPER_BOUND and self.G_affine.value > 0):
+                return Measurement(self.eta.value / self.G_affine.value, LOWER_BOUND, float("nan"),
+                                   f"G {self.G.status}; G <= G_affine (the Voigt bound), so tau >= eta / G_affine")
             return unresolved(f"G {self.G.status}")
         if self.eta.status == RESOLVED:
             v = self.eta.value / self.G.value
@@ -364,7 +370,8 @@ def format_table(rows: list[ProbeResult]) -> str:
         n = r.rate_exponent
         lines.append(f"{r.d:7.4f} {cell(r.G)} {cell(r.eta)} {cell(r.tau)} {cell(r.G_affine, 12)} "
                      f"{(f'{n:.2f}' if math.isfinite(n) else '?'):>16s}")
-    lines.append(">= lower bound (eta of a solid: the stress rose elastically through the probe's window); "
+    lines.append(">= lower bound (eta of a solid: the stress rose elastically through the probe's window; tau "
+                 "of such an eta, or eta / G_affine where G is unresolved); "
                  "<= upper bound (G_affine: every particle moved with the mean strain, the Voigt bound, not G); "
                  "? unresolved (reason in rheology.json)")
     return "\n".join(lines)

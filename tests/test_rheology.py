@@ -103,8 +103,12 @@ def test_tau_status_follows_G_and_eta():
     flow = _row("b", 0.5, 2e8, 2e9)
     assert flow.tau.status == RESOLVED and flow.tau.value == pytest.approx(10.0)
     assert flow.tau.uncertainty == pytest.approx(10.0 * math.hypot(0.05, 0.05))
+    # G unresolved: G_affine (1.1e8, an upper bound of G) makes eta / G_affine a lower bound of tau
     noG = _row("c", 0.3, 1e8, 1e9, G_status=UNRESOLVED)
-    assert noG.tau.status == UNRESOLVED and math.isnan(noG.G_Pa)
+    assert math.isnan(noG.G_Pa)
+    assert noG.tau.status == LOWER_BOUND and noG.tau.value == pytest.approx(1e9 / 1.1e8)
+    nothing = ProbeResult("d", 0.3, _m(1e8, UNRESOLVED), _m(1.1e8, UPPER_BOUND), _m(1e9, UNRESOLVED))
+    assert nothing.tau.status == UNRESOLVED
 
 
 def test_G_affine_reads_the_central_difference(tmp_path):
