@@ -253,7 +253,13 @@ def test_without_friction_both_engines_follow_the_same_trajectory(tmp_path, ligg
 def test_same_rubble_same_stress_and_eta_on_lammps_and_liggghts(tmp_path, liggghts):
     """The tiny rubble (about 740 fragments) at 0.5 and 0.25 1/s on both engines:
     effective stress over the strain window and eta = delta(sigma)/delta(rate)
-    agree within 10 %."""
+    agree within 10 %. Error budget: the two engines integrate the same
+    contact law with different code (LIGGGHTS' hertz/history against LAMMPS'
+    granular hertz/material), so the fragments' trajectories part after a few
+    collisions and the agreement is that of two samples of one granular flow,
+    not of one trajectory (without friction, the test above follows one
+    trajectory to 1e-7 m); measured 2-5 % on both quantities, allowed 2 x the
+    largest."""
     r = rubble_preset("tiny")
     res, walls = {}, {}
     for engine in ("lammps", "liggghts"):
