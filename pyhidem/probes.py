@@ -120,8 +120,9 @@ def write_probes(out: Path, ctx: ProbeContext) -> dict:
         after = spec.pop("after", "# (nothing after the window)")
         thermo = max(1, steps // 200)
         vals = {**ctx.load_vals, "thermo": thermo}
+        tau = scene.probe_x_hold_transits * transit
         if scene.probe_x == "held":
-            vals["confinement"] = _held_x_block()
+            vals["confinement"] = _held_x_block(tau)
         loading = render("loading", rest=rest, **vals).rstrip()
         if kind != "G":
             loading += ("\n# stop if the ice runs away (a safeguard: the boundary controls the strain)\n"
@@ -133,6 +134,8 @@ def write_probes(out: Path, ctx: ProbeContext) -> dict:
         name = f"probe_{kind}.lammps"
         probe_log = (f" log probes/breaks.{kind}.${{tag}}.txt log/every {thermo}" if scene.break_log else "")
         before = before(loading) if callable(before) else before
+        if scene.probe_x == "held":
+            before = _hold_lines(kind, rest, tau, dt) + "\n" + before
         after = after(loading, thermo) if callable(after) else after
         (out / name).write_text(render(
             "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
@@ -142,18 +145,44 @@ def write_probes(out: Path, ctx: ProbeContext) -> dict:
     return probes
 
 
-def _held_x_block() -> str:
-    """Deck lines of ``probe_x = held``: the x-edge columns stay where the
-    checkpoint left them (x velocity and force zeroed every step) and sigma_x is
-    their reaction, the x force the ice puts on them (``fix setforce``'s vector
-    holds the group's force before it is zeroed), over the x-loaded area."""
-    return ("# x held (Scene.probe_x = held): the x-edge columns stay where the checkpoint left them;\n"
-            "# sigma_x = their reaction (compressive positive) over the x-loaded area\n"
-            "velocity        exlo set 0.0 NULL NULL units box\n"
-            "velocity        exhi set 0.0 NULL NULL units box\n"
-            "fix             confl exlo setforce 0.0 NULL NULL\n"
-            "fix             confr exhi setforce 0.0 NULL NULL\n"
+def _held_x_block(tau: float) -> str:
+    """Deck lines of ``probe_x = held``, first part: the x-edge columns are
+    brought to rest where the checkpoint left them moving, their x force set
+    to -m v_x / tau (the x velocity decays as exp(-t/tau)); sigma_x is their
+    reaction, the x force the ice puts on them (``fix setforce``'s vector holds
+    the group's force before it is replaced), over the x-loaded area. An
+    instant stop of rubble that spreads at ~0.05 m/s broke 9 % of the beams
+    left in it (the 100 m scene at d = 0.144); over tau = 0.2 s, 0.5 %."""
+    return ("# x held (Scene.probe_x = held): the x-edge columns first brought to rest over "
+            f"tau = {tau:.3g} s (x velocity ~ exp(-t/tau)),\n"
+            "# then held; sigma_x = their reaction (compressive positive) over the x-loaded area\n"
+            f"variable        holdx atom -mass*vx/{tau!r}\n"
+            "fix             confl exlo setforce v_holdx NULL NULL\n"
+            "fix             confr exhi setforce v_holdx NULL NULL\n"
             "variable        sigx equal (f_confr[1]-f_confl[1])/(2*v_area_x)")
+
+
+def _hold_lines(kind: str, rest: str, tau: float, dt: float) -> str:
+    """Deck lines of ``probe_x = held``, second part, before the probe proper:
+    4 tau with the y boundary at its checkpoint rest position while the x
+    edges come to rest, then the edges held exactly (velocity and force 0),
+    the time origin and the probe's boundary law set anew, and a ``hold end``
+    mark: the probe's measurements start there (:func:`probe_table`)."""
+    steps = int(math.ceil(4.0 * tau / dt))
+    again = [ln for ln in rest.splitlines() if ln.strip() and not ln.startswith("variable        rest0 ")]
+    return "\n".join([
+        f"# the x edges come to rest: {steps} steps (4 tau) with the y boundary where the checkpoint left it",
+        "variable        rest equal v_rest0",
+        f"run             {steps}",
+        "unfix           confl",
+        "unfix           confr",
+        "velocity        exlo set 0.0 NULL NULL units box",
+        "velocity        exhi set 0.0 NULL NULL units box",
+        "fix             confl exlo setforce 0.0 NULL NULL",
+        "fix             confr exhi setforce 0.0 NULL NULL",
+        "# the probe proper starts here: its time origin and boundary law anew",
+        *again,
+        f'print           "PROBE {kind} hold end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"'])
 
 
 def _G_spec(scene, kind, dt, transit):
@@ -393,14 +422,24 @@ def run_probes(folder, np: int = 1, levels=None, progress=print, jobs: int = 1) 
 
 
 # ---------------------------------------------------------------------------- reading
+_HOLD_END = re.compile(r"^PROBE \S+ hold end step \S+ t (\S+) s", re.M)
+
+
 def probe_table(log_path) -> dict[str, np.ndarray]:
-    """Thermo rows of a probe log (columns ``Step`` and the loading's), runs joined."""
+    """Thermo rows of a probe log (columns ``Step`` and the loading's), runs
+    joined; with x held, from the ``hold end`` mark on (the probe proper)."""
     from .dumps import merge_thermo, parse_thermo
-    blocks = [b for b in parse_thermo(Path(log_path).read_text()) if all(c in b for c in _COLS)]
+    text = Path(log_path).read_text()
+    blocks = [b for b in parse_thermo(text) if all(c in b for c in _COLS)]
     if not blocks:
         raise ValueError(f"{log_path}: no probe thermo rows with columns {_COLS}")
     t = merge_thermo(blocks, _COLS)
-    return {c: np.asarray(t[c], dtype=float) for c in ("Step",) + _COLS}
+    out = {c: np.asarray(t[c], dtype=float) for c in ("Step",) + _COLS}
+    hold = _HOLD_END.findall(text)
+    if hold:
+        keep = out["v_simt"] >= float(hold[-1]) - 1e-12
+        out = {c: v[keep] for c, v in out.items()}
+    return out
 
 
 _INSTANT = re.compile(r"^PROBE G inst strain (\S+) splus (\S+) sminus (\S+)", re.M)

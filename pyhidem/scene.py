@@ -148,7 +148,11 @@ class Scene(Settable):
         and thickened (x shortened 23 % in 10 s) under 4.7 kPa, so a pressure
         probe of rubble measures that drift, not the load. For an elastic or
         viscous body of cubic or isotropic symmetry, held or free x give the
-        same (sigma_y - sigma_x)/(eps_y - eps_x) (tests/test_probes.py).
+        same (sigma_y - sigma_x)/(eps_y - eps_x) (tests/test_probes.py). The
+        edges are first brought to rest (x velocity decaying over tau =
+        ``probe_x_hold_transits`` elastic transits, for 4 tau, the y boundary
+        at rest), then held exactly: an instant stop of spreading rubble broke
+        beams in it.
     Optional parts (a scene pays only for what it uses; the defaults keep all of
     them but the energy tally, as before these switches existed)
         ``contacts``: Hertz-Mindlin contacts (``pair_style granular``; off: no
@@ -222,6 +226,7 @@ class Scene(Settable):
     probe_eta_max_strain: float = 0.01
     probe_d_tolerance: float = 0.01
     probe_x: str = "held"
+    probe_x_hold_transits: float = 2.0
     # optional parts of the decks
     contacts: bool = True
     floating: bool = True
@@ -404,7 +409,8 @@ class Scene(Settable):
                 raise ParameterError(f"checkpoints must be damage levels in (0, 1), got {c}")
         for name in ("probe_fast_strain", "probe_G_fraction", "probe_G_transits", "probe_instant_strain",
                      "probe_eta_rate_factor", "probe_eta_strain", "probe_eta_min_transits", "probe_eta_max_strain",
-                     "probe_d_tolerance", "probe_eta_flow_strain", "probe_G_tail_fraction"):
+                     "probe_d_tolerance", "probe_eta_flow_strain", "probe_G_tail_fraction",
+                     "probe_x_hold_transits"):
             positive(name)
         if not self.probe_G_skip_transits < self.probe_G_transits:
             raise ParameterError(f"probe_G_skip_transits = {self.probe_G_skip_transits} must be < "
