@@ -244,10 +244,11 @@ def read_rheology(folder) -> dict[str, np.ndarray]:
 
 # ---------------------------------------------------------------------------- the transition
 def transition(rows: list[ProbeResult]) -> dict:
-    """The largest fall of eta between a level with a value (resolved or a
-    lower bound) and the next level below it whose eta is resolved (a drop
-    onto a bound or an unresolved value is no drop; unresolved levels between
-    the two, e.g. inside an avalanche, are counted in
+    """The largest fall of eta between a level with a value (resolved, or a
+    lower bound above the lower side's value) and the next level below it
+    whose eta is resolved (a drop onto a bound or an unresolved value is no
+    drop; levels between the two, unresolved ones inside an avalanche or lower
+    bounds below the lower side's eta, which allow any drop, are counted in
     ``levels_between_unresolved``).
     ``orders_is_lower_bound`` when the upper side is a lower bound. With no
     such pair: ``{"found": False, "reason": ...}``; a run in which eta rises
@@ -256,8 +257,11 @@ def transition(rows: list[ProbeResult]) -> dict:
     for j, b in enumerate(rows):
         if b.eta.status != RESOLVED:
             continue
-        # the nearest level above with a value (unresolved levels inside an avalanche are skipped, and counted)
-        i = next((k for k in range(j - 1, -1, -1) if rows[k].eta.status in (RESOLVED, LOWER_BOUND)), None)
+        # the nearest level above that says something: a resolved eta, or a lower bound above eta here
+        # (a bound below it, e.g. rubble loading elastically for a while, allows any drop and is skipped);
+        # unresolved levels inside an avalanche are skipped too, and both are counted
+        i = next((k for k in range(j - 1, -1, -1) if rows[k].eta.status == RESOLVED
+                  or (rows[k].eta.status == LOWER_BOUND and rows[k].eta.value > b.eta.value)), None)
         if i is None:
             continue
         a = rows[i]
@@ -291,7 +295,8 @@ def transition_summary(rows: list[ProbeResult]) -> str:
     text = (f"transition: eta falls {bound}{tr['orders']:.2f} orders of magnitude between d = {tr['d_before']:.4f} "
             f"({'>= ' if tr['orders_is_lower_bound'] else ''}{tr['eta_before']:.3g} Pa s) and d = "
             f"{tr['d_after']:.4f} ({tr['eta_after']:.3g} Pa s, resolved)"
-            + (f", {tr['levels_between_unresolved']} unresolved level(s) between" if tr["levels_between_unresolved"]
+            + (f", {tr['levels_between_unresolved']} level(s) between unresolved or bounded below it"
+               if tr["levels_between_unresolved"]
                else ""))
     if tr["G_orders"] is not None:
         text += (f"; G (resolved on both sides) {tr['G_before']:.3g} -> {tr['G_after']:.3g} Pa, "

@@ -51,6 +51,24 @@ def test_transition_needs_a_resolved_lower_side():
     assert table.count(">=") >= 2 and "?" in table and "<=" in table
 
 
+def test_transition_skips_bounds_below_the_lower_side():
+    """Rubble that loads elastically for a while gives lower bounds (here
+    >= 8e6) below the resolved eta further down (1.5e7): they allow any drop
+    and do not hide the fall from the resolved 6e9 above them; a bound above
+    the lower side (>= 2e7 over 1.5e7) is the nearest upper side."""
+    rows = [_row("d0.59", 0.59, 3.5e8, 6e9), _row("e1", 0.0155, 1e7, 1e3, eta_status=UNRESOLVED),
+            _row("e2", 0.0107, 1e7, 8e6, eta_status=LOWER_BOUND), _row("e3", 0.0086, 1e7, 1.5e7, G_status=UNRESOLVED)]
+    tr = transition(rows)
+    assert tr["d_before"] == 0.59 and tr["d_after"] == 0.0086 and not tr["orders_is_lower_bound"]
+    assert tr["orders"] == pytest.approx(math.log10(6e9 / 1.5e7)) and tr["levels_between_unresolved"] == 2
+    # a bound above the lower side is the nearest upper side: the drop from 6e9 happened
+    # between 0.59 and 0.0107, onto a bound, and is not claimed
+    rows[2] = _row("e2", 0.0107, 1e7, 2e7, eta_status=LOWER_BOUND)
+    tr = transition(rows)
+    assert tr["d_before"] == 0.0107 and tr["orders_is_lower_bound"]
+    assert tr["orders"] == pytest.approx(math.log10(2e7 / 1.5e7))
+
+
 def test_transition_bounds_the_fall_of_G_by_G_affine():
     """Rubble whose G is unresolved: its G_affine (the Voigt upper bound, here
     1.1 x 2e7) bounds G after, so G falls at least log10(6e8 / 2.2e7) orders;
