@@ -658,16 +658,37 @@ def measure_eta_rate(log_path, spec: dict, G_ref: float, d_tolerance: float = 0.
     The window is the first ``window_s``; where it is unresolved and the log
     goes on (the flow extension, to ``flow_s``, while d held), the whole
     extension is judged the same way, and its result is taken unless it is
-    unresolved too (then both reasons are given)."""
+    unresolved too (then both reasons are given). A flow in the window must
+    last through the extension: where the ice broke on within it (d fell past
+    the tolerance), the window caught the flat top of the stress before a
+    failure (unresolved); where the stress then rose elastically, it is a
+    solid (the extension's lower bound)."""
     t = probe_table(log_path)
     marks = _marks(log_path)
     first_end = marks.get("window end", (np.inf,))[0]
     first = _eta_of_table(_rows(t, t["v_simt"] <= first_end + 1e-12), spec, spec["window_s"], G_ref,
                           d_tolerance, steady, elastic)
-    if first.status != UNRESOLVED or "flow end" not in marks or not spec.get("flow_s", 0) > spec["window_s"]:
+    if first.status == LOWER_BOUND or "flow end" not in marks or not spec.get("flow_s", 0) > spec["window_s"]:
         return first
     flow = _eta_of_table(_rows(t, t["v_simt"] <= marks["flow end"][0] + 1e-12), spec, spec["flow_s"], G_ref,
                          d_tolerance, steady, elastic)
+    if first.status == RESOLVED:
+        # a flow must last: steady over the window but broken on within the extension is the
+        # peak before a failure (the stress is momentarily flat there), not a steady flow
+        if flow.info.get("d_change", 0.0) > d_tolerance:
+            return unresolved(f"the stress was steady over the {spec['window_s']:.3g} s window, but the ice broke "
+                              f"on within the {spec['flow_s']:.3g} s extension (d fell by {flow.info['d_change']:.4f}, "
+                              f"tolerance {d_tolerance:g}): a peak before failure, not a steady flow",
+                              first.value, **first.info)
+        if flow.status == RESOLVED:
+            first.info["confirmed_over_s"] = spec["flow_s"]
+            return first
+        if flow.status == LOWER_BOUND:
+            flow.reason = (f"{flow.reason} (the {spec['window_s']:.3g} s window looked steady: a pause of the "
+                           "loading, e.g. a local yield, not a flow)")
+            return flow
+        return unresolved(f"steady over the {spec['window_s']:.3g} s window, but over the {spec['flow_s']:.3g} s "
+                          f"extension: {flow.reason}", first.value, **first.info)
     flow.info["window_unresolved_because"] = first.reason
     if flow.status == UNRESOLVED:
         return unresolved(f"{first.reason}; over the {spec['flow_s']:.3g} s extension: {flow.reason}",

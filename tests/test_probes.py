@@ -317,6 +317,35 @@ def test_eta_of_rubble_over_the_flow_extension(tmp_path, rubble):
     assert plain.status == m.status
 
 
+@pytest.mark.parametrize("then", ["flows_on", "loads_elastically", "breaks"])
+def test_a_flow_in_the_window_must_last_through_the_extension(tmp_path, then):
+    """A stress flat over the 0.2 s window (1 MPa at 1e-3 1/s): resolved where
+    it stays flat through the 1 s extension; where the stress then rises
+    elastically (at G_ref) the ice is a solid, a lower bound over the
+    extension; where d falls by 0.02 in the extension it was the flat top
+    before a failure, unresolved."""
+    spec = {"rate_1_per_s": 1e-3, "window_s": 0.2, "flow_s": 1.0}
+    t = np.linspace(0.0, 1.0, 801)
+    eps = 1e-3 * t
+    G_ref = 3e8
+    sig = np.full_like(t, 1e6)
+    damage = None
+    if then == "loads_elastically":
+        sig = 1e6 + G_ref * np.maximum(eps - 2e-4, 0.0)
+    if then == "breaks":
+        damage = 0.6 - 0.02 * np.maximum(t - 0.2, 0.0) / 0.8
+    path = _with_marks(_log(tmp_path / "w.log", t, eps, sig, damage), {"window end": 0.2, "flow end": 1.0})
+    m = measure_eta_rate(path, spec, G_ref=G_ref)
+    if then == "flows_on":
+        assert m.status == RESOLVED and m.value == pytest.approx(1e9, rel=1e-3)
+        assert m.info["confirmed_over_s"] == 1.0
+    elif then == "loads_elastically":
+        assert m.status == LOWER_BOUND and "not a flow" in m.reason
+        assert m.value == pytest.approx((1e6 + G_ref * 8e-4) / 1e-3, rel=0.01)
+    else:
+        assert m.status == UNRESOLVED and "peak before failure" in m.reason
+
+
 def test_G_of_an_elastic_unloading_and_of_rubble_that_rearranges(tmp_path):
     """An unloading ramp on a linear solid gives its slope (resolved, 1e-6);
     one whose slope doubles along the ramp is not linear (unresolved); one
