@@ -139,6 +139,8 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
         if tail.resolved:
             tail.info["G_probe_unresolved_because"] = G.reason
             G = tail
+        else:
+            G.reason += f"; unloaded after the slow loading: {tail.reason}"
     G_ref = G.value if G.resolved else G_aff.value
     if "creep" in probes:
         return ProbeResult(tag, d, G, G_aff, measure_eta_creep(log_path(folder, "creep", tag), probes["creep"],

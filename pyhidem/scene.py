@@ -506,8 +506,8 @@ PRESETS: dict[str, dict[str, dict]] = {
         # uniform thickness: with keels to 140 m (1-2 particles of 20 m) the body broke under
         # its own buoyancy from the start (d 0.99 -> 0.75 by eps_y = 8e-4, the x edges moving
         # 1.5 % at any pressure, d falling 0.2-0.5 in every probe, no level resolved, and a
-        # LAMMPS comm-cutoff warning on 2 ranks); uniform: G resolved at 5 levels, eta lower
-        # bounds at 11, no warning
+        # LAMMPS comm-cutoff warning on 2 ranks); uniform: G resolved at 6 levels, eta lower
+        # bounds at 9, no comm-cutoff warning
         "tiny": dict(lx=240.0, ly=240.0, thickness=100.0, thickness_max=None, d0=20.0,
                      strain_rate=1e-4, strain_max=0.003, alpha=3.5,
                      checkpoints=(0.99, 0.9, 0.7), checkpoint_strain_every=2.5e-4),
