@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from pyhidem import theory  # noqa: E402
+from pyhidem import figures, theory  # noqa: E402
 from pyhidem.rheology import analyze  # noqa: E402
 
 
@@ -39,7 +39,7 @@ def main(argv=None) -> int:
         print(json.dumps(fit.to_dict(), indent=1, default=str))
     except theory.TheoryError as exc:
         print(f"no theory fit: {exc}")
-    path = theory.figure4(d[ok], G[ok], eta[ok], fit if fit is not None else theory._NoFit(), args.out,
+    path = figures.figure4(d[ok], G[ok], eta[ok], fit if fit is not None else figures.NoFit(), args.out,
                           eta_lower=lower[ok], G_inf=np.array([r.G_affine.value for r in rows])[ok],
                           title=", ".join(Path(r).name for r in args.runs))
     print(f"wrote {path} ({int(ok.sum())} probed levels from {len(args.runs)} run(s))")

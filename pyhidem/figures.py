@@ -19,14 +19,16 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .fragments import (OBSERVED, ExponentialFit, Grid2D, PowerLawFit, SlopeFit, StrainField,
                         binned_pdf, fit_exponential, fit_power_law, fit_spectrum_slope,
                         log_binned_pdf)
+from .theory import RunFit, TheoryError, fit_run
 
-__all__ = ["figure3", "damage_map_figure", "strain_map_figure"]
+__all__ = ["figure3", "figure4", "NoFit", "damage_map_figure", "strain_map_figure"]
 
 _FIT_STYLE = dict(color="C3", lw=2.0)
 _OBS_STYLE = dict(color="k", lw=1.5, ls="--")
@@ -338,3 +340,162 @@ def strain_map_figure(field: StrainField, path=None, *, quantity: str = "shear",
     fig.tight_layout()
     _save(fig, path, dpi)
     return fig
+
+
+# --------------------------------------------------------------------------- figure 4
+class NoFit:
+    """Stands in for a RunFit when there are too few points to fit: no curves."""
+
+    G_sequence = G_intact = G_exponential = eta_sequence = None
+    eta_critical = eta_exponential = tau_post = None
+
+
+def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = None,
+            path: str | Path = "figure4.png", *, title: str | None = None,
+            relaxation_panel: bool = True, eta_lower: ArrayLike | None = None,
+            G_inf: ArrayLike | None = None, dpi: int = 150) -> Path:
+    """The study's Figure 4: G(d) and eta(d) on log axes with the theory over them.
+
+    Panels: G (Pa) and eta (Pa s) against d on a logarithmic y axis, and
+    optionally the relaxation time eta/G (s). Drawn over the points: the fitted
+    sequence model (eqs. 1/2 + 3), the critical law
+    ``A (d_frac - d)^(-gamma)`` over its window, the post-fragmentation
+    exponentials, and ``d_frac`` as a dashed line. Uses matplotlib's Agg
+    canvas directly (no global backend switch).
+
+    Parameters
+    ----------
+    d, G, eta : array_like
+        The run's points.
+    fit : RunFit, optional
+        From :func:`fit_run`; computed if omitted.
+    path : str or Path
+        PNG to write.
+    title : str, optional
+        Figure title.
+    relaxation_panel : bool
+        Add the eta/G panel.
+    eta_lower : array_like of bool, optional
+        True where eta is only a lower bound (no measurable creep): drawn as
+        upward triangles, and so are the eta/G points there.
+    G_inf : array_like, optional
+        G_affine, the affine (Voigt) upper bound of the stiffness at the same
+        points: drawn as grey squares in the G panel (an upper bound, not G),
+        and eta/G_affine in the relaxation panel.
+    dpi : int
+        Resolution.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    dd = np.asarray(d, dtype=float).ravel()
+    GG = np.asarray(G, dtype=float).ravel()
+    ee = np.asarray(eta, dtype=float).ravel()
+    if fit is None:
+        try:
+            fit = fit_run(dd, GG, ee)
+        except TheoryError:         # too few points for the theory: draw the points alone
+            fit = None
+    seq = fit.eta_sequence if fit is not None else None
+    df, d_end = (seq.d_frac.value, seq.d_end.value) if seq is not None else (float("nan"), float("nan"))
+    fin = np.isfinite(dd)
+    lo = max(0.0, float(np.min(dd[fin])) - 0.02) if fin.any() else 0.0
+    parts = [np.linspace(lo, 1.0, 600)]
+    if seq is not None:
+        parts.append(np.linspace(max(lo, d_end), df, 300))
+    dense = np.unique(np.concatenate(parts))
+    npan = 3 if relaxation_panel else 2
+    fig = Figure(figsize=(6.4, 2.6 * npan + 0.4))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(npan, 1, sharex=True)
+
+    low = (np.zeros(dd.shape, bool) if eta_lower is None
+           else np.asarray(eta_lower, dtype=bool).ravel())
+
+    def points(ax, v, label, bounds=False, grey=False):
+        ok = fin & np.isfinite(v) & (v > 0)
+        if grey:                 # an upper bound of the same quantity (G_affine)
+            if ok.any():
+                ax.plot(dd[ok], v[ok], "s", ms=3.5, color="0.55", label=label)
+        elif bounds and low.any():
+            ax.plot(dd[ok & ~low], v[ok & ~low], "o", ms=4, mfc="none", color="k", label=label)
+            ax.plot(dd[ok & low], v[ok & low], "^", ms=5, mfc="none", color="k",
+                    label=label.replace("(run)", "≥ (a solid: lower bound)"))
+        else:
+            ax.plot(dd[ok], v[ok], "o", ms=4, mfc="none", color="k", label=label)
+
+    def draw(ax, f, dsel, style, label, data=None):
+        if f is None or dsel.size == 0:
+            return
+        y = np.asarray(f(dsel), dtype=float)
+        ok = np.isfinite(y) & (y > 0)
+        if data is not None:     # keep a diverging law inside the data's decades
+            v = data[fin & np.isfinite(data) & (data > 0)]
+            if v.size:
+                ok &= (y <= 3.0 * v.max()) & (y >= v.min() / 3.0)
+        if ok.any():
+            ax.plot(dsel[ok], y[ok], style, lw=1.5, label=label)
+
+    axG, axE = axes[0], axes[1]
+    Gi = None if G_inf is None else np.asarray(G_inf, dtype=float).ravel()
+    points(axG, GG, "G (run)")
+    if Gi is not None:
+        points(axG, Gi, "G_affine (Voigt upper bound)", grey=True)
+    if fit is None:
+        fit = NoFit()
+    if fit.G_sequence is not None:
+        gs = fit.G_sequence
+        draw(axG, gs.curve, dense, "C0-", f"eqs. 1+3: l/L={gs.l_over_L.value:.3g}")
+    if fit.G_intact is not None:
+        draw(axG, fit.G_intact.curve, dense[dense >= df], "C2:", f"G0 d, G0={fit.G_intact.S0.value:.3g} Pa")
+    if fit.G_exponential is not None:
+        draw(axG, fit.G_exponential.curve, dense[dense < d_end], "C3--",
+             f"exp(c d), c={fit.G_exponential.c.value:.3g}")
+    axG.set_ylabel("G (Pa)")
+    points(axE, ee, "η (run)", bounds=True)
+    if seq is not None:
+        draw(axE, seq.curve, dense, "C0-",
+             f"eqs. 2+3: l/L={seq.l_over_L.value:.3g}, d_frac={df:.3g}")
+    if fit.eta_critical is not None:
+        cr = fit.eta_critical
+        w0, w1 = cr.window
+        sel = dense[(cr.d_frac.value - dense > max(w0, 1e-4)) & (cr.d_frac.value - dense <= w1)]
+        draw(axE, cr.curve, sel, "C1-.", f"A (d_frac−d)^−γ, γ={cr.gamma.value:.3g}", data=ee)
+    if fit.eta_exponential is not None:
+        draw(axE, fit.eta_exponential.curve, dense[dense < d_end], "C3--",
+             f"exp(c d), c={fit.eta_exponential.c.value:.3g}")
+    axE.set_ylabel("η (Pa·s)")
+    if relaxation_panel:
+        axT = axes[2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            points(axT, ee / GG, "η/G (run)", bounds=True)
+            if Gi is not None:
+                points(axT, ee / Gi, "η/G_affine (lower bound of τ)", grey=True)
+        if fit.G_sequence is not None and seq is not None:
+            draw(axT, lambda x: np.asarray(seq.curve(x)) / np.asarray(fit.G_sequence.curve(x)),
+                 dense, "C0-", "model ratio")
+        if fit.tau_post is not None:
+            axT.axhline(fit.tau_post.value, color="C3", ls="--", lw=1,
+                        label=f"post: {fit.tau_post.value:.3g} s")
+        axT.set_ylabel("η/G (s)")
+    for ax in axes:
+        ys = [y for line in ax.get_lines() for y in np.asarray(line.get_ydata(), dtype=float)]
+        if any(np.isfinite(y) and y > 0 for y in ys):
+            ax.set_yscale("log")
+        else:                   # e.g. no clean G probe in the run
+            ax.text(0.5, 0.5, "no measured points", transform=ax.transAxes, ha="center",
+                    va="center", color="0.4")
+        if np.isfinite(df):
+            ax.axvline(df, color="0.5", ls="--", lw=0.8)
+        ax.legend(fontsize=7, loc="best")
+        ax.grid(True, which="major", alpha=0.3)
+    axes[-1].set_xlabel("damage d (1 = intact)")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi, format="png")
+    return path

@@ -391,7 +391,7 @@ def figures(folder, results=None, log=print) -> list[Path]:
     dumps, Figure 3 (fragment sizes, keel depths, strain changes, spectrum)
     and the damage and strain maps of its last dump. A part that cannot be
     made is said through ``log`` and skipped."""
-    from . import theory
+    from .figures import NoFit, figure4
 
     folder = Path(folder)
     made = []
@@ -405,9 +405,9 @@ def figures(folder, results=None, log=print) -> list[Path]:
     if ok.any():
         G_aff = np.array([r.G_affine.value for r in results])
         fit, _ = _fit_resolved(results)
-        made.append(Path(theory.figure4(d[ok], G[ok], eta[ok], fit if fit is not None else theory._NoFit(),
-                                        folder / "figure4.png", eta_lower=lower[ok], G_inf=G_aff[ok],
-                                        title=f"{folder.name}: G(d), eta(d), tau(d)")))
+        made.append(Path(figure4(d[ok], G[ok], eta[ok], fit if fit is not None else NoFit(),
+                                 folder / "figure4.png", eta_lower=lower[ok], G_inf=G_aff[ok],
+                                 title=f"{folder.name}: G(d), eta(d), tau(d)")))
     n_bad = int(np.sum(~np.isfinite(G)))
     if n_bad and log:
         log(f"figure4: {n_bad} probed level(s) without a resolved G (not drawn there)")

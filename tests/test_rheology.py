@@ -254,7 +254,7 @@ def test_probe_refuses_an_unknown_level_or_no_checkpoints(tmp_path):
 def test_figure4_without_any_resolved_G(tmp_path):
     """A run whose G probes were all unresolved still gets its Figure 4 (eta
     and its lower bounds drawn, the G panel says so)."""
-    from pyhidem.theory import figure4
+    from pyhidem.figures import figure4
     d = np.array([0.9, 0.8, 0.7, 0.6])
     path = figure4(d, np.full(4, np.nan), np.array([1e11, 1e10, 1e7, 1e6]), None, tmp_path / "f4.png",
                    eta_lower=np.array([True, True, False, False]))

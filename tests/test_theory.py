@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from pyhidem import theory as T
+from pyhidem.figures import figure4
 from pyhidem.theory import (DomainError, FitError, InsufficientDataError, TheoryError)
 
 ETA0, G0, D_FRAC, X_SEA = 1e15, 1e9, 0.74, 0.02
@@ -429,13 +430,13 @@ def test_fit_run_notes_missing_parts():
 
 def test_figure4_png(sea_ice_run, tmp_path):
     d, G, eta, fit = sea_ice_run
-    path = T.figure4(d, G, eta, fit, tmp_path / "sub" / "fig4.png", title="synthetic", dpi=100)
+    path = figure4(d, G, eta, fit, tmp_path / "sub" / "fig4.png", title="synthetic", dpi=100)
     raw = path.read_bytes()
     assert raw[:8] == b"\x89PNG\r\n\x1a\n" and len(raw) > 20_000
     import matplotlib.image as mpimg
     img = mpimg.imread(path)
     assert img.shape[0] > img.shape[1] > 500             # three stacked panels
-    two = T.figure4(d, G, eta, fit, tmp_path / "two.png", relaxation_panel=False, dpi=100)
+    two = figure4(d, G, eta, fit, tmp_path / "two.png", relaxation_panel=False, dpi=100)
     assert mpimg.imread(two).shape[0] < img.shape[0]
 
 
@@ -443,7 +444,6 @@ def test_figure4_draws_points_alone_when_too_few_to_fit(tmp_path):
     """Four probed levels are too few for the sequence fit: figure4 still draws
     the points (no curves) instead of failing."""
     import numpy as np
-    from pyhidem.theory import figure4
     d = np.array([0.88, 0.70, 0.52, 0.29])
     path = figure4(d, 1e9 * d, 1e15 * d, None, tmp_path / "f4.png")
     assert path.stat().st_size > 10_000
