@@ -419,12 +419,12 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         if grey:                 # an upper bound of the same quantity (G_affine)
             if ok.any():
                 ax.plot(dd[ok], v[ok], "s", ms=3.5, color="0.55", label=label)
-        elif bounds and low.any():
-            ax.plot(dd[ok & ~low], v[ok & ~low], "o", ms=4, mfc="none", color="k", label=label)
-            ax.plot(dd[ok & low], v[ok & low], "^", ms=5, mfc="none", color="k",
-                    label=label.replace("(run)", "≥ (a solid: lower bound)"))
         else:
-            ax.plot(dd[ok], v[ok], "o", ms=4, mfc="none", color="k", label=label)
+            lower = low if bounds else np.zeros_like(ok)
+            for sel, mark, ms, text in ((ok & ~lower, "o", 4, f"{label} (resolved)"),
+                                        (ok & lower, "^", 5, f"{label} ≥ (lower bound)")):
+                if sel.any():            # no legend entry for an empty series
+                    ax.plot(dd[sel], v[sel], mark, ms=ms, mfc="none", color="k", label=text)
 
     def draw(ax, f, dsel, style, label, data=None):
         if f is None or dsel.size == 0:
@@ -440,7 +440,7 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
 
     axG, axE = axes[0], axes[1]
     Gi = None if G_inf is None else np.asarray(G_inf, dtype=float).ravel()
-    points(axG, GG, "G (run)")
+    points(axG, GG, "G")
     if Gi is not None:
         points(axG, Gi, "G_affine (Voigt upper bound)", grey=True)
     if fit is None:
@@ -454,7 +454,7 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         draw(axG, fit.G_exponential.curve, dense[dense < d_end], "C3--",
              f"exp(c d), c={fit.G_exponential.c.value:.3g}")
     axG.set_ylabel("G (Pa)")
-    points(axE, ee, "η (run)", bounds=True)
+    points(axE, ee, "η", bounds=True)
     if seq is not None:
         draw(axE, seq.curve, dense, "C0-",
              f"eqs. 2+3: l/L={seq.l_over_L.value:.3g}, d_frac={df:.3g}")
@@ -470,7 +470,7 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
     if relaxation_panel:
         axT = axes[2]
         with np.errstate(divide="ignore", invalid="ignore"):
-            points(axT, ee / GG, "η/G (run)", bounds=True)
+            points(axT, ee / GG, "η/G", bounds=True)
             if Gi is not None:
                 points(axT, ee / Gi, "η/G_affine (lower bound of τ)", grey=True)
         if fit.G_sequence is not None and seq is not None:

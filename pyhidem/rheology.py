@@ -401,9 +401,10 @@ def figures(folder, results=None, log=print) -> list[Path]:
     G = np.array([r.G_Pa for r in results])
     eta = np.array([r.eta_Pa_s for r in results])
     lower = np.array([r.eta.status == LOWER_BOUND for r in results])
-    ok = np.isfinite(eta) & (eta > 0)
+    G_aff = np.array([r.G_affine.value for r in results])
+    # every level with something to draw: G, eta (a value or a bound) or G_affine
+    ok = np.isfinite(d) & ((eta > 0) | (G > 0) | (G_aff > 0))
     if ok.any():
-        G_aff = np.array([r.G_affine.value for r in results])
         fit, _ = _fit_resolved(results)
         made.append(Path(figure4(d[ok], G[ok], eta[ok], fit if fit is not None else NoFit(),
                                  folder / "figure4.png", eta_lower=lower[ok], G_inf=G_aff[ok],
