@@ -489,7 +489,8 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
                     va="center", color="0.4")
         if np.isfinite(df):
             ax.axvline(df, color="0.5", ls="--", lw=0.8)
-        ax.legend(fontsize=7, loc="best")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="best")
         ax.grid(True, which="major", alpha=0.3)
     axes[-1].set_xlabel("damage d (1 = intact)")
     if title:
