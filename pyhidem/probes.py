@@ -274,24 +274,46 @@ def _tail_lines(scene, loading: str, dt: float, cap_s: float) -> list[str]:
     ``probe_fast_strain``) over ``probe_G_transits`` transits at the speed
     sqrt(G_affine/rho_i) of that state (rubble carries waves far slower than
     intact ice): G of the flowing state, where the G probe from the
-    checkpoint cannot see it (rubble at rest under the run's confinement)."""
-    frac, cap, n = scene.probe_G_tail_fraction, scene.probe_fast_strain, scene.probe_G_transits
-    e = scene.probe_instant_strain
-    amp = f"(({frac!r})*(v_sigy-v_sigx)/v_gaff)"
+    checkpoint cannot see it (rubble at rest under the run's confinement).
+    Where that unloading lowered the stress by less than a tenth (rubble,
+    whose G is far below G_affine), a second one, 3 x as large and at most
+    ``probe_G_tail_max_strain``, follows: a larger unloading bounds G more
+    tightly (ice is not unloaded that far: under the signed criterion less
+    compression breaks beams)."""
+    frac, n = scene.probe_G_tail_fraction, scene.probe_G_transits
+    e, cap, cap2 = scene.probe_instant_strain, scene.probe_fast_strain, scene.probe_G_tail_max_strain
+
+    def amplitude(name: str, f: float, c: float, stress: str) -> str:
+        a = f"(({f!r})*{stress}/v_gaff)"
+        return f"variable        {name} equal $(ternary(v_gaff>0&&{stress}>0,ternary({a}<{c!r},{a},{c!r}),0))"
+
+    def ramp(k: str, gamp: str) -> list[str]:
+        return [f"variable        restp{k} equal $(v_rest)",
+                f"variable        tck{k} equal $(v_simt)",
+                f"variable        rest equal v_restp{k}-v_{gamp}*ternary((v_simt-v_tck{k})<v_tramp2,"
+                f"(v_simt-v_tck{k})/v_tramp2,1)"]
+
     return [
         'if              "$(v_damage) < ${dstop}" then "jump SELF tail_skip"',
         "# the tail: G of the flowing state (read by pyhidem.probes.measure_G_tail)",
         _affine_block(loading, e),
         "variable        gaff equal $((v_ginf_p-v_ginf_m)/(2*" + repr(float(e)) + "))",
-        f"variable        gamp equal $(ternary(v_gaff>0&&(v_sigy-v_sigx)>0,ternary({amp}<{cap!r},{amp},{cap!r}),0))",
-        "variable        restp equal $(v_rest)",
-        "variable        tck2 equal $(v_simt)",
+        "variable        s1 equal $(v_sigy-v_sigx)",
+        amplitude("gamp", frac, cap, "v_s1"),
         f"# {n:g} transits at sqrt(G_affine/rho_i), at most {cap_s:.4g} s",
         f"variable        tr2 equal {n!r}*v_Ly0/sqrt(ternary(v_gaff>0,v_gaff,1.0)/{scene.rho_i!r})",
         f"variable        tramp2 equal $(ternary(v_tr2<{cap_s!r},v_tr2,{cap_s!r}))",
-        "variable        rest equal v_restp-v_gamp*ternary((v_simt-v_tck2)<v_tramp2,(v_simt-v_tck2)/v_tramp2,1)",
+        *ramp("2", "gamp"),
         f"variable        tsteps equal $(ceil(v_tramp2/{dt!r}))",
         'print           "PROBE eta tail start step $(step) t $(v_simt:%.10g) s amplitude $(v_gamp:%.10g) '
+        'ramp $(v_tramp2:%.10g) s"',
+        "run             ${tsteps}",
+        "# the stress fell by less than a tenth: a second unloading, 3 x as large",
+        "variable        s2 equal $(v_sigy-v_sigx)",
+        'if              "${s2} < $(0.9*v_s1)" then "jump SELF tail_skip"',
+        amplitude("gamp3", 3.0 * frac, cap2, "v_s2"),
+        *ramp("3", "gamp3"),
+        'print           "PROBE eta tail2 start step $(step) t $(v_simt:%.10g) s amplitude $(v_gamp3:%.10g) '
         'ramp $(v_tramp2:%.10g) s"',
         "run             ${tsteps}",
         "label           tail_skip"]
@@ -501,7 +523,7 @@ def measure_G(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlinearit
     return _G_of_table(probe_table(log_path), spec, d_tolerance, max_nonlinearity, "unloading ramp")
 
 
-_MARK = re.compile(r"^PROBE \S+ (window end|flow end|tail start) step \S+ t (\S+) s(?: amplitude (\S+) ramp (\S+) s)?",
+_MARK = re.compile(r"^PROBE \S+ (window end|flow end|tail start|tail2 start) step \S+ t (\S+) s(?: amplitude (\S+) ramp (\S+) s)?",
                    re.M)
 
 
@@ -519,20 +541,38 @@ def measure_G_tail(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlin
                    ) -> Measurement:
     """G (Pa) of the tail of an ``eta`` log: the unloading from the state the
     slow loading reached (flowing rubble), judged as :func:`measure_G` judges
-    the G probe; unresolved when the log has no tail (d fell during the flow
-    extension, or a probe deck from before the tail)."""
+    the G probe; where a second, larger unloading followed (the first lowered
+    the stress by less than a tenth), it is judged too and the better of the
+    two is taken (a value, else the lower upper bound). Unresolved when the
+    log has no tail (d fell during the flow extension, or a probe deck from
+    before the tail)."""
     marks = _marks(log_path)
     if "tail start" not in marks:
         return unresolved("no unloading after the slow loading (d fell past the tolerance during it, or a "
                           "probe deck from before the tail)")
-    t0, amp, ramp = marks["tail start"]
     t = probe_table(log_path)
-    tail = _rows(t, t["v_simt"] >= t0 - 1e-12)
+    t0, amp, ramp = marks["tail start"]
+    t1 = marks.get("tail2 start", (np.inf,))[0]
+    first = _tail_ramp(_rows(t, (t["v_simt"] >= t0 - 1e-12) & (t["v_simt"] <= t1 + 1e-12)), spec, amp, ramp,
+                       d_tolerance, max_nonlinearity, "unloading after the slow loading (the flowing state)")
+    if first.resolved or "tail2 start" not in marks:
+        return first
+    _, amp2, ramp2 = marks["tail2 start"]
+    second = _tail_ramp(_rows(t, t["v_simt"] >= t1 - 1e-12), spec, amp2, ramp2, d_tolerance, max_nonlinearity,
+                        "a second, larger unloading after the slow loading")
+    better = second if (second.resolved or (second.status == UPPER_BOUND and not (
+        first.status == UPPER_BOUND and first.value <= second.value))) else first
+    other = first if better is second else second
+    better.info["other_unloading"] = f"{other.status}: {other.reason}"
+    return better
+
+
+def _tail_ramp(rows: dict, spec: dict, amp: float, ramp: float, d_tolerance: float, max_nonlinearity: float,
+               method: str) -> Measurement:
     if not amp > 0:
-        return unresolved("the tail did not unload (no compressive stress to unload from)", **_damage(tail))
+        return unresolved("the tail did not unload (no compressive stress to unload from)", **_damage(rows))
     sub = {"fit_from_s": ramp * spec["tail_skip_transits"] / spec["tail_transits"], "ramp_s": ramp}
-    return _G_of_table(tail, sub, d_tolerance, max_nonlinearity,
-                       "unloading after the slow loading (the flowing state)")
+    return _G_of_table(rows, sub, d_tolerance, max_nonlinearity, method)
 
 
 def _G_of_table(t: dict, spec: dict, d_tolerance: float, max_nonlinearity: float, method: str) -> Measurement:
@@ -579,9 +619,14 @@ def _G_of_table(t: dict, spec: dict, d_tolerance: float, max_nonlinearity: float
     change = abs(r_sig) * float(time[idx[-1]] - time[idx[0]])
     info.update(stress_change_Pa=change, stress_fluctuation_Pa=rms)
     if not change > 2.0 * rms:
-        return unresolved(f"the unloading changed the stress by {change:.3g} Pa, within its fluctuations "
-                          f"({rms:.3g} Pa rms beyond the line and the ringing): the contacts rearrange, "
-                          "no elastic response stands out", G, **info)
+        strain = abs(info["strain"])
+        why = (f"the unloading by {strain:.3g} changed the stress by {change:.3g} Pa, within its fluctuations "
+               f"({rms:.3g} Pa rms beyond the line and the ringing)")
+        if strain > 0 and float(sig[idx[0]]) > 0:
+            # no elastic response stands out: a stiffer one would have; G <= (change + 2 rms) / strain
+            return Measurement((change + 2.0 * rms) / strain, UPPER_BOUND, float("nan"),
+                               why + ": G is at most (change + 2 rms) / strain", info)
+        return unresolved(why + ": no elastic response stands out", G, **info)
     if not G > 0:
         return unresolved(f"G = {G:.3g} Pa is not a stiffness", G, **info)
     if nonlin > max_nonlinearity:

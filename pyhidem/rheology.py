@@ -69,6 +69,18 @@ class ProbeResult:
         return self.G_affine.value
 
     @property
+    def G_upper_bound(self) -> tuple[float, str]:
+        """(Pa, what it is): the tightest upper bound of G where G is not
+        resolved: G's own (an unloading that changed the stress less than its
+        fluctuations) or G_affine (the Voigt bound); (nan, "") with neither."""
+        cands = []
+        if self.G.status == UPPER_BOUND and self.G.value > 0:
+            cands.append((self.G.value, "G's upper bound"))
+        if self.G_affine is not None and self.G_affine.status == UPPER_BOUND and self.G_affine.value > 0:
+            cands.append((self.G_affine.value, "G_affine"))
+        return min(cands) if cands else (float("nan"), "")
+
+    @property
     def eta_resolved(self) -> bool:
         return self.eta.resolved
 
@@ -84,10 +96,10 @@ class ProbeResult:
         bound, G_affine (an upper bound of G) makes eta / G_affine a lower
         bound of tau."""
         if not self.G.resolved:
-            if (self.eta.status in (RESOLVED, LOWER_BOUND) and self.G_affine is not None
-                    and self.G_affine.status == UPPER_BOUND and self.G_affine.value > 0):
-                return Measurement(self.eta.value / self.G_affine.value, LOWER_BOUND, float("nan"),
-                                   f"G {self.G.status}; G <= G_affine (the Voigt bound), so tau >= eta / G_affine")
+            bound, name = self.G_upper_bound
+            if self.eta.status in (RESOLVED, LOWER_BOUND) and bound > 0:
+                return Measurement(self.eta.value / bound, LOWER_BOUND, float("nan"),
+                                   f"G {self.G.status}; G <= {name} = {bound:.3g} Pa, so tau >= eta / {name}")
             return unresolved(f"G {self.G.status}")
         if self.eta.status == RESOLVED:
             v = self.eta.value / self.G.value
@@ -135,12 +147,7 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
     if not G.resolved and "tail_transits" in probes.get("eta", {}):
         # rubble: G of the state the slow loading reached, where the checkpoint's
         # own state (at rest under the run's confinement) gave none
-        tail = measure_G_tail(log_path(folder, "eta", tag), probes["eta"], d_tolerance=0.25 * d_tol)
-        if tail.resolved:
-            tail.info["G_probe_unresolved_because"] = G.reason
-            G = tail
-        else:
-            G.reason += f"; unloaded after the slow loading: {tail.reason}"
+        G = _better_G(G, measure_G_tail(log_path(folder, "eta", tag), probes["eta"], d_tolerance=0.25 * d_tol))
     G_ref = G.value if G.resolved else G_aff.value
     if "creep" in probes:
         return ProbeResult(tag, d, G, G_aff, measure_eta_creep(log_path(folder, "creep", tag), probes["creep"],
@@ -148,6 +155,18 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
     eta = measure_eta_rate(log_path(folder, "eta", tag), probes["eta"], G_ref, d_tolerance=d_tol)
     eta2 = measure_eta_rate(log_path(folder, "eta2", tag), probes["eta2"], G_ref, d_tolerance=d_tol)
     return ProbeResult(tag, d, G, G_aff, eta, eta2)
+
+
+def _better_G(probe: Measurement, tail: Measurement) -> Measurement:
+    """The level's G from the G probe (unresolved or an upper bound) and the
+    eta probe's tail: a resolved value first, then the lower of two upper
+    bounds, each saying what the other found."""
+    if tail.resolved or (tail.status == UPPER_BOUND and not (probe.status == UPPER_BOUND
+                                                              and probe.value <= tail.value)):
+        tail.info["G_probe"] = f"{probe.status}: {probe.reason}"
+        return tail
+    probe.reason += f"; unloaded after the slow loading: {tail.status}: {tail.reason}"
+    return probe
 
 
 def _scene_d_tolerance(folder: Path) -> float:
@@ -280,9 +299,10 @@ def transition(rows: list[ProbeResult]) -> dict:
            "orders": orders, "orders_is_lower_bound": a.eta.status == LOWER_BOUND,
            "G_before": a.G_Pa, "G_after": b.G_Pa, "G_before_status": a.G.status, "G_after_status": b.G.status,
            "G_orders": (math.log10(a.G.value / b.G.value) if a.G.resolved and b.G.resolved else None),
-           # G after unresolved but bounded above by G_affine: G falls at least this far
-           "G_orders_at_least": (math.log10(a.G.value / b.G_affine.value)
-                                 if a.G.resolved and not b.G.resolved and b.G_affine.value > 0 else None)}
+           # G after unresolved but bounded above (its own bound or G_affine): G falls at least this far
+           "G_orders_at_least": (math.log10(a.G.value / b.G_upper_bound[0])
+                                 if a.G.resolved and not b.G.resolved and b.G_upper_bound[0] > 0 else None),
+           "G_after_upper_bound": (b.G_upper_bound[1] or None) if not b.G.resolved else None}
     if orders <= 0:
         out["reason"] = "eta does not fall between any two neighbouring levels with a resolved lower side"
     return out
@@ -306,7 +326,8 @@ def transition_summary(rows: list[ProbeResult]) -> str:
     else:
         text += f"; G not resolved on both sides ({tr['G_before_status']}, {tr['G_after_status']})"
         if tr.get("G_orders_at_least") is not None:
-            text += (f", but G after is at most its G_affine, so G falls at least {tr['G_orders_at_least']:.2f} "
+            text += (f", but G after is at most {tr['G_after_upper_bound']}, so G falls at least "
+                     f"{tr['G_orders_at_least']:.2f} "
                      f"orders ({tr['G_before']:.3g} Pa -> <= {10 ** -tr['G_orders_at_least'] * tr['G_before']:.3g} Pa)")
     return text
 
@@ -379,7 +400,8 @@ def format_table(rows: list[ProbeResult]) -> str:
                      f"{(f'{n:.2f}' if math.isfinite(n) else '?'):>16s}")
     lines.append(">= lower bound (eta of a solid: the stress rose elastically through the probe's window; tau "
                  "of such an eta, or eta / G_affine where G is unresolved); "
-                 "<= upper bound (G_affine: every particle moved with the mean strain, the Voigt bound, not G); "
+                 "<= upper bound (G_affine: every particle moved with the mean strain, the Voigt bound, not G; "
+                 "G where an unloading changed the stress by less than its fluctuations); "
                  "? unresolved (reason in rheology.json)")
     return "\n".join(lines)
 

@@ -132,10 +132,17 @@ class Scene(Settable):
         strain: in the demo's rubble with x held, sigma_y - sigma_x rose from
         < 0 to its flow value over 2 s at 2e-4 1/s), and that longer window
         is measured. The first (``eta``) then unloads by
-        ``probe_G_tail_fraction`` of (sigma_y - sigma_x)/G_affine over
-        ``probe_G_transits`` transits at sqrt(G_affine/rho_i): G of the
-        flowing state, taken where the G probe from the checkpoint is
-        unresolved. ``"creep"``: the
+        ``probe_G_tail_fraction`` x (sigma_y - sigma_x)/G_affine (at most
+        ``probe_fast_strain``) over ``probe_G_transits`` transits at
+        sqrt(G_affine/rho_i): G of the flowing state, taken where the G probe
+        from the checkpoint is unresolved. Where the stress fell by less than
+        a tenth (rubble: G_affine overestimates its stiffness many times; in
+        the demo's rubble an unloading by 6.8e-4 changed the stress by 20 Pa
+        of 2.8 kPa), a second unloading 3 x as large, at most
+        ``probe_G_tail_max_strain``; an unloading whose stress change stays
+        within twice the stress's fluctuations bounds G from above. Ice is
+        not unloaded that far (under the signed criterion, less compression
+        breaks beams: 1e-3 broke 1 % of the ice shelf's). ``"creep"``: the
         checkpoint's stress held instead for the slow probe's window (stopping
         once eps_y has grown by ``probe_eta_max_strain``). A probe in which d falls by more than
         ``probe_d_tolerance`` (relative; 0.5 % for G) is unresolved. ``probe_x``:
@@ -222,6 +229,7 @@ class Scene(Settable):
     probe_eta_strain: float = 1.0e-4
     probe_eta_flow_strain: float = 1.0e-3
     probe_G_tail_fraction: float = 1.0
+    probe_G_tail_max_strain: float = 1.0e-3
     probe_eta_min_transits: float = 5.0
     probe_eta_max_strain: float = 0.01
     probe_d_tolerance: float = 0.01
@@ -410,7 +418,7 @@ class Scene(Settable):
         for name in ("probe_fast_strain", "probe_G_fraction", "probe_G_transits", "probe_instant_strain",
                      "probe_eta_rate_factor", "probe_eta_strain", "probe_eta_min_transits", "probe_eta_max_strain",
                      "probe_d_tolerance", "probe_eta_flow_strain", "probe_G_tail_fraction",
-                     "probe_x_hold_transits"):
+                     "probe_G_tail_max_strain", "probe_x_hold_transits"):
             positive(name)
         if not self.probe_G_skip_transits < self.probe_G_transits:
             raise ParameterError(f"probe_G_skip_transits = {self.probe_G_skip_transits} must be < "

@@ -22,7 +22,8 @@ import pytest
 from pyhidem.bpm import beam_section
 from pyhidem.deck import write_scene
 from pyhidem.lattice import particle_volume
-from pyhidem.probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, measure_eta_rate, measure_G, measure_G_tail)
+from pyhidem.probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, UPPER_BOUND, measure_eta_rate, measure_G,
+                             measure_G_tail)
 from pyhidem.rheology import analyze, run_probes
 from pyhidem.run import run_deck
 from pyhidem.scene import preset
@@ -349,8 +350,9 @@ def test_a_flow_in_the_window_must_last_through_the_extension(tmp_path, then):
 def test_G_of_an_elastic_unloading_and_of_rubble_that_rearranges(tmp_path):
     """An unloading ramp on a linear solid gives its slope (resolved, 1e-6);
     one whose slope doubles along the ramp is not linear (unresolved); one
-    whose stress change is within the stress's fluctuations is unresolved,
-    and resolved once the fluctuations are small."""
+    whose stress change is within the stress's fluctuations gives an upper
+    bound (change + 2 rms) / strain, above the true G, and is resolved once
+    the fluctuations are small."""
     spec = {"ramp_s": 1.0, "fit_from_s": 0.2}
     t = np.linspace(0.0, 1.0, 201)
     eps = 1e-3 - 1e-4 * t
@@ -365,7 +367,8 @@ def test_G_of_an_elastic_unloading_and_of_rubble_that_rearranges(tmp_path):
     noise = np.random.default_rng(1).normal(0.0, 400.0, t.size)
     sig3 = 2e3 - 3e6 * (1e-3 - eps) + noise
     m3 = measure_G(_log(tmp_path / "g3.log", t, eps, sig3, kind="G"), spec)
-    assert m3.status == UNRESOLVED and "within its fluctuations" in m3.reason
+    assert m3.status == UPPER_BOUND and "within its fluctuations" in m3.reason
+    assert m3.value > 3e6                  # a bound above the G the log was made with
     # the same unloading with 10 Pa rms is resolved, within its uncertainty
     sig4 = 2e3 - 3e6 * (1e-3 - eps) + noise / 40
     m4 = measure_G(_log(tmp_path / "g4.log", t, eps, sig4, kind="G"), spec)

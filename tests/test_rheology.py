@@ -81,6 +81,11 @@ def test_transition_bounds_the_fall_of_G_by_G_affine():
     rows[1] = _row("e0.004", 0.01, 2e7, 1e7)
     assert transition(rows)["G_orders_at_least"] is None
     assert transition(rows)["G_orders"] == pytest.approx(math.log10(30))
+    # G's own upper bound (an unloading within the stress's fluctuations), tighter than G_affine, wins
+    rows[1] = _row("e0.004", 0.01, 1e6, 1e7, G_status=UPPER_BOUND)
+    tr = transition(rows)
+    assert tr["G_orders_at_least"] == pytest.approx(math.log10(6e8 / 1e6)) and tr["G_after_upper_bound"] == "G's upper bound"
+    assert rows[1].tau.status == LOWER_BOUND and rows[1].tau.value == pytest.approx(1e7 / 1e6)
 
 
 def test_transition_says_when_eta_rises_or_nothing_is_resolved():
@@ -198,12 +203,14 @@ def test_analyze_a_tiny_run_end_to_end(tmp_path):
     assert np.all(np.diff(table["d"]) <= 0)
     statuses = {RESOLVED, LOWER_BOUND, UNRESOLVED}
     for col in ("G_status", "eta_status", "tau_status"):
-        assert set(table[col]) <= statuses
+        assert set(table[col]) <= statuses | ({UPPER_BOUND} if col == "G_status" else set())
     res_G = table["G_status"] == RESOLVED
     assert res_G.sum() >= 3
     assert np.all(table["G_Pa"][res_G] > 0)
     assert np.all(table["G_Pa"][res_G] <= 1.1 * table["G_affine_Pa"][res_G])
-    assert np.all(np.isnan(table["G_Pa"][~res_G]))
+    assert np.all(np.isnan(table["G_Pa"][table["G_status"] == UNRESOLVED]))
+    upper = table["G_status"] == UPPER_BOUND                 # an unloading within the fluctuations
+    assert np.all(table["G_Pa"][upper] > 0)
     intact = table["d"] > 0.999
     assert intact.any() and set(table["eta_status"][intact]) <= {LOWER_BOUND, UNRESOLVED}
     # the bound of a solid loaded at 1e-3 1/s: its stress (> 1e5 Pa) over the rate
