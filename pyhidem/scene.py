@@ -500,12 +500,13 @@ PRESETS: dict[str, dict[str, dict]] = {
         # transit), the study's alpha = 0.35 m, porosity 0.1, loaded to 1 % (the signed
         # criterion makes compressed beams stronger: the avalanche came at eps_y = 3.1e-3 in
         # one run and not by 4.8e-3 in another of the same scene, so 5e-3 is not enough);
-        # damage levels dense where the avalanche comes (d / d_init ~ 0.67), strain levels
+        # damage levels dense where the avalanche comes (d / d_init ~ 0.67), none below 0.6
+        # (levels inside the avalanche land in its rubble once a probe's x hold has passed,
+        # d ~ 0.01: they repeated the strain levels at 1/4 of the probes' cost), strain levels
         # every 1e-3 for the rubble after it (it keeps its d)
         "demo": dict(lx=50.0, ly=50.0, thickness=10.0, d0=2.0, strain_rate=2e-4, strain_max=0.01,
                      alpha=0.35, porosity=0.1, checkpoint_strain_every=1e-3,
-                     checkpoints=(0.99, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.68, 0.66, 0.64,
-                                  0.6, 0.5, 0.4, 0.3, 0.2)),
+                     checkpoints=(0.99, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.68, 0.66, 0.64, 0.6)),
         "paper": dict(lx=10000.0, ly=10000.0, thickness=10.0, d0=2.0, strain_rate=2.8e-5,
                       strain_max=0.10, alpha=0.35, porosity=0.1, confinement="outside"),
     },
