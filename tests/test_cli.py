@@ -237,3 +237,17 @@ def test_ctrl_c_of_probe_stops_every_probe_at_once(tmp_path):
     assert not (d / RunFolder.LOCK).exists()
     from test_runner import wait_gone
     assert wait_gone(d) == []
+
+
+def test_python_m_pyhidem_is_the_command():
+    """`python -m pyhidem presets` prints what `pyhidem presets` prints, exit 0;
+    a bad subcommand exits 2 (argparse) both ways."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    bin_ = Path(sys.executable).parent
+    a = subprocess.run([sys.executable, "-m", "pyhidem", "presets"], capture_output=True, text=True)
+    b = subprocess.run([str(bin_ / "pyhidem"), "presets"], capture_output=True, text=True)
+    assert a.returncode == b.returncode == 0 and a.stdout == b.stdout and "sea-ice" in a.stdout
+    bad = subprocess.run([sys.executable, "-m", "pyhidem", "no-such-command"], capture_output=True, text=True)
+    assert bad.returncode == 2
