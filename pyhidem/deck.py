@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["DECKS_DIR", "DeckInfo", "render", "template_names", "write_scene"]
+__all__ = ["DECKS_DIR", "DeckInfo", "render", "render_file", "template_names", "write_scene"]
 
 _HERE = Path(__file__).resolve().parent
 # decks/ of the source tree; the wheel ships a copy inside the package
@@ -43,7 +43,14 @@ def render(name: str, **values) -> str:
     path = DECKS_DIR / f"{name}.lammps"
     if not path.exists():
         raise FileNotFoundError(f"no deck template {name!r} in {DECKS_DIR} (have: {template_names()})")
-    text = path.read_text()
+    return render_file(path, name, values)
+
+
+def render_file(path: Path, name: str, values: dict) -> str:
+    """The template file ``path`` (named ``name`` in errors) with every
+    ``@key@`` replaced: every placeholder needs a value and every value a
+    placeholder (a KeyError names them), numbers written by ``_fmt``."""
+    text = Path(path).read_text()
     wanted = set(_PLACEHOLDER.findall(text))
     missing = wanted - set(values)
     unused = set(values) - wanted

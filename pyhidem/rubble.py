@@ -354,20 +354,6 @@ class RubbleDeck:
     rates: dict          # tag -> strain rate, 1/s
 
 
-def _render(path: Path, values: dict) -> str:
-    """Fill the ``@key@`` placeholders of ``path`` (as :func:`pyhidem.deck.render`:
-    every placeholder filled, no value unused)."""
-    from .deck import _PLACEHOLDER, _fmt
-    text = path.read_text()
-    wanted = set(_PLACEHOLDER.findall(text))
-    missing, unused = wanted - set(values), set(values) - wanted
-    if missing:
-        raise KeyError(f"deck template {path.name!r} needs values for {sorted(missing)}")
-    if unused:
-        raise KeyError(f"deck template {path.name!r} has no placeholder for {sorted(unused)}")
-    return _PLACEHOLDER.sub(lambda m: _fmt(values[m.group(1)]), text)
-
-
 def _write_data(path: Path, pos: np.ndarray, d: np.ndarray, box: np.ndarray, rho: float) -> None:
     """A data file for ``atom_style sphere`` (LAMMPS) / ``granular`` (LIGGGHTS):
     ``id type diameter density x y z``."""
@@ -418,7 +404,7 @@ def write_rubble(rubble: Rubble, out, engine: str = "lammps") -> RubbleDeck:
     parameter, the rates and the steps). Run them with ``lmp -in in.lammps``
     / ``liggghts -in in.liggghts`` or :func:`run_rubble`.
     """
-    from .deck import DECKS_DIR
+    from .deck import DECKS_DIR, render_file
 
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {list(ENGINES)}, got {engine!r}")
@@ -464,8 +450,9 @@ def write_rubble(rubble: Rubble, out, engine: str = "lammps") -> RubbleDeck:
                       if engine == "liggghts" else "dump_modify     frags sort id format float %.10g")
         else:
             dumps = "# (no dumps: dump_every)"
-        text = _render(template, dict(common, deck_name=name, strain_rate=rate, v_wall=rate * r.ly,
-                                      steps=n_steps, thermo=thermo, dumps=dumps, gravity=gravity))
+        text = render_file(template, template.name,
+                           dict(common, deck_name=name, strain_rate=rate, v_wall=rate * r.ly, steps=n_steps,
+                                thermo=thermo, dumps=dumps, gravity=gravity))
         (out / name).write_text(text)
         decks[tag], steps[tag] = out / name, n_steps
     meta = {"engine": engine, "rubble": r.to_dict(), "n_fragments": int(len(d)), "dt_s": dt,
