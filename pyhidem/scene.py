@@ -297,12 +297,13 @@ class Scene(Settable):
         particles (reduced mass m/2, reduced inertia I/2)."""
         m = self.particle_mass
         inertia = 0.4 * m * (0.5 * self.d0) ** 2
-        L, w, E = self.d0, self.w, self.E
-        G = E / (2 * (1 + self.nu))
-        ka = E * w * w / L
-        ks = 12 * E * w**4 / 12 / L**3
-        kr = 4 * E * w**4 / 12 / L
-        kt = G * w**4 / 6 / L
+        from .bpm import beam_section
+        L, E = self.d0, self.E
+        sec = beam_section(E, self.nu, self.w)
+        ka = E * sec["A"] / L
+        ks = 12 * E * sec["I"] / L**3
+        kr = 4 * E * sec["I"] / L
+        kt = sec["G"] * sec["J"] / L
         z = self.beam_damping
         return (2 * z * math.sqrt(ka * m / 2), 2 * z * math.sqrt(ks * m / 2),
                 2 * z * math.sqrt(kr * inertia / 2), 2 * z * math.sqrt(kt * inertia / 2))

@@ -22,9 +22,10 @@ def beam_omega_max(E: float, nu: float, w: float, L: float, mass: float, radius:
     width ``w`` m, Young's modulus ``E`` Pa and Poisson ratio ``nu``."""
     if min(E, w, L, mass, radius) <= 0 or n_bonds < 1:
         raise ValueError("E, w, L, mass, radius must be > 0 and n_bonds >= 1")
-    A, I = w * w, w**4 / 12.0
-    J = w**4 / 6.0 if torsion_J is None else torsion_J
-    G = E / (2.0 * (1.0 + nu))
+    from .bpm import beam_section
+    sec = beam_section(E, nu, w)
+    A, I, G = sec["A"], sec["I"], sec["G"]
+    J = sec["J"] if torsion_J is None else torsion_J
     inertia = 0.4 * mass * radius * radius
     ka, kt, kb = E * A / L, G * J / L, E * I / L
     k12, k6 = 12.0 * E * I / L**3, 6.0 * E * I / L**2

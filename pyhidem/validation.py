@@ -62,7 +62,8 @@ class Cantilever:
 
     @property
     def EI(self) -> float:
-        return self.E * self.w**4 / 12.0
+        from .bpm import beam_section
+        return self.E * beam_section(self.E, self.nu, self.w)["I"]
 
     @property
     def mass(self) -> float:
