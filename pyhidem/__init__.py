@@ -23,7 +23,9 @@ _LAZY = {
     "Scene": "scene", "preset": "scene", "PRESETS": "scene",
     "write_scene": "deck", "estimate": "deck",
     "write_slurm": "runner",
-    "run_probes": "rheology", "analyze": "rheology", "figures": "rheology",
+    # (pyhidem.figures is the module of the figures; a run folder's figures are
+    # pyhidem.rheology.figures)
+    "run_probes": "rheology", "analyze": "rheology",
     "Slab": "lattice", "RasterBody": "lattice",
     "LammpsError": "run",
 }

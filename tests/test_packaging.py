@@ -77,3 +77,18 @@ def test_render_is_strict():
         render("pull", colour="red", **values)
     with pytest.raises(FileNotFoundError, match="no deck template"):
         render("nonesuch")
+
+
+def test_package_names_are_unambiguous():
+    """Every name in pyhidem.__all__ resolves; pyhidem.figures is the figures
+    module (Figure 3, Figure 4, the maps), the figures of a run folder are
+    pyhidem.rheology.figures."""
+    import types
+
+    import pyhidem
+    for name in pyhidem.__all__:
+        assert getattr(pyhidem, name) is not None, name
+    assert isinstance(pyhidem.figures, types.ModuleType)
+    assert callable(pyhidem.figures.figure4) and callable(pyhidem.figures.figure3)
+    from pyhidem.rheology import figures
+    assert callable(figures) and not isinstance(figures, types.ModuleType)
