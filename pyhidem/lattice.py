@@ -302,11 +302,6 @@ class IceBody:
         b = self.bonds if not include_broken else np.concatenate([self.bonds, self.broken_bonds])
         return np.bincount(b.ravel(), minlength=self.n_particles)
 
-    def write_data(self, path, **kwargs):
-        """Write a LAMMPS data file; see :func:`pyhidem.datafile.write_data`."""
-        from .datafile import write_data
-        return write_data(path, self, **kwargs)
-
 
 def _finish(positions, d0, rho, perturbation, porosity, seed, bounds, info):
     rng_perturb, rng_pores = (np.random.default_rng(s)
