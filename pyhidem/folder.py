@@ -50,6 +50,16 @@ __all__ = ["RunFolder", "FolderError", "FolderBusy", "scene_json", "scene_hash",
            "register_child", "unregister_child", "held_lock"]
 
 
+def _json_object(path: Path) -> dict | None:
+    """The JSON object in ``path``, or None when it is missing, unreadable or
+    not an object."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
 class FolderError(ValueError):
     """A run folder cannot be used as asked; the message says why, on one line."""
 
@@ -323,11 +333,8 @@ class Lock:
             for k, v in list(_held.items()):
                 if v is self:
                     del _held[k]
-        try:
-            info = json.loads(self.path.read_text())
-        except (OSError, ValueError):
-            return
-        if info.get("pid") == os.getpid():
+        info = _json_object(self.path)
+        if info is not None and info.get("pid") == os.getpid():
             with contextlib.suppress(FileNotFoundError):
                 self.path.unlink()
 
@@ -536,11 +543,7 @@ class RunFolder:
     # -- what the folder holds --------------------------------------------
     def read_run(self) -> dict | None:
         """``run.json`` as a dict, or None when it is missing or not a JSON object."""
-        try:
-            data = json.loads(self.run_json.read_text())
-        except (OSError, ValueError):
-            return None
-        return data if isinstance(data, dict) else None
+        return _json_object(self.run_json)
 
     def stored_hash(self) -> str | None:
         """The scene hash ``run.json`` records (None for a folder without one)."""
@@ -617,11 +620,7 @@ class RunFolder:
         return names
 
     def lock_info(self) -> dict | None:
-        try:
-            info = json.loads(self.lock_path.read_text())
-        except (OSError, ValueError):
-            return None
-        return info if isinstance(info, dict) else None
+        return _json_object(self.lock_path)
 
     def live_lock(self) -> list[tuple[int, str]]:
         """The live processes named by the folder's lock file ([] when there is

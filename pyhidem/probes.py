@@ -57,7 +57,8 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["Measurement", "ProbeContext", "write_probes", "probe_kinds", "run_probes", "probe_table",
-           "measure_G", "measure_G_affine", "measure_G_tail", "measure_eta_rate", "measure_eta_creep", "RESOLVED",
+           "measure_G", "measure_G_affine", "measure_G_tail", "better_G", "measure_eta_rate", "measure_eta_creep",
+           "RESOLVED",
            "LOWER_BOUND", "UPPER_BOUND", "UNRESOLVED", "END_MARKER"]
 
 RESOLVED, LOWER_BOUND, UPPER_BOUND, UNRESOLVED = "resolved", "lower_bound", "upper_bound", "unresolved"
@@ -560,11 +561,19 @@ def measure_G_tail(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlin
     _, amp2, ramp2 = marks["tail2 start"]
     second = _tail_ramp(_rows(t, t["v_simt"] >= t1 - 1e-12), spec, amp2, ramp2, d_tolerance, max_nonlinearity,
                         "a second, larger unloading after the slow loading")
-    better = second if (second.resolved or (second.status == UPPER_BOUND and not (
-        first.status == UPPER_BOUND and first.value <= second.value))) else first
-    other = first if better is second else second
-    better.info["other_unloading"] = f"{other.status}: {other.reason}"
-    return better
+    return better_G(first, second, "the first unloading", "the second unloading")
+
+
+def better_G(a: Measurement, b: Measurement, a_name: str, b_name: str) -> Measurement:
+    """Of two measurements of one G (``a`` not resolved): ``b`` if it is
+    resolved or a lower upper bound, else ``a``. The one taken records the
+    other (``info``, and in its reason where it is not a value)."""
+    take_b = b.resolved or (b.status == UPPER_BOUND and not (a.status == UPPER_BOUND and a.value <= b.value))
+    kept, other, other_name = (b, a, a_name) if take_b else (a, b, b_name)
+    kept.info[other_name] = f"{other.status}: {other.reason}"
+    if not kept.resolved:
+        kept.reason += f"; {other_name}: {other.status}: {other.reason}"
+    return kept
 
 
 def _tail_ramp(rows: dict, spec: dict, amp: float, ramp: float, d_tolerance: float, max_nonlinearity: float,

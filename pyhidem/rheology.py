@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from .probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, UPPER_BOUND, Measurement, checkpoints, is_complete, log_path,
-                     measure_eta_creep, measure_eta_rate, measure_G, measure_G_affine, measure_G_tail,
+                     better_G, measure_eta_creep, measure_eta_rate, measure_G, measure_G_affine, measure_G_tail,
                      run_probes, unresolved)
 
 __all__ = ["ProbeResult", "analyze", "figures", "read_rheology", "format_table", "transition",
@@ -147,7 +147,8 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
     if not G.resolved and "tail_transits" in probes.get("eta", {}):
         # rubble: G of the state the slow loading reached, where the checkpoint's
         # own state (at rest under the run's confinement) gave none
-        G = _better_G(G, measure_G_tail(log_path(folder, "eta", tag), probes["eta"], d_tolerance=0.25 * d_tol))
+        tail = measure_G_tail(log_path(folder, "eta", tag), probes["eta"], d_tolerance=0.25 * d_tol)
+        G = better_G(G, tail, "the G probe", "unloaded after the slow loading")
     G_ref = G.value if G.resolved else G_aff.value
     if "creep" in probes:
         return ProbeResult(tag, d, G, G_aff, measure_eta_creep(log_path(folder, "creep", tag), probes["creep"],
@@ -155,18 +156,6 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
     eta = measure_eta_rate(log_path(folder, "eta", tag), probes["eta"], G_ref, d_tolerance=d_tol)
     eta2 = measure_eta_rate(log_path(folder, "eta2", tag), probes["eta2"], G_ref, d_tolerance=d_tol)
     return ProbeResult(tag, d, G, G_aff, eta, eta2)
-
-
-def _better_G(probe: Measurement, tail: Measurement) -> Measurement:
-    """The level's G from the G probe (unresolved or an upper bound) and the
-    eta probe's tail: a resolved value first, then the lower of two upper
-    bounds, each saying what the other found."""
-    if tail.resolved or (tail.status == UPPER_BOUND and not (probe.status == UPPER_BOUND
-                                                              and probe.value <= tail.value)):
-        tail.info["G_probe"] = f"{probe.status}: {probe.reason}"
-        return tail
-    probe.reason += f"; unloaded after the slow loading: {tail.status}: {tail.reason}"
-    return probe
 
 
 def _scene_d_tolerance(folder: Path) -> float:

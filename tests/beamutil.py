@@ -62,6 +62,25 @@ special_bonds lj 1 1 1
 """
 
 
+# the 6 x 3 x 2 FCC bar of fcc_commands(6, 3, 2, d0=1): its end layers pulled apart
+# along x at +-speed (m/s), the rest integrated
+PULLED_BAR = """
+region lend block INF 0.5 INF INF INF INF units box
+region rend block 7.7 INF INF INF INF INF units box
+group lend region lend
+group rend region rend
+group free subtract all lend rend
+fix 1 free nve/bpm/sphere
+fix 2 lend move linear -{speed} 0 0 units box
+fix 3 rend move linear {speed} 0 0 units box
+"""
+
+
+def pulled_bar_commands(speed=0.05):
+    """Commands that pull the end layers of the fcc_commands(6, 3, 2) bar apart."""
+    return PULLED_BAR.format(speed=speed)
+
+
 def nve_energy_run(mass, speed, dt, steps, thermo="v_etot"):
     """Deck lines: random velocities of about ``speed`` (m/s) on particles of
     ``mass`` (kg), NVE with rotations, ``v_etot`` = kinetic + rotational + bond

@@ -6,7 +6,7 @@ import re
 import numpy as np
 import pytest
 
-from beamutil import beam_stiffness_global, fcc_commands
+from beamutil import beam_stiffness_global, fcc_commands, pulled_bar_commands
 from conftest import read_thermo, run_lmp
 from pyhidem.validation import Cantilever
 
@@ -178,15 +178,7 @@ def test_restart_continuation_reproduces_uninterrupted_run(tmp_path):
     steps = 600
     deck = fcc_commands(6, 3, 2, d0=1.0, E=1e9, nu=0.0, boundary="f f f")
     deck = deck.replace("bond_style hidem/beam", "bond_style hidem/beam log breaks_full.txt log/every 1")
-    deck += f"""
-region lend block INF 0.5 INF INF INF INF units box
-region rend block 7.7 INF INF INF INF INF units box
-group lend region lend
-group rend region rend
-group free subtract all lend rend
-fix 1 free nve/bpm/sphere
-fix 2 lend move linear -0.05 0 0 units box
-fix 3 rend move linear 0.05 0 0 units box
+    deck += pulled_bar_commands(0.05) + f"""
 timestep 1e-4
 restart 20 mid.*.restart
 thermo_style custom step ebond f_hidem_beam[1]

@@ -8,7 +8,7 @@ import re
 import numpy as np
 import pytest
 
-from beamutil import fcc_commands, nve_energy_run
+from beamutil import fcc_commands, nve_energy_run, pulled_bar_commands
 from conftest import lammps_error, read_thermo, run_lmp
 from pyhidem.timestep import beam_critical_dt
 
@@ -126,15 +126,7 @@ def test_stable_fracture_passes_the_time_step_check(tmp_path, np_):
     """A bar pulled apart at +-0.05 m/s with a stable step (0.26 of the bound)
     breaks hundreds of beams; the largest mean criterion rise of a step's
     breaks (f_hidem_beam[7]) stays far below the overshoot limit (1)."""
-    deck = fcc_commands(6, 3, 2, d0=D0, E=1e9, nu=0.0, boundary="f f f") + """
-region lend block INF 0.5 INF INF INF INF units box
-region rend block 7.7 INF INF INF INF INF units box
-group lend region lend
-group rend region rend
-group free subtract all lend rend
-fix 1 free nve/bpm/sphere
-fix 2 lend move linear -0.05 0 0 units box
-fix 3 rend move linear 0.05 0 0 units box
+    deck = fcc_commands(6, 3, 2, d0=D0, E=1e9, nu=0.0, boundary="f f f") + pulled_bar_commands(0.05) + """
 timestep 1e-4
 run 600
 print "BREAKS $(f_hidem_beam[1]) RISE $(f_hidem_beam[7])"
