@@ -12,7 +12,8 @@ turns the output into an effective rheology (SI units throughout).
 
 Modules: ``lattice`` (FCC ice bodies), ``datafile`` (LAMMPS data files),
 ``scene`` (parameters and presets), ``deck`` (deck templates of ``decks/``),
-``timestep``, ``runner``/``run`` (running ``lmp``), ``rheology`` (probes, G, eta),
+``timestep``, ``run`` (launching ``lmp``), ``runner`` (a run folder, resumable; with
+``progress`` and ``slurm``), ``rheology`` (probes, G, eta),
 ``dumps``, ``fragments``, ``figures`` (statistics and figures), ``theory``
 (eqs. 1-3 and fits), ``validation`` (scenes with analytic answers).
 """
@@ -22,7 +23,7 @@ __version__ = "0.1.0"
 _LAZY = {
     "Scene": "scene", "preset": "scene", "PRESETS": "scene",
     "write_scene": "deck", "estimate": "deck",
-    "write_slurm": "runner",
+    "write_slurm": "slurm",
     # (pyhidem.figures is the module of the figures; a run folder's figures are
     # pyhidem.rheology.figures)
     "run_probes": "rheology", "analyze": "rheology",
@@ -35,7 +36,8 @@ __all__ = sorted(_LAZY) + ["__version__"]
 
 def __getattr__(name):
     if name in ("runner", "rheology", "theory", "fragments", "figures", "dumps", "lattice",
-                "datafile", "scene", "deck", "timestep", "validation", "engine"):
+                "datafile", "scene", "deck", "timestep", "validation", "engine", "run",
+                "progress", "slurm", "folder", "probes"):
         import importlib
         return importlib.import_module(f".{name}", __name__)
     if name in _LAZY:

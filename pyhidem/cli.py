@@ -290,7 +290,7 @@ def _cmd_analyze(args) -> int:
 
 
 def _cmd_slurm(args) -> int:
-    from .runner import write_slurm
+    from .slurm import write_slurm
     path = write_slurm(args.dir, args.ntasks, time=args.time, partition=args.partition,
                        account=args.account)
     print(f"wrote {path}; submit it from {args.dir} with: sbatch {path.name}")

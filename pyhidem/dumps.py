@@ -77,7 +77,7 @@ __all__ = [
     "DumpFrame", "read_dump", "iter_dump_file", "dump_files", "iter_dumps", "read_dumps",
     "dump_step", "mdanalysis_universe", "read_dump_mdanalysis",
     "BREAK_COLUMNS", "BREAK_DTYPE", "read_break_log",
-    "parse_thermo", "read_thermo", "merge_thermo",
+    "ThermoParser", "parse_thermo", "read_thermo", "merge_thermo",
     "intact_mask", "intact_bonds", "bonds_at",
 ]
 
@@ -621,14 +621,70 @@ def read_break_log(path: PathLike) -> np.ndarray:
 _SKIP_PREFIXES = ("WARNING", "Fix halt condition", "For more information")
 
 
-def parse_thermo(text: str) -> list[dict[str, np.ndarray]]:
-    """Thermo blocks of a LAMMPS log text.
+class ThermoParser:
+    """Thermo rows of LAMMPS output, one line at a time: pyhidem's one reader
+    of thermo output (:func:`parse_thermo` reads a log with it,
+    :func:`pyhidem.runner.run` feeds it the screen output as it comes).
 
-    A block starts at a header line whose first word is ``Step`` and runs over
-    the following rows with one number per column; it ends at the first other
-    line (``Loop time of ...``, ``ERROR``, a blank line ...). Lines starting
-    with ``WARNING``, ``Fix halt condition`` or ``For more information`` inside
-    a block are skipped. ``thermo_style multi`` and ``yaml`` are not read.
+    The rules: a header is a line whose first word is the step column
+    (``Step``) and whose last word is not a number; it names the columns and
+    starts a block. A row is a line of one number per column. Inside a block,
+    lines starting with ``WARNING``, ``Fix halt condition`` or ``For more
+    information`` are skipped; any other line (``Loop time of ...``, an
+    ``ERROR``, a blank line) ends the block. ``thermo_style multi`` and
+    ``yaml`` are not read.
+
+    Parameters
+    ----------
+    step_col : str
+        Name of the step column (``Step`` is always recognised too).
+
+    Attributes
+    ----------
+    columns : list of str or None
+        The current block's header, None outside a block.
+    blocks : int
+        Headers seen so far.
+    """
+
+    def __init__(self, step_col: str = "Step"):
+        self.step_col = step_col
+        self.columns: list[str] | None = None
+        self.blocks = 0
+
+    def values(self, line: str) -> list[float] | None:
+        """Feed one line; its numbers if it is a row of the current block,
+        else None."""
+        parts = line.split()
+        if parts and parts[0] in (self.step_col, "Step") and not _is_number(parts[-1]):
+            self.columns, self.blocks = parts, self.blocks + 1
+            return None
+        if self.columns is None or line.lstrip().startswith(_SKIP_PREFIXES):
+            return None
+        if len(parts) == len(self.columns):
+            try:
+                return [float(v) for v in parts]
+            except ValueError:
+                pass
+        self.columns = None
+        return None
+
+    def feed(self, line: str) -> dict[str, float] | None:
+        """Feed one line; a row (column name -> value) or None."""
+        row = self.values(line)
+        return None if row is None else dict(zip(self.columns, row))
+
+
+def _is_number(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
+
+
+def parse_thermo(text: str) -> list[dict[str, np.ndarray]]:
+    """Thermo blocks of a LAMMPS log text, by the rules of :class:`ThermoParser`.
 
     Parameters
     ----------
@@ -643,38 +699,26 @@ def parse_thermo(text: str) -> list[dict[str, np.ndarray]]:
     """
     if not isinstance(text, str):
         raise ValueError(f"text must be str, got {type(text).__name__}")
-    lines = text.splitlines()
-    blocks = []
-    i, n = 0, len(lines)
-    while i < n:
-        tok = lines[i].split()
-        if not tok or tok[0] != "Step":
-            i += 1
-            continue
-        cols, rows = tok, []
-        i += 1
-        while i < n:
-            line = lines[i]
-            if line.lstrip().startswith(_SKIP_PREFIXES):
-                i += 1
-                continue
-            parts = line.split()
-            if len(parts) != len(cols):
-                break
-            try:
-                rows.append([float(v) for v in parts])
-            except ValueError:
-                break
-            i += 1
-        arr = np.array(rows, dtype=np.float64).reshape(-1, len(cols))
-        block = {}
-        for k, c in enumerate(cols):
-            name, j = c, 2
-            while name in block:  # repeated column names (rare) stay distinct
-                name, j = f"{c}_{j}", j + 1
-            block[name] = arr[:, k].astype(np.int64) if c == "Step" else arr[:, k].copy()
-        blocks.append(block)
-    return blocks
+    parser = ThermoParser()
+    found: list[tuple[list[str], list[list[float]]]] = []
+    for line in text.splitlines():
+        row = parser.values(line)
+        if parser.blocks > len(found):
+            found.append((parser.columns, []))
+        if row is not None:
+            found[-1][1].append(row)
+    return [_thermo_block(cols, rows) for cols, rows in found]
+
+
+def _thermo_block(cols: list[str], rows: list[list[float]]) -> dict[str, np.ndarray]:
+    arr = np.array(rows, dtype=np.float64).reshape(-1, len(cols))
+    block = {}
+    for k, c in enumerate(cols):
+        name, j = c, 2
+        while name in block:  # repeated column names (rare) stay distinct
+            name, j = f"{c}_{j}", j + 1
+        block[name] = arr[:, k].astype(np.int64) if c == "Step" else arr[:, k].copy()
+    return block
 
 
 def read_thermo(path: PathLike) -> list[dict[str, np.ndarray]]:

@@ -1,15 +1,26 @@
-"""Running ``lmp`` (serial or under MPI) on a deck, with LAMMPS errors turned
-into Python exceptions that quote them."""
+"""Launching ``lmp``: the one place that builds its command line (serial, under
+``mpiexec`` or ``srun``), runs it in a process group of its own, stops that
+group, and turns a LAMMPS ERROR into a Python exception that quotes it.
+
+:func:`launch_command` is the command line; :func:`run_deck` runs one deck and
+returns its output (probes, validation scenes); :func:`pyhidem.runner.run`
+runs a whole run folder with progress and resume on the same two pieces.
+"""
 from __future__ import annotations
 
 import os
 import re
+import shlex
+import shutil
+import signal
 import subprocess
 from pathlib import Path
+from typing import Mapping, Sequence
 
 from .engine import lmp_executable, mpiexec_executable
 
-__all__ = ["LammpsError", "run_deck", "RANK_FILES", "rank_wrapper", "rank_error"]
+__all__ = ["LammpsError", "launch_command", "run_deck", "terminate", "RANK_FILES",
+           "rank_wrapper", "rank_error"]
 
 #: Files the ranks other than 0 write their screen output to (see :func:`rank_wrapper`).
 RANK_FILES = "log.rank*.txt"
@@ -23,6 +34,11 @@ RANK_FILES = "log.rank*.txt"
 _RANK_SH = ('r="${PMI_RANK:-${OMPI_COMM_WORLD_RANK:-${SLURM_PROCID:-0}}}"; '
             'if [ "$r" = 0 ]; then exec "$@"; fi; exec "$@" > "log.rank$r.txt" 2>&1')
 
+
+_LAUNCHERS = {"mpiexec": "mpiexec", "mpirun": "mpiexec", "mpiexec.hydra": "mpiexec",
+              "mpirun.openmpi": "mpiexec", "mpiexec.openmpi": "mpiexec",
+              "mpirun.mpich": "mpiexec", "mpiexec.mpich": "mpiexec", "srun": "srun"}
+_NO_LAUNCHER = {"", "none", "serial"}
 
 _ERROR_RE = re.compile(r"^\s*(ERROR(?: on proc \d+)?:.*)$", re.M)
 _LAST_INPUT_RE = re.compile(r"^\s*(Last input line:.*)$", re.M)
@@ -127,6 +143,94 @@ def rank_error(workdir, remove: bool = False) -> str | None:
     return msg
 
 
+def _which(exe: str, env: Mapping[str, str]) -> str | None:
+    if os.sep in exe:
+        return exe if os.access(exe, os.X_OK) else None
+    return shutil.which(exe, path=env.get("PATH", os.defpath))
+
+
+def launch_command(np: int = 1, launcher: str | None = "mpiexec",
+                   lmp: str | Sequence[str] | None = None,
+                   env: Mapping[str, str] | None = None) -> list[str]:
+    """The launcher part of the command line: ``[lmp]``, ``[mpiexec, -n, N, lmp]``
+    or ``[srun, ..., -n, N, lmp]``.
+
+    Parameters
+    ----------
+    np : int
+        Number of MPI ranks (>= 1).
+    launcher : str or None
+        ``"mpiexec"`` (or ``"mpirun"``), ``"srun"``, optionally followed by
+        extra words (``"srun --mpi=pmi2"``, split with :func:`shlex.split`), a
+        full path to one of them, or None / ``"none"`` / ``"serial"`` for no
+        launcher (``np`` must then be 1).  With ``mpiexec`` and ``np == 1``
+        ``lmp`` runs without a launcher; the bare word ``mpiexec`` means the
+        ``mpiexec`` next to this Python (the mpich wheel's) if there is one.
+    lmp : str or sequence of str or None
+        The LAMMPS executable (words allowed, e.g. ``"lmp -sf omp"``); default
+        :func:`pyhidem.engine.lmp_executable`.
+    env : mapping or None
+        Environment whose ``PATH`` is searched.
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    ValueError
+        If ``np`` is not an integer >= 1, ``launcher`` is unknown, or ``lmp``
+        is empty.
+    FileNotFoundError
+        If the launcher or ``lmp`` is not found.
+    """
+    if isinstance(np, bool) or not isinstance(np, int) or np < 1:
+        raise ValueError(f"np must be an integer >= 1, got {np!r}")
+    env = os.environ if env is None else env
+    if lmp is None:
+        lmp_cmd = [lmp_executable()]
+    else:
+        lmp_cmd = shlex.split(lmp) if isinstance(lmp, str) else [str(w) for w in lmp]
+        if not lmp_cmd:
+            raise ValueError(f"lmp must name an executable, got {lmp!r}")
+        found = _which(lmp_cmd[0], env)
+        if found is None:
+            raise FileNotFoundError(f"lmp: executable {lmp_cmd[0]!r} not found")
+        lmp_cmd[0] = found
+    if launcher is None:
+        words: list[str] = []
+    elif isinstance(launcher, str):
+        try:
+            words = shlex.split(launcher)
+        except ValueError as e:
+            raise ValueError(f"launcher {launcher!r} cannot be split: {e}") from None
+    else:
+        raise ValueError(f"launcher must be a string or None, got {launcher!r}")
+    if not words or words[0].lower() in _NO_LAUNCHER:
+        if np != 1:
+            raise ValueError(f"np={np} needs a launcher (launcher={launcher!r}): "
+                             "use 'mpiexec' or 'srun'")
+        return lmp_cmd
+    kind = _LAUNCHERS.get(os.path.basename(words[0]))
+    if kind is None:
+        raise ValueError(f"unknown launcher {words[0]!r} (launcher={launcher!r}): "
+                         f"expected one of {sorted(set(_LAUNCHERS))} or 'none'")
+    if kind == "mpiexec" and np == 1:
+        return lmp_cmd
+    if words[0] == "mpiexec":
+        try:
+            exe = mpiexec_executable()
+        except FileNotFoundError as e:
+            raise FileNotFoundError(f"launcher {launcher!r}: {e}") from None
+    else:
+        exe = _which(words[0], env)
+        if exe is None:
+            raise FileNotFoundError(f"launcher {launcher!r}: {words[0]!r} not found on PATH")
+    # ranks other than 0 write their output to files of their own (run.rank_wrapper)
+    return [exe] + words[1:] + ["-n", str(np)] + rank_wrapper(lmp_cmd)
+
+
+
 def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *, variables=None,
              log: str = "log.lammps", timeout: float | None = None) -> str:
     """Write ``deck`` (unless None) to ``workdir/name`` and run it with ``lmp``.
@@ -146,14 +250,13 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *,
     workdir.mkdir(parents=True, exist_ok=True)
     if deck is not None:
         (workdir / name).write_text(deck)
-    cmd = [lmp_executable(), "-in", name, "-log", log]
+    env = dict(os.environ)
+    env.setdefault("OMP_NUM_THREADS", "1")
+    cmd = launch_command(np, "mpiexec", env=env) + ["-in", name, "-log", str(log)]
     for key, value in (variables or {}).items():
         cmd += ["-var", str(key), str(value)]
     if np > 1:
         rank_error(workdir, remove=True)
-        cmd = [mpiexec_executable(), "-n", str(np)] + rank_wrapper(cmd)
-    env = dict(os.environ)
-    env.setdefault("OMP_NUM_THREADS", "1")
     proc = subprocess.Popen(cmd, cwd=workdir, env=env, stdin=subprocess.DEVNULL,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             errors="replace", start_new_session=True)
@@ -161,7 +264,7 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *,
         register_child(workdir, proc.pid, os.path.basename(cmd[0]))
         stdout, stderr = proc.communicate(timeout=timeout)
     except BaseException:
-        _kill_group(proc)
+        terminate(proc)
         raise
     finally:
         unregister_child(workdir, proc.pid)
@@ -184,21 +287,28 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *,
     return out
 
 
-def _kill_group(proc: subprocess.Popen, grace: float = 5.0) -> None:
-    """Terminate ``proc``'s process group (SIGTERM, then SIGKILL)."""
-    import signal
-    for sig in (signal.SIGTERM, signal.SIGKILL):
+def terminate(proc: subprocess.Popen, grace: float = 10.0) -> None:
+    """Stop ``proc``'s process group (``lmp``, or the launcher and its ranks):
+    SIGTERM, then SIGKILL after ``grace`` s (at once on a second Ctrl-C)."""
+    def send(sig):
         try:
-            os.killpg(proc.pid, sig)
+            if hasattr(os, "killpg"):
+                os.killpg(proc.pid, sig)
+            else:  # pragma: no cover - not POSIX
+                proc.send_signal(sig)
         except (ProcessLookupError, PermissionError):
             pass
+    if proc.poll() is None:
+        send(signal.SIGTERM)
         try:
             proc.wait(timeout=grace)
-            break
         except subprocess.TimeoutExpired:
-            continue
-    try:
-        os.killpg(proc.pid, signal.SIGKILL)        # ranks that outlive the launcher
-    except (ProcessLookupError, PermissionError):
-        pass
-    proc.wait()
+            send(signal.SIGKILL)
+            proc.wait()
+        except KeyboardInterrupt:  # a second Ctrl-C: no more grace
+            send(signal.SIGKILL)
+            proc.wait()
+            raise
+    # the group may outlive its leader (MPI ranks): make sure it is gone
+    if hasattr(os, "killpg"):
+        send(signal.SIGKILL)

@@ -15,35 +15,30 @@ time, damage, ETA), keeps the LAMMPS log in ``DIR/log.lammps``, and turns a
 LAMMPS ``ERROR`` into :class:`~pyhidem.run.LammpsError`.  A run that was
 interrupted (Ctrl-C, a killed job) resumes from its newest restart file through
 the resume deck, which reads the restart file named by the LAMMPS variable
-``restart_file``.  :func:`write_slurm` writes a SLURM batch script doing the
+``restart_file``.  :func:`pyhidem.slurm.write_slurm` writes a SLURM batch script doing the
 same on a cluster.
 """
 from __future__ import annotations
 
 import json
-import math
 import os
 import queue
 import re
-import shlex
-import shutil
-import signal
 import subprocess
-import sys
 import threading
 import time as _time
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Iterable, Mapping, Sequence
+from typing import Mapping, Sequence
 
-from .engine import lmp_executable, mpiexec_executable
+from .dumps import ThermoParser
 from .folder import (RunFolder, cut_back, merge_energy, register_child,
                      restart_step, unregister_child)
-from .run import LammpsError, rank_error, rank_wrapper
+from .progress import Progress, make_progress
+from .run import LammpsError, launch_command, rank_error, terminate
 
-__all__ = ["RunResult", "LammpsError", "run", "write_slurm", "read_run_json",
-           "find_restart", "launch_command", "ThermoParser"]
+__all__ = ["RunResult", "LammpsError", "run", "read_run_json", "find_restart"]
 
 #: Deck run by :func:`run` for a fresh start.
 DECK = RunFolder.DECK
@@ -54,14 +49,9 @@ RUN_JSON = RunFolder.RUN_JSON
 DEFAULT_RESTART_GLOB = "restart/*.restart"
 DEFAULT_RESUME_DECK = RunFolder.RESUME_DECK
 DEFAULT_COLUMNS = {"step": "Step", "time": "Time", "damage": "v_damage"}
-#: Seconds between two plain progress lines (the first and last always show).
-LINE_INTERVAL_S = 30.0
 #: Seconds the child gets to exit after SIGTERM before it is killed.
 TERMINATE_GRACE_S = 10.0
 
-_LAUNCHERS = {"mpiexec": "mpiexec", "mpirun": "mpiexec", "mpiexec.hydra": "mpiexec",
-              "srun": "srun"}
-_NO_LAUNCHER = {"", "none", "serial"}
 _GLOB_CHARS = set("*?[")
 
 
@@ -229,328 +219,6 @@ def _rotate_log(dir: Path) -> Path | None:
     return dest
 
 
-# --------------------------------------------------------------------------
-# thermo output
-
-
-class ThermoParser:
-    """Turns LAMMPS screen lines into thermo rows.
-
-    A thermo block starts with a header line whose first word is the step
-    column (``Step``); the header names the columns.  Rows are lines of as many
-    numbers as the header has names; ``WARNING`` lines inside a block are
-    skipped; ``Loop time`` ends a block.
-
-    Parameters
-    ----------
-    step_col : str
-        Name of the step column.
-    """
-
-    def __init__(self, step_col: str = "Step"):
-        self.step_col = step_col
-        self.columns: list[str] | None = None
-
-    def feed(self, line: str) -> dict[str, float] | None:
-        """Parse one line; return a row (column name -> value) or None."""
-        parts = line.split()
-        if not parts:
-            return None
-        if parts[0] in (self.step_col, "Step"):
-            try:
-                float(parts[-1])
-            except ValueError:
-                self.columns = parts
-                return None
-        if self.columns is None:
-            return None
-        if parts[0] == "Loop" and line.lstrip().startswith("Loop time"):
-            self.columns = None
-            return None
-        if len(parts) != len(self.columns):
-            return None
-        try:
-            values = [float(p) for p in parts]
-        except ValueError:
-            return None
-        return dict(zip(self.columns, values))
-
-
-def _fmt_hms(seconds: float | None) -> str:
-    if seconds is None or not math.isfinite(seconds):
-        return "?"
-    s = int(round(seconds))
-    h, s = divmod(s, 3600)
-    m, s = divmod(s, 60)
-    return f"{h}:{m:02d}:{s:02d}"
-
-
-class _Progress:
-    """Progress state shared by the bar and the plain lines."""
-
-    def __init__(self, total: int | None, dt_s: float | None, columns: Mapping[str, str]):
-        self.total = total
-        self.dt_s = dt_s
-        self.columns = columns
-        self.step: int | None = None
-        self.first_step: int | None = None
-        self.first_wall: float | None = None
-        self.sim_time: float | None = None
-        self.damage: float | None = None
-        self.t0 = _time.monotonic()
-        # read_restart does not restore LAMMPS's accumulated time (Time starts
-        # at 0 again): a resumed run shifts Time to step * dt_s at its first row
-        self.resumed = False
-        self.time_offset = 0.0
-
-    def update(self, row: Mapping[str, float]) -> bool:
-        step_col = self.columns.get("step", "Step")
-        step = row.get(step_col, row.get("Step"))
-        if step is None or not math.isfinite(step):
-            return False
-        self.step = int(step)
-        now = _time.monotonic()
-        t = row.get(self.columns.get("time", "Time"))
-        if self.first_step is None:
-            self.first_step, self.first_wall = self.step, now
-            if self.resumed and t is not None and self.dt_s is not None:
-                self.time_offset = self.step * self.dt_s - t
-        if t is None:
-            if self.dt_s is not None:
-                t = self.step * self.dt_s
-        else:
-            t += self.time_offset
-        self.sim_time = t
-        self.damage = row.get(self.columns.get("damage", "v_damage"))
-        return True
-
-    def eta(self) -> float | None:
-        if self.total is None or self.step is None or self.first_step is None:
-            return None
-        done = self.step - self.first_step
-        if done <= 0:
-            return None
-        rate = done / max(_time.monotonic() - self.first_wall, 1e-9)
-        return max(self.total - self.step, 0) / rate
-
-    def extras(self) -> str:
-        bits = []
-        if self.sim_time is not None:
-            bits.append(f"t={self.sim_time:.4g}" + (" s" if self.dt_s is not None else ""))
-        if self.damage is not None:
-            bits.append(f"damage={self.damage:.4g}")
-        return "  ".join(bits)
-
-    def line(self) -> str:
-        step = self.step if self.step is not None else 0
-        if self.total:
-            head = f"step {step}/{self.total} ({100.0 * step / self.total:.1f}%)"
-        else:
-            head = f"step {step}"
-        parts = [head]
-        ex = self.extras()
-        if ex:
-            parts.append(ex)
-        parts.append(f"elapsed {_fmt_hms(_time.monotonic() - self.t0)}")
-        if self.total is not None:
-            parts.append(f"ETA {_fmt_hms(self.eta())}")
-        return "pyhidem run: " + "  ".join(parts)
-
-    # the display side; overridden below
-    def show(self, final: bool = False) -> None:  # pragma: no cover - abstract
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-class _Silent(_Progress):
-    pass
-
-
-class _Lines(_Progress):
-    """Plain lines on a stream, at most every :data:`LINE_INTERVAL_S`."""
-
-    def __init__(self, *a, stream: IO[str] | None = None, **kw):
-        super().__init__(*a, **kw)
-        self.stream = stream
-        self.last_shown: float | None = None
-        self.last_step_shown: int | None = None
-
-    def _out(self) -> IO[str]:
-        return self.stream if self.stream is not None else sys.stderr
-
-    def show(self, final: bool = False) -> None:
-        if self.step is None:
-            return
-        now = _time.monotonic()
-        due = (self.last_shown is None or now - self.last_shown >= LINE_INTERVAL_S)
-        if self.step == self.last_step_shown:
-            return  # (a new run command repeats the last step)
-        if due or final:
-            out = self._out()
-            print(self.line(), file=out)
-            out.flush()
-            self.last_shown, self.last_step_shown = now, self.step
-
-    def close(self) -> None:
-        self.show(final=True)
-
-
-class _Bar(_Progress):
-    """A tqdm bar on stderr."""
-
-    def __init__(self, *a, **kw):
-        super().__init__(*a, **kw)
-        self.bar = None
-        self.n = 0
-
-    def show(self, final: bool = False) -> None:
-        if self.step is None:
-            return
-        if self.bar is None:
-            from tqdm import tqdm
-            # a resumed run starts the bar where its restart left off
-            self.n = self.first_step or 0
-            self.bar = tqdm(total=self.total, initial=self.n, unit="step",
-                            file=sys.stderr, dynamic_ncols=True, desc="lammps")
-        delta = self.step - self.n
-        if delta:
-            self.n = self.step
-            self.bar.set_postfix_str(self.extras(), refresh=False)
-            if delta > 0:
-                self.bar.update(delta)
-            else:  # a step counter going back (reset_timestep)
-                self.bar.n = self.step
-                self.bar.refresh()
-        elif final:
-            self.bar.set_postfix_str(self.extras())
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.show(final=True)
-            self.bar.close()
-
-
-def _have_tqdm() -> bool:
-    import importlib.util
-    return importlib.util.find_spec("tqdm") is not None
-
-
-def _make_progress(progress, total, dt_s, columns) -> _Progress:
-    if progress is True or progress == "auto":
-        isatty = getattr(sys.stderr, "isatty", lambda: False)
-        try:
-            tty = bool(isatty())
-        except Exception:
-            tty = False
-        kind = "bar" if (tty and _have_tqdm()) else "lines"
-    elif progress is False or progress == "lines":
-        kind = "lines"
-    elif progress is None or progress in ("none", "off"):
-        kind = "none"
-    elif progress == "bar":
-        if not _have_tqdm():
-            raise ValueError("progress='bar' needs tqdm (pip install tqdm)")
-        kind = "bar"
-    else:
-        raise ValueError(f"progress must be True, False, None, 'auto', 'bar', 'lines' "
-                         f"or 'none', got {progress!r}")
-    cls = {"bar": _Bar, "lines": _Lines, "none": _Silent}[kind]
-    return cls(total, dt_s, columns)
-
-
-# --------------------------------------------------------------------------
-# the command line
-
-
-def _which(exe: str, env: Mapping[str, str]) -> str | None:
-    if os.sep in exe:
-        return exe if os.access(exe, os.X_OK) else None
-    return shutil.which(exe, path=env.get("PATH", os.defpath))
-
-
-def launch_command(np: int = 1, launcher: str | None = "mpiexec",
-                   lmp: str | Sequence[str] | None = None,
-                   env: Mapping[str, str] | None = None) -> list[str]:
-    """The launcher part of the command line: ``[lmp]``, ``[mpiexec, -n, N, lmp]``
-    or ``[srun, ..., -n, N, lmp]``.
-
-    Parameters
-    ----------
-    np : int
-        Number of MPI ranks (>= 1).
-    launcher : str or None
-        ``"mpiexec"`` (or ``"mpirun"``), ``"srun"``, optionally followed by
-        extra words (``"srun --mpi=pmi2"``, split with :func:`shlex.split`), a
-        full path to one of them, or None / ``"none"`` / ``"serial"`` for no
-        launcher (``np`` must then be 1).  With ``mpiexec`` and ``np == 1``
-        ``lmp`` runs without a launcher; the bare word ``mpiexec`` means the
-        ``mpiexec`` next to this Python (the mpich wheel's) if there is one.
-    lmp : str or sequence of str or None
-        The LAMMPS executable (words allowed, e.g. ``"lmp -sf omp"``); default
-        :func:`pyhidem.engine.lmp_executable`.
-    env : mapping or None
-        Environment whose ``PATH`` is searched.
-
-    Returns
-    -------
-    list of str
-
-    Raises
-    ------
-    ValueError
-        If ``np`` is not an integer >= 1, ``launcher`` is unknown, or ``lmp``
-        is empty.
-    FileNotFoundError
-        If the launcher or ``lmp`` is not found.
-    """
-    if isinstance(np, bool) or not isinstance(np, int) or np < 1:
-        raise ValueError(f"np must be an integer >= 1, got {np!r}")
-    env = os.environ if env is None else env
-    if lmp is None:
-        lmp_cmd = [lmp_executable()]
-    else:
-        lmp_cmd = shlex.split(lmp) if isinstance(lmp, str) else [str(w) for w in lmp]
-        if not lmp_cmd:
-            raise ValueError(f"lmp must name an executable, got {lmp!r}")
-        found = _which(lmp_cmd[0], env)
-        if found is None:
-            raise FileNotFoundError(f"lmp: executable {lmp_cmd[0]!r} not found")
-        lmp_cmd[0] = found
-    if launcher is None:
-        words: list[str] = []
-    elif isinstance(launcher, str):
-        try:
-            words = shlex.split(launcher)
-        except ValueError as e:
-            raise ValueError(f"launcher {launcher!r} cannot be split: {e}") from None
-    else:
-        raise ValueError(f"launcher must be a string or None, got {launcher!r}")
-    if not words or words[0].lower() in _NO_LAUNCHER:
-        if np != 1:
-            raise ValueError(f"np={np} needs a launcher (launcher={launcher!r}): "
-                             "use 'mpiexec' or 'srun'")
-        return lmp_cmd
-    kind = _LAUNCHERS.get(os.path.basename(words[0]))
-    if kind is None:
-        raise ValueError(f"unknown launcher {words[0]!r} (launcher={launcher!r}): "
-                         f"expected one of {sorted(set(_LAUNCHERS))} or 'none'")
-    if kind == "mpiexec" and np == 1:
-        return lmp_cmd
-    if words[0] == "mpiexec":
-        try:
-            exe = mpiexec_executable()
-        except FileNotFoundError as e:
-            raise FileNotFoundError(f"launcher {launcher!r}: {e}") from None
-    else:
-        exe = _which(words[0], env)
-        if exe is None:
-            raise FileNotFoundError(f"launcher {launcher!r}: {words[0]!r} not found on PATH")
-    # ranks other than 0 write their output to files of their own (run.rank_wrapper)
-    return [exe] + words[1:] + ["-n", str(np)] + rank_wrapper(lmp_cmd)
-
-
 def _check_dir(dir) -> Path:
     if dir is None:
         raise ValueError("dir must be a run folder, got None")
@@ -564,33 +232,6 @@ def _check_dir(dir) -> Path:
 
 # --------------------------------------------------------------------------
 # running
-
-
-def _terminate(proc: subprocess.Popen, grace: float) -> None:
-    """SIGTERM the child's process group, then SIGKILL it after ``grace`` s."""
-    if proc.poll() is not None:
-        return
-    def send(sig):
-        try:
-            if hasattr(os, "killpg"):
-                os.killpg(proc.pid, sig)
-            else:  # pragma: no cover - not POSIX
-                proc.send_signal(sig)
-        except (ProcessLookupError, PermissionError):
-            pass
-    send(signal.SIGTERM)
-    try:
-        proc.wait(timeout=grace)
-    except subprocess.TimeoutExpired:
-        send(signal.SIGKILL)
-        proc.wait()
-    except KeyboardInterrupt:  # a second Ctrl-C: no more grace
-        send(signal.SIGKILL)
-        proc.wait()
-        raise
-    # the group may outlive its leader (MPI ranks): make sure it is gone
-    if hasattr(os, "killpg"):
-        send(signal.SIGKILL)
 
 
 def _reader(stream, q: queue.Queue) -> None:
@@ -662,11 +303,11 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
     launcher : str or None
         ``"mpiexec"`` (default), ``"mpirun"`` or ``"srun"``, optionally with
         extra words (``"srun --mpi=pmi2"``); None for no launcher.  See
-        :func:`launch_command`.
+        :func:`pyhidem.run.launch_command`.
     progress : bool, str or None
         True / ``"auto"``: a tqdm bar on stderr when stderr is a terminal and
         tqdm is installed, else plain progress lines on stderr (at most every
-        :data:`LINE_INTERVAL_S` seconds, plus the first and the last state).
+        :data:`pyhidem.progress.LINE_INTERVAL_S` seconds, plus the first and the last state).
         False / ``"lines"``: always the plain lines.  ``"bar"``: always the
         bar.  None / ``"none"``: nothing.  Progress shows the step against
         run.json's ``total_steps``, the simulated time (the thermo time
@@ -723,6 +364,50 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
     d = _check_dir(dir)
     note = note or (lambda msg: None)
     notes = [] if notes is None else notes
+    full_env = _run_env(timeout, resume, env)
+    cfg = read_run_json(d)
+    bar = make_progress(progress, cfg["total_steps"], cfg["dt_s"], cfg["thermo_columns"])
+    try:
+        base = launch_command(np, launcher, lmp, full_env)
+        args, deck_path, resumed_from = _start(d, cfg, resume, note)
+    except BaseException:
+        _close_quietly(bar)
+        raise
+    bar.resumed = resumed_from is not None
+    static = _glob_static_dir(cfg["restart_glob"])
+    if static:
+        (d / static).mkdir(parents=True, exist_ok=True)
+    cmd = base + args
+    parser = ThermoParser(cfg["thermo_columns"].get("step", "Step"))
+    t0 = _time.monotonic()
+    try:
+        rc, out = _stream(cmd, d, full_env, timeout, parser, bar)
+    finally:
+        if resumed_from is not None:
+            # the resumed deck wrote its energy tally anew: join the part before
+            merge_energy(d)
+    wall = _time.monotonic() - t0
+    _close_quietly(bar)
+    if rc != 0 or out.error_lines:
+        err = _lammps_error(d, rc, out, deck_path)
+        err.resumed_from = resumed_from
+        raise err
+    rank_error(d, remove=True)
+    warnings = []
+    break_log = _break_log(cfg)
+    if RunFolder(d).is_pyhidem() and break_log:
+        w = _check_break_log(d / break_log, cfg["thermo_columns"].get("breaks"),
+                             cfg["thermo_columns"].get("step", "Step"), out.last_row)
+        if w:
+            warnings.append(w)
+    return RunResult(returncode=rc, log_path=d / LOG,
+                     steps_done=bar.step if bar.step is not None else 0,
+                     wall_s=wall, resumed_from=resumed_from, command=cmd,
+                     notes=list(notes), warnings=warnings)
+
+
+def _run_env(timeout, resume, env) -> dict[str, str]:
+    """The child's environment, after checking :func:`_run_once`'s plain arguments."""
     if timeout is not None and (isinstance(timeout, bool) or
                                 not isinstance(timeout, (int, float)) or not timeout > 0):
         raise ValueError(f"timeout must be a positive number of seconds or None, got {timeout!r}")
@@ -734,67 +419,74 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
     full_env.setdefault("OMP_NUM_THREADS", "1")
     if env:
         full_env.update({str(k): str(v) for k, v in env.items()})
-    cfg = read_run_json(d)
-    bar = _make_progress(progress, cfg["total_steps"], cfg["dt_s"], cfg["thermo_columns"])
-    try:
-        base = launch_command(np, launcher, lmp, full_env)
-    except BaseException:
-        _close_quietly(bar)
-        raise
+    return full_env
 
+
+def _break_log(cfg: dict) -> str | None:
+    return cfg.get("break_log") if isinstance(cfg.get("break_log"), str) else None
+
+
+def _start(d: Path, cfg: dict, resume: bool, note) -> tuple[list[str], Path, Path | None]:
+    """How this run starts: ``(lmp arguments, deck, restart resumed from or
+    None)``; prepares the folder for it (outputs cut back to the restart, or
+    an earlier run's results cleared)."""
     restart_glob = cfg["restart_glob"]
     resume_deck = d / cfg["resume_deck"]
     restart = find_restart(d, restart_glob)
-    resumed_from: Path | None = None
     rf = RunFolder(d)
     ours = rf.is_pyhidem()
-    break_log = cfg.get("break_log") if isinstance(cfg.get("break_log"), str) else None
-    try:
-        if resume and restart is not None and resume_deck.is_file():
-            rf.check_resume(restart)
-            step = restart_step(restart)
-            if step is None:
-                step = _last_int(restart.name)
-            note(f"resuming from {restart.relative_to(d).as_posix()}"
-                 + (f" (step {step})" if step is not None else ""))
-            if ours and step is not None:
-                for msg in cut_back(d, step, restart_glob, break_log=break_log):
-                    note(f"resuming at step {step}: {msg}")
-            resumed_from = restart
-            _rotate_log(d)
-            args = ["-in", cfg["resume_deck"], "-log", LOG,
-                    "-var", "restart_file", restart.relative_to(d).as_posix()]
-            deck_path = resume_deck
-            bar.resumed = True
-        else:
-            if not resume and ours:
-                gone = rf.clear_results()
-                if gone:
-                    note(f"--fresh: deleted the earlier run's results ({gone})")
-            elif not resume:
-                for p in _restart_files(d, restart_glob):
-                    p.unlink()
-            elif ours:
-                gone = rf.clear_run_outputs(restart_glob, break_log)
-                if gone:
-                    note(f"no restart file to resume from: starting over without the "
-                         f"earlier start's outputs ({gone})")
-            args = ["-in", DECK, "-log", LOG]
-            deck_path = d / DECK
-    except BaseException:
-        _close_quietly(bar)
-        raise
-    static = _glob_static_dir(restart_glob)
-    if static:
-        (d / static).mkdir(parents=True, exist_ok=True)
-    cmd = base + args
+    break_log = _break_log(cfg)
+    if resume and restart is not None and resume_deck.is_file():
+        rf.check_resume(restart)
+        step = restart_step(restart)
+        if step is None:
+            step = _last_int(restart.name)
+        note(f"resuming from {restart.relative_to(d).as_posix()}"
+             + (f" (step {step})" if step is not None else ""))
+        if ours and step is not None:
+            for msg in cut_back(d, step, restart_glob, break_log=break_log):
+                note(f"resuming at step {step}: {msg}")
+        _rotate_log(d)
+        args = ["-in", cfg["resume_deck"], "-log", LOG,
+                "-var", "restart_file", restart.relative_to(d).as_posix()]
+        return args, resume_deck, restart
+    if not resume and ours:
+        gone = rf.clear_results()
+        if gone:
+            note(f"--fresh: deleted the earlier run's results ({gone})")
+    elif not resume:
+        for p in _restart_files(d, restart_glob):
+            p.unlink()
+    elif ours:
+        gone = rf.clear_run_outputs(restart_glob, break_log)
+        if gone:
+            note(f"no restart file to resume from: starting over without the "
+                 f"earlier start's outputs ({gone})")
+    return ["-in", DECK, "-log", LOG], d / DECK, None
 
-    parser = ThermoParser(cfg["thermo_columns"].get("step", "Step"))
-    last_row: dict = {}
-    tail: deque[str] = deque(maxlen=400)
-    error_lines: list[str] = []  # the first ERROR line and the few after it
-    t0 = _time.monotonic()
-    deadline = t0 + timeout if timeout is not None else None
+
+@dataclass
+class _Output:
+    """What :func:`_stream` kept of the screen output."""
+    tail: deque = field(default_factory=lambda: deque(maxlen=400))
+    error_lines: list = field(default_factory=list)   # the first ERROR line and the few after it
+    last_row: dict = field(default_factory=dict)
+
+    def take(self, line: str) -> None:
+        self.tail.append(line)
+        if self.error_lines and len(self.error_lines) < 4:
+            self.error_lines.append(line)
+        elif not self.error_lines and line.lstrip().startswith("ERROR"):
+            self.error_lines.append(line)
+
+
+def _stream(cmd: list[str], d: Path, full_env: dict, timeout: float | None,
+            parser: ThermoParser, bar: Progress) -> tuple[int, _Output]:
+    """Run ``cmd`` in ``d`` in a process group of its own, feeding its screen
+    output to the parser and the progress; stop the group on any exception
+    (Ctrl-C, the timeout)."""
+    out = _Output()
+    deadline = _time.monotonic() + timeout if timeout is not None else None
     rank_error(d, remove=True)                 # an earlier run's rank files
     try:
         proc = subprocess.Popen(cmd, cwd=d, env=full_env, stdin=subprocess.DEVNULL,
@@ -803,8 +495,6 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
                                 start_new_session=True)
     except BaseException:
         _close_quietly(bar)
-        if resumed_from is not None:
-            merge_energy(d)
         raise
     q: queue.Queue = queue.Queue()
     reader = threading.Thread(target=_reader, args=(proc.stdout, q), daemon=True)
@@ -821,62 +511,44 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
                 line = q.get(timeout=wait)
             except queue.Empty:
                 if deadline is not None and _time.monotonic() >= deadline:
-                    _terminate(proc, TERMINATE_GRACE_S)
-                    raise subprocess.TimeoutExpired(cmd, timeout, output="".join(tail))
+                    terminate(proc, TERMINATE_GRACE_S)
+                    raise subprocess.TimeoutExpired(cmd, timeout, output="".join(out.tail))
                 continue
             if line is None:
                 break
-            tail.append(line)
-            if error_lines and len(error_lines) < 4:
-                error_lines.append(line)
-            elif not error_lines and line.lstrip().startswith("ERROR"):
-                error_lines.append(line)
+            out.take(line)
             row = parser.feed(line)
             if row is not None:
-                last_row = row
+                out.last_row = row
                 if bar.update(row):
                     bar.show()
         rc = proc.wait()
     except BaseException:
         # Ctrl-C, timeout, anything: do not leave LAMMPS running
-        _terminate(proc, TERMINATE_GRACE_S)
+        terminate(proc, TERMINATE_GRACE_S)
         _close_quietly(bar)
         raise
     finally:
         reader.join(timeout=1.0)
         if proc.stdout is not None:
             proc.stdout.close()
-        if resumed_from is not None:
-            # the resumed deck wrote its energy tally anew: join the part before
-            merge_energy(d)
         if proc.poll() is not None:
             unregister_child(d, proc.pid)
-    wall = _time.monotonic() - t0
-    _close_quietly(bar)
-    if rc != 0 or error_lines:
-        # the ERROR block first (it may have scrolled out of the tail), then the tail
-        out = "".join(error_lines) + "".join(tail)
-        if not error_lines:
-            # under MPI the launcher may tear the ranks down before it has passed
-            # their ERROR line on: the other ranks wrote theirs to their own
-            # files, rank 0 to its log
-            logged = rank_error(d) or LammpsError.find_error(_read_text(d / LOG))
-            if logged:
-                out = logged + "\n" + out
-        err = LammpsError.from_output(out, rc, log_path=d / LOG, deck_path=deck_path)
-        err.resumed_from = resumed_from
-        raise err
-    rank_error(d, remove=True)
-    warnings = []
-    if ours and break_log:
-        w = _check_break_log(d / break_log, cfg["thermo_columns"].get("breaks"),
-                             cfg["thermo_columns"].get("step", "Step"), last_row)
-        if w:
-            warnings.append(w)
-    return RunResult(returncode=rc, log_path=d / LOG,
-                     steps_done=bar.step if bar.step is not None else 0,
-                     wall_s=wall, resumed_from=resumed_from, command=cmd,
-                     notes=list(notes), warnings=warnings)
+    return rc, out
+
+
+def _lammps_error(d: Path, rc: int, out: _Output, deck_path: Path) -> LammpsError:
+    """The error of a failed run: its ERROR block first (it may have scrolled
+    out of the tail), then the tail."""
+    text = "".join(out.error_lines) + "".join(out.tail)
+    if not out.error_lines:
+        # under MPI the launcher may tear the ranks down before it has passed
+        # their ERROR line on: the other ranks wrote theirs to their own
+        # files, rank 0 to its log
+        logged = rank_error(d) or LammpsError.find_error(_read_text(d / LOG))
+        if logged:
+            text = logged + "\n" + text
+    return LammpsError.from_output(text, rc, log_path=d / LOG, deck_path=deck_path)
 
 
 def _check_break_log(path: Path, column: str | None, step_col: str, last_row: dict) -> str | None:
@@ -908,221 +580,10 @@ def _read_text(path: Path) -> str:
         return ""
 
 
-def _close_quietly(bar: _Progress) -> None:
+def _close_quietly(bar: Progress) -> None:
     try:
         bar.close()
     except Exception:
         pass
 
 
-# --------------------------------------------------------------------------
-# SLURM
-
-
-def _slurm_cut_back(break_log: str | None) -> list[str]:
-    """Bash lines of job.slurm's resume branch that do what :func:`run` does
-    before a resume: refuse a restart of another scene (``restart/SCENE``
-    against run.json's ``scene_hash``) and cut the outputs the restart has not
-    seen back to its step (break-log and energy-tally rows, later dumps and
-    checkpoints; :func:`pyhidem.folder.cut_back`)."""
-    lines = [
-        "    # the restart must belong to this folder's scene",
-        "    if [ -f restart/SCENE ] && [ -f run.json ]; then",
-        "        want=$(grep -o '\"scene_hash\": *\"[0-9a-f]*\"' run.json | grep -o '[0-9a-f]\\{16\\}' || true)",
-        "        have=$(cat restart/SCENE)",
-        '        if [ -n "$want" ] && [ "$want" != "$have" ]; then',
-        '            echo "job.slurm: $restart was written by another scene ($have; run.json: $want)" >&2',
-        "            exit 1",
-        "        fi",
-        "    fi",
-        "    # cut what the restart has not seen back to its step",
-    ]
-    if break_log:
-        q = shlex.quote(break_log)
-        lines += [f"    if [ -f {q} ]; then",
-                  f"        awk -v s=\"$restart_step\" '/^#/ || $1 <= s' {q} > {q}.tmp && mv {q}.tmp {q}",
-                  "    fi"]
-    lines += [
-        "    # (an energy tally set aside by a resume that was killed: joined first)",
-        "    if [ -f .energy.txt.before ] && [ -f energy.txt ]; then",
-        "        last=$(awk '!/^#/ {s = $1} END {print s + 0}' .energy.txt.before)",
-        "        awk -v s=\"$last\" '!/^#/ && $1 > s' energy.txt >> .energy.txt.before",
-        "        mv .energy.txt.before energy.txt",
-        "    fi",
-        "    if [ -f energy.txt ]; then",
-        "        awk -v s=\"$restart_step\" '/^#/ || $1 <= s' energy.txt > .energy.txt.before && rm energy.txt",
-        "    fi",
-        "    if [ -d dumps ]; then",
-        "        for f in dumps/*; do",
-        '            m=$(basename "$f" | grep -o "[0-9][0-9]*" | tail -n 1 || true)',
-        '            if [ -n "$m" ] && [ "$((10#$m))" -gt "$restart_step" ]; then rm -f "$f"; fi',
-        "        done",
-        "    fi",
-        "    if [ -d checkpoints ]; then",
-        '        find checkpoints -name "*.restart" -newer "$restart" -delete',
-        "    fi",
-    ]
-    return lines
-
-
-_TIME_RE = re.compile(r"^(\d+-\d{1,2}(:\d{2}){0,2}|\d+(:\d{2}){0,2})$")
-_SAFE_GLOB_RE = re.compile(r"^[A-Za-z0-9_./*?\[\]-]+$")
-
-
-def _sbatch_value(name: str, value) -> str:
-    s = str(value)
-    if not s or any(c in s for c in "\n\r") or s != s.strip():
-        raise ValueError(f"{name} must be a one-line value without surrounding spaces, got {value!r}")
-    return s
-
-
-def write_slurm(dir, ntasks: int, time: str = "24:00:00", partition: str | None = None,
-                account: str | None = None, job_name: str | None = None,
-                modules: Iterable[str] = (), lmp: str = "lmp",
-                extra_sbatch: Iterable[str] = ()) -> Path:
-    """Write a SLURM batch script ``DIR/job.slurm`` that runs the folder.
-
-    The script runs ``srun lmp -in in.lammps -log log.lammps``; when the
-    folder holds restart files (run.json's ``restart_glob``) and the resume
-    deck, it runs ``srun lmp -in in.resume.lammps -var restart_file <newest>``
-    instead (the newest by the last number in the file name), keeping the
-    previous log as ``log.lammps.K``, so resubmitting a job that ran out of
-    time continues it. Before a resume it does what :func:`run` does: it
-    refuses a restart of another scene (``restart/SCENE`` against run.json's
-    ``scene_hash``) and cuts the break log, energy tally, dumps and
-    checkpoints back to the restart's step (with awk; checkpoints by their
-    time, newer than the restart file).  Submit it from the run folder: ``cd DIR && sbatch
-    job.slurm``.  Nothing is printed.
-
-    Parameters
-    ----------
-    dir : str or os.PathLike
-        Run folder holding ``in.lammps``.
-    ntasks : int
-        MPI ranks (``#SBATCH --ntasks``).
-    time : str
-        Wall-time limit in a SLURM format (``MM``, ``HH:MM:SS``, ``D-HH:MM``...).
-    partition, account, job_name : str or None
-        ``--partition``, ``--account``, ``--job-name`` (default: the folder's name).
-    modules : iterable of str
-        Environment modules to ``module load`` first.
-    lmp : str
-        LAMMPS executable on the cluster (words allowed, e.g. ``"lmp -sf omp"``).
-    extra_sbatch : iterable of str
-        More sbatch options, e.g. ``"--mem=8G"`` (a leading ``#SBATCH`` is
-        allowed).
-
-    Returns
-    -------
-    pathlib.Path
-        The script, ``DIR/job.slurm``.
-
-    Raises
-    ------
-    ValueError
-        For a bad argument (``ntasks < 1``, a malformed ``time``, ``dir``
-        without ``in.lammps``, a multi-line option...).
-    """
-    d = _check_dir(dir)
-    if isinstance(ntasks, bool) or not isinstance(ntasks, int) or ntasks < 1:
-        raise ValueError(f"ntasks must be an integer >= 1, got {ntasks!r}")
-    if not isinstance(time, str) or not _TIME_RE.match(time.strip()):
-        raise ValueError(f"time must be a SLURM time limit such as '24:00:00' or "
-                         f"'2-00:00:00', got {time!r}")
-    if isinstance(modules, str):
-        modules = [modules]
-    if isinstance(extra_sbatch, str):
-        extra_sbatch = [extra_sbatch]
-    if not isinstance(lmp, str) or not shlex.split(lmp):
-        raise ValueError(f"lmp must name an executable, got {lmp!r}")
-    cfg = read_run_json(d)
-    restart_glob, resume_deck = cfg["restart_glob"], cfg["resume_deck"]
-    break_log = cfg.get("break_log") if isinstance(cfg.get("break_log"), str) else None
-    if break_log is not None and not _SAFE_GLOB_RE.match(break_log):
-        raise ValueError(f"break_log {break_log!r} in {d / RUN_JSON} has characters the batch "
-                         "script cannot use safely")
-    if not _SAFE_GLOB_RE.match(restart_glob):
-        raise ValueError(f"restart_glob {restart_glob!r} in {d / RUN_JSON} has characters "
-                         "the batch script cannot glob safely")
-
-    name = job_name if job_name is not None else d.name
-    sb = [f"#SBATCH --job-name={_sbatch_value('job_name', name)}",
-          f"#SBATCH --ntasks={ntasks}",
-          f"#SBATCH --time={time.strip()}",
-          "#SBATCH --output=slurm-%j.out"]
-    if partition is not None:
-        sb.append(f"#SBATCH --partition={_sbatch_value('partition', partition)}")
-    if account is not None:
-        sb.append(f"#SBATCH --account={_sbatch_value('account', account)}")
-    for opt in extra_sbatch:
-        o = _sbatch_value("extra_sbatch", opt)
-        if o.startswith("#SBATCH"):
-            o = o[len("#SBATCH"):].strip()
-        if not o.startswith("-"):
-            raise ValueError(f"extra_sbatch entries must be sbatch options like '--mem=8G', got {opt!r}")
-        sb.append(f"#SBATCH {o}")
-    mods = []
-    for m in modules:
-        m = _sbatch_value("modules", m)
-        mods.append(f"module load {shlex.quote(m)}")
-    lmp_q = " ".join(shlex.quote(w) for w in shlex.split(lmp))
-    static = _glob_static_dir(restart_glob)
-    q_deck, q_resume, q_log = (shlex.quote(x) for x in (DECK, resume_deck, LOG))
-    lines = [
-        "#!/bin/bash",
-        *sb,
-        "",
-        f"# written by pyhidem for {d.name}; submit from the run folder:",
-        "#   cd <run folder> && sbatch job.slurm",
-        "# resubmitting after a time-out resumes from the newest restart file",
-        "set -euo pipefail",
-        "",
-        f"if [ ! -f {q_deck} ]; then",
-        f'    echo "job.slurm: no {DECK} here ($PWD): submit from the run folder" >&2',
-        "    exit 1",
-        "fi",
-        *mods,
-        'export OMP_NUM_THREADS="${SLURM_CPUS_PER_TASK:-1}"',
-    ]
-    if static:
-        lines.append(f"mkdir -p {shlex.quote(static)}")
-    lines += [
-        "",
-        "# newest restart file: the largest step number in its name",
-        'restart=""',
-        "restart_step=-1",
-        f"for f in {restart_glob}; do",
-        '    [ -f "$f" ] || continue',
-        '    n=$(basename "$f" | grep -o "[0-9][0-9]*" | tail -n 1 || true)',
-        '    n=$((10#${n:-0}))',
-        '    if [ "$n" -gt "$restart_step" ]; then',
-        '        restart="$f"',
-        '        restart_step="$n"',
-        "    fi",
-        "done",
-        "",
-        f'if [ -n "$restart" ] && [ -f {q_resume} ]; then',
-        f"    if [ -f {q_log} ]; then",
-        "        k=1",
-        f"        while [ -e {q_log}.$k ]; do k=$((k + 1)); done",
-        f"        mv {q_log} {q_log}.$k",
-        "    fi",
-        '    echo "resuming from $restart"',
-        *_slurm_cut_back(break_log),
-        "    rc=0",
-        f'    srun {lmp_q} -in {q_resume} -log {q_log} -var restart_file "$restart" || rc=$?',
-        "    # the resumed deck wrote its energy tally anew: join the part before",
-        "    if [ -f .energy.txt.before ]; then",
-        '        if [ -f energy.txt ]; then awk -v s="$restart_step" \'!/^#/ && $1 > s\' energy.txt '
-        ">> .energy.txt.before; fi",
-        "        mv .energy.txt.before energy.txt",
-        "    fi",
-        '    exit "$rc"',
-        "else",
-        f"    srun {lmp_q} -in {q_deck} -log {q_log}",
-        "fi",
-        "",
-    ]
-    path = d / "job.slurm"
-    path.write_text("\n".join(lines))
-    return path

@@ -21,8 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pyhidem.engine import lmp_executable as lmp_exe
-from pyhidem.engine import mpiexec_executable as mpiexec_exe
+from pyhidem.run import launch_command
 
 
 def _env() -> dict:
@@ -58,9 +57,7 @@ def run_lmp(deck: str, cwd: Path, np_: int = 1, name: str = "in.lammps",
     """Write ``deck`` to ``cwd/name`` and run it with ``lmp`` (``mpiexec -n np_``)."""
     cwd = Path(cwd)
     (cwd / name).write_text(deck)
-    cmd = [lmp_exe(), "-in", name, "-log", "log.lammps"]
-    if np_ > 1:
-        cmd = [mpiexec_exe(), "-n", str(np_)] + cmd
+    cmd = launch_command(np_, "mpiexec") + ["-in", name, "-log", "log.lammps"]
     proc = subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True,
                           timeout=timeout)
     if check and proc.returncode != 0:

@@ -23,6 +23,7 @@ import pytest
 from beamutil import fcc_commands
 from engineutil import need
 from pyhidem.dumps import read_break_log
+from pyhidem.run import launch_command
 from pyhidem.validation import Cantilever, PullTest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -76,8 +77,8 @@ def run_ompi(deck: str, cwd: Path, np_: int = 2, name: str = "in.lammps",
     """Run ``deck`` with the Open MPI ``lmp`` on ``np_`` ranks; return stdout."""
     cwd = Path(cwd)
     (cwd / name).write_text(deck)
-    cmd = [MPIRUN, "--allow-run-as-root", "-np", str(np_), str(LMP), "-in", name,
-           "-log", f"log.{name}", "-nocite"]
+    cmd = launch_command(np_, f"{MPIRUN} --allow-run-as-root", lmp=[str(LMP)], env=_env()) + \
+        ["-in", name, "-log", f"log.{name}", "-nocite"]
     proc = subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True, timeout=timeout)
     if proc.returncode != 0:
         raise AssertionError(f"{' '.join(cmd)} failed (rc={proc.returncode}):\n"

@@ -1,4 +1,4 @@
-"""pyhidem.runner: running a run folder with progress, errors, resume, SLURM.
+"""pyhidem.runner, .run, .progress, .slurm: running a run folder with progress, errors, resume, SLURM.
 
 Tiny plain-LAMMPS decks (LJ fcc, no plugin needed), written by the tests.
 """
@@ -17,9 +17,11 @@ from pathlib import Path
 
 import pytest
 
-from pyhidem import runner
-from pyhidem.run import LammpsError
-from pyhidem.runner import find_restart, launch_command, run, write_slurm
+from pyhidem import progress
+from pyhidem.dumps import ThermoParser
+from pyhidem.run import LammpsError, launch_command
+from pyhidem.runner import find_restart, run
+from pyhidem.slurm import write_slurm
 
 HEAD = """\
 units lj
@@ -126,7 +128,7 @@ exec "$@"
 
 
 def test_progress_lines_reach_total(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(runner, "LINE_INTERVAL_S", 0.0)
+    monkeypatch.setattr(progress, "LINE_INTERVAL_S", 0.0)
     d = make_dir(tmp_path)
     res = run(d, progress=False)
     assert res.returncode == 0
@@ -144,7 +146,7 @@ def test_progress_lines_reach_total(tmp_path, capsys, monkeypatch):
 
 
 def test_progress_lines_are_periodic_and_end_at_total(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(runner, "LINE_INTERVAL_S", 3600.0)
+    monkeypatch.setattr(progress, "LINE_INTERVAL_S", 3600.0)
     d = make_dir(tmp_path)
     run(d, progress=True)  # stderr is captured, not a TTY: plain lines
     lines = progress_lines(capsys.readouterr().err)
@@ -153,7 +155,7 @@ def test_progress_lines_are_periodic_and_end_at_total(tmp_path, capsys, monkeypa
 
 
 def test_progress_counts_steps_over_several_run_commands(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(runner, "LINE_INTERVAL_S", 0.0)
+    monkeypatch.setattr(progress, "LINE_INTERVAL_S", 0.0)
     d = make_dir(tmp_path, deck(run="run 60\nrun 40"))
     res = run(d, progress=False)
     assert res.steps_done == 100
@@ -163,7 +165,7 @@ def test_progress_counts_steps_over_several_run_commands(tmp_path, capsys, monke
 
 
 def test_progress_without_run_json(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(runner, "LINE_INTERVAL_S", 0.0)
+    monkeypatch.setattr(progress, "LINE_INTERVAL_S", 0.0)
     text = deck().replace("thermo_style custom step time temp v_damage",
                           "thermo_style custom step temp")
     d = make_dir(tmp_path, text, run_json=None)
@@ -201,7 +203,7 @@ def test_progress_none_is_silent(tmp_path, capsys):
 
 
 def test_thermo_parser_skips_warnings_and_ends_at_loop_time():
-    p = runner.ThermoParser()
+    p = ThermoParser()
     lines = ["Per MPI rank memory 3.1 | 3.1 | 3.1 Mbytes", "   Step   Time   Temp",
              "  0   0   1.0", "WARNING: something odd (src/x.cpp:1)", " 10 0.05 0.8",
              "Loop time of 0.01 on 1 procs for 10 steps with 256 atoms", "1 2 3"]
@@ -276,7 +278,7 @@ def interrupted_dir(tmp_path):
 
 
 def test_resume_picks_newest_restart(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(runner, "LINE_INTERVAL_S", 0.0)
+    monkeypatch.setattr(progress, "LINE_INTERVAL_S", 0.0)
     d = interrupted_dir(tmp_path)
     first_log = (d / "log.lammps").read_text()
     capsys.readouterr()

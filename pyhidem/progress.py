@@ -1,0 +1,209 @@
+"""Progress of a running LAMMPS job, from its thermo rows: a tqdm bar on a
+terminal, plain lines elsewhere (logs, CI, ``nohup``), or nothing.
+
+:func:`make_progress` picks the display; :func:`pyhidem.runner.run` feeds it
+the rows of :class:`pyhidem.dumps.ThermoParser`.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time as _time
+from typing import IO, Mapping
+
+__all__ = ["Progress", "make_progress", "LINE_INTERVAL_S"]
+
+#: Seconds between two plain progress lines (the first and last always show).
+LINE_INTERVAL_S = 30.0
+
+
+def _fmt_hms(seconds: float | None) -> str:
+    if seconds is None or not math.isfinite(seconds):
+        return "?"
+    s = int(round(seconds))
+    h, s = divmod(s, 3600)
+    m, s = divmod(s, 60)
+    return f"{h}:{m:02d}:{s:02d}"
+
+
+class Progress:
+    """Progress state shared by the bar and the plain lines."""
+
+    def __init__(self, total: int | None, dt_s: float | None, columns: Mapping[str, str]):
+        self.total = total
+        self.dt_s = dt_s
+        self.columns = columns
+        self.step: int | None = None
+        self.first_step: int | None = None
+        self.first_wall: float | None = None
+        self.sim_time: float | None = None
+        self.damage: float | None = None
+        self.t0 = _time.monotonic()
+        # read_restart does not restore LAMMPS's accumulated time (Time starts
+        # at 0 again): a resumed run shifts Time to step * dt_s at its first row
+        self.resumed = False
+        self.time_offset = 0.0
+
+    def update(self, row: Mapping[str, float]) -> bool:
+        step_col = self.columns.get("step", "Step")
+        step = row.get(step_col, row.get("Step"))
+        if step is None or not math.isfinite(step):
+            return False
+        self.step = int(step)
+        now = _time.monotonic()
+        t = row.get(self.columns.get("time", "Time"))
+        if self.first_step is None:
+            self.first_step, self.first_wall = self.step, now
+            if self.resumed and t is not None and self.dt_s is not None:
+                self.time_offset = self.step * self.dt_s - t
+        if t is None:
+            if self.dt_s is not None:
+                t = self.step * self.dt_s
+        else:
+            t += self.time_offset
+        self.sim_time = t
+        self.damage = row.get(self.columns.get("damage", "v_damage"))
+        return True
+
+    def eta(self) -> float | None:
+        if self.total is None or self.step is None or self.first_step is None:
+            return None
+        done = self.step - self.first_step
+        if done <= 0:
+            return None
+        rate = done / max(_time.monotonic() - self.first_wall, 1e-9)
+        return max(self.total - self.step, 0) / rate
+
+    def extras(self) -> str:
+        bits = []
+        if self.sim_time is not None:
+            bits.append(f"t={self.sim_time:.4g}" + (" s" if self.dt_s is not None else ""))
+        if self.damage is not None:
+            bits.append(f"damage={self.damage:.4g}")
+        return "  ".join(bits)
+
+    def line(self) -> str:
+        step = self.step if self.step is not None else 0
+        if self.total:
+            head = f"step {step}/{self.total} ({100.0 * step / self.total:.1f}%)"
+        else:
+            head = f"step {step}"
+        parts = [head]
+        ex = self.extras()
+        if ex:
+            parts.append(ex)
+        parts.append(f"elapsed {_fmt_hms(_time.monotonic() - self.t0)}")
+        if self.total is not None:
+            parts.append(f"ETA {_fmt_hms(self.eta())}")
+        return "pyhidem run: " + "  ".join(parts)
+
+    # the display side; overridden below
+    def show(self, final: bool = False) -> None:  # pragma: no cover - abstract
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+class _Silent(Progress):
+    """Nothing shown."""
+
+
+class _Lines(Progress):
+    """Plain lines on a stream, at most every :data:`LINE_INTERVAL_S`."""
+
+    def __init__(self, *a, stream: IO[str] | None = None, **kw):
+        super().__init__(*a, **kw)
+        self.stream = stream
+        self.last_shown: float | None = None
+        self.last_step_shown: int | None = None
+
+    def _out(self) -> IO[str]:
+        return self.stream if self.stream is not None else sys.stderr
+
+    def show(self, final: bool = False) -> None:
+        if self.step is None:
+            return
+        now = _time.monotonic()
+        due = (self.last_shown is None or now - self.last_shown >= LINE_INTERVAL_S)
+        if self.step == self.last_step_shown:
+            return  # (a new run command repeats the last step)
+        if due or final:
+            out = self._out()
+            print(self.line(), file=out)
+            out.flush()
+            self.last_shown, self.last_step_shown = now, self.step
+
+    def close(self) -> None:
+        self.show(final=True)
+
+
+class _Bar(Progress):
+    """A tqdm bar on stderr."""
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        self.bar = None
+        self.n = 0
+
+    def show(self, final: bool = False) -> None:
+        if self.step is None:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+            # a resumed run starts the bar where its restart left off
+            self.n = self.first_step or 0
+            self.bar = tqdm(total=self.total, initial=self.n, unit="step",
+                            file=sys.stderr, dynamic_ncols=True, desc="lammps")
+        delta = self.step - self.n
+        if delta:
+            self.n = self.step
+            self.bar.set_postfix_str(self.extras(), refresh=False)
+            if delta > 0:
+                self.bar.update(delta)
+            else:  # a step counter going back (reset_timestep)
+                self.bar.n = self.step
+                self.bar.refresh()
+        elif final:
+            self.bar.set_postfix_str(self.extras())
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.show(final=True)
+            self.bar.close()
+
+
+def _have_tqdm() -> bool:
+    import importlib.util
+    return importlib.util.find_spec("tqdm") is not None
+
+
+def make_progress(progress, total: int | None, dt_s: float | None,
+                  columns: Mapping[str, str]) -> Progress:
+    """The progress display for ``progress`` (see :func:`pyhidem.runner.run`):
+    True / ``"auto"`` a bar on a terminal with tqdm, else lines; False /
+    ``"lines"``; ``"bar"``; None / ``"none"``. ``total`` steps (or None),
+    ``dt_s`` the time step in s (or None), ``columns`` run.json's
+    ``thermo_columns``."""
+    if progress is True or progress == "auto":
+        isatty = getattr(sys.stderr, "isatty", lambda: False)
+        try:
+            tty = bool(isatty())
+        except Exception:
+            tty = False
+        kind = "bar" if (tty and _have_tqdm()) else "lines"
+    elif progress is False or progress == "lines":
+        kind = "lines"
+    elif progress is None or progress in ("none", "off"):
+        kind = "none"
+    elif progress == "bar":
+        if not _have_tqdm():
+            raise ValueError("progress='bar' needs tqdm (pip install tqdm)")
+        kind = "bar"
+    else:
+        raise ValueError(f"progress must be True, False, None, 'auto', 'bar', 'lines' "
+                         f"or 'none', got {progress!r}")
+    cls = {"bar": _Bar, "lines": _Lines, "none": _Silent}[kind]
+    return cls(total, dt_s, columns)
+
+
