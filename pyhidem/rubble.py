@@ -319,13 +319,12 @@ def rayleigh_time(rubble: Rubble) -> float:
 
 
 def choose_rubble_timestep(rubble: Rubble) -> tuple[float, str]:
-    """(dt in s, why): the given ``dt`` or ``safety`` x :func:`rayleigh_time`."""
-    tr = rayleigh_time(rubble)
-    if rubble.dt is not None:
-        return rubble.dt, f"given; {rubble.dt / tr:.3g} of the Rayleigh time {tr:.4g} s of the smallest fragment"
-    dt = rubble.safety * tr
-    return dt, (f"{rubble.safety:g} x the Rayleigh time {tr:.4g} s of the smallest fragment "
-                f"(d = {rubble.d_min:g} m, E = {rubble.E:g} Pa, nu = {rubble.nu:g})")
+    """(dt in s, why): the given ``dt`` or ``safety`` x :func:`rayleigh_time`
+    (the DEM convention for contacts; :func:`pyhidem.timestep.pick_timestep`)."""
+    from .timestep import pick_timestep
+    bound = {f"smallest fragment (d = {rubble.d_min:g} m, E = {rubble.E:g} Pa, "
+             f"nu = {rubble.nu:g})": rayleigh_time(rubble)}
+    return pick_timestep(bound, rubble.safety, rubble.dt, what="Rayleigh time")
 
 
 def tangential_damping_ratio(nu: float) -> float:

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["beam_omega_max", "beam_critical_dt"]
+__all__ = ["beam_omega_max", "beam_critical_dt", "hertz_omega", "damping_factor",
+           "pick_timestep", "choose_timestep"]
 
 
 def beam_omega_max(E: float, nu: float, w: float, L: float, mass: float, radius: float,
@@ -58,11 +59,34 @@ def damping_factor(zeta: float) -> float:
     return math.sqrt(1.0 + zeta * zeta) - zeta
 
 
+def pick_timestep(bounds: dict[str, float], safety: float, given: float | None = None,
+                  what: str = "stability bound 2/omega", note: str = "") -> tuple[float, str]:
+    """pyhidem's one time-step policy: ``safety`` times the smallest of
+    ``bounds`` (mode -> s), or the ``given`` step with how it compares.
+
+    Every scene goes through it (:func:`choose_timestep` for ice scenes, the
+    validation scenes, :func:`pyhidem.rubble.choose_rubble_timestep` with the
+    Rayleigh time as its bound); ``what`` names the kind of bound in the
+    reason, ``note`` is added to it. Returns ``(dt in s, reason)``.
+    """
+    if not bounds or not all(b > 0 and math.isfinite(b) for b in bounds.values()):
+        raise ValueError(f"bounds must be positive finite times (s), got {bounds!r}")
+    if not (math.isfinite(safety) and 0 < safety <= 1):
+        raise ValueError(f"safety must be in (0, 1], got {safety!r}")
+    stiffest = min(bounds, key=bounds.get)
+    limit = bounds[stiffest]
+    detail = ", ".join(f"{k} {v:.3g} s" for k, v in bounds.items())
+    if given is not None:
+        return given, (f"given; {given / limit:.2f} x the smallest {what} "
+                       f"({stiffest}; {detail}){note}")
+    return safety * limit, f"{safety:g} x the smallest {what}, from the {stiffest} ({detail}){note}"
+
+
 def choose_timestep(scene) -> tuple[float, dict, str]:
-    """Time step (s) for a :class:`pyhidem.scene.Scene`: ``safety`` times the
-    smallest Verlet bound 2/omega of the modes present -- beams (Gershgorin bound
-    for 12 beams, reduced for their damping), contacts (Hertz at an overlap of 5 %
-    of d0), heave (buoyancy).
+    """Time step (s) for a :class:`pyhidem.scene.Scene` by :func:`pick_timestep`:
+    ``safety`` times the smallest Verlet bound 2/omega of the modes present --
+    beams (Gershgorin bound for 12 beams, reduced for their damping), contacts
+    (Hertz at an overlap of 5 % of d0), heave (buoyancy).
 
     The beams' damping is explicit: a particle held by n beams, each damped at
     the ratio ``beam_damping`` of its own mode, has its stiffest mode damped at
@@ -81,14 +105,7 @@ def choose_timestep(scene) -> tuple[float, dict, str]:
         "contacts": 2.0 / hertz_omega(scene.contact_modulus, scene.contact_nu, r, m, 0.05 * scene.d0),
         "heave": 2.0 / math.sqrt(scene.rho_w * scene.g * math.pi * r * r / m),
     }
-    stiffest = min(bounds, key=bounds.get)
-    limit = bounds[stiffest]
-    detail = ", ".join(f"{k} {v:.3g} s" for k, v in bounds.items())
     damp = (f"; the beams' bound includes their damping (ratio {zeta:.2g} of the stiffest mode: "
             f"x{damping_factor(zeta):.3f})" if scene.beam_damping > 0 else "")
-    if scene.dt is not None:
-        return scene.dt, bounds, (f"given; {scene.dt / limit:.2f} x the smallest stability bound "
-                                  f"2/omega ({stiffest}; {detail}){damp}")
-    dt = scene.safety * limit
-    return dt, bounds, (f"{scene.safety} x the smallest stability bound 2/omega, from the {stiffest} "
-                        f"({detail}){damp}")
+    dt, reason = pick_timestep(bounds, scene.safety, scene.dt, note=damp)
+    return dt, bounds, reason

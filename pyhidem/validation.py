@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass
 
 from .deck import render
-from .timestep import beam_critical_dt
+from .timestep import beam_critical_dt, pick_timestep
 
 __all__ = ["Cantilever", "FloatingSlab", "PullTest", "TensionBar"]
 
@@ -79,8 +79,10 @@ class Cantilever:
         return self.load * self.length**3 / (3.0 * self.EI)
 
     def timestep(self) -> float:
-        return self.safety * beam_critical_dt(self.E, self.nu, self.w, self.d0, self.mass,
-                                              0.5 * self.d0, n_bonds=2)
+        """``safety`` x the beams' Verlet bound (a chain: 2 beams per particle)."""
+        bound = beam_critical_dt(self.E, self.nu, self.w, self.d0, self.mass, 0.5 * self.d0,
+                                 n_bonds=2)
+        return pick_timestep({"beams": bound}, self.safety)[0]
 
     def deck(self) -> str:
         # first bending mode of the cantilever; critical viscous damping for it
@@ -170,7 +172,6 @@ class FloatingSlab:
 
         from .datafile import write_data
         from .lattice import Slab, particle_volume
-        from .timestep import beam_critical_dt
 
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
@@ -182,10 +183,10 @@ class FloatingSlab:
         write_data(folder / "ice.data", body, margin=(self.d0, self.d0, H))
         m = self.rho_i * particle_volume(self.d0)
         w = 0.6 * self.d0
-        dt = self.safety * beam_critical_dt(self.E, 0.0, w, self.d0, m, 0.5 * self.d0, n_bonds=12)
         # heave of the whole slab: stiffness rho_w g lx ly against its mass
         M = m * body.n_particles
         omega = math.sqrt(self.rho_w * self.g * slab.lx_eff * slab.ly_eff / M)
+        dt = _lattice_timestep(self.E, w, self.d0, m, self.safety, heave_omega=omega)
         gamma = 2.0 * m * omega             # per particle: critical for the slab's heave
         steps = int(math.ceil(12.0 / omega / dt))
         deck = render("floating_slab", n_atoms=body.n_particles, d0=self.d0, thickness=H,
@@ -224,7 +225,6 @@ class TensionBar:
 
         from .datafile import write_data
         from .lattice import Slab, particle_volume
-        from .timestep import beam_critical_dt
 
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
@@ -237,7 +237,7 @@ class TensionBar:
         L0 = x[x > x_hi].mean() - x[x < x_lo].mean()
         m = self.rho * particle_volume(self.d0)
         w = 0.6 * self.d0
-        dt = self.safety * beam_critical_dt(self.E, 0.0, w, self.d0, m, 0.5 * self.d0, n_bonds=12)
+        dt = _lattice_timestep(self.E, w, self.d0, m, self.safety)
         speed = 0.5 * self.rate * L0
         steps = int(math.ceil(5.0 * self.eps_c / self.rate / dt))
         return render("tension_bar", lx=slab.lx_eff, ly=slab.ly_eff, lz=slab.thickness_eff, d0=self.d0,
@@ -245,3 +245,13 @@ class TensionBar:
                       beam_coeff=f"{self.E!r} 0.0 {w!r} {self.eps_c!r} {self.alpha!r}",
                       pair_cut=1.2 * self.d0, dt=dt, x_lo=x_lo, x_hi=x_hi, L0=L0,
                       area=slab.ly_eff * slab.thickness_eff, thermo=max(1, steps // 200), steps=steps)
+
+
+def _lattice_timestep(E: float, w: float, d0: float, mass: float, safety: float,
+                      heave_omega: float | None = None) -> float:
+    """The validation lattices' step by the one policy: ``safety`` x the
+    smallest bound of 12 undamped beams (nu = 0) and, when floating, the heave."""
+    bounds = {"beams": beam_critical_dt(E, 0.0, w, d0, mass, 0.5 * d0, n_bonds=12)}
+    if heave_omega is not None:
+        bounds["heave"] = 2.0 / heave_omega
+    return pick_timestep(bounds, safety)[0]
