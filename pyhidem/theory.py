@@ -42,7 +42,7 @@ The Maxwell elasto-brittle model (Dansereau et al. 2016) takes ``E = E0 d``,
 matches a measured eta(d), :func:`alpha_from_sequence` the alpha implied by a
 sequence curve of given ``l/L``.
 
-Fits (:func:`fit_sequence`, :func:`fit_critical`, :func:`fit_exponential`,
+Fits (:func:`fit_sequence`, :func:`fit_critical`, :func:`fit_decay`,
 :func:`fit_intact`, :func:`fit_maxwell`, all bundled by :func:`fit_run`) work on
 ``ln S`` because eta spans orders of magnitude; uncertainties ``sigma`` of S
 enter as ``sigma / S`` in log space. Without ``sigma`` the covariance is scaled
@@ -58,7 +58,7 @@ import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, ClassVar, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -75,9 +75,9 @@ __all__ = [
     "sequence_end", "sequence_state", "sequence_curve",
     "critical_power_law", "exponential_law", "maxwell_viscosity",
     # fits
-    "Estimate", "SequenceFit", "PowerLawFit", "ExponentialFit", "IntactFit",
+    "Estimate", "SequenceFit", "CriticalFit", "DecayFit", "IntactFit",
     "MaxwellFit", "RunFit",
-    "fit_sequence", "fit_critical", "fit_exponential", "fit_intact", "fit_maxwell",
+    "fit_sequence", "fit_critical", "fit_decay", "fit_intact", "fit_maxwell",
     "alpha_from_sequence", "fit_run",
 ]
 
@@ -494,10 +494,17 @@ class Estimate:
 
 
 class _Result:
-    """Mixin: ``to_dict()`` / ``to_json()`` over the dataclass fields."""
+    """Mixin: ``to_dict()`` / ``to_json()`` over the dataclass fields.
+
+    ``to_dict()["kind"]`` is the class name unless the class sets
+    ``_KIND``: the name written into files (rheology.json's ``"fit"``), kept
+    when a class is renamed so that files stay comparable.
+    """
+
+    _KIND: ClassVar[str | None] = None
 
     def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"kind": type(self).__name__}
+        out: dict[str, Any] = {"kind": self._KIND or type(self).__name__}
         for name in self.__dataclass_fields__:  # type: ignore[attr-defined]
             if name.startswith("_"):
                 continue
@@ -579,8 +586,16 @@ class SequenceFit(_Result):
 
 
 @dataclass(frozen=True)
-class PowerLawFit(_Result):
-    """Fit of ``S = A (d_frac - d)^(-gamma)`` over ``window[0] < d_frac - d <= window[1]``."""
+class CriticalFit(_Result):
+    """Fit of the critical law ``S = A (d_frac - d)^(-gamma)`` (usually eta) over
+    ``window[0] < d_frac - d <= window[1]``, by :func:`fit_critical`.
+
+    Serialized with ``"kind": "PowerLawFit"``, its name before the rename (not
+    to be confused with :class:`pyhidem.fragments.PowerLawFit`, a size
+    distribution fit).
+    """
+
+    _KIND: ClassVar[str | None] = "PowerLawFit"
 
     gamma: Estimate
     A: Estimate
@@ -596,8 +611,16 @@ class PowerLawFit(_Result):
 
 
 @dataclass(frozen=True)
-class ExponentialFit(_Result):
-    """Fit of ``S = A exp(c d)`` over ``d_range[0] <= d < d_range[1]``."""
+class DecayFit(_Result):
+    """Fit of the post-fragmentation decay ``S = A exp(c d)`` of G or eta over
+    ``d_range[0] <= d < d_range[1]``, by :func:`fit_decay`.
+
+    Serialized with ``"kind": "ExponentialFit"``, its name before the rename
+    (not to be confused with :class:`pyhidem.fragments.ExponentialFit`, a
+    keel-depth distribution fit).
+    """
+
+    _KIND: ClassVar[str | None] = "ExponentialFit"
 
     c: Estimate
     A: Estimate
@@ -646,9 +669,9 @@ class RunFit(_Result):
 
     eta_sequence: SequenceFit
     G_sequence: SequenceFit | None
-    eta_critical: PowerLawFit | None
-    eta_exponential: ExponentialFit | None
-    G_exponential: ExponentialFit | None
+    eta_critical: CriticalFit | None
+    eta_exponential: DecayFit | None
+    G_exponential: DecayFit | None
     eta_intact: IntactFit | None
     G_intact: IntactFit | None
     alpha: MaxwellFit | None
@@ -836,6 +859,223 @@ def _profile_interval(lx: FloatArray, costs: FloatArray, threshold: float, lx_be
     return (float(math.exp(ends[0])), float(math.exp(ends[1])))
 
 
+_SEQ_NPAR = 5   # ln S0, d_end, l/L, log10 d_b_min, c: the parameters of _ln_sequence
+
+
+class _SequenceProblem:
+    """One :func:`fit_sequence` call's cleaned data (``dd``, ``y = ln S``,
+    ``sig`` of ln S or None, weights ``w``), the bounds ``lo``/``hi`` of the
+    five parameters, and :meth:`refine`, the least-squares step every stage
+    of the fit uses; ``errors`` collects the messages of failed refinements."""
+
+    def __init__(self, dd: FloatArray, y: FloatArray, sig: FloatArray | None, max_nfev: int):
+        self.dd, self.y, self.sig, self.max_nfev = dd, y, sig, max_nfev
+        ymax = float(np.max(y))
+        self.lo = [ymax - 25.0, 1e-3, 1e-4, -15.0, 0.0]
+        self.hi = [ymax + 25.0, 1.0, 0.999, 0.0, 200.0]
+        self.w = np.ones_like(y) if sig is None else 1.0 / sig**2
+        self.lo_a, self.hi_a = np.array(self.lo), np.array(self.hi)
+        self.errors: list[str] = []
+
+    def refine(self, p0: Sequence[float], fixed: tuple[int, float] | None = None,
+               nfev: int | None = None) -> tuple[FloatArray, FloatArray, float] | None:
+        """curve_fit from p0, optionally with parameter fixed[0] held at fixed[1]
+        (its covariance is then NaN); None if the fit fails. ``nfev``: the
+        evaluation budget, default ``max_nfev``."""
+        nfev = self.max_nfev if nfev is None else nfev
+        lo, hi, lo_a, hi_a = self.lo, self.hi, self.lo_a, self.hi_a
+        p0 = np.clip(np.asarray(p0, dtype=float), lo_a + 1e-9, hi_a - 1e-9)
+        try:
+            if fixed is None:
+                return _curve_fit(_ln_sequence, self.dd, self.y, p0, self.sig, bounds=(lo, hi),
+                                  max_nfev=nfev)
+            i_fix, v_fix = fixed
+            keep = [i for i in range(_SEQ_NPAR) if i != i_fix]
+
+            def f4(dv: FloatArray, *q: float) -> FloatArray:
+                return _ln_sequence(dv, *np.insert(np.asarray(q), i_fix, v_fix))
+            p4, _, cost = _curve_fit(f4, self.dd, self.y, p0[keep], self.sig,
+                                     bounds=(lo_a[keep], hi_a[keep]), max_nfev=nfev)
+            return np.insert(p4, i_fix, v_fix), np.full((_SEQ_NPAR, _SEQ_NPAR), np.nan), cost
+        except FitError as exc:
+            self.errors.append(str(exc))
+            return None
+
+
+def _fit_from_starts(prob: _SequenceProblem, n_starts: int, l_over_L_grid: Sequence[float],
+                     quantity: str) -> tuple[FloatArray, FloatArray, float]:
+    """Refine the best ``n_starts`` nodes of :func:`_sequence_starts`; the
+    lowest-cost fit as (popt, pcov, cost). Raises FitError if none converged."""
+    best: tuple[FloatArray, FloatArray, float] | None = None
+    for _, p0 in _sequence_starts(prob.dd, prob.y, prob.w, n_starts, l_over_L_grid):
+        res = prob.refine(p0)
+        if res is not None and (best is None or res[2] < best[2]):
+            best = res
+    if best is None:
+        raise FitError(f"fit_sequence({quantity}): no start converged ({'; '.join(prob.errors[:2])})")
+    return best
+
+
+def _profile_l_over_L(prob: _SequenceProblem, best: tuple[FloatArray, FloatArray, float],
+                      n_profile: int) -> tuple[tuple, FloatArray, FloatArray, list]:
+    """Profile of the cost over l/L (the other four parameters refitted at each
+    of ``n_profile`` log-spaced values plus the best one), from the best fit
+    and from the best grid node at that l/L. A profile point cheaper than the
+    best fit restarts the fit there and the scan is repeated once.
+
+    Returns (best, xs, costs, refits): the possibly improved best fit, the
+    scanned l/L, the lowest cost at each, and every refit at each (lists of
+    (popt, pcov, cost))."""
+    for _attempt in range(2):
+        xs = np.unique(np.append(np.geomspace(prob.lo[2], prob.hi[2], n_profile), best[0][2]))
+        prof: list = []
+        extra: list = []
+        for xf in xs:
+            cands = [best[0].copy()] + [p for _, p in _sequence_starts(prob.dd, prob.y, prob.w, 1, [xf])]
+            cands[0][2] = xf
+            r = [q for q in (prob.refine(p, (2, float(xf)), 300) for p in cands) if q is not None]
+            prof.append(min(r, key=lambda q: q[2]) if r else None)
+            extra.append(r)
+        costs = np.array([np.inf if q is None else q[2] for q in prof])
+        k = int(np.argmin(costs))
+        if costs[k] < best[2] * (1.0 - 1e-6) - 1e-12:
+            res = prob.refine(prof[k][0])           # a better basin: refit everything there
+            ok_res = res is not None and res[2] <= costs[k] * (1.0 + 1e-6) + 1e-12
+            best = res if ok_res else (prof[k][0], np.full((_SEQ_NPAR, _SEQ_NPAR), np.inf), costs[k])
+            continue
+        break
+    return best, xs, costs, extra
+
+
+def _scan_d_end(prob: _SequenceProblem, popt: FloatArray, interval: tuple[float, float],
+                threshold: float) -> list[FloatArray]:
+    """Second scan, over d_end inside the gap between the data around it: at
+    fixed l/L the bottom of the drop can still slide between two samples.
+    Refits with d_end held at fractions of the gap, l/L started at the best
+    value and at the finite ends of ``interval``; returns the parameters of
+    every refit with cost <= ``threshold``."""
+    dd = prob.dd
+    e_best = float(popt[1])
+    below, above = dd[dd < e_best], dd[dd >= e_best]
+    e_lo = float(below.max()) if below.size else prob.lo[1]
+    e_hi = float(above.min()) if above.size else prob.hi[1]
+    xs_ok = [x_ for x_ in interval if np.isfinite(x_)]
+    accepted: list[FloatArray] = []
+    for fr in (1e-3, 0.01, 0.1, 0.3, 0.5, 0.7, 0.9, 0.99, 0.999):
+        ef = e_lo + fr * (e_hi - e_lo)
+        cands = []
+        for x_ in [popt[2]] + xs_ok:
+            p = popt.copy()
+            p[1], p[2] = ef, x_
+            cands.append(p)
+        # every acceptable refit counts: in a flat direction the minimum is arbitrary
+        accepted += [q[0] for q in (prob.refine(p, (1, ef), 300) for p in cands)
+                     if q is not None and q[2] <= threshold]
+    return accepted
+
+
+def _sequence_intervals(prob: _SequenceProblem, best: tuple[FloatArray, FloatArray, float],
+                        n_profile: int) -> tuple[tuple, tuple[float, float], tuple[float, float]]:
+    """The profile scans of :func:`fit_sequence`: an interval of l/L that stays
+    honest when the data do not resolve the width of the drop, and the range
+    of d_frac over all acceptable refits (cost within one residual variance,
+    or 1 with sigma, of the best). Returns (best, l_over_L_interval,
+    d_frac_interval); ``best`` may have improved during the scan."""
+    best, xs, costs, extra = _profile_l_over_L(prob, best, n_profile)
+    dof = max(prob.dd.size - _SEQ_NPAR, 1)
+    delta = 1.0 if prob.sig is not None else best[2] / dof
+    threshold = best[2] + delta
+    interval = _profile_interval(np.log(xs), costs, threshold, math.log(best[0][2]))
+    accepted = [q[0] for r in extra for q in r if q[2] <= threshold]
+    accepted += _scan_d_end(prob, best[0], interval, threshold)
+    dfs = [_d_frac_of(q) for q in accepted]
+    df_interval = (float(min(dfs)), float(max(dfs))) if dfs else (math.nan, math.nan)
+    return best, interval, df_interval
+
+
+def _bootstrap_cov(prob: _SequenceProblem, popt: FloatArray, pcov: FloatArray, n_boot: int,
+                   seed: int | None) -> tuple[FloatArray, str]:
+    """Covariance from ``n_boot`` bootstrap resamples (points with replacement,
+    refit from ``popt``) and its label ``"bootstrap(N)"``; ``(pcov,
+    "covariance")`` unchanged if fewer than 2 resamples could be fitted."""
+    dd, y, sig = prob.dd, prob.y, prob.sig
+    rng = np.random.default_rng(seed)
+    samples = []
+    for _ in range(int(n_boot)):
+        idx = rng.integers(0, dd.size, dd.size)
+        if np.unique(dd[idx]).size < _SEQ_NPAR + 1:
+            continue
+        try:
+            pb, _, _ = _curve_fit(_ln_sequence, dd[idx], y[idx], popt,
+                                  None if sig is None else sig[idx], bounds=(prob.lo, prob.hi),
+                                  max_nfev=prob.max_nfev)
+        except FitError:
+            continue
+        samples.append(pb)
+    if len(samples) >= 2:
+        return np.cov(np.asarray(samples).T), f"bootstrap({len(samples)})"
+    return pcov, "covariance"
+
+
+def _d_frac_of(p: FloatArray) -> float:
+    """d_frac of the fit parameters (ln S0, d_end, l/L, log10 d_b_min, c)."""
+    return _dfrac_from_end(p[1], p[2], min(10.0 ** p[3], p[1]))
+
+
+def _drop_orders_of(p: FloatArray) -> float:
+    """Decades of the drop (:func:`drop_orders`) of the fit parameters."""
+    df_ = _d_frac_of(p)
+    return math.log10(p[2] * df_ / min(10.0 ** p[3], df_) + 1.0 - p[2])
+
+
+def _n_in_drop(dd: FloatArray, popt: FloatArray, d_frac: float) -> int:
+    """Points on the visible drop: inside the band branch, 10 % below the
+    intact line and 10 % above the bottom."""
+    lnS0, d_end = popt[0], popt[1]
+    band = (dd < d_frac) & (dd >= d_end)
+    ln_model = _ln_sequence(dd, *popt)
+    ln_bottom = _ln_sequence(np.array([d_end]), *popt)[0]
+    return int(np.sum(band & (ln_model < lnS0 + np.log(np.maximum(dd, 1e-300)) - 0.1)
+                      & (ln_model > ln_bottom + 0.1)))
+
+
+def _sequence_result(prob: _SequenceProblem, popt: FloatArray, pcov: FloatArray, method: str,
+                     interval: tuple[float, float], df_interval: tuple[float, float], *,
+                     quantity: str, units: str, n_excluded: int) -> SequenceFit:
+    """The :class:`SequenceFit` of the best parameters: the derived d_frac,
+    d_end, d_b_min and drop with delta-method errors; a resolved drop (2 or
+    more points inside it) widens the scan intervals to at least ± stderr."""
+    err = _stderr(pcov)
+    lnS0, d_end, x, ldb, c = popt
+    S0 = math.exp(lnS0)
+    dbm = min(10.0 ** ldb, d_end)
+    steps = 1e-7 * np.maximum(np.abs(popt), 1e-3)
+    df = _d_frac_of(popt)
+    n_in = _n_in_drop(prob.dd, popt, df)
+    lo, hi = prob.lo, prob.hi
+    if n_in >= 2 and np.isfinite(interval[0]) and math.isfinite(err[2]):
+        # a resolved drop: the scan grid is coarse, the interval is at least ± stderr
+        interval = (max(min(interval[0], x - err[2]), lo[2]), min(max(interval[1], x + err[2]), hi[2]))
+    sdf = _propagate(_d_frac_of, popt, pcov, steps)
+    if n_in >= 2 and np.isfinite(df_interval[0]) and math.isfinite(sdf):
+        df_interval = (min(df_interval[0], df - sdf), max(df_interval[1], df + sdf))
+    df_interval = (min(df_interval[0], df), max(df_interval[1], df)) \
+        if np.isfinite(df_interval[0]) else df_interval
+    return SequenceFit(
+        S0=Estimate(S0, S0 * err[0], units),
+        d_frac=Estimate(df, sdf, UNITS_NONE),
+        l_over_L=Estimate(x, err[2], UNITS_NONE),
+        d_b_min=Estimate(dbm, dbm * math.log(10.0) * err[3], UNITS_NONE),
+        c=Estimate(c, err[4], UNITS_NONE),
+        d_end=Estimate(d_end, err[1], UNITS_NONE),
+        drop_orders=Estimate(_drop_orders_of(popt), _propagate(_drop_orders_of, popt, pcov, steps),
+                             UNITS_NONE),
+        quantity=quantity, n_points=int(prob.dd.size), n_excluded=n_excluded,
+        rms_log10=_rms_log10(_ln_sequence, prob.dd, prob.y, popt), cov=pcov.tolist(),
+        stderr_method=method, l_over_L_interval=interval, d_frac_interval=df_interval,
+        n_in_drop=n_in)
+
+
 def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
                  quantity: str = "eta", units: str | None = None,
                  d_range: tuple[float, float] = (0.0, 1.0),
@@ -905,150 +1145,22 @@ def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
     ``d_b_min`` by its depth; if the drop falls between two samples, ``l/L``
     is only bounded and its stderr is large (or ``inf``).
     """
+    # (long only by its docstring; the steps are the helpers above, in order)
     units = units or (UNITS_ETA if quantity.lower().startswith("eta") else UNITS_G)
     dd, y, sig, n_excl = _prepare(d, S, sigma, quantity, d_range[0], d_range[1])
-    n_par = 5
-    _need(dd.size, n_par + 2, f"fit_sequence({quantity})")
-    ymax = float(np.max(y))
-    lo = [ymax - 25.0, 1e-3, 1e-4, -15.0, 0.0]
-    hi = [ymax + 25.0, 1.0, 0.999, 0.0, 200.0]
-    w = np.ones_like(y) if sig is None else 1.0 / sig**2
-    lo_a, hi_a = np.array(lo), np.array(hi)
-    errors: list[str] = []
-
-    def refine(p0: Sequence[float], fixed: tuple[int, float] | None = None, nfev: int = max_nfev,
-               ) -> tuple[FloatArray, FloatArray, float] | None:
-        """curve_fit from p0, optionally with parameter fixed[0] held at fixed[1]."""
-        p0 = np.clip(np.asarray(p0, dtype=float), lo_a + 1e-9, hi_a - 1e-9)
-        try:
-            if fixed is None:
-                return _curve_fit(_ln_sequence, dd, y, p0, sig, bounds=(lo, hi), max_nfev=nfev)
-            i_fix, v_fix = fixed
-            keep = [i for i in range(n_par) if i != i_fix]
-
-            def f4(dv: FloatArray, *q: float) -> FloatArray:
-                return _ln_sequence(dv, *np.insert(np.asarray(q), i_fix, v_fix))
-            p4, _, cost = _curve_fit(f4, dd, y, p0[keep], sig,
-                                     bounds=(lo_a[keep], hi_a[keep]), max_nfev=nfev)
-            return np.insert(p4, i_fix, v_fix), np.full((n_par, n_par), np.nan), cost
-        except FitError as exc:
-            errors.append(str(exc))
-            return None
-
-    best: tuple[FloatArray, FloatArray, float] | None = None
-    for _, p0 in _sequence_starts(dd, y, w, n_starts, l_over_L_grid):
-        res = refine(p0)
-        if res is not None and (best is None or res[2] < best[2]):
-            best = res
-    if best is None:
-        raise FitError(f"fit_sequence({quantity}): no start converged ({'; '.join(errors[:2])})")
-    # profile of the cost over l/L (the other four refitted): an interval that
-    # stays honest when the data do not resolve the width of the drop
+    _need(dd.size, _SEQ_NPAR + 2, f"fit_sequence({quantity})")
+    prob = _SequenceProblem(dd, y, sig, max_nfev)
+    best = _fit_from_starts(prob, n_starts, l_over_L_grid, quantity)
     interval: tuple[float, float] = (math.nan, math.nan)
     df_interval: tuple[float, float] = (math.nan, math.nan)
     if n_profile > 0:
-        for _attempt in range(2):
-            xs = np.unique(np.append(np.geomspace(lo[2], hi[2], n_profile), best[0][2]))
-            prof: list = []
-            extra: list = []
-            for xf in xs:
-                cands = [best[0].copy()] + [p for _, p in _sequence_starts(dd, y, w, 1, [xf])]
-                cands[0][2] = xf
-                r = [q for q in (refine(p, (2, float(xf)), 300) for p in cands) if q is not None]
-                prof.append(min(r, key=lambda q: q[2]) if r else None)
-                extra.append(r)
-            costs = np.array([np.inf if q is None else q[2] for q in prof])
-            k = int(np.argmin(costs))
-            if costs[k] < best[2] * (1.0 - 1e-6) - 1e-12:
-                res = refine(prof[k][0])           # a better basin: refit everything there
-                ok_res = res is not None and res[2] <= costs[k] * (1.0 + 1e-6) + 1e-12
-                best = res if ok_res else (prof[k][0], np.full((n_par, n_par), np.inf), costs[k])
-                continue
-            break
-        dof = max(dd.size - n_par, 1)
-        delta = 1.0 if sig is not None else best[2] / dof
-        interval = _profile_interval(np.log(xs), costs, best[2] + delta, math.log(best[0][2]))
-        accepted = [q[0] for r in extra for q in r if q[2] <= best[2] + delta]
-        # second scan, over d_end inside the gap between the data around it: at
-        # fixed l/L the bottom of the drop can still slide between two samples
-        e_best = float(best[0][1])
-        below, above = dd[dd < e_best], dd[dd >= e_best]
-        e_lo = float(below.max()) if below.size else lo[1]
-        e_hi = float(above.min()) if above.size else hi[1]
-        xs_ok = [x_ for x_ in interval if np.isfinite(x_)]
-        for fr in (1e-3, 0.01, 0.1, 0.3, 0.5, 0.7, 0.9, 0.99, 0.999):
-            ef = e_lo + fr * (e_hi - e_lo)
-            cands = []
-            for x_ in [best[0][2]] + xs_ok:
-                p = best[0].copy()
-                p[1], p[2] = ef, x_
-                cands.append(p)
-            # every acceptable refit counts: in a flat direction the minimum is arbitrary
-            accepted += [q[0] for q in (refine(p, (1, ef), 300) for p in cands)
-                         if q is not None and q[2] <= best[2] + delta]
-        dfs = [_dfrac_from_end(q[1], q[2], min(10.0 ** q[3], q[1])) for q in accepted]
-        if dfs:
-            df_interval = (float(min(dfs)), float(max(dfs)))
+        best, interval, df_interval = _sequence_intervals(prob, best, n_profile)
     popt, pcov, _ = best
     method = "covariance"
     if n_boot > 0:
-        rng = np.random.default_rng(seed)
-        samples = []
-        for _ in range(int(n_boot)):
-            idx = rng.integers(0, dd.size, dd.size)
-            if np.unique(dd[idx]).size < n_par + 1:
-                continue
-            try:
-                pb, _, _ = _curve_fit(_ln_sequence, dd[idx], y[idx], popt,
-                                      None if sig is None else sig[idx], bounds=(lo, hi),
-                                      max_nfev=max_nfev)
-            except FitError:
-                continue
-            samples.append(pb)
-        if len(samples) >= 2:
-            pcov = np.cov(np.asarray(samples).T)
-            method = f"bootstrap({len(samples)})"
-    err = _stderr(pcov)
-    lnS0, d_end, x, ldb, c = popt
-    S0 = math.exp(lnS0)
-    dbm = min(10.0 ** ldb, d_end)
-    steps = 1e-7 * np.maximum(np.abs(popt), 1e-3)
-
-    def g_frac(p: FloatArray) -> float:
-        return _dfrac_from_end(p[1], p[2], min(10.0 ** p[3], p[1]))
-
-    def g_drop(p: FloatArray) -> float:
-        df_ = g_frac(p)
-        return math.log10(p[2] * df_ / min(10.0 ** p[3], df_) + 1.0 - p[2])
-
-    df = g_frac(popt)
-    # points on the visible drop: inside the band branch, 10 % below the
-    # intact line and 10 % above the bottom
-    band = (dd < df) & (dd >= d_end)
-    ln_model = _ln_sequence(dd, *popt)
-    ln_bottom = _ln_sequence(np.array([d_end]), *popt)[0]
-    n_in = int(np.sum(band & (ln_model < lnS0 + np.log(np.maximum(dd, 1e-300)) - 0.1)
-                      & (ln_model > ln_bottom + 0.1)))
-    if n_in >= 2 and np.isfinite(interval[0]) and math.isfinite(err[2]):
-        # a resolved drop: the scan grid is coarse, the interval is at least ± stderr
-        interval = (max(min(interval[0], x - err[2]), lo[2]), min(max(interval[1], x + err[2]), hi[2]))
-    sdf = _propagate(g_frac, popt, pcov, steps)
-    if n_in >= 2 and np.isfinite(df_interval[0]) and math.isfinite(sdf):
-        df_interval = (min(df_interval[0], df - sdf), max(df_interval[1], df + sdf))
-    df_interval = (min(df_interval[0], df), max(df_interval[1], df)) \
-        if np.isfinite(df_interval[0]) else df_interval
-    return SequenceFit(
-        S0=Estimate(S0, S0 * err[0], units),
-        d_frac=Estimate(df, sdf, UNITS_NONE),
-        l_over_L=Estimate(x, err[2], UNITS_NONE),
-        d_b_min=Estimate(dbm, dbm * math.log(10.0) * err[3], UNITS_NONE),
-        c=Estimate(c, err[4], UNITS_NONE),
-        d_end=Estimate(d_end, err[1], UNITS_NONE),
-        drop_orders=Estimate(g_drop(popt), _propagate(g_drop, popt, pcov, steps), UNITS_NONE),
-        quantity=quantity, n_points=int(dd.size), n_excluded=n_excl,
-        rms_log10=_rms_log10(_ln_sequence, dd, y, popt), cov=pcov.tolist(),
-        stderr_method=method, l_over_L_interval=interval, d_frac_interval=df_interval,
-        n_in_drop=n_in)
+        pcov, method = _bootstrap_cov(prob, popt, pcov, n_boot, seed)
+    return _sequence_result(prob, popt, pcov, method, interval, df_interval,
+                            quantity=quantity, units=units, n_excluded=n_excl)
 
 
 # --------------------------------------------------------------------------- simple fits
@@ -1058,7 +1170,7 @@ def _ln_power(d: FloatArray, lnA: float, gamma: float, d_frac: float) -> FloatAr
 
 def fit_critical(d: ArrayLike, eta: ArrayLike, d_frac: float, sigma: ArrayLike | None = None, *,
                  window: tuple[float, float] = (0.0, 0.15), fit_d_frac: bool = False,
-                 units: str = UNITS_ETA) -> PowerLawFit:
+                 units: str = UNITS_ETA) -> CriticalFit:
     """Fit the critical law ``eta = A (d_frac - d)^(-gamma)`` on the fragmented side.
 
     Parameters
@@ -1079,7 +1191,7 @@ def fit_critical(d: ArrayLike, eta: ArrayLike, d_frac: float, sigma: ArrayLike |
 
     Returns
     -------
-    PowerLawFit
+    CriticalFit
 
     Raises
     ------
@@ -1111,7 +1223,7 @@ def fit_critical(d: ArrayLike, eta: ArrayLike, d_frac: float, sigma: ArrayLike |
         popt, pcov, _ = _curve_fit(f, dd, y, [icpt, -slope], sig)
     err = _stderr(pcov)
     A = math.exp(popt[0])
-    return PowerLawFit(
+    return CriticalFit(
         gamma=Estimate(float(popt[1]), float(err[1])),
         A=Estimate(A, A * float(err[0]), units),
         d_frac=Estimate(float(popt[2]) if fit_d_frac else df, float(err[2]) if fit_d_frac else 0.0),
@@ -1123,8 +1235,8 @@ def _ln_exp(d: FloatArray, lnA: float, c: float) -> FloatArray:
     return lnA + c * d
 
 
-def fit_exponential(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
-                    d_max: float, d_min: float = 0.0, units: str = UNITS_G) -> ExponentialFit:
+def fit_decay(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
+              d_max: float, d_min: float = 0.0, units: str = UNITS_G) -> DecayFit:
     """Fit the post-fragmentation ansatz ``S = A exp(c d)`` to points with ``d_min <= d < d_max``.
 
     Parameters
@@ -1143,7 +1255,7 @@ def fit_exponential(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, 
 
     Returns
     -------
-    ExponentialFit
+    DecayFit
         ``c`` is dimensionless (per unit damage); c > 0 means S falls as d falls.
 
     Raises
@@ -1152,17 +1264,17 @@ def fit_exponential(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, 
         Fewer than 3 points, or all at one d.
     """
     dd, y, sig, n_excl = _prepare(d, S, sigma, "S", float(d_min), float(d_max), hi_inclusive=False)
-    _need(dd.size, 3, "fit_exponential")
+    _need(dd.size, 3, "fit_decay")
     if np.ptp(dd) == 0:
-        raise InsufficientDataError("fit_exponential: all points at the same d")
+        raise InsufficientDataError("fit_decay: all points at the same d")
     c0, a0 = np.polyfit(dd, y, 1)
     popt, pcov, _ = _curve_fit(_ln_exp, dd, y, [a0, c0], sig)
     err = _stderr(pcov)
     A = math.exp(popt[0])
-    return ExponentialFit(c=Estimate(float(popt[1]), float(err[1])),
-                          A=Estimate(A, A * float(err[0]), units),
-                          d_range=(float(d_min), float(d_max)), n_points=int(dd.size),
-                          n_excluded=n_excl, rms_log10=_rms_log10(_ln_exp, dd, y, popt))
+    return DecayFit(c=Estimate(float(popt[1]), float(err[1])),
+                    A=Estimate(A, A * float(err[0]), units),
+                    d_range=(float(d_min), float(d_max)), n_points=int(dd.size),
+                    n_excluded=n_excl, rms_log10=_rms_log10(_ln_exp, dd, y, popt))
 
 
 def fit_intact(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
@@ -1300,6 +1412,37 @@ def _geo_mean(v: FloatArray, units: str) -> Estimate | None:
     return Estimate(m, m * float(lv.std(ddof=1)) / math.sqrt(v.size), units)
 
 
+def _implied_alpha(dd: FloatArray, seq: SequenceFit, notes: dict[str, str]) -> Estimate | None:
+    """:func:`alpha_from_sequence` at the eta sequence fit over the run's damage
+    range (no stderr); None, with a note, unless ``0 < min(d) < d_frac``."""
+    df = seq.d_frac.value
+    fin = np.isfinite(dd)
+    dmin = float(np.min(dd[fin])) if fin.any() else 0.0
+    if 0.0 < dmin < df:
+        a_val = float(alpha_from_sequence(seq.l_over_L.value, df, seq.d_b_min.value, d_min=dmin,
+                                          c=seq.c.value))
+        return Estimate(a_val, math.nan, UNITS_NONE)
+    notes["alpha_implied"] = "needs 0 < min(d) < d_frac"
+    return None
+
+
+def _relaxation_times(dd: FloatArray, GG: FloatArray, ee: FloatArray, d_frac: float, d_end: float,
+                      notes: dict[str, str]) -> tuple[Estimate | None, Estimate | None]:
+    """Geometric means of eta/G (s) over the intact points (``d >= d_frac``)
+    and after the band collapse (``d < d_end``); None, with a note, where
+    fewer than 2 points have both."""
+    fin = np.isfinite(dd)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau = ee / GG
+    tau_int = _geo_mean(tau[fin & (dd >= d_frac)], UNITS_TIME)
+    tau_post = _geo_mean(tau[fin & (dd < d_end)], UNITS_TIME)
+    if tau_int is None:
+        notes["tau_intact"] = "fewer than 2 intact points with G and eta"
+    if tau_post is None:
+        notes["tau_post"] = "fewer than 2 post-fragmentation points with G and eta"
+    return tau_int, tau_post
+
+
 def fit_run(d: ArrayLike, G: ArrayLike, eta: ArrayLike, G_err: ArrayLike | None = None,
             eta_err: ArrayLike | None = None, *,
             critical_window: tuple[float, float] = (0.0, 0.15),
@@ -1308,7 +1451,7 @@ def fit_run(d: ArrayLike, G: ArrayLike, eta: ArrayLike, G_err: ArrayLike | None 
 
     Steps: :func:`fit_sequence` on eta (required; gives ``d_frac`` and
     ``d_end``); optionally on G; :func:`fit_critical` on eta over
-    ``critical_window`` below the fitted ``d_frac``; :func:`fit_exponential`
+    ``critical_window`` below the fitted ``d_frac``; :func:`fit_decay`
     on G and on eta for ``d < d_end``; :func:`fit_intact` on both for
     ``d >= d_frac``; :func:`fit_maxwell` on all of eta, and
     :func:`alpha_from_sequence` at the fitted parameters over the run's damage
@@ -1361,29 +1504,14 @@ def fit_run(d: ArrayLike, G: ArrayLike, eta: ArrayLike, G_err: ArrayLike | None 
     G_seq = attempt("G_sequence", lambda: fit_sequence(dd, GG, G_err, quantity="G", units=UNITS_G,
                                                         n_boot=n_boot)) if fit_G_sequence else None
     crit = attempt("eta_critical", lambda: fit_critical(dd, ee, df, eta_err, window=critical_window))
-    e_exp = attempt("eta_exponential", lambda: fit_exponential(dd, ee, eta_err, d_max=d_end,
-                                                               units=UNITS_ETA))
-    g_exp = attempt("G_exponential", lambda: fit_exponential(dd, GG, G_err, d_max=d_end, units=UNITS_G))
+    e_exp = attempt("eta_exponential", lambda: fit_decay(dd, ee, eta_err, d_max=d_end,
+                                                         units=UNITS_ETA))
+    g_exp = attempt("G_exponential", lambda: fit_decay(dd, GG, G_err, d_max=d_end, units=UNITS_G))
     e_int = attempt("eta_intact", lambda: fit_intact(dd, ee, eta_err, d_min=df, units=UNITS_ETA))
     g_int = attempt("G_intact", lambda: fit_intact(dd, GG, G_err, d_min=df, units=UNITS_G))
     alpha = attempt("alpha", lambda: fit_maxwell(dd, ee, eta_err))
-    a_imp = None
-    fin = np.isfinite(dd)
-    dmin = float(np.min(dd[fin])) if fin.any() else 0.0
-    if 0.0 < dmin < df:
-        a_val = float(alpha_from_sequence(seq.l_over_L.value, df, seq.d_b_min.value, d_min=dmin,
-                                          c=seq.c.value))
-        a_imp = Estimate(a_val, math.nan, UNITS_NONE)
-    else:
-        notes["alpha_implied"] = "needs 0 < min(d) < d_frac"
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tau = ee / GG
-    tau_int = _geo_mean(tau[fin & (dd >= df)], UNITS_TIME)
-    tau_post = _geo_mean(tau[fin & (dd < d_end)], UNITS_TIME)
-    if tau_int is None:
-        notes["tau_intact"] = "fewer than 2 intact points with G and eta"
-    if tau_post is None:
-        notes["tau_post"] = "fewer than 2 post-fragmentation points with G and eta"
+    a_imp = _implied_alpha(dd, seq, notes)
+    tau_int, tau_post = _relaxation_times(dd, GG, ee, df, d_end, notes)
     return RunFit(eta_sequence=seq, G_sequence=G_seq, eta_critical=crit, eta_exponential=e_exp,
                   G_exponential=g_exp, eta_intact=e_int, G_intact=g_int, alpha=alpha,
                   alpha_implied=a_imp, tau_intact=tau_int, tau_post=tau_post, notes=notes)

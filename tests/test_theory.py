@@ -322,15 +322,15 @@ def test_fit_critical_recovers_gamma(fit_d_frac, tol):
         T.fit_critical(d, eta, D_FRAC, window=(0.2, 0.1))
 
 
-def test_fit_exponential_recovers_c():
+def test_fit_decay_recovers_c():
     d = np.linspace(0.4, 0.72, 20)
     G = noisy(T.exponential_law(d, 2e6, 8.0), 5)
-    fit = T.fit_exponential(np.append(d, 0.9), np.append(G, 9e8), d_max=0.725)
+    fit = T.fit_decay(np.append(d, 0.9), np.append(G, 9e8), d_max=0.725)
     assert fit.n_points == 20 and fit.c.units == "1" and fit.A.units == "Pa"
     assert fit.c.value == pytest.approx(8.0, rel=0.03)
     assert abs(fit.c.value - 8.0) < 4 * fit.c.stderr
     with pytest.raises(InsufficientDataError, match="need at least 3"):
-        T.fit_exponential(d[:2], G[:2], d_max=1.0)
+        T.fit_decay(d[:2], G[:2], d_max=1.0)
 
 
 def test_fit_maxwell_recovers_alpha():
