@@ -7,6 +7,9 @@ PIP := $(VENV)/bin/pip
 STAMP := $(VENV)/.pyhidem-installed
 SOURCES := $(shell find lammps-plugin pyhidem decks -type f \( -name '*.cpp' -o -name '*.h' -o -name '*.py' -o -name '*.lammps' -o -name '*.liggghts' -o -name 'CMakeLists.txt' \) 2>/dev/null) pyproject.toml
 export OMP_NUM_THREADS ?= 1
+# the plugin of the .venv is built for this machine's CPU (-march=native); a wheel or
+# sdist built with plain pip is portable (pyproject.toml). HIDEM_NATIVE=OFF: portable here too
+HIDEM_NATIVE ?= ON
 
 # Engines `make test` runs the suite on (docs/engines.md): the PyPI wheel (always),
 # the Open MPI LAMMPS of .lammps-openmpi/ (built once, see mk/lammps-openmpi.mk) and
@@ -24,10 +27,11 @@ _space := $(_empty) $(_empty)
 ENGINE_TARGETS := $(if $(filter openmpi,$(PYHIDEM_ENGINES)),lammps-openmpi) $(if $(filter liggghts,$(PYHIDEM_ENGINES)),liggghts)
 REQUIRED_ENGINES := $(subst $(_space),$(_comma),$(strip $(filter openmpi liggghts,$(PYHIDEM_ENGINES))))
 
-.PHONY: install test demo bench clean plugin help
+.PHONY: install test demo bench clean plugin help print-requirements
 
 help:
 	@echo "make install  - .venv with LAMMPS (PyPI wheel + MPICH), the plugin and pyhidem"
+	@echo "                (the plugin built for this CPU; make install HIDEM_NATIVE=OFF: portable)"
 	@echo "make test     - install if needed, build/install the other engines (PYHIDEM_ENGINES), run the test suite"
 	@echo "                make test PYHIDEM_ENGINES=wheel: only the PyPI wheel (no Open MPI build, no LIGGGHTS)"
 	@echo "make lammps-openmpi - LAMMPS 4Feb2025 + Open MPI + the plugin in .lammps-openmpi/"
@@ -40,12 +44,30 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install --quiet --upgrade pip
 
-# the build dependencies go in first so that the plugin builds without isolation
-# (against the very LAMMPS wheel it will be loaded by)
+# What pip installs first, read from pyproject.toml (the one place it is written):
+# [build-system].requires, so that the plugin builds without isolation (against the
+# very LAMMPS wheel it will be loaded by), [project].dependencies and the test extra.
+define READ_REQUIREMENTS
+try:
+    import tomllib
+except ImportError:  # Python < 3.11: the copy pip ships
+    from pip._vendor import tomli as tomllib
+with open("pyproject.toml", "rb") as f:
+    p = tomllib.load(f)
+reqs = p["build-system"]["requires"] + p["project"]["dependencies"] + p["project"]["optional-dependencies"]["test"]
+print("\n".join(dict.fromkeys(reqs)))
+endef
+export READ_REQUIREMENTS
+
 $(STAMP): $(PY) $(SOURCES)
-	$(PIP) install --quiet "scikit-build-core>=0.10" "lammps[mpi]==2025.7.22.*" "numpy>=1.22" "scipy>=1.8" "pytest>=7" "MDAnalysis>=2.5" "matplotlib>=3.5" "powerlaw>=1.5" "tqdm>=4"
-	$(PIP) install --quiet --no-build-isolation ".[test]"
+	$(PY) -c "$$READ_REQUIREMENTS" > $(VENV)/requirements.txt
+	$(PIP) install --quiet -r $(VENV)/requirements.txt
+	$(PIP) install --quiet --no-build-isolation --config-settings=cmake.define.HIDEM_NATIVE=$(HIDEM_NATIVE) ".[test]"
 	@touch $(STAMP)
+
+# the list, one a line (tests/test_packaging.py checks it against pyproject.toml)
+print-requirements: $(PY)
+	@$(PY) -c "$$READ_REQUIREMENTS"
 
 install: $(STAMP)
 

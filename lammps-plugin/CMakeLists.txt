@@ -9,7 +9,8 @@
 # The plugin is not linked against liblammps: its symbols come from the `lmp`
 # that loads it, as for every LAMMPS plugin on Linux.
 cmake_minimum_required(VERSION 3.16)
-project(hidemplugin VERSION 0.1.0 LANGUAGES CXX)
+# no version of its own: pyhidem's is written once, in pyhidem/__init__.py
+project(hidemplugin LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -22,7 +23,8 @@ set(LAMMPS_SOURCE_DIR "" CACHE PATH "LAMMPS src/ folder (optional)")
 set(LAMMPS_INTEGER_SIZES "LAMMPS_SMALLBIG" CACHE STRING
     "LAMMPS integer sizes: LAMMPS_SMALLBIG, LAMMPS_BIGBIG or LAMMPS_SMALLSMALL")
 option(HIDEM_USE_MPI "Compile against MPI headers (off only for a serial STUBS LAMMPS)" ON)
-option(HIDEM_NATIVE "Optimise for the CPU that builds the plugin (-march=native); off for a portable build" ON)
+# portable unless asked: `make install` turns it on for its own .venv
+option(HIDEM_NATIVE "Optimise for the CPU that builds the plugin (-march=native); off: a portable build" OFF)
 
 set(_lmp_inc "")
 if(LAMMPS_SOURCE_DIR)
@@ -102,6 +104,8 @@ if(HIDEM_NATIVE)
       target_compile_options(hidemplugin PRIVATE -mprefer-vector-width=512)
     endif()
   endif()
+else()
+  message(STATUS "hidemplugin: portable build; -D HIDEM_NATIVE=ON optimises for this CPU (-march=native)")
 endif()
 
 if(HIDEM_USE_MPI)
@@ -121,9 +125,7 @@ if(DEFINED SKBUILD_PLATLIB_DIR)
   install(TARGETS hidemplugin LIBRARY DESTINATION "${SKBUILD_PLATLIB_DIR}/pyhidem_lammps")
   install(FILES "${CMAKE_CURRENT_SOURCE_DIR}/python/__init__.py"
           DESTINATION "${SKBUILD_PLATLIB_DIR}/pyhidem_lammps")
-  # the deck templates travel inside the Python package
-  install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/../decks/"
-          DESTINATION "${SKBUILD_PLATLIB_DIR}/pyhidem/decks" FILES_MATCHING PATTERN "*.lammps" PATTERN "*.liggghts")
+  # (the deck templates are pyhidem's package data: pyproject.toml's wheel.packages)
 else()
   include(GNUInstallDirs)
   install(TARGETS hidemplugin LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}/lammps/plugins")

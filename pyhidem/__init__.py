@@ -18,7 +18,7 @@ Modules: ``lattice`` (FCC ice bodies), ``datafile`` (LAMMPS data files),
 (eqs. 1-3 and fits), ``validation`` (scenes with analytic answers).
 """
 
-__version__ = "0.1.0"
+__version__ = "0.1.0"  # the one place it is written: pyproject.toml reads it (metadata.version)
 
 _LAZY = {
     "Scene": "scene", "preset": "scene", "PRESETS": "scene",

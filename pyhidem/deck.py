@@ -17,9 +17,19 @@ import numpy as np
 
 __all__ = ["DECKS_DIR", "DeckInfo", "render", "render_file", "template_names", "write_scene"]
 
-_HERE = Path(__file__).resolve().parent
-# decks/ of the source tree; the wheel ships a copy inside the package
-DECKS_DIR = (_HERE.parent / "decks") if (_HERE.parent / "decks").is_dir() else (_HERE / "decks")
+
+def _decks_dir() -> Path:
+    """The folder of the deck templates: the package data ``pyhidem/decks``, which
+    the wheel fills from ``decks/`` of the source tree, where they are edited
+    (pyproject.toml's ``wheel.packages``). The one fallback: pyhidem imported from a
+    source checkout (``PYTHONPATH=<checkout>``) has no such copy and reads the
+    checkout's ``decks/``."""
+    from importlib.resources import files
+    packaged = Path(str(files("pyhidem") / "decks"))
+    return packaged if packaged.is_dir() else packaged.parent.parent / "decks"
+
+
+DECKS_DIR = _decks_dir()
 _PLACEHOLDER = re.compile(r"@([A-Za-z_][A-Za-z0-9_]*)@")
 
 

@@ -1,9 +1,11 @@
 """Packaging: the plugin loads into stock lmp through the entry point, builds
 standalone with CMake against a LAMMPS source/header tree, and the deck
-templates are filled strictly."""
+templates are filled strictly; the version, the deck templates and the
+requirements each come from one place, and builds are portable unless asked."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -92,3 +94,122 @@ def test_package_names_are_unambiguous():
     assert callable(pyhidem.figures.figure4) and callable(pyhidem.figures.figure3)
     from pyhidem.rheology import figures
     assert callable(figures) and not isinstance(figures, types.ModuleType)
+
+
+# --------------------------------------------------------------- one source each
+def _pyproject() -> dict:
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11: the copy pip ships (as the Makefile does)
+        from pip._vendor import tomli as tomllib
+    with open(ROOT / "pyproject.toml", "rb") as f:
+        return tomllib.load(f)
+
+
+def _requirements(p: dict) -> list[str]:
+    """What `make install` puts in first: build requirements, dependencies, test extra."""
+    reqs = p["build-system"]["requires"] + p["project"]["dependencies"]
+    return list(dict.fromkeys(reqs + p["project"]["optional-dependencies"]["test"]))
+
+
+def test_the_version_is_written_once(monkeypatch):
+    """pyproject.toml states no version: scikit-build-core's regex provider reads
+    pyhidem/__init__.py's __version__, and the installed distribution carries it."""
+    from importlib import metadata
+
+    import pyhidem
+    p = _pyproject()
+    assert "version" not in p["project"] and "version" in p["project"]["dynamic"]
+    conf = dict(p["tool"]["scikit-build"]["metadata"]["version"])
+    assert conf.pop("provider") == "scikit_build_core.metadata.regex"
+    assert conf["input"] == "pyhidem/__init__.py"
+    regex = pytest.importorskip("scikit_build_core.metadata.regex")
+    monkeypatch.chdir(ROOT)
+    assert regex.dynamic_metadata("version", conf) == pyhidem.__version__
+    assert metadata.version("pyhidem") == pyhidem.__version__, \
+        "the installed pyhidem is another version than this tree's: make install"
+    # nor does the plugin's CMake project carry a copy
+    cmake = (ROOT / "lammps-plugin" / "CMakeLists.txt").read_text()
+    assert not re.search(r"^\s*project\([^)]*\bVERSION\b", cmake, re.M)
+
+
+def _template_names_in_code() -> set[str]:
+    """The deck templates pyhidem's code renders by name: render("<name>", ...) and
+    the rubble scene's rubble.lammps / rubble.liggghts."""
+    names = set()
+    for src in (ROOT / "pyhidem").glob("*.py"):
+        text = src.read_text()
+        names |= {f"{n}.lammps" for n in re.findall(r'\brender\(\s*"(\w+)"', text)}
+        if 'f"rubble.{ext}"' in text:
+            names |= {"rubble.lammps", "rubble.liggghts"}
+    return names
+
+
+def test_deck_templates_come_from_one_lookup():
+    """Every template the code names is found in deck.DECKS_DIR, which is the package
+    data pyhidem/decks where that exists and else (a source checkout on PYTHONPATH)
+    the checkout's decks/; the installed distribution carries every template of decks/
+    as pyhidem/decks/."""
+    from importlib import metadata
+    from importlib.resources import files
+
+    from pyhidem import deck
+    names = _template_names_in_code()
+    assert {"pull.lammps", "compression.lammps", "loading.lammps", "rubble.liggghts"} <= names
+    packaged = Path(str(files("pyhidem") / "decks"))
+    assert deck.DECKS_DIR == (packaged if packaged.is_dir() else packaged.parent.parent / "decks")
+    missing = sorted(n for n in names if not (deck.DECKS_DIR / n).is_file())
+    assert not missing, f"templates named in the code but not in {deck.DECKS_DIR}: {missing}"
+    shipped = {str(f) for f in metadata.distribution("pyhidem").files or ()}
+    in_tree = {f"pyhidem/decks/{f.name}" for f in (ROOT / "decks").iterdir() if f.is_file()}
+    assert in_tree <= shipped, f"not installed (make install): {sorted(in_tree - shipped)}"
+
+
+def test_the_installed_package_finds_its_own_decks(tmp_path):
+    """The installed copy (no source tree on sys.path) reads its package data."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    out = subprocess.run(
+        [sys.executable, "-c",
+         "import pyhidem, pyhidem.deck as d; print(pyhidem.__file__); print(d.DECKS_DIR); "
+         "print(' '.join(d.template_names()))"],
+        cwd=tmp_path, env=env, capture_output=True, text=True, check=True).stdout.splitlines()
+    init, decks, names = Path(out[0]), Path(out[1]), set(out[2].split())
+    assert init.parent != ROOT / "pyhidem", f"imported the source tree, not the installed copy: {init}"
+    assert decks == init.parent / "decks"
+    assert {n[:-len(".lammps")] for n in _template_names_in_code() if n.endswith(".lammps")} <= names
+
+
+def test_the_makefile_takes_the_requirements_from_pyproject():
+    """No requirement of pyproject.toml is typed out again in the Makefile (or mk/*.mk):
+    `make print-requirements`, the list `make install` hands to pip, is pyproject's."""
+    reqs = _requirements(_pyproject())
+    assert "lammps[mpi]==2025.7.22.*" in reqs
+    makefiles = [ROOT / "Makefile", *sorted((ROOT / "mk").glob("*.mk"))]
+    text = "\n".join(f.read_text() for f in makefiles)
+    for req in reqs:
+        name = re.match(r"[A-Za-z0-9._-]+", req).group(0)
+        pin = re.compile(rf"(?<![\w.-]){re.escape(name)}(\[[^\]]*\])?\s*(==|>=|<=|~=|!=|<|>)", re.I)
+        assert not pin.search(text), f"{req} typed out in the Makefile: {pin.search(text).group(0)}"
+    make = shutil.which("make")
+    assert make
+    out = subprocess.run([make, "-s", "-C", str(ROOT), "print-requirements", f"PY={sys.executable}"],
+                         capture_output=True, text=True, check=True).stdout
+    assert out.splitlines() == reqs
+
+
+def test_builds_are_portable_unless_asked():
+    """-march=native only under HIDEM_NATIVE, which is off by default in CMake and for
+    every wheel (pyproject passes OFF); `make install` turns it on for its .venv."""
+    cmake = (ROOT / "lammps-plugin" / "CMakeLists.txt").read_text()
+    # the code without comments and without the text of strings (messages, help)
+    code = "\n".join(line.split("#", 1)[0] for line in cmake.splitlines())
+    code = re.sub(r'"[^"]*"', '""', code)
+    opt = re.search(r'^\s*option\(\s*HIDEM_NATIVE\s+""\s+(\w+)\s*\)', code, re.M)
+    assert opt and opt.group(1).upper() in ("OFF", "FALSE", "NO", "0")
+    block = re.search(r"^if\(HIDEM_NATIVE\)\n(.*?)^endif\(\)", code, re.M | re.S)
+    assert block and "-march=native" in block.group(1)
+    assert "-march=native" not in code.replace(block.group(0), "")
+    assert _pyproject()["tool"]["scikit-build"]["cmake"]["define"]["HIDEM_NATIVE"] == "OFF"
+    makefile = (ROOT / "Makefile").read_text()
+    assert re.search(r"^HIDEM_NATIVE \?= ON$", makefile, re.M)
+    assert "--config-settings=cmake.define.HIDEM_NATIVE=$(HIDEM_NATIVE)" in makefile
