@@ -227,142 +227,232 @@ def strain_levels(scene) -> list[str]:
     return [f"{k * every:.8f}".rstrip("0") for k in range(1, n + 1)]
 
 
+@dataclass
+class _Body:
+    """The ice body of a scene and the lengths the deck needs (m)."""
+    body: object            # lattice.Body
+    H: float                # mean thickness
+    lx_eff: float
+    ly_eff: float
+    h: float                # lattice layer spacing
+
+
+@dataclass
+class _Footprint:
+    """Where the loading acts: the y plates (outer particle rows, masks
+    ``plo``/``phi``) and the x edges (outer columns, ``elo``/``ehi``), with
+    their region bounds and starting separations (m)."""
+    xmin: float
+    xmax: float
+    y_plo: float
+    y_phi: float
+    x_elo: float
+    x_ehi: float
+    plo: np.ndarray
+    phi: np.ndarray
+    elo: np.ndarray
+    ehi: np.ndarray
+    Ly0: float
+    Wx0: float
+
+
+@dataclass
+class _Schedule:
+    """Steps of the run: settling, the loading with its ramp, output intervals."""
+    dt: float
+    dt_reason: str
+    settle: int
+    t_ramp: float           # s
+    load: int
+    thermo: int
+    restart_every: int
+
+    @property
+    def total(self) -> int:
+        return self.settle + self.load
+
+
 def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False) -> DeckInfo:
     """Write the compression run of ``scene`` into folder ``out``: the data file
     ``ice.data``, the deck ``in.lammps`` (``cd out && lmp -in in.lammps``), the
-    deck ``in.resume.lammps`` that continues from a restart file, ``run.json``
-    (what ``pyhidem run`` needs, with the scene hash) and ``scene.json`` (every
-    parameter). A folder holding another run's results is refused unless
-    ``replace`` (which deletes them), and so is one holding files of pyhidem's
-    names that pyhidem did not write (:meth:`pyhidem.folder.RunFolder.prepare`)."""
-    from .datafile import write_data
-    from .folder import RunFolder, scene_hash, scene_json
-    from .lattice import RasterBody, Slab
-    from .timestep import choose_timestep
+    deck ``in.resume.lammps`` that continues from a restart file, the probe
+    decks (:func:`pyhidem.probes.write_probes`), ``run.json`` (what ``pyhidem
+    run`` needs, with the scene hash) and ``scene.json`` (every parameter). A
+    folder holding another run's results is refused unless ``replace`` (which
+    deletes them), and so is one holding files of pyhidem's names that pyhidem
+    did not write (:meth:`pyhidem.folder.RunFolder.prepare`).
 
-    out = Path(out)
-    RunFolder(out).prepare(scene, replace=replace)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "restart").mkdir(exist_ok=True)
-    (out / "checkpoints").mkdir(exist_ok=True)
-    p = scene.perturbation
+    Every line of the decks comes from one template of ``decks/`` or from one
+    ``_*_block`` function here: ``compression`` (the run) holds
+    ``compression_begin`` or ``compression_resume``, ``compression_physics``
+    and ``loading``."""
+    from .datafile import write_data
+    from .folder import RunFolder, scene_json
+    from .probes import ProbeContext, write_probes
+
+    rf = RunFolder(out)
+    rf.prepare(scene, replace=replace)
+    for sub in (rf.path, rf.restart_dir, rf.checkpoint_dir):
+        sub.mkdir(parents=True, exist_ok=True)
+    ice = _build_body(scene)
+    margin = np.array([[0.3 * scene.lx + 2 * scene.d0] * 2, [2 * scene.d0] * 2,
+                       [max(ice.H, 5 * scene.d0)] * 2])
+    info = write_data(rf.data_file, ice.body, margin=margin, diameter=scene.d0 * (1 - 2 * scene.perturbation),
+                      bond_type=_bond_types(scene, len(ice.body.bonds)))
+    fp = _footprint(ice.body.positions, ice.h)
+    sch = _schedule(scene)
+    if scene.dump_every:
+        rf.dump_dir.mkdir(exist_ok=True)
+    physics = render("compression_physics", contacts=_contacts_block(scene), skin=0.1 * scene.d0,
+                     dt=sch.dt, floating=_floating_block(scene)).rstrip()
+    coeffs = _coeff_lines(scene)
+    comm_cutoff = 1.35 * scene.d0
+    # the loading block, shared by the main run, its resume deck and the probes
+    load_vals = _loading_values(scene, ice, fp, sch, info)
+    loading = (render("loading", rest="variable        rest equal v_restmain", **load_vals).rstrip()
+               + _energy_block(scene, sch.thermo, rf.ENERGY)).rstrip()
+    deck_vals = _deck_values(scene, ice, sch, info, comm_cutoff)
+    begin = render("compression_begin",
+                   beam_style_args=_beam_style_args(scene, rf.BREAKS, sch.thermo, False),
+                   data_file=rf.DATA, y_plo=fp.y_plo, y_phi=fp.y_phi, x_elo=fp.x_elo, x_ehi=fp.x_ehi,
+                   physics=physics, beam_coeff=_beam_coeff(scene), coeffs=coeffs, settle_steps=sch.settle)
+    resume = render("compression_resume",
+                    beam_style_args=_beam_style_args(scene, rf.BREAKS, sch.thermo, True),
+                    coeffs=coeffs, physics=physics)
+    deck = rf.path / deck_name
+    deck.write_text(render("compression", deck_name=deck_name, begin=begin.rstrip(), loading=loading,
+                           **deck_vals))
+    rf.resume_deck.write_text(render("compression", deck_name=f"{rf.RESUME_DECK} -var restart_file FILE",
+                                     begin=resume.rstrip(), loading=loading, **deck_vals))
+    # the probes, each continuing a checkpoint (pyhidem/probes.py)
+    probes = write_probes(rf.path, ProbeContext(scene=scene, load_vals=load_vals, coeffs=coeffs,
+                                                physics=physics + "\n", comm_cutoff=comm_cutoff,
+                                                dt=sch.dt))
+    rf.run_json.write_text(json.dumps(_run_json(scene, deck_name, sch, info, probes), indent=1) + "\n")
+    rf.scene_json.write_text(scene_json(scene))
+    return DeckInfo(folder=rf.path, deck=deck, resume_deck=rf.resume_deck, data_file=rf.data_file,
+                    n_atoms=info.n_atoms, n_bonds=info.n_bonds,
+                    n_bonds_left_out=info.n_bonds_left_out, dt=sch.dt, dt_reason=sch.dt_reason,
+                    settle_steps=sch.settle, load_steps=sch.load, total_steps=sch.total)
+
+
+def _build_body(scene) -> _Body:
+    """The floating ice body: a slab (uniform thickness), or an ice shelf whose
+    thickness grows along x, each in hydrostatic balance with the water level
+    at z = 0."""
+    from .lattice import RasterBody, Slab
 
     frac = scene.rho_i / scene.rho_w
+    p = scene.perturbation
     if scene.thickness_max is None:
         slab = Slab(lx=scene.lx, ly=scene.ly, thickness=scene.thickness, d0=scene.d0, rho=scene.rho_i,
                     perturbation=p, porosity=scene.porosity, seed=scene.seed)
         body = slab.build()
-        H = slab.thickness_eff
-        lx_eff, ly_eff, h = slab.lx_eff, slab.ly_eff, slab.h
-        # float at equilibrium: draft rho_i/rho_w of the thickness, water level at z = 0
-        body.positions[:, 2] -= frac * H
-    else:
-        # ice shelf: thickness growing along x, surface and base in hydrostatic balance
-        nx = max(2, int(math.ceil(scene.lx / scene.d0)) + 1)
-        ny = max(2, int(math.ceil(scene.ly / scene.d0)) + 1)
-        xs = np.linspace(0.0, scene.lx, nx)
-        thick = scene.thickness + (scene.thickness_max - scene.thickness) * xs / scene.lx
-        Hgrid = np.tile(thick, (ny, 1))
-        raster = RasterBody(surface=(1 - frac) * Hgrid, base=-frac * Hgrid, dx=scene.lx / (nx - 1),
-                            dy=scene.ly / (ny - 1), d0=scene.d0, rho=scene.rho_i, perturbation=p,
-                            porosity=scene.porosity, seed=scene.seed)
-        body = raster.build()
-        h = raster.h
-        H = float(thick.mean())
-        lx_eff = float(np.ptp(body.positions[:, 0])) + h
-        ly_eff = float(np.ptp(body.positions[:, 1])) + h
-    pos = body.positions
-    margin = np.array([[0.3 * scene.lx + 2 * scene.d0] * 2, [2 * scene.d0] * 2,
-                       [max(H, 5 * scene.d0)] * 2])
-    info = write_data(out / "ice.data", body, margin=margin, diameter=scene.d0 * (1 - 2 * p),
-                      bond_type=_bond_types(scene, len(body.bonds)))
+        # float at equilibrium: draft rho_i/rho_w of the thickness
+        body.positions[:, 2] -= frac * slab.thickness_eff
+        return _Body(body, slab.thickness_eff, slab.lx_eff, slab.ly_eff, slab.h)
+    nx = max(2, int(math.ceil(scene.lx / scene.d0)) + 1)
+    ny = max(2, int(math.ceil(scene.ly / scene.d0)) + 1)
+    xs = np.linspace(0.0, scene.lx, nx)
+    thick = scene.thickness + (scene.thickness_max - scene.thickness) * xs / scene.lx
+    Hgrid = np.tile(thick, (ny, 1))
+    raster = RasterBody(surface=(1 - frac) * Hgrid, base=-frac * Hgrid, dx=scene.lx / (nx - 1),
+                        dy=scene.ly / (ny - 1), d0=scene.d0, rho=scene.rho_i, perturbation=p,
+                        porosity=scene.porosity, seed=scene.seed)
+    body = raster.build()
+    h = raster.h
+    return _Body(body, float(thick.mean()), float(np.ptp(body.positions[:, 0])) + h,
+                 float(np.ptp(body.positions[:, 1])) + h, h)
 
+
+def _footprint(pos: np.ndarray, h: float) -> _Footprint:
+    """The plates and edges of the body at positions ``pos`` (layer spacing ``h``)."""
     xmin, xmax = pos[:, 0].min(), pos[:, 0].max()
     ymin, ymax = pos[:, 1].min(), pos[:, 1].max()
     y_plo, y_phi = ymin + 0.5 * h, ymax - 0.5 * h
     x_elo, x_ehi = xmin + 0.5 * h, xmax - 0.5 * h
     plo, phi = pos[:, 1] < y_plo, pos[:, 1] > y_phi
     elo, ehi = pos[:, 0] < x_elo, pos[:, 0] > x_ehi
-    Ly0 = pos[phi, 1].mean() - pos[plo, 1].mean()
-    Wx0 = pos[ehi, 0].mean() - pos[elo, 0].mean()
+    return _Footprint(xmin, xmax, y_plo, y_phi, x_elo, x_ehi, plo, phi, elo, ehi,
+                      Ly0=pos[phi, 1].mean() - pos[plo, 1].mean(),
+                      Wx0=pos[ehi, 0].mean() - pos[elo, 0].mean())
+
+
+def _schedule(scene) -> _Schedule:
+    """The time step (:func:`pyhidem.timestep.choose_timestep`) and the steps:
+    settling, then loading to ``strain_max`` after a ramp of 5 y transits."""
+    from .timestep import choose_timestep
 
     dt, _, reason = choose_timestep(scene)
     settle = int(math.ceil(scene.settle_seconds() / dt))
     t_ramp = 5.0 * scene.ly / scene.wave_speed
     load = int(math.ceil((scene.strain_max / scene.strain_rate + 0.5 * t_ramp) / dt))
-    total = settle + load
-    thermo = scene.thermo_every or max(1, total // 200)
-    restart_every = scene.restart_every or max(thermo, total // 10)
-    dumps = ""
-    if scene.dump_every:
-        dumps = ("compute         nb all nbond/atom\n"
-                 f"dump            atoms all custom {scene.dump_every} dumps/atoms.*.txt id mol x y z vx vy vz c_nb\n"
-                 "dump_modify     atoms sort id format float %.9g\n")
-        (out / "dumps").mkdir(exist_ok=True)
-    physics = render("compression_physics", contacts=_contacts_block(scene), skin=0.1 * scene.d0,
-                     dt=dt, floating=_floating_block(scene))
-    coeff = _beam_coeff(scene)
-    coeffs = _coeff_lines(scene)
-    begin = render("compression_begin", break_log="breaks.txt", thermo=thermo, data_file="ice.data",
-                   y_plo=y_plo, y_phi=y_phi, x_elo=x_elo, x_ehi=x_ehi, physics=physics.rstrip(),
-                   beam_coeff=coeff, coeffs=coeffs, settle_steps=settle)
-    resume = render("compression_resume", break_log="breaks.txt", thermo=thermo, coeffs=coeffs,
-                    physics=physics.rstrip())
+    thermo = scene.thermo_every or max(1, (settle + load) // 200)
+    restart_every = scene.restart_every or max(thermo, (settle + load) // 10)
+    return _Schedule(dt, reason, settle, t_ramp, load, thermo, restart_every)
+
+
+def _beam_style_args(scene, path: str, every: int, append: bool) -> str:
+    """``bond_style hidem/beam``'s keywords: the break log (none without one)
+    and ``overshoot 3`` (the templates say why)."""
     if not scene.break_log:
-        # the templates name the log; a scene without one leaves the keywords out
-        begin = begin.replace(f" log breaks.txt log/every {thermo}", "")
-        resume = resume.replace(f" log/append breaks.txt log/every {thermo}", "")
-    comm_cutoff = 1.35 * scene.d0
-    # the loading block, shared by the main run, its resume deck and the probes
-    load_vals = dict(strain_rate=scene.strain_rate, S=scene.boundary_stiffness, t_load=settle * dt,
-                     t_ramp=t_ramp, Ly0=Ly0, Wx0=Wx0, area_y=lx_eff * H, area_x=ly_eff * H, dt=dt,
-                     n_phi=int(phi.sum()), n_plo=int(plo.sum()),
-                     confinement=_confinement_block(scene, xmin - 0.25 * h, xmax + 0.25 * h, 0.25 * h,
-                                                    int(elo.sum()), int(ehi.sum()), ly_eff * H),
-                     thermo=thermo,
-                     n_left_out=info.n_bonds_left_out)
-    loading = render("loading", rest="variable        rest equal v_restmain", **load_vals)
-    tally = _energy_block(scene, thermo, "energy.txt")
-    deck_vals = dict(preset=scene.preset, size=scene.size, S=scene.boundary_stiffness,
-                     comm_cutoff=comm_cutoff, strain_rate=scene.strain_rate,
-                     P=scene.pressure, confinement=_confinement_note(scene), rho_w=scene.rho_w, rho_i=scene.rho_i,
-                     n_atoms=info.n_atoms, d0=scene.d0, n_bonds=info.n_bonds,
-                     n_bonds_left_out=info.n_bonds_left_out, lx=lx_eff, ly=ly_eff, thickness=H, dt=dt,
-                     dt_reason=reason, dt_vs_hidem=f"{dt / 1e-4:.2f}", settle_steps=settle,
-                     load_steps=load, strain_max=scene.strain_max, t_ramp=t_ramp,
-                     restart_every=restart_every, dumps=dumps.rstrip(),
-                     levels=" ".join(f"{c:.4g}" for c in _levels(scene, info)),
-                     elevels=" ".join(strain_levels(scene)),
-                     halt_every=scene.checkpoint_every or max(1, min(thermo, 25)),
-                     total_steps=total)
-    deck = out / deck_name
-    deck.write_text(render("compression", deck_name=deck_name, begin=begin.rstrip(),
-                           loading=(loading.rstrip() + tally).rstrip(), **deck_vals))
-    resume_deck = out / "in.resume.lammps"
-    resume_deck.write_text(render("compression", deck_name="in.resume.lammps -var restart_file FILE",
-                                  begin=resume.rstrip(), loading=(loading.rstrip() + tally).rstrip(),
-                                  **deck_vals))
-    # the probes, each continuing a checkpoint (pyhidem/probes.py)
-    from .probes import ProbeContext, write_probes
-    probes = write_probes(out, ProbeContext(scene=scene, load_vals=load_vals, coeffs=coeffs, physics=physics,
-                                            comm_cutoff=comm_cutoff, dt=dt))
-    run = {"deck": deck_name, "total_steps": total, "dt_s": dt, "settle_steps": settle,
-           "load_steps": load, "n_atoms": info.n_atoms, "n_bonds": info.n_bonds,
-           "n_bonds_left_out": info.n_bonds_left_out,
-           "thermo_columns": {"step": "Step", "time": "v_simt", "damage": "v_damage",
-                              "sigma_x": "v_sigx", "sigma_y": "v_sigy", "eps_x": "v_epsx",
-                              "eps_y": "v_epsy", "breaks": "f_hidem_beam[1]"},
-           "units": {"time": "s", "sigma_x": "Pa", "sigma_y": "Pa", "eps_x": "1", "eps_y": "1",
-                     "damage": "1"},
-           "restart_glob": "restart/restart.*.restart", "resume_deck": "in.resume.lammps",
-           "checkpoint_glob": "checkpoints/ckpt.*.restart", "break_log": "breaks.txt",
-           "probes": probes, "scene_hash": scene_hash(scene)}
-    (out / "run.json").write_text(json.dumps(run, indent=1) + "\n")
-    (out / "scene.json").write_text(scene_json(scene))
-    return DeckInfo(folder=out, deck=deck, resume_deck=resume_deck, data_file=out / "ice.data",
-                    n_atoms=info.n_atoms, n_bonds=info.n_bonds,
-                    n_bonds_left_out=info.n_bonds_left_out, dt=dt, dt_reason=reason,
-                    settle_steps=settle, load_steps=load, total_steps=total)
+        return "overshoot 3"
+    return f"{'log/append' if append else 'log'} {path} log/every {every} overshoot 3"
+
+
+def _dumps_block(scene) -> str:
+    """The per-atom dumps every ``scene.dump_every`` steps, or nothing."""
+    if not scene.dump_every:
+        return ""
+    return ("compute         nb all nbond/atom\n"
+            f"dump            atoms all custom {scene.dump_every} dumps/atoms.*.txt id mol x y z vx vy vz c_nb\n"
+            "dump_modify     atoms sort id format float %.9g")
+
+
+def _loading_values(scene, ice: _Body, fp: _Footprint, sch: _Schedule, info) -> dict:
+    """The values of the ``loading`` template (also the probes')."""
+    return dict(strain_rate=scene.strain_rate, S=scene.boundary_stiffness, t_load=sch.settle * sch.dt,
+                t_ramp=sch.t_ramp, Ly0=fp.Ly0, Wx0=fp.Wx0, area_y=ice.lx_eff * ice.H,
+                area_x=ice.ly_eff * ice.H, dt=sch.dt, n_phi=int(fp.phi.sum()), n_plo=int(fp.plo.sum()),
+                confinement=_confinement_block(scene, fp.xmin - 0.25 * ice.h, fp.xmax + 0.25 * ice.h,
+                                               0.25 * ice.h, int(fp.elo.sum()), int(fp.ehi.sum()),
+                                               ice.ly_eff * ice.H),
+                thermo=sch.thermo, n_left_out=info.n_bonds_left_out)
+
+
+def _deck_values(scene, ice: _Body, sch: _Schedule, info, comm_cutoff: float) -> dict:
+    """The values of the ``compression`` template but its ``begin``/``loading``."""
+    return dict(preset=scene.preset, size=scene.size, S=scene.boundary_stiffness,
+                comm_cutoff=comm_cutoff, strain_rate=scene.strain_rate,
+                P=scene.pressure, confinement=_confinement_note(scene), rho_w=scene.rho_w, rho_i=scene.rho_i,
+                n_atoms=info.n_atoms, d0=scene.d0, n_bonds=info.n_bonds,
+                n_bonds_left_out=info.n_bonds_left_out, lx=ice.lx_eff, ly=ice.ly_eff, thickness=ice.H,
+                dt=sch.dt, dt_reason=sch.dt_reason, dt_vs_hidem=f"{sch.dt / 1e-4:.2f}",
+                settle_steps=sch.settle, load_steps=sch.load, strain_max=scene.strain_max,
+                t_ramp=sch.t_ramp, restart_every=sch.restart_every, dumps=_dumps_block(scene),
+                levels=" ".join(f"{c:.4g}" for c in _levels(scene, info)),
+                elevels=" ".join(strain_levels(scene)),
+                halt_every=scene.checkpoint_every or max(1, min(sch.thermo, 25)),
+                total_steps=sch.total)
+
+
+def _run_json(scene, deck_name: str, sch: _Schedule, info, probes: dict) -> dict:
+    """``run.json``: what :func:`pyhidem.runner.run`, the probes and the
+    analysis read (steps, thermo columns and units, file names, scene hash)."""
+    from .folder import RunFolder, scene_hash
+
+    rf = RunFolder
+    return {"deck": deck_name, "total_steps": sch.total, "dt_s": sch.dt, "settle_steps": sch.settle,
+            "load_steps": sch.load, "n_atoms": info.n_atoms, "n_bonds": info.n_bonds,
+            "n_bonds_left_out": info.n_bonds_left_out,
+            "thermo_columns": {"step": "Step", "time": "v_simt", "damage": "v_damage",
+                               "sigma_x": "v_sigx", "sigma_y": "v_sigy", "eps_x": "v_epsx",
+                               "eps_y": "v_epsy", "breaks": "f_hidem_beam[1]"},
+            "units": {"time": "s", "sigma_x": "Pa", "sigma_y": "Pa", "eps_x": "1", "eps_y": "1",
+                      "damage": "1"},
+            "restart_glob": f"{rf.RESTART}/restart.*.restart", "resume_deck": rf.RESUME_DECK,
+            "checkpoint_glob": f"{rf.CHECKPOINTS}/ckpt.*.restart", "break_log": rf.BREAKS,
+            "probes": probes, "scene_hash": scene_hash(scene)}
 
 
 def estimate(scene, atom_steps_per_core_s: float = 1.0e6) -> dict:
