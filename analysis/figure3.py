@@ -15,7 +15,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from pyhidem.figures import damage_map_figure, figure3, strain_map_figure  # noqa: E402
-from pyhidem.fragments import run_statistics  # noqa: E402
+from pyhidem.runstats import run_statistics  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -37,7 +37,7 @@ __all__ = sorted(_LAZY) + ["__version__"]
 def __getattr__(name):
     if name in ("runner", "rheology", "theory", "fragments", "figures", "dumps", "lattice",
                 "datafile", "scene", "deck", "timestep", "validation", "engine", "run",
-                "progress", "slurm", "folder", "probes"):
+                "progress", "slurm", "folder", "probes", "runstats"):
         import importlib
         return importlib.import_module(f".{name}", __name__)
     if name in _LAZY:

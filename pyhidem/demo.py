@@ -10,13 +10,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import re
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+from .folder import RunFolder
 from .rheology import format_table, transition_summary
 from .run import run_deck
 from .dumps import read_break_log
@@ -61,7 +61,7 @@ def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
     logs = run_probes(out, np=1, jobs=np, progress=None)   # small scenes: one rank per probe, np at once
     t_probe = time.perf_counter() - t0 - t_run
     rows = analyze(out)
-    n_kinds = len(json.loads((out / "run.json").read_text())["probes"])
+    n_kinds = len(RunFolder(out).require_run()["probes"])
     print(f"run {t_run:.0f} s, {len(logs) // n_kinds} checkpoints probed in {t_probe:.0f} s "
           f"({np} probes at a time)\n")
     print(format_table(rows))

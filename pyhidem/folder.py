@@ -456,6 +456,8 @@ class RunFolder:
     ENERGY = "energy.txt"
     RESTART = "restart"
     CHECKPOINTS = "checkpoints"
+    #: the checkpoints the probes continue, when run.json names none
+    CHECKPOINT_GLOB = "checkpoints/ckpt.*.restart"
     PROBES = "probes"
     DUMPS = "dumps"
     LOCK = "pyhidem.lock"
@@ -544,6 +546,23 @@ class RunFolder:
     def read_run(self) -> dict | None:
         """``run.json`` as a dict, or None when it is missing or not a JSON object."""
         return _json_object(self.run_json)
+
+    def require_run(self) -> dict:
+        """``run.json`` as a dict; a missing or broken one is a
+        :class:`FolderError` that says what to do."""
+        if not self.run_json.is_file():
+            raise FolderError(f"{self.path}: no {self.RUN_JSON} (not a pyhidem run folder? "
+                              f"write one with `pyhidem deck`)")
+        run = self.read_run()
+        if run is None:
+            raise FolderError(f"{self.run_json}: not a JSON object (write the folder again "
+                              f"with `pyhidem deck --replace`)")
+        return run
+
+    def checkpoint_glob(self, run: dict | None = None) -> str:
+        """run.json's ``checkpoint_glob``, or :data:`CHECKPOINT_GLOB`."""
+        run = self.read_run() if run is None else run
+        return (run or {}).get("checkpoint_glob") or self.CHECKPOINT_GLOB
 
     def stored_hash(self) -> str | None:
         """The scene hash ``run.json`` records (None for a folder without one)."""

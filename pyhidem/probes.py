@@ -369,10 +369,14 @@ def _affine_block(ploading: str, strain: float) -> str:
 
 
 # ---------------------------------------------------------------------------- running
-def checkpoints(folder: Path, pattern: str = "checkpoints/ckpt.*.restart") -> list[tuple[str, Path]]:
+def checkpoints(folder: Path, pattern: str | None = None) -> list[tuple[str, Path]]:
     """(level tag, path) of every checkpoint of a run folder: damage levels
     (``d0.9``, d descending) first, then strain levels (``e0.0005``, eps_y
-    ascending), i.e. in the order the run reaches them when d falls steadily."""
+    ascending), i.e. in the order the run reaches them when d falls steadily.
+    ``pattern``: run.json's ``checkpoint_glob`` (None: the folder's own)."""
+    from .folder import RunFolder
+    if pattern is None:
+        pattern = RunFolder(folder).checkpoint_glob()
     out = []
     for path in Path(folder).glob(pattern):
         m = re.search(r"ckpt\.([de][0-9.]+?)\.restart$", path.name)
@@ -382,7 +386,9 @@ def checkpoints(folder: Path, pattern: str = "checkpoints/ckpt.*.restart") -> li
 
 
 def log_path(folder: Path, kind: str, tag: str) -> Path:
-    return Path(folder) / "probes" / f"{kind}.{tag}.log"
+    """The log of probe ``kind`` from checkpoint ``tag``, in the folder's ``probes/``."""
+    from .folder import RunFolder
+    return RunFolder(folder).probe_dir / f"{kind}.{tag}.log"
 
 
 def is_complete(path: Path, kind: str) -> bool:
@@ -400,17 +406,18 @@ def run_probes(folder, np: int = 1, levels=None, progress=print, jobs: int = 1) 
     line, so a failed probe never replaces an earlier good log. A failed probe
     raises :class:`~pyhidem.run.LammpsError` after the others have finished;
     a folder with no checkpoints, or a level it does not have, is an error."""
-    import json
     from concurrent.futures import ThreadPoolExecutor
 
+    from .folder import RunFolder
     from .run import run_deck
 
-    folder = Path(folder)
+    rf = RunFolder(folder)
+    folder = rf.path
     if isinstance(jobs, bool) or int(jobs) < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
-    run = json.loads((folder / "run.json").read_text())
+    run = rf.require_run()
     kinds = list(run.get("probes", {}))
-    found = checkpoints(folder, run.get("checkpoint_glob", "checkpoints/ckpt.*.restart"))
+    found = checkpoints(folder, rf.checkpoint_glob(run))
     if not found:
         raise FileNotFoundError(f"{folder}: no checkpoints to probe (run `pyhidem run {folder}` first)")
     if levels is not None:
@@ -418,7 +425,7 @@ def run_probes(folder, np: int = 1, levels=None, progress=print, jobs: int = 1) 
         if unknown:
             raise ValueError(f"{folder}: no checkpoint for level(s) {unknown}; have {[t for t, _ in found]}")
         found = [(t, p) for t, p in found if t in levels]
-    (folder / "probes").mkdir(exist_ok=True)
+    rf.probe_dir.mkdir(exist_ok=True)
     tasks = [(kind, tag, ckpt) for tag, ckpt in found for kind in kinds]
 
     def one(task):

@@ -160,7 +160,8 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
 
 def _scene_d_tolerance(folder: Path) -> float:
     try:
-        return float(json.loads((folder / "scene.json").read_text())["probe_d_tolerance"])
+        from .folder import RunFolder
+        return float(json.loads(RunFolder(folder).scene_json.read_text())["probe_d_tolerance"])
     except (OSError, ValueError, KeyError):
         return 0.01
 
@@ -172,15 +173,16 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
     (no end line) is left out, with a warning, and listed in rheology.json."""
     from .folder import RunFolder
 
-    folder = Path(folder)
-    run = json.loads((folder / "run.json").read_text())
-    if (folder / "probes").is_dir():
-        RunFolder(folder).check_scene()        # only this scene's probe logs
+    rf = RunFolder(folder)
+    folder = rf.path
+    run = rf.require_run()
+    if rf.probe_dir.is_dir():
+        rf.check_scene()                       # only this scene's probe logs
     probes = run.get("probes", {})
     if "G" not in probes:
         raise ValueError(f"{folder}/run.json names no G probe (a deck from an older pyhidem: write it again)")
     d_tol = _scene_d_tolerance(folder)
-    expected = checkpoints(folder, run.get("checkpoint_glob", "checkpoints/ckpt.*.restart"))
+    expected = checkpoints(folder, rf.checkpoint_glob(run))
     if not expected:
         raise FileNotFoundError(f"{folder}: no checkpoints (run `pyhidem run {folder}` first)")
     results, missing = [], []
@@ -425,7 +427,7 @@ def figures(folder, results=None, log=print) -> list[Path]:
         log(f"figure4: {n_bad} probed level(s) without a resolved G (not drawn there)")
     if list((folder / "dumps").glob("atoms.*.txt")):
         from .figures import damage_map_figure, figure3, strain_map_figure
-        from .fragments import run_statistics
+        from .runstats import run_statistics
         try:
             st = run_statistics(folder)
         except (ValueError, FileNotFoundError) as exc:     # a statistic that cannot be computed here

@@ -16,6 +16,7 @@ import pytest
 import scipy.stats as st
 
 from pyhidem import dumps, fragments as F
+from pyhidem.runstats import run_statistics
 
 # --------------------------------------------------------------------------- files
 
@@ -674,7 +675,7 @@ def test_readers_on_a_real_tiny_run(tiny_run, tmp_path):
     ok = dumps.intact_mask(data.bonds, br, step=fr.step)
     nb = np.bincount(data.bonds[ok].ravel(), minlength=data.ids.max() + 1)[fr.ids]
     np.testing.assert_array_equal(nb, fr["c_nb"])
-    st_ = F.run_statistics(tiny_run, step=fr.step)
+    st_ = run_statistics(tiny_run, step=fr.step)
     assert st_.sizes.sum() == len(data.ids)
     assert st_.damage == pytest.approx(ok.sum() / (len(ok) + data.n_bonds_left_out))
     row = np.flatnonzero(merged["Step"] <= fr.step)[-1]
