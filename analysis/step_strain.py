@@ -27,7 +27,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from pyhidem.dumps import parse_thermo  # noqa: E402
-from pyhidem.run import run_deck  # noqa: E402
+from pyhidem.launch import run_deck  # noqa: E402
 
 HOLD_STEPS = 60
 AFTER_STEPS = 200

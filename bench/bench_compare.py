@@ -38,7 +38,7 @@ from pyhidem.bpm import BOND_MODELS, bpm_deck  # noqa: E402
 from pyhidem.deck import write_scene  # noqa: E402
 from pyhidem.dumps import merge_thermo, parse_thermo  # noqa: E402
 from pyhidem.rheology import analyze, run_probes  # noqa: E402
-from pyhidem.run import run_deck  # noqa: E402
+from pyhidem.launch import run_deck  # noqa: E402
 from pyhidem.scene import preset  # noqa: E402
 
 _LOOP = re.compile(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms")

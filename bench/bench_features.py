@@ -30,7 +30,7 @@ sys.path.insert(0, str(HERE.parent))
 from benchutil import cpu_model, write_report  # noqa: E402
 from pyhidem.deck import write_scene  # noqa: E402
 from pyhidem.probes import measure_G  # noqa: E402
-from pyhidem.run import run_deck  # noqa: E402
+from pyhidem.launch import run_deck  # noqa: E402
 from pyhidem.scene import preset  # noqa: E402
 
 _LOOP = re.compile(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms")

@@ -32,7 +32,7 @@ sys.path.insert(0, str(HERE.parent))
 from benchutil import cpu_model, write_report  # noqa: E402
 from pyhidem.deck import write_scene  # noqa: E402
 from pyhidem.dumps import parse_thermo  # noqa: E402
-from pyhidem.run import run_deck  # noqa: E402
+from pyhidem.launch import run_deck  # noqa: E402
 from pyhidem.scene import preset  # noqa: E402
 
 TOL_M = 1e-3        # drift of the mean floating level, m

@@ -12,7 +12,7 @@ turns the output into an effective rheology (SI units throughout).
 
 Modules: ``lattice`` (FCC ice bodies), ``datafile`` (LAMMPS data files),
 ``scene`` (parameters and presets), ``deck`` (deck templates of ``decks/``),
-``timestep``, ``run`` (launching ``lmp``), ``runner`` (a run folder, resumable; with
+``timestep``, ``launch`` (launching ``lmp``), ``runner`` (a run folder, resumable; with
 ``progress`` and ``slurm``), ``rheology`` (probes, G, eta),
 ``dumps``, ``fragments``, ``figures`` (statistics and figures), ``theory``
 (eqs. 1-3 and fits), ``validation`` (scenes with analytic answers).
@@ -28,7 +28,7 @@ _LAZY = {
     # pyhidem.rheology.figures)
     "run_probes": "rheology", "analyze": "rheology",
     "Slab": "lattice", "RasterBody": "lattice",
-    "LammpsError": "run",
+    "LammpsError": "launch",
 }
 
 __all__ = sorted(_LAZY) + ["__version__"]
@@ -36,7 +36,7 @@ __all__ = sorted(_LAZY) + ["__version__"]
 
 def __getattr__(name):
     if name in ("runner", "rheology", "theory", "fragments", "figures", "dumps", "lattice",
-                "datafile", "scene", "deck", "timestep", "validation", "engine", "run",
+                "datafile", "scene", "deck", "timestep", "validation", "engine", "launch",
                 "progress", "slurm", "folder", "probes", "runstats"):
         import importlib
         return importlib.import_module(f".{name}", __name__)

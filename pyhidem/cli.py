@@ -38,7 +38,7 @@ class _Usage(Exception):
 def _err(cmd: str, msg) -> None:
     """``pyhidem CMD: message`` on stderr: one line, but a LAMMPS error keeps its
     ERROR and ``Last input line`` lines."""
-    from .run import LammpsError
+    from .launch import LammpsError
     text = str(msg) if isinstance(msg, LammpsError) else " ".join(str(msg).split())
     print(f"pyhidem {cmd}: {text}", file=sys.stderr)
 
@@ -196,7 +196,7 @@ def _resume_hint(dir) -> str:
 
 
 def _cmd_run(args) -> int:
-    from .run import LammpsError
+    from .launch import LammpsError
     from .runner import run
     _positive("--np", args.np)
     _check_ranks("run", args.np, f"--np {args.np}", args.launcher)
@@ -223,7 +223,7 @@ def _cmd_probe(args) -> int:
 
     from .folder import RunFolder, held_lock
     from .rheology import run_probes
-    from .run import LammpsError
+    from .launch import LammpsError
     _positive("--np", args.np)
     _positive("--jobs", args.jobs)
     _check_ranks("probe", args.np * args.jobs, f"--np {args.np} x --jobs {args.jobs}")

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from .folder import RunFolder
 from .rheology import format_table, transition_summary
-from .run import run_deck
+from .launch import run_deck
 from .dumps import read_break_log
 from .validation import Cantilever, PullTest
 

@@ -404,12 +404,12 @@ def run_probes(folder, np: int = 1, levels=None, progress=print, jobs: int = 1) 
     ``jobs`` probes run at the same time, each on ``np`` MPI ranks. Each log is
     written as ``<name>.part`` and moved into place once LAMMPS printed its end
     line, so a failed probe never replaces an earlier good log. A failed probe
-    raises :class:`~pyhidem.run.LammpsError` after the others have finished;
+    raises :class:`~pyhidem.launch.LammpsError` after the others have finished;
     a folder with no checkpoints, or a level it does not have, is an error."""
     from concurrent.futures import ThreadPoolExecutor
 
     from .folder import RunFolder
-    from .run import run_deck
+    from .launch import run_deck
 
     rf = RunFolder(folder)
     folder = rf.path

@@ -521,7 +521,7 @@ def run_rubble(folder, tags=_RUNS, timeout: float | None = 600.0) -> dict:
 
     Raises
     ------
-    pyhidem.run.LammpsError, LiggghtsError
+    pyhidem.launch.LammpsError, LiggghtsError
         The engine stopped with an error (its ERROR line quoted).
     ValueError
         A tag the folder has no deck for.
@@ -531,7 +531,7 @@ def run_rubble(folder, tags=_RUNS, timeout: float | None = 600.0) -> dict:
     LAMMPS is the PyPI wheel's ``lmp`` (:func:`pyhidem.engine.lmp_executable`),
     LIGGGHTS the ``liggghts`` on PATH (:func:`liggghts_executable`).
     """
-    from .run import run_deck
+    from .launch import run_deck
 
     folder = Path(folder)
     meta = json.loads((folder / "rubble.json").read_text())

@@ -12,7 +12,7 @@ Every key is optional.  :func:`run` starts ``lmp`` in ``DIR`` (serially, or
 under ``mpiexec -n N`` / ``srun -n N``), reads its screen output line by line
 and feeds a progress bar from the thermo lines (steps done / total, simulated
 time, damage, ETA), keeps the LAMMPS log in ``DIR/log.lammps``, and turns a
-LAMMPS ``ERROR`` into :class:`~pyhidem.run.LammpsError`.  A run that was
+LAMMPS ``ERROR`` into :class:`~pyhidem.launch.LammpsError`.  A run that was
 interrupted (Ctrl-C, a killed job) resumes from its newest restart file through
 the resume deck, which reads the restart file named by the LAMMPS variable
 ``restart_file``.  :func:`pyhidem.slurm.write_slurm` writes a SLURM batch script doing the
@@ -36,7 +36,7 @@ from .dumps import ThermoParser
 from .folder import (RunFolder, cut_back, merge_energy, register_child,
                      restart_step, unregister_child)
 from .progress import Progress, make_progress
-from .run import LammpsError, launch_command, rank_error, terminate
+from .launch import LammpsError, launch_command, rank_error, terminate
 
 __all__ = ["RunResult", "LammpsError", "run", "read_run_json", "find_restart"]
 
@@ -303,7 +303,7 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
     launcher : str or None
         ``"mpiexec"`` (default), ``"mpirun"`` or ``"srun"``, optionally with
         extra words (``"srun --mpi=pmi2"``); None for no launcher.  See
-        :func:`pyhidem.run.launch_command`.
+        :func:`pyhidem.launch.launch_command`.
     progress : bool, str or None
         True / ``"auto"``: a tqdm bar on stderr when stderr is a terminal and
         tqdm is installed, else plain progress lines on stderr (at most every

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pyhidem.run import launch_command
+from pyhidem.launch import launch_command
 
 
 def _env() -> dict:

@@ -14,7 +14,7 @@ import pytest
 from conftest import read_thermo, run_lmp
 from pyhidem.bpm import beam_section
 from pyhidem.deck import estimate, write_scene
-from pyhidem.run import run_deck
+from pyhidem.launch import run_deck
 from pyhidem.scene import ParameterError, Scene, preset
 from pyhidem.timestep import choose_timestep
 from pyhidem.validation import FloatingSlab

@@ -23,7 +23,7 @@ import pytest
 from beamutil import fcc_commands
 from engineutil import need
 from pyhidem.dumps import read_break_log
-from pyhidem.run import launch_command
+from pyhidem.launch import launch_command
 from pyhidem.validation import Cantilever, PullTest
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -25,7 +25,7 @@ from pyhidem.lattice import particle_volume
 from pyhidem.probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, UPPER_BOUND, measure_eta_rate, measure_G,
                              measure_G_tail)
 from pyhidem.rheology import analyze, run_probes
-from pyhidem.run import run_deck
+from pyhidem.launch import run_deck
 from pyhidem.scene import preset
 
 FCC_NEIGHBOURS = np.array([(a, b, 0) for a in (1, -1) for b in (1, -1)]

@@ -16,7 +16,7 @@ from pyhidem.deck import write_scene
 from pyhidem.probes import LOWER_BOUND, RESOLVED, UNRESOLVED, UPPER_BOUND, Measurement, measure_G_affine
 from pyhidem.rheology import (ProbeResult, analyze, fit_theory, format_table, read_rheology, run_probes,
                               transition, transition_summary)
-from pyhidem.run import run_deck
+from pyhidem.launch import run_deck
 from pyhidem.scene import preset
 
 BIN = Path(sys.executable).parent

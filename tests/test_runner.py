@@ -19,7 +19,7 @@ import pytest
 
 from pyhidem import progress
 from pyhidem.dumps import ThermoParser
-from pyhidem.run import LammpsError, launch_command
+from pyhidem.launch import LammpsError, launch_command
 from pyhidem.runner import find_restart, run
 from pyhidem.slurm import write_slurm
 
@@ -612,7 +612,7 @@ def test_write_slurm_resume_cuts_back_and_checks_the_scene(tmp_path):
 
 @pytest.mark.parametrize("np_", [1, pytest.param(2, marks=pytest.mark.mpi)])
 def test_run_deck_returns_output_or_raises_the_error(tmp_path, np_):
-    from pyhidem.run import run_deck
+    from pyhidem.launch import run_deck
     out = run_deck(deck(run="run 20", restart=""), tmp_path, np=np_)
     assert "Loop time" in out
     assert not list(tmp_path.glob("log.rank*.txt"))        # rank files go after success

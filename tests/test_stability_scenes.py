@@ -14,7 +14,7 @@ import pytest
 from beamutil import fcc_commands, nve_energy_run
 from conftest import lammps_error, read_thermo, run_lmp
 from pyhidem.deck import write_scene
-from pyhidem.run import LammpsError, run_deck
+from pyhidem.launch import LammpsError, run_deck
 from pyhidem.scene import preset
 from pyhidem.timestep import beam_critical_dt, choose_timestep
 
