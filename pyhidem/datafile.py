@@ -240,6 +240,33 @@ def write_data(path, body: IceBody, *, margin=None, box=None, mol=1, atom_type: 
     path = Path(path)
     if not isinstance(body, IceBody):
         raise TypeError(f"body must be an IceBody, got {type(body).__name__}")
+    bond_type_arr, n_atom_types, n_bond_types = _check_types(
+        body, atom_type, bond_type, n_atom_types, n_bond_types)
+    _check_counts(extra_bond_per_atom, extra_special_per_atom, chunk)
+    chunk = int(chunk)
+    pos = np.ascontiguousarray(body.positions, dtype=np.float64)
+    n = pos.shape[0]
+    bx = _data_box(body, pos, margin, box)
+    mol_arr, mol_const = _mol_column(mol, n)
+    bonds = np.asarray(body.bonds, dtype=np.int64)
+    nb = bonds.shape[0]
+    max_bpa = int(np.bincount(bonds.ravel(), minlength=n).max()) if nb else 0
+    diam, dens = _sphere_columns(body, diameter)
+    head = _header_lines(body, title, n, nb, n_atom_types, n_bond_types, extra_bond_per_atom,
+                         extra_special_per_atom, bx)
+    with open(path, "w", buffering=1 << 22) as f:
+        f.write("\n".join(head))
+        _write_atoms(f, pos, mol_arr, mol_const, atom_type, diam, dens, chunk)
+        if nb:
+            _write_bonds(f, bonds, bond_type, bond_type_arr, chunk)
+    return DataFileInfo(path=path, n_atoms=n, n_bonds=nb, n_bonds_left_out=body.n_bonds_broken,
+                        n_bonds_full=body.n_bonds_full, box=bx, max_bonds_per_atom=max_bpa,
+                        extra_bond_per_atom=int(extra_bond_per_atom),
+                        extra_special_per_atom=int(extra_special_per_atom))
+
+
+def _check_types(body: IceBody, atom_type, bond_type, n_atom_types, n_bond_types):
+    """Check the types; return (per-bond types or None, n_atom_types, n_bond_types)."""
     bond_type_arr = None
     if np.ndim(bond_type) == 1:
         bond_type_arr = np.asarray(bond_type)
@@ -259,45 +286,59 @@ def write_data(path, body: IceBody, *, margin=None, box=None, mol=1, atom_type: 
         raise ValueError(f"n_atom_types must be >= atom_type = {atom_type}, got {n_atom_types}")
     if n_bond_types < bond_type_max:
         raise ValueError(f"n_bond_types must be >= bond_type = {bond_type_max}, got {n_bond_types}")
+    return bond_type_arr, n_atom_types, n_bond_types
+
+
+def _check_counts(extra_bond_per_atom, extra_special_per_atom, chunk) -> None:
+    """Check the header's extra-per-atom reserves (>= 0) and the chunk size (>= 1)."""
     for name, v in (("extra_bond_per_atom", extra_bond_per_atom),
                     ("extra_special_per_atom", extra_special_per_atom)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
             raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
     if int(chunk) < 1:
         raise ValueError(f"chunk must be >= 1, got {chunk!r}")
-    chunk = int(chunk)
 
-    pos = np.ascontiguousarray(body.positions, dtype=np.float64)
-    n = pos.shape[0]
+
+def _data_box(body: IceBody, pos: np.ndarray, margin, box) -> np.ndarray:
+    """The (3, 2) box: :func:`box_bounds` of ``margin``, or ``box`` checked to hold all centres."""
     if box is None:
-        bx = box_bounds(body, margin)
-    else:
-        bx = np.asarray(box, dtype=np.float64)
-        if bx.shape != (3, 2) or not np.all(np.isfinite(bx)) or np.any(bx[:, 1] <= bx[:, 0]):
-            raise ValueError(f"box must be finite [[xlo, xhi], [ylo, yhi], [zlo, zhi]] with "
-                             f"lo < hi, got {box!r}")
-        outside = np.any((pos < bx[:, 0]) | (pos >= bx[:, 1]), axis=1)
-        if outside.any():
-            raise ValueError(f"box must contain every particle centre: {int(outside.sum())} "
-                             f"of {n} are outside {bx.tolist()}")
+        return box_bounds(body, margin)
+    bx = np.asarray(box, dtype=np.float64)
+    if bx.shape != (3, 2) or not np.all(np.isfinite(bx)) or np.any(bx[:, 1] <= bx[:, 0]):
+        raise ValueError(f"box must be finite [[xlo, xhi], [ylo, yhi], [zlo, zhi]] with "
+                         f"lo < hi, got {box!r}")
+    outside = np.any((pos < bx[:, 0]) | (pos >= bx[:, 1]), axis=1)
+    if outside.any():
+        raise ValueError(f"box must contain every particle centre: {int(outside.sum())} "
+                         f"of {pos.shape[0]} are outside {bx.tolist()}")
+    return bx
 
+
+def _mol_column(mol, n: int):
+    """The molecule ids as (per-particle array, None) or (None, one integer for all)."""
     mol_arr = np.asarray(mol)
     if mol_arr.ndim == 0:
-        mol_arr = None
-        mol_const = int(mol)
-    elif mol_arr.shape != (n,):
+        return None, int(mol)
+    if mol_arr.shape != (n,):
         raise ValueError(f"mol must be one integer or one per particle ({n}), got shape "
                          f"{mol_arr.shape}")
-    bonds = np.asarray(body.bonds, dtype=np.int64)
-    nb = bonds.shape[0]
-    max_bpa = int(np.bincount(bonds.ravel(), minlength=n).max()) if nb else 0
+    return mol_arr, None
 
+
+def _sphere_columns(body: IceBody, diameter):
+    """The diameter and density columns as text; the density keeps the mass ``rho d0^3/sqrt(2)``."""
     if diameter is None:
         diameter = body.d0
     if not (np.isfinite(diameter) and 0.0 < diameter <= 1.5 * body.d0):
         raise ValueError(f"diameter must be in (0, 1.5 d0] = (0, {1.5 * body.d0}], got {diameter!r}")
     diam = _fmt_float(float(diameter))
     dens = _fmt_float(body.particle_mass / (math.pi / 6.0 * float(diameter) ** 3))
+    return diam, dens
+
+
+def _header_lines(body: IceBody, title, n: int, nb: int, n_atom_types, n_bond_types,
+                  extra_bond_per_atom, extra_special_per_atom, bx: np.ndarray) -> list[str]:
+    """Title, counts, box and the ``Atoms`` keyword: the lines before the first atom."""
     lines = [_title(body, title), "",
              f"{n} atoms", f"{n_atom_types} atom types",
              f"{nb} bonds", f"{n_bond_types} bond types"]
@@ -309,42 +350,46 @@ def write_data(path, body: IceBody, *, margin=None, box=None, mol=1, atom_type: 
     for (lo, hi), ax in zip(bx, "xyz"):
         lines.append(f"{float(lo)!r} {float(hi)!r} {ax}lo {ax}hi")
     lines += ["", "Atoms # bpm/sphere", "", ""]
+    return lines
 
-    with open(path, "w", buffering=1 << 22) as f:
-        f.write("\n".join(lines))
-        ids = np.arange(1, n + 1, dtype=np.float64)
-        for s in range(0, n, chunk):
-            e = min(n, s + chunk)
-            m = e - s
-            if mol_arr is None:
-                # "%d" of a float prints the integer; "%r" is the shortest
-                # round-trip repr of a double
-                fmt = f"%d {mol_const} {atom_type} {diam} {dens} %r %r %r\n" * m
-                vals = np.column_stack([ids[s:e], pos[s:e]])
-            else:
-                fmt = f"%d %d {atom_type} {diam} {dens} %r %r %r\n" * m
-                vals = np.column_stack([ids[s:e], mol_arr[s:e].astype(np.float64), pos[s:e]])
-            f.write(fmt % tuple(vals.ravel().tolist()))
-        if nb:
-            f.write("\nBonds\n\n")
-            for s in range(0, nb, chunk):
-                e = min(nb, s + chunk)
-                m = e - s
-                if bond_type_arr is None:
-                    vals = np.empty((m, 3), np.int64)
-                    vals[:, 0] = np.arange(s + 1, e + 1)
-                    vals[:, 1:] = bonds[s:e] + 1
-                    f.write((f"%d {bond_type} %d %d\n" * m) % tuple(vals.ravel().tolist()))
-                else:
-                    vals = np.empty((m, 4), np.int64)
-                    vals[:, 0] = np.arange(s + 1, e + 1)
-                    vals[:, 1] = bond_type_arr[s:e]
-                    vals[:, 2:] = bonds[s:e] + 1
-                    f.write(("%d %d %d %d\n" * m) % tuple(vals.ravel().tolist()))
-    return DataFileInfo(path=path, n_atoms=n, n_bonds=nb, n_bonds_left_out=body.n_bonds_broken,
-                        n_bonds_full=body.n_bonds_full, box=bx, max_bonds_per_atom=max_bpa,
-                        extra_bond_per_atom=int(extra_bond_per_atom),
-                        extra_special_per_atom=int(extra_special_per_atom))
+
+def _write_atoms(f, pos: np.ndarray, mol_arr, mol_const, atom_type, diam: str, dens: str,
+                 chunk: int) -> None:
+    """Write the ``Atoms`` rows ``id mol type diameter density x y z``, ``chunk`` rows per write."""
+    n = pos.shape[0]
+    ids = np.arange(1, n + 1, dtype=np.float64)
+    for s in range(0, n, chunk):
+        e = min(n, s + chunk)
+        m = e - s
+        if mol_arr is None:
+            # "%d" of a float prints the integer; "%r" is the shortest
+            # round-trip repr of a double
+            fmt = f"%d {mol_const} {atom_type} {diam} {dens} %r %r %r\n" * m
+            vals = np.column_stack([ids[s:e], pos[s:e]])
+        else:
+            fmt = f"%d %d {atom_type} {diam} {dens} %r %r %r\n" * m
+            vals = np.column_stack([ids[s:e], mol_arr[s:e].astype(np.float64), pos[s:e]])
+        f.write(fmt % tuple(vals.ravel().tolist()))
+
+
+def _write_bonds(f, bonds: np.ndarray, bond_type, bond_type_arr, chunk: int) -> None:
+    """Write the ``Bonds`` section (``id type atom1 atom2``, 1-based), ``chunk`` rows per write."""
+    nb = bonds.shape[0]
+    f.write("\nBonds\n\n")
+    for s in range(0, nb, chunk):
+        e = min(nb, s + chunk)
+        m = e - s
+        if bond_type_arr is None:
+            vals = np.empty((m, 3), np.int64)
+            vals[:, 0] = np.arange(s + 1, e + 1)
+            vals[:, 1:] = bonds[s:e] + 1
+            f.write((f"%d {bond_type} %d %d\n" * m) % tuple(vals.ravel().tolist()))
+        else:
+            vals = np.empty((m, 4), np.int64)
+            vals[:, 0] = np.arange(s + 1, e + 1)
+            vals[:, 1] = bond_type_arr[s:e]
+            vals[:, 2:] = bonds[s:e] + 1
+            f.write(("%d %d %d %d\n" * m) % tuple(vals.ravel().tolist()))
 
 
 # --------------------------------------------------------------------------

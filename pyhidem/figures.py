@@ -142,6 +142,26 @@ def figure3(path=None, *, sizes=None, keels=None, dstrain=None, spectrum=None,
     matplotlib.figure.Figure
         ``fig.fits`` holds the four fits (None where missing).
     """
+    obs, discrete_sizes = _figure3_options(size_unit, observed, discrete_sizes, dpi)
+    fig = _new_figure((10.0, 8.4))
+    axs = fig.subplots(2, 2)
+    fits: dict = {}
+    fits["size"] = _size_panel(axs[0, 0], sizes, size_fit, size_unit, discrete_sizes,
+                               obs["size_exponent"], n_bins, compare)
+    fits["keel"] = _keel_panel(axs[0, 1], keels, keel_fit, keel_threshold, obs["keel_h0_m"], n_bins)
+    fits["strain"] = _strain_panel(axs[1, 0], dstrain, strain_fit, window_s,
+                                   obs["strain_exponent"], n_bins, compare)
+    fits["spectrum"] = _spectrum_panel(axs[1, 1], spectrum, spectrum_fit, obs["spectrum_slope"])
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.fits = fits
+    _save(fig, path, dpi)
+    return fig
+
+
+def _figure3_options(size_unit: str, observed: dict | None, discrete_sizes: bool | None, dpi):
+    """Check figure3's options; return (observed values, discrete_sizes)."""
     if size_unit not in ("particles", "m2"):
         raise ValueError(f"size_unit must be 'particles' or 'm2', got {size_unit!r}")
     obs = dict(OBSERVED)
@@ -154,24 +174,25 @@ def figure3(path=None, *, sizes=None, keels=None, dstrain=None, spectrum=None,
         discrete_sizes = size_unit == "particles"
     if int(dpi) != dpi or dpi < 10:
         raise ValueError(f"dpi must be an integer >= 10, got {dpi!r}")
+    return obs, discrete_sizes
 
-    fig = _new_figure((10.0, 8.4))
-    axs = fig.subplots(2, 2)
-    fits: dict = {}
 
-    # (a) fragment sizes
-    ax = axs[0, 0]
+def _size_panel(ax, sizes, size_fit, size_unit: str, discrete: bool, obs_alpha: float,
+                n_bins: int, compare: bool):
+    """Figure 3 (a): n(s) of the fragment sizes with its power-law fit; returns the fit."""
     if size_unit == "particles":
         xl, yl, fu = "fragment size $s$ (particles)", "$n(s)$ (1/particle)", "particles"
     else:
         xl, yl, fu = "fragment area $s$ (m$^2$)", "$n(s)$ (1/m$^2$)", "m2"
-    fits["size"] = _power_panel(ax, sizes, size_fit, discrete_sizes, xl, "s", "fragments",
-                                obs["size_exponent"], n_bins, compare, fu)
+    fit = _power_panel(ax, sizes, size_fit, discrete, xl, "s", "fragments", obs_alpha, n_bins,
+                       compare, fu)
     ax.set_ylabel(yl)
     ax.set_title("(a) fragment sizes", fontsize=10)
+    return fit
 
-    # (b) keel depths
-    ax = axs[0, 1]
+
+def _keel_panel(ax, keels, keel_fit, keel_threshold: float, h0o: float, n_bins: int):
+    """Figure 3 (b): n(h) of the keel depths with its exponential fit; returns the fit."""
     hv = np.asarray(keels, dtype=np.float64) if keels is not None else np.zeros(0)
     hv = hv[np.isfinite(hv)]
     kf = keel_fit
@@ -192,28 +213,30 @@ def figure3(path=None, *, sizes=None, keels=None, dstrain=None, spectrum=None,
             ax.semilogy(hs, kf.pdf(hs), **_FIT_STYLE,
                         label=f"fit exp($-h$/{kf.h0:.2f} m), $\\pm${kf.sigma:.2f} m")
             y0 = float(kf.pdf(np.array([kf.threshold]))[0])
-            h0o = obs["keel_h0_m"]
             ax.semilogy(hs, y0 * np.exp(-(hs - kf.threshold) / h0o), **_OBS_STYLE,
                         label=f"observed exp($-h$/{h0o:g} m)")
             _note(ax, f"{kf.n} keels, threshold {kf.threshold:.3g} m")
         ax.legend(fontsize=8, loc="upper right")
-    fits["keel"] = kf
     ax.set_xlabel("keel depth $h$ below level ice (m)")
     ax.set_ylabel("$n(h)$ (1/m)")
     ax.set_title("(b) ridge keel depths", fontsize=10)
+    return kf
 
-    # (c) strain changes
-    ax = axs[1, 0]
+
+def _strain_panel(ax, dstrain, strain_fit, window_s: float | None, obs_alpha: float,
+                  n_bins: int, compare: bool):
+    """Figure 3 (c): n(de) of the local strain changes with its power-law fit; returns the fit."""
     win = f" over {window_s:.3g} s" if window_s is not None else ""
-    fits["strain"] = _power_panel(ax, dstrain, strain_fit, False,
-                                  f"local strain change $\\Delta\\varepsilon${win} (1)",
-                                  "\\Delta\\varepsilon", "strain data", obs["strain_exponent"],
-                                  n_bins, compare, "")
+    fit = _power_panel(ax, dstrain, strain_fit, False,
+                       f"local strain change $\\Delta\\varepsilon${win} (1)",
+                       "\\Delta\\varepsilon", "strain data", obs_alpha, n_bins, compare, "")
     ax.set_ylabel("$n(\\Delta\\varepsilon)$ (1)")
     ax.set_title("(c) local strain change", fontsize=10)
+    return fit
 
-    # (d) power spectrum
-    ax = axs[1, 1]
+
+def _spectrum_panel(ax, spectrum, spectrum_fit, so: float):
+    """Figure 3 (d): P(k) of the broken-beam density with its slope fit; returns the fit."""
     sf = spectrum_fit
     if spectrum is None:
         _no_data(ax, "spectrum")
@@ -236,22 +259,14 @@ def figure3(path=None, *, sizes=None, keels=None, dstrain=None, spectrum=None,
                 ax.loglog(ks, sf(ks), **_FIT_STYLE,
                           label=f"fit $k^{{{sf.slope:.2f}\\pm{sf.stderr:.2f}}}$")
                 km = math.sqrt(sf.kmin * sf.kmax)
-                so = obs["spectrum_slope"]
                 ax.loglog(ks, float(sf(km)) * (ks / km) ** so, **_OBS_STYLE,
                           label=f"observed $k^{{{so:g}}}$")
                 _note(ax, f"fit range {sf.kmin:.3g} - {sf.kmax:.3g} rad/m")
             ax.legend(fontsize=8, loc="upper right")
-    fits["spectrum"] = sf
     ax.set_xlabel("wavenumber $k$ (rad/m)")
     ax.set_ylabel("$P(k)$ of broken-beam density (1/m$^2$)")
     ax.set_title("(d) fracture-pattern power spectrum", fontsize=10)
-
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    fig.fits = fits
-    _save(fig, path, dpi)
-    return fig
+    return sf
 
 
 def _map_axes(fig, grid: Grid2D, data: np.ndarray, cmap: str, label: str, vmin=None, vmax=None,
@@ -400,86 +415,126 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
             fit = None
     seq = fit.eta_sequence if fit is not None else None
     df, d_end = (seq.d_frac.value, seq.d_end.value) if seq is not None else (float("nan"), float("nan"))
+    dense = _figure4_dense(dd, seq, df, d_end)
+    npan = 3 if relaxation_panel else 2
+    fig = _new_figure((6.4, 2.6 * npan + 0.4))
+    axes = fig.subplots(npan, 1, sharex=True)
+    low = (np.zeros(dd.shape, bool) if eta_lower is None
+           else np.asarray(eta_lower, dtype=bool).ravel())
+    pts = _Fig4Points(dd, low)
+    Gi = None if G_inf is None else np.asarray(G_inf, dtype=float).ravel()
+    if fit is None:
+        fit = NoFit()
+    _figure4_G_panel(axes[0], pts, GG, Gi, fit, dense, df, d_end)
+    _figure4_eta_panel(axes[1], pts, ee, seq, fit, dense, df, d_end)
+    if relaxation_panel:
+        _figure4_tau_panel(axes[2], pts, GG, ee, Gi, seq, fit, dense)
+    _figure4_finish_axes(axes, df)
+    axes[-1].set_xlabel("damage d (1 = intact)")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi, format="png")
+    return path
+
+
+def _figure4_dense(dd: np.ndarray, seq, df: float, d_end: float) -> np.ndarray:
+    """The damage grid figure4's curves are drawn on: finer over the sequence's drop."""
     fin = np.isfinite(dd)
     lo = max(0.0, float(np.min(dd[fin])) - 0.02) if fin.any() else 0.0
     parts = [np.linspace(lo, 1.0, 600)]
     if seq is not None:
         parts.append(np.linspace(max(lo, d_end), df, 300))
-    dense = np.unique(np.concatenate(parts))
-    npan = 3 if relaxation_panel else 2
-    fig = Figure(figsize=(6.4, 2.6 * npan + 0.4))
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(npan, 1, sharex=True)
+    return np.unique(np.concatenate(parts))
 
-    low = (np.zeros(dd.shape, bool) if eta_lower is None
-           else np.asarray(eta_lower, dtype=bool).ravel())
 
-    def points(ax, v, label, bounds=False, grey=False):
-        ok = fin & np.isfinite(v) & (v > 0)
+class _Fig4Points:
+    """figure4's damage values (and lower-bound flags) and how to draw points and curves at them."""
+
+    def __init__(self, dd: np.ndarray, low: np.ndarray):
+        self.dd, self.fin, self.low = dd, np.isfinite(dd), low
+
+    def points(self, ax, v, label, bounds=False, grey=False):
+        """Plot ``v`` against d: circles, triangles at lower bounds, grey squares for a bound."""
+        dd = self.dd
+        ok = self.fin & np.isfinite(v) & (v > 0)
         if grey:                 # an upper bound of the same quantity (G_affine)
             if ok.any():
                 ax.plot(dd[ok], v[ok], "s", ms=3.5, color="0.55", label=label)
         else:
-            lower = low if bounds else np.zeros_like(ok)
+            lower = self.low if bounds else np.zeros_like(ok)
             for sel, mark, ms, text in ((ok & ~lower, "o", 4, f"{label} (resolved)"),
                                         (ok & lower, "^", 5, f"{label} ≥ (lower bound)")):
                 if sel.any():            # no legend entry for an empty series
                     ax.plot(dd[sel], v[sel], mark, ms=ms, mfc="none", color="k", label=text)
 
-    def draw(ax, f, dsel, style, label, data=None):
+    def draw(self, ax, f, dsel, style, label, data=None):
+        """Plot the curve ``f`` over ``dsel`` where positive (and near ``data``'s decades)."""
         if f is None or dsel.size == 0:
             return
         y = np.asarray(f(dsel), dtype=float)
         ok = np.isfinite(y) & (y > 0)
         if data is not None:     # keep a diverging law inside the data's decades
-            v = data[fin & np.isfinite(data) & (data > 0)]
+            v = data[self.fin & np.isfinite(data) & (data > 0)]
             if v.size:
                 ok &= (y <= 3.0 * v.max()) & (y >= v.min() / 3.0)
         if ok.any():
             ax.plot(dsel[ok], y[ok], style, lw=1.5, label=label)
 
-    axG, axE = axes[0], axes[1]
-    Gi = None if G_inf is None else np.asarray(G_inf, dtype=float).ravel()
-    points(axG, GG, "G")
+
+def _figure4_G_panel(axG, pts: _Fig4Points, GG, Gi, fit, dense, df: float, d_end: float) -> None:
+    """Figure 4's G panel: the points, G_affine, the sequence, intact and exponential fits."""
+    pts.points(axG, GG, "G")
     if Gi is not None:
-        points(axG, Gi, "G_affine (Voigt upper bound)", grey=True)
-    if fit is None:
-        fit = NoFit()
+        pts.points(axG, Gi, "G_affine (Voigt upper bound)", grey=True)
     if fit.G_sequence is not None:
         gs = fit.G_sequence
-        draw(axG, gs.curve, dense, "C0-", f"eqs. 1+3: l/L={gs.l_over_L.value:.3g}")
+        pts.draw(axG, gs.curve, dense, "C0-", f"eqs. 1+3: l/L={gs.l_over_L.value:.3g}")
     if fit.G_intact is not None:
-        draw(axG, fit.G_intact.curve, dense[dense >= df], "C2:", f"G0 d, G0={fit.G_intact.S0.value:.3g} Pa")
+        pts.draw(axG, fit.G_intact.curve, dense[dense >= df], "C2:",
+                 f"G0 d, G0={fit.G_intact.S0.value:.3g} Pa")
     if fit.G_exponential is not None:
-        draw(axG, fit.G_exponential.curve, dense[dense < d_end], "C3--",
-             f"exp(c d), c={fit.G_exponential.c.value:.3g}")
+        pts.draw(axG, fit.G_exponential.curve, dense[dense < d_end], "C3--",
+                 f"exp(c d), c={fit.G_exponential.c.value:.3g}")
     axG.set_ylabel("G (Pa)")
-    points(axE, ee, "η", bounds=True)
+
+
+def _figure4_eta_panel(axE, pts: _Fig4Points, ee, seq, fit, dense, df: float, d_end: float) -> None:
+    """Figure 4's eta panel: the points, the sequence, critical-law and exponential fits."""
+    pts.points(axE, ee, "η", bounds=True)
     if seq is not None:
-        draw(axE, seq.curve, dense, "C0-",
-             f"eqs. 2+3: l/L={seq.l_over_L.value:.3g}, d_frac={df:.3g}")
+        pts.draw(axE, seq.curve, dense, "C0-",
+                 f"eqs. 2+3: l/L={seq.l_over_L.value:.3g}, d_frac={df:.3g}")
     if fit.eta_critical is not None:
         cr = fit.eta_critical
         w0, w1 = cr.window
         sel = dense[(cr.d_frac.value - dense > max(w0, 1e-4)) & (cr.d_frac.value - dense <= w1)]
-        draw(axE, cr.curve, sel, "C1-.", f"A (d_frac−d)^−γ, γ={cr.gamma.value:.3g}", data=ee)
+        pts.draw(axE, cr.curve, sel, "C1-.", f"A (d_frac−d)^−γ, γ={cr.gamma.value:.3g}", data=ee)
     if fit.eta_exponential is not None:
-        draw(axE, fit.eta_exponential.curve, dense[dense < d_end], "C3--",
-             f"exp(c d), c={fit.eta_exponential.c.value:.3g}")
+        pts.draw(axE, fit.eta_exponential.curve, dense[dense < d_end], "C3--",
+                 f"exp(c d), c={fit.eta_exponential.c.value:.3g}")
     axE.set_ylabel("η (Pa·s)")
-    if relaxation_panel:
-        axT = axes[2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            points(axT, ee / GG, "η/G", bounds=True)
-            if Gi is not None:
-                points(axT, ee / Gi, "η/G_affine (lower bound of τ)", grey=True)
-        if fit.G_sequence is not None and seq is not None:
-            draw(axT, lambda x: np.asarray(seq.curve(x)) / np.asarray(fit.G_sequence.curve(x)),
+
+
+def _figure4_tau_panel(axT, pts: _Fig4Points, GG, ee, Gi, seq, fit, dense) -> None:
+    """Figure 4's relaxation panel: eta/G, eta/G_affine, the model ratio and tau_post."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pts.points(axT, ee / GG, "η/G", bounds=True)
+        if Gi is not None:
+            pts.points(axT, ee / Gi, "η/G_affine (lower bound of τ)", grey=True)
+    if fit.G_sequence is not None and seq is not None:
+        pts.draw(axT, lambda x: np.asarray(seq.curve(x)) / np.asarray(fit.G_sequence.curve(x)),
                  dense, "C0-", "model ratio")
-        if fit.tau_post is not None:
-            axT.axhline(fit.tau_post.value, color="C3", ls="--", lw=1,
-                        label=f"post: {fit.tau_post.value:.3g} s")
-        axT.set_ylabel("η/G (s)")
+    if fit.tau_post is not None:
+        axT.axhline(fit.tau_post.value, color="C3", ls="--", lw=1,
+                    label=f"post: {fit.tau_post.value:.3g} s")
+    axT.set_ylabel("η/G (s)")
+
+
+def _figure4_finish_axes(axes, df: float) -> None:
+    """Log y where there are positive values, the d_frac line, legends and grids on every panel."""
     for ax in axes:
         ys = [y for line in ax.get_lines() for y in np.asarray(line.get_ydata(), dtype=float)]
         if any(np.isfinite(y) and y > 0 for y in ys):
@@ -492,11 +547,3 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7, loc="best")
         ax.grid(True, which="major", alpha=0.3)
-    axes[-1].set_xlabel("damage d (1 = intact)")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi, format="png")
-    return path
