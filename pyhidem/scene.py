@@ -327,14 +327,26 @@ class Scene(Settable):
 
     # -- validation -----------------------------------------------------------
     def validate(self) -> None:
-        def positive(name):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
+        """Check every parameter; a bad one is a :class:`ParameterError` naming
+        it, its unit and the range it must be in. A loading fast enough to make
+        fracture dynamic is a :class:`DynamicLoadingWarning`."""
+        self._validate_geometry()
+        self._validate_material()
+        self._validate_physics()
+        self._validate_run()
+        self._validate_probes()
+        self._validate_output()
 
+    def _positive(self, name: str) -> None:
+        v = getattr(self, name)
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
+
+    def _validate_geometry(self) -> None:
+        """Sizes, densities, rates and the lattice fitting in the ice."""
         for name in ("lx", "ly", "thickness", "d0", "E", "width_ratio", "eps_c", "rho_i", "rho_w",
                      "g", "strain_rate", "strain_max", "boundary_stiffness", "safety"):
-            positive(name)
+            self._positive(name)
         if self.thickness_max is not None and not self.thickness_max >= self.thickness:
             raise ParameterError(f"thickness_max must be >= thickness = {self.thickness} m or None, "
                                  f"got {self.thickness_max}")
@@ -344,6 +356,9 @@ class Scene(Settable):
         for name in ("lx", "ly"):
             if getattr(self, name) < 4 * self.d0:
                 raise ParameterError(f"{name} = {getattr(self, name)} m must be >= 4 d0 = {4 * self.d0} m")
+
+    def _validate_material(self) -> None:
+        """Elasticity, lattice disorder, strength classes, the fracture criterion."""
         if not -1.0 < self.nu < 0.5:
             raise ParameterError(f"nu must be in (-1, 0.5), got {self.nu}")
         if not 0.0 <= self.perturbation < MAX_PERTURBATION:
@@ -368,6 +383,9 @@ class Scene(Settable):
                     "not strength; use a larger modulus, fewer types, or porosity")
         if self.alpha < 0:
             raise ParameterError(f"alpha must be >= 0 (m), got {self.alpha}")
+
+    def _validate_physics(self) -> None:
+        """Floating, confinement, damping, contacts."""
         if self.rho_i >= self.rho_w:
             raise ParameterError(f"rho_i = {self.rho_i} must be < rho_w = {self.rho_w} kg/m^3 for "
                                  "floating ice")
@@ -385,6 +403,9 @@ class Scene(Settable):
             raise ParameterError(f"contact_E must be > 0 (Pa) or None, got {self.contact_E}")
         if not -1.0 < self.contact_nu < 0.5:
             raise ParameterError(f"contact_nu must be in (-1, 0.5), got {self.contact_nu}")
+
+    def _validate_run(self) -> None:
+        """Time step, settling, strain and how fast the loading is."""
         if self.safety > 1.0:
             raise ParameterError(f"safety must be in (0, 1], got {self.safety}")
         if self.dt is not None and not self.dt > 0:
@@ -412,7 +433,10 @@ class Scene(Settable):
                 f"while an elastic wave crosses {reach:.3g} m ({t_reach:.3g} s), more than 0.1 eps_c = "
                 f"{0.1 * self.eps_c:.2g}: fracture will be dynamic (more shattering, fewer states near "
                 f"the transition); strain_rate <= {0.1 * self.eps_c / t_reach:.3g} 1/s is quasi-static "
-                "for fracture", DynamicLoadingWarning, stacklevel=3)
+                "for fracture", DynamicLoadingWarning, stacklevel=4)
+
+    def _validate_probes(self) -> None:
+        """Checkpoints and probe settings."""
         for c in self.checkpoints:
             if not 0.0 < c < 1.0:
                 raise ParameterError(f"checkpoints must be damage levels in (0, 1), got {c}")
@@ -420,7 +444,7 @@ class Scene(Settable):
                      "probe_eta_rate_factor", "probe_eta_strain", "probe_eta_min_transits", "probe_eta_max_strain",
                      "probe_d_tolerance", "probe_eta_flow_strain", "probe_G_tail_fraction",
                      "probe_G_tail_max_strain", "probe_x_hold_transits"):
-            positive(name)
+            self._positive(name)
         if not self.probe_G_skip_transits < self.probe_G_transits:
             raise ParameterError(f"probe_G_skip_transits = {self.probe_G_skip_transits} must be < "
                                  f"probe_G_transits = {self.probe_G_transits} (the fit needs part of the ramp)")
@@ -433,6 +457,9 @@ class Scene(Settable):
         if self.probe_eta_rate_factor == 1.0:
             raise ParameterError("probe_eta_rate_factor must differ from 1 (the second rate gives the rate "
                                  "exponent)")
+
+    def _validate_output(self) -> None:
+        """Switches and output intervals."""
         for name in ("contacts", "floating", "break_log", "energy_tally"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be True or False, got {getattr(self, name)!r}")
@@ -442,6 +469,7 @@ class Scene(Settable):
             v = getattr(self, name)
             if v is not None and (not isinstance(v, int) or v < 1):
                 raise ParameterError(f"{name} must be an integer >= 1 or None, got {v!r}")
+
 
     def write(self, folder, deck_name: str = "in.lammps"):
         """Write this scene's data file and decks into ``folder``
