@@ -346,7 +346,9 @@ def _cmd_presets(args) -> int:
     return 0
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The ``pyhidem`` command line: one subcommand per step (deck, run,
+    probe, analyze) and the helpers around them."""
     ap = argparse.ArgumentParser(prog="pyhidem",
                                  description="First-principles ice fracture in stock LAMMPS (SI units).")
     ap.add_argument("--version", action="version", version=f"pyhidem {__version__}")
@@ -402,7 +404,11 @@ def main(argv=None) -> int:
                    ).set_defaults(func=_cmd_presets)
     sub.add_parser("plugin", help="print the folder of the LAMMPS plugin (for LAMMPS_PLUGIN_PATH)")
     sub.add_parser("demo", help="run the demo scene and print what it measured", add_help=False)
+    return ap
 
+
+def main(argv=None) -> int:
+    ap = build_parser()
     args, rest = ap.parse_known_args(argv)
     if args.command == "plugin":
         from .engine import plugin_dir
