@@ -27,7 +27,7 @@ _space := $(_empty) $(_empty)
 ENGINE_TARGETS := $(if $(filter openmpi,$(PYHIDEM_ENGINES)),lammps-openmpi) $(if $(filter liggghts,$(PYHIDEM_ENGINES)),liggghts)
 REQUIRED_ENGINES := $(subst $(_space),$(_comma),$(strip $(filter openmpi liggghts,$(PYHIDEM_ENGINES))))
 
-.PHONY: install test demo bench clean plugin help print-requirements
+.PHONY: install test demo bench clean plugin help print-requirements lint format
 
 help:
 	@echo "make install  - .venv with LAMMPS (PyPI wheel + MPICH), the plugin and pyhidem"
@@ -36,6 +36,8 @@ help:
 	@echo "                make test PYHIDEM_ENGINES=wheel: only the PyPI wheel (no Open MPI build, no LIGGGHTS)"
 	@echo "make lammps-openmpi - LAMMPS 4Feb2025 + Open MPI + the plugin in .lammps-openmpi/"
 	@echo "make liggghts - Debian's LIGGGHTS (apt-get install liggghts) when it is missing"
+	@echo "make lint     - ruff (check, format --check) and clang-format --dry-run; make test runs it first"
+	@echo "make format   - apply ruff format and clang-format"
 	@echo "make demo     - install if needed, then run the demo scene"
 	@echo "make bench    - benchmarks, results in bench/RESULTS.md"
 	@echo "make clean    - remove builds and the venv"
@@ -73,7 +75,21 @@ install: $(STAMP)
 
 plugin: $(STAMP)
 
-test: $(STAMP) $(ENGINE_TARGETS)
+# the style rules: [tool.ruff] of pyproject.toml, lammps-plugin/.clang-format (LAMMPS's style)
+CXX_SOURCES := $(wildcard lammps-plugin/src/*.cpp lammps-plugin/src/*.h)
+CLANG_FORMAT := $(VENV)/bin/clang-format --style=file:lammps-plugin/.clang-format
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(CLANG_FORMAT) --dry-run -Werror $(CXX_SOURCES)
+
+format: $(STAMP)
+	$(VENV)/bin/ruff check --fix .
+	$(VENV)/bin/ruff format .
+	$(CLANG_FORMAT) -i $(CXX_SOURCES)
+
+test: $(STAMP) lint $(ENGINE_TARGETS)
 	PYHIDEM_REQUIRE_ENGINES=$(REQUIRED_ENGINES) $(PY) -m pytest -q -rs tests
 
 demo: $(STAMP)

@@ -7,6 +7,7 @@ observed law; plus the damage and strain maps (Figure 2c/d).
 
 The run must have been written with dumps (``pyhidem deck ... --set dump_every=N``).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -28,9 +29,15 @@ def main(argv=None) -> int:
     out = Path(args.out or args.run)
     out.mkdir(parents=True, exist_ok=True)
     st = run_statistics(args.run, step=args.step, window=args.window)
-    fig = figure3(out / "figure3.png", sizes=st.sizes, keels=st.keels, dstrain=st.dstrain,
-                  spectrum=(st.k, st.P), window_s=st.time - st.time0,
-                  title=f"{Path(args.run).name}: step {st.step}, d = {st.damage:.3f}")
+    fig = figure3(
+        out / "figure3.png",
+        sizes=st.sizes,
+        keels=st.keels,
+        dstrain=st.dstrain,
+        spectrum=(st.k, st.P),
+        window_s=st.time - st.time0,
+        title=f"{Path(args.run).name}: step {st.step}, d = {st.damage:.3f}",
+    )
     damage_map_figure(st.damage_map, st.grid, out / "damage_map.png")
     strain_map_figure(st.strain, out / "strain_map.png", window_s=st.time - st.time0)
     for name, f in getattr(fig, "fits", {}).items():

@@ -7,6 +7,7 @@ Each RUN_DIR must hold probe logs (``pyhidem probe RUN_DIR``); several runs
 (e.g. three seeds, as in the study) are pooled into one figure and one fit.
 Writes the figure and prints the fitted parameters (SI units).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -39,9 +40,16 @@ def main(argv=None) -> int:
         print(json.dumps(fit.to_dict(), indent=1, default=str))
     except theory.TheoryError as exc:
         print(f"no theory fit: {exc}")
-    path = figures.figure4(d[ok], G[ok], eta[ok], fit if fit is not None else figures.NoFit(), args.out,
-                          eta_lower=lower[ok], G_inf=np.array([r.G_affine.value for r in rows])[ok],
-                          title=", ".join(Path(r).name for r in args.runs))
+    path = figures.figure4(
+        d[ok],
+        G[ok],
+        eta[ok],
+        fit if fit is not None else figures.NoFit(),
+        args.out,
+        eta_lower=lower[ok],
+        G_inf=np.array([r.G_affine.value for r in rows])[ok],
+        title=", ".join(Path(r).name for r in args.runs),
+    )
     print(f"wrote {path} ({int(ok.sum())} probed levels from {len(args.runs)} run(s))")
     return 0
 

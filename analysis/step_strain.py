@@ -16,6 +16,7 @@ domain and to hold for transits; fragmented ice relaxes faster than that (see
 README, issue #5), so it measures no stiffness there. Prints a table (SI) and
 writes a plot of G(t).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -35,10 +36,12 @@ AFTER_STEPS = 200
 
 def step_deck(probe_G_text: str, strain: float) -> str:
     """The G probe deck of a run turned into the step-strain experiment."""
-    head = probe_G_text[:probe_G_text.index("run             0 post no")]
+    head = probe_G_text[: probe_G_text.index("run             0 post no")]
     head = re.sub(r"^variable\s+rest equal .*$", "variable        rest equal v_rest0", head, flags=re.M)
     head = re.sub(r" log probes/breaks\.G\.\$\{tag\}\.txt log/every \d+", "", head)
-    return head + f"""
+    return (
+        head
+        + f"""
 # internal stress of the ice: per-atom virial summed, over the footprint volume
 compute         sa all stress/atom NULL virial
 compute         sr all reduce sum c_sa[1] c_sa[2]
@@ -56,20 +59,33 @@ variable        rest equal v_rest0+{strain!r}
 run             0 post no
 run             {AFTER_STEPS}
 """
+    )
 
 
 def measure(run_dir: Path, level: str, strain: float) -> dict:
     deck = step_deck((run_dir / "probe_G.lammps").read_text(), strain)
     log = f"probes/step.{level}.log"
-    run_deck(deck, run_dir, name="probe_step.lammps", log=log,
-             variables={"ckpt": f"checkpoints/ckpt.{level}.restart", "tag": level})
+    run_deck(
+        deck,
+        run_dir,
+        name="probe_step.lammps",
+        log=log,
+        variables={"ckpt": f"checkpoints/ckpt.{level}.restart", "tag": level},
+    )
     blocks = [b for b in parse_thermo((run_dir / log).read_text()) if "v_vdiff" in b]
     hold, zero, after = blocks[-3], blocks[-2], blocks[-1]
-    s0 = float(hold["v_vdiff"][-1])       # the state just before the step (same instant)
+    s0 = float(hold["v_vdiff"][-1])  # the state just before the step (same instant)
     t = np.asarray(after["v_simt"], float) - float(zero["v_simt"][0])
     G_t = (np.asarray(after["v_vdiff"], float) - s0) / strain
-    return {"level": level, "d0": float(hold["v_damage"][0]), "d1": float(after["v_damage"][-1]),
-            "sigma_Pa": s0, "G0_Pa": (float(zero["v_vdiff"][0]) - s0) / strain, "t_s": t, "G_t": G_t}
+    return {
+        "level": level,
+        "d0": float(hold["v_damage"][0]),
+        "d1": float(after["v_damage"][-1]),
+        "sigma_Pa": s0,
+        "G0_Pa": (float(zero["v_vdiff"][0]) - s0) / strain,
+        "t_s": t,
+        "G_t": G_t,
+    }
 
 
 def main(argv=None) -> int:
@@ -80,26 +96,36 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="step_strain.png")
     args = ap.parse_args(argv)
     run_dir = Path(args.run)
-    levels = args.levels or sorted((p.name[len("ckpt."):-len(".restart")]
-                                    for p in (run_dir / "checkpoints").glob("ckpt.d*.restart")),
-                                   key=lambda s: -float(s[1:]))
+    levels = args.levels or sorted(
+        (p.name[len("ckpt.") : -len(".restart")] for p in (run_dir / "checkpoints").glob("ckpt.d*.restart")),
+        key=lambda s: -float(s[1:]),
+    )
     rows = [measure(run_dir, lv, args.strain) for lv in levels]
-    print(f"{'d':>7} {'d end':>7} {'sigma (Pa)':>11} {'G(0+) (Pa)':>11} {'G(5 ms)':>10} {'G(20 ms)':>10} "
-          f"{'G(end)':>10} {'t_1/e (s)':>10}")
+    print(
+        f"{'d':>7} {'d end':>7} {'sigma (Pa)':>11} {'G(0+) (Pa)':>11} {'G(5 ms)':>10} {'G(20 ms)':>10} "
+        f"{'G(end)':>10} {'t_1/e (s)':>10}"
+    )
     for r in rows:
         at = [float(np.interp(x, r["t_s"], r["G_t"])) for x in (0.005, 0.02)]
         below = np.nonzero(r["G_t"] < r["G0_Pa"] / np.e)[0]
         t_e = f"{r['t_s'][below[0]]:10.3g}" if below.size else f"{'> run':>10}"
-        print(f"{r['d0']:7.4f} {r['d1']:7.4f} {r['sigma_Pa']:11.4g} {r['G0_Pa']:11.4g} {at[0]:10.3g} "
-              f"{at[1]:10.3g} {r['G_t'][-1]:10.3g} {t_e}")
+        print(
+            f"{r['d0']:7.4f} {r['d1']:7.4f} {r['sigma_Pa']:11.4g} {r['G0_Pa']:11.4g} {at[0]:10.3g} "
+            f"{at[1]:10.3g} {r['G_t'][-1]:10.3g} {t_e}"
+        )
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for r in rows:
         ax.plot(r["t_s"] * 1e3, r["G_t"], label=f"d = {r['d0']:.3f}")
-    ax.set(xlabel="time after the step (ms)", ylabel="G(t) = delta(sigma_y - sigma_x) / strain (Pa)",
-           title=f"step strain {args.strain:g} along y, {run_dir.name}")
+    ax.set(
+        xlabel="time after the step (ms)",
+        ylabel="G(t) = delta(sigma_y - sigma_x) / strain (Pa)",
+        title=f"step strain {args.strain:g} along y, {run_dir.name}",
+    )
     ax.legend(fontsize=7, ncol=2)
     ax.grid(alpha=0.3)
     fig.tight_layout()

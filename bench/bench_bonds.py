@@ -4,6 +4,7 @@ bpm/spring, same 16 000-atom FCC slab, same run, serial.
 The time is LAMMPS's own "Bond" row of the timing breakdown, divided by the
 number of bonds and steps. Writes bench/out/bonds.md (a markdown table).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -18,22 +19,25 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
-from pyhidem.engine import lmp_executable, mpiexec_executable  # noqa: E402
 from benchutil import write_report  # noqa: E402
 
+from pyhidem.engine import lmp_executable, mpiexec_executable  # noqa: E402
+
 D0 = 1.0
-A = D0 * 2 ** 0.5
+A = D0 * 2**0.5
 
 STYLES = {
-    "hidem/beam": ("bond_style hidem/beam",
-                   "bond_coeff 1 1e9 0.0 0.6 2e-4 0.35 damp 1e4 1e4 1e3 1e3 break no",
-                   "special_bonds lj 1 1 1 coul 1 1 1"),
-    "bpm/rotational": ("bond_style bpm/rotational",
-                       "bond_coeff 1 3.6e8 1.8e8 1.8e6 3.6e6 1e20 1e20 1e20 1e20 1e4 1e4 1e3 1e3",
-                       "special_bonds lj 0 1 1 coul 1 1 1"),
-    "bpm/spring": ("bond_style bpm/spring",
-                   "bond_coeff 1 3.6e8 1e20 1e4",
-                   "special_bonds lj 0 1 1 coul 1 1 1"),
+    "hidem/beam": (
+        "bond_style hidem/beam",
+        "bond_coeff 1 1e9 0.0 0.6 2e-4 0.35 damp 1e4 1e4 1e3 1e3 break no",
+        "special_bonds lj 1 1 1 coul 1 1 1",
+    ),
+    "bpm/rotational": (
+        "bond_style bpm/rotational",
+        "bond_coeff 1 3.6e8 1.8e8 1.8e6 3.6e6 1e20 1e20 1e20 1e20 1e4 1e4 1e3 1e3",
+        "special_bonds lj 0 1 1 coul 1 1 1",
+    ),
+    "bpm/spring": ("bond_style bpm/spring", "bond_coeff 1 3.6e8 1e20 1e4", "special_bonds lj 0 1 1 coul 1 1 1"),
 }
 
 
@@ -88,10 +92,17 @@ def run(style_name: str, nx: int, ny: int, nz: int, steps: int, np_: int, workdi
     # the avg column of the Bond row is per rank; with newton_bond off a bond
     # across ranks is computed twice, so count evaluations per rank time
     bond, loop, natoms, nbonds = bond_time(out)
-    return {"style": style_name, "ranks": np_, "atoms": natoms, "bonds": nbonds, "steps": steps,
-            "bond_s": bond, "loop_s": loop,
-            "ns_per_bond": 1e9 * bond * np_ / (nbonds * steps),
-            "atom_steps_per_s": natoms * steps / loop}
+    return {
+        "style": style_name,
+        "ranks": np_,
+        "atoms": natoms,
+        "bonds": nbonds,
+        "steps": steps,
+        "bond_s": bond,
+        "loop_s": loop,
+        "ns_per_bond": 1e9 * bond * np_ / (nbonds * steps),
+        "atom_steps_per_s": natoms * steps / loop,
+    }
 
 
 def main(argv=None) -> int:
@@ -99,8 +110,9 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--cells", type=int, nargs=3, default=(20, 20, 10), help="FCC cells nx ny nz")
     ap.add_argument("--ranks", type=int, nargs="+", default=[1])
-    ap.add_argument("--rounds", type=int, default=3,
-                    help="interleaved rounds; the fastest Bond time of each style is kept")
+    ap.add_argument(
+        "--rounds", type=int, default=3, help="interleaved rounds; the fastest Bond time of each style is kept"
+    )
     ap.add_argument("--out", default=str(HERE / "out" / "bonds.md"))
     args = ap.parse_args(argv)
     best: dict = {}
@@ -128,8 +140,10 @@ def main(argv=None) -> int:
         "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        lines.append(f"| {r['style']} | {r['ranks']} | {r['atoms']} | {r['bonds']} | {r['bond_s']:.3f} | "
-                     f"{r['ns_per_bond']:.1f} | {r['ns_per_bond'] / ref[r['ranks']]:.3f} |")
+        lines.append(
+            f"| {r['style']} | {r['ranks']} | {r['atoms']} | {r['bonds']} | {r['bond_s']:.3f} | "
+            f"{r['ns_per_bond']:.1f} | {r['ns_per_bond'] / ref[r['ranks']]:.3f} |"
+        )
     write_report(args.out, "\n".join(lines))
     return 0
 

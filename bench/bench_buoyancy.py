@@ -21,6 +21,7 @@ the "Modify" section of LAMMPS's timer gives the same picture and is reported.
 
 Usage:  HIDEM_PLUGIN_DIR=build/dev .venv/bin/python bench/bench_buoyancy.py [--steps N] [--rounds R]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -34,22 +35,21 @@ import sys
 import tempfile
 from pathlib import Path
 
-from benchutil import cpu_model, write_report  # noqa: E402  (bench/ is on sys.path)
-
 import numpy as np
+from benchutil import cpu_model, write_report  # noqa: E402  (bench/ is on sys.path)
 
 RHO_W, RHO_I, G = 1025.0, 900.0, 9.81
 D0 = 1.0
-NX, NY, NZ = 40, 25, 4          # FCC unit cells: 4*40*25*4 = 16 000 particles
+NX, NY, NZ = 40, 25, 4  # FCC unit cells: 4*40*25*4 = 16 000 particles
 Z_W = 0.0
 C_LIN, C_D, CUR = 500.0, 0.8, (0.3, -0.1)
 
 
 def slab_commands():
     a = D0 * math.sqrt(2.0)
-    rho_set = RHO_I * (D0**3 / math.sqrt(2.0)) / (math.pi / 6.0 * D0**3)   # V = m/rho_i = d0^3/sqrt2
+    rho_set = RHO_I * (D0**3 / math.sqrt(2.0)) / (math.pi / 6.0 * D0**3)  # V = m/rho_i = d0^3/sqrt2
     H = 2 * NZ * a / 2
-    z_bottom = -RHO_I / RHO_W * H + a / 4      # float near equilibrium
+    z_bottom = -RHO_I / RHO_W * H + a / 4  # float near equilibrium
     return f"""
 units si
 atom_style sphere
@@ -93,7 +93,7 @@ def recipe_lines(drag: bool, energy: bool) -> str:
         lines += [
             f"variable bux atom vx-{CUR[0]!r}",
             f"variable buy atom vy-{CUR[1]!r}",
-            f"variable bk atom v_bfr*PI*radius*radius*({C_LIN!r}+{0.5 * RHO_W * C_D!r}*sqrt(v_bux*v_bux+v_buy*v_buy+vz*vz))",
+            f"variable bk atom v_bfr*PI*radius*radius*({C_LIN!r}+{0.5 * RHO_W * C_D!r}*sqrt(v_bux*v_bux+v_buy*v_buy+vz*vz))",  # noqa: E501
             "variable bfx atom -v_bk*v_bux",
             "variable bfy atom -v_bk*v_buy",
             f"variable bfz atom {fz}-v_bk*vz",
@@ -106,7 +106,8 @@ def recipe_lines(drag: bool, energy: bool) -> str:
     if energy:
         lines.append(
             "variable bu atom ternary(v_bh<=0.0,0.0,ternary(v_bh>=2.0*radius,"
-            f"{c!r}*mass*(v_bh-radius),{c!r}*mass*2.0*radius*(v_bs*v_bs*v_bs*(1.0-0.5*v_bs))))")
+            f"{c!r}*mass*(v_bh-radius),{c!r}*mass*2.0*radius*(v_bs*v_bs*v_bs*(1.0-0.5*v_bs))))"
+        )
         fix += " energy v_bu\nfix_modify af energy yes"
     return "\n".join(lines) + "\n" + fix + "\n"
 
@@ -120,14 +121,17 @@ def load_lammps():
     """The ``lammps`` class, with the MPI library of the mpich wheel pre-loaded."""
     try:
         from pyhidem.engine import load_lammps as _load
+
         return _load()
     except ImportError:
         import ctypes
         import glob
+
         for lib in glob.glob(os.path.join(sys.prefix, "lib", "libmpi.so.12*")):
             ctypes.CDLL(lib, mode=ctypes.RTLD_GLOBAL)
             break
         from lammps import lammps
+
         return lammps
 
 
@@ -153,8 +157,11 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=300, help="steps per timed run")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (median taken)")
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "out" / "buoyancy.md"))
-    ap.add_argument("--plugin-dir", default=os.environ.get("HIDEM_PLUGIN_DIR"),
-                    help="folder with hidemplugin.so (default: $HIDEM_PLUGIN_DIR, else the installed one)")
+    ap.add_argument(
+        "--plugin-dir",
+        default=os.environ.get("HIDEM_PLUGIN_DIR"),
+        help="folder with hidemplugin.so (default: $HIDEM_PLUGIN_DIR, else the installed one)",
+    )
     args = ap.parse_args(argv)
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -190,7 +197,7 @@ def main(argv=None):
 
     results = {}
     checks = {}
-    order = []     # (case, variant) of each timed run, in log order
+    order = []  # (case, variant) of each timed run, in log order
     for case, drag in (("buoyancy", False), ("buoyancy+drag", True)):
         # --- agreement of the forces (same positions and velocities) -------------------
         lmp.commands_string(fix_line(drag) + "run 0 post no")
@@ -226,32 +233,41 @@ def main(argv=None):
     for case in ("buoyancy", "buoyancy+drag"):
         i += 3
         n = args.rounds * len(variants)
-        timed += runs[i:i + n]
+        timed += runs[i : i + n]
         i += n
     assert len(timed) == len(order), (len(timed), len(order))
     for (case, variant), (loop, modify) in zip(order, timed):
         results.setdefault((case, variant), []).append((loop / steps, modify / steps))
 
-    med = {k: (statistics.median(a for a, _ in v), statistics.median(b for _, b in v))
-           for k, v in results.items()}
+    med = {k: (statistics.median(a for a, _ in v), statistics.median(b for _, b in v)) for k, v in results.items()}
 
     lines = []
     lines.append("# fix buoyancy vs fix addforce + atom-style variables\n")
     lines.append(f"- date: {_dt.datetime.now().astimezone().isoformat(timespec='seconds')}")
     lines.append(f"- machine: {platform.node()}, {cpu_model()}, {os.cpu_count()} cores, {platform.platform()}")
-    lines.append(f"- LAMMPS: version {version} (Python module {sys.modules['lammps'].__version__}), "
-                 f"{nprocs} MPI rank(s), OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS')}")
+    lines.append(
+        f"- LAMMPS: version {version} (Python module {sys.modules['lammps'].__version__}), "
+        f"{nprocs} MPI rank(s), OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS')}"
+    )
     lines.append(f"- plugin: {args.plugin_dir or 'installed pyhidem_lammps'}")
-    lines.append(f"- system: FCC slab {NX}x{NY}x{NZ} cells, {natoms} particles, d0 = {D0} m, "
-                 f"rho_w = {RHO_W}, rho_i = {RHO_I}, z_w = {Z_W}; fix nve/sphere + fix gravity in every run")
-    lines.append(f"- timing: {args.rounds} interleaved rounds of `run {steps}` per variant, median; "
-                 "force-only = variant minus base\n")
-    lines.append("| case | max rel. diff of the added force | max rel. diff per component of the total force | rel. diff of the energy |")
+    lines.append(
+        f"- system: FCC slab {NX}x{NY}x{NZ} cells, {natoms} particles, d0 = {D0} m, "
+        f"rho_w = {RHO_W}, rho_i = {RHO_I}, z_w = {Z_W}; fix nve/sphere + fix gravity in every run"
+    )
+    lines.append(
+        f"- timing: {args.rounds} interleaved rounds of `run {steps}` per variant, median; "
+        "force-only = variant minus base\n"
+    )
+    lines.append(
+        "| case | max rel. diff of the added force | max rel. diff per component of the total force | rel. diff of the energy |"  # noqa: E501
+    )
     lines.append("|---|---|---|---|")
     for case, (ea, et, ee) in checks.items():
         lines.append(f"| {case} | {ea:.2e} | {et:.2e} | {ee:.2e} |")
     lines.append("")
-    lines.append("| case | variant | step (ms) | Modify (ms/step) | force-only (ms/step) | ns / particle | recipe / fix (force-only) | recipe / fix (whole step) |")
+    lines.append(
+        "| case | variant | step (ms) | Modify (ms/step) | force-only (ms/step) | ns / particle | recipe / fix (force-only) | recipe / fix (whole step) |"  # noqa: E501
+    )
     lines.append("|---|---|---|---|---|---|---|---|")
     ok = True
     summary = {}
@@ -266,16 +282,20 @@ def main(argv=None):
                 continue
             ratio_only = only / t_fix if variant != "fix" else 1.0
             ratio_step = step / med[(case, "fix")][0]
-            lines.append(f"| {case} | {variant} | {1e3 * step:.4f} | {1e3 * modify:.4f} | {1e3 * only:.4f} | "
-                         f"{1e9 * only / natoms:.1f} | {ratio_only:.1f} | {ratio_step:.2f} |")
+            lines.append(
+                f"| {case} | {variant} | {1e3 * step:.4f} | {1e3 * modify:.4f} | {1e3 * only:.4f} | "
+                f"{1e9 * only / natoms:.1f} | {ratio_only:.1f} | {ratio_step:.2f} |"
+            )
             if variant == "recipe":
                 summary[case] = (ratio_only, ratio_step)
         if checks[case][0] > 1e-12:
             ok = False
     lines.append("")
     for case, (ro, rs) in summary.items():
-        lines.append(f"- {case}: the minimal recipe (force only, no energy) costs {ro:.1f}x the fix "
-                     f"per step (force-only), {rs:.2f}x for the whole step.")
+        lines.append(
+            f"- {case}: the minimal recipe (force only, no energy) costs {ro:.1f}x the fix "
+            f"per step (force-only), {rs:.2f}x for the whole step."
+        )
         if ro < 5.0:
             ok = False
     lines.append(f"- requirement (forces agree to 1e-12, >= 5x cheaper): {'met' if ok else 'NOT met'}")

@@ -23,6 +23,7 @@ written in under a minute". The markdown table goes to bench/out/lattice.md.
 
 Usage:  .venv/bin/python bench/bench_lattice.py [--particles N] [--lammps] [--keep DIR]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,9 +38,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from benchutil import cpu_model, write_report  # noqa: E402  (bench/ is on sys.path)
-
 import numpy as np
+from benchutil import cpu_model, write_report  # noqa: E402  (bench/ is on sys.path)
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -85,8 +85,9 @@ read_data {path.name}
     lmp = Path(sys.executable).parent / "lmp"
     env = dict(os.environ, OMP_NUM_THREADS="1")
     t = time.perf_counter()
-    p = subprocess.run([str(lmp), "-in", "in.read", "-log", "none"], cwd=path.parent,
-                       capture_output=True, text=True, env=env)
+    p = subprocess.run(
+        [str(lmp), "-in", "in.read", "-log", "none"], cwd=path.parent, capture_output=True, text=True, env=env
+    )
     wall = time.perf_counter() - t
     if p.returncode:
         raise RuntimeError(p.stdout[-2000:] + p.stderr[-2000:])
@@ -112,9 +113,18 @@ def run_case(name: str, geom, workdir: Path, with_lammps: bool) -> dict:
     t_read = time.perf_counter() - t0
     assert back.positions.shape[0] == body.n_particles and back.bonds.shape[0] == body.n_bonds
     assert np.array_equal(back.positions, body.positions)
-    res = dict(name=name, n=body.n_particles, bonds=body.n_bonds, left_out=info.n_bonds_left_out,
-               build=t_build, bonds_t=t_bonds, write=t_write, read=t_read,
-               size=path.stat().st_size, lmp=None)
+    res = dict(
+        name=name,
+        n=body.n_particles,
+        bonds=body.n_bonds,
+        left_out=info.n_bonds_left_out,
+        build=t_build,
+        bonds_t=t_bonds,
+        write=t_write,
+        read=t_read,
+        size=path.stat().st_size,
+        lmp=None,
+    )
     if with_lammps:
         t_lmp, na, nb = lammps_read(path)
         assert (na, nb) == (body.n_particles, body.n_bonds), (na, nb)
@@ -125,8 +135,7 @@ def run_case(name: str, geom, workdir: Path, with_lammps: bool) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--particles", type=float, default=1e6, help="particles per body")
     ap.add_argument("--lammps", action="store_true", help="also time LAMMPS read_data")
     ap.add_argument("--keep", default=None, help="folder for the data files (default: a temp dir)")
@@ -137,35 +146,42 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(args.keep or tmp)
         work.mkdir(parents=True, exist_ok=True)
-        results = [run_case("slab", make_slab(n), work, args.lammps),
-                   run_case("raster", make_raster(n), work, args.lammps)]
+        results = [
+            run_case("slab", make_slab(n), work, args.lammps),
+            run_case("raster", make_raster(n), work, args.lammps),
+        ]
 
-    lines = ["# FCC ice bodies: build and data-file write\n",
-             f"- date: {_dt.datetime.now().astimezone().isoformat(timespec='seconds')}",
-             f"- machine: {platform.node()}, {cpu_model()}, {os.cpu_count()} cores, "
-             f"{platform.platform()}",
-             f"- python {platform.python_version()}, numpy {np.__version__}, "
-             f"scipy {__import__('scipy').__version__}; one process, wall clock",
-             "- slab: sea ice 10 m thick, d0 = 1 m; raster: ice shelf 100-200 m thick, d0 = 5 m; "
-             "both with perturbation 0.05 d0 and porosity 0.1",
-             "- build = lattice + perturbation + KD-tree bonds + porosity (bonds: the KD-tree "
-             "search alone); write = `write_data` (atom_style bpm/sphere, Bonds section); "
-             "read (py) = `read_data`; read (lmp) = LAMMPS `read_data CPU`, serial\n",
-             "| body | particles | bonds written | bonds left out | build (s) | of which bonds (s) "
-             "| write (s) | build + write (s) | file (MB) | read (py) (s) | read (lmp) (s) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "# FCC ice bodies: build and data-file write\n",
+        f"- date: {_dt.datetime.now().astimezone().isoformat(timespec='seconds')}",
+        f"- machine: {platform.node()}, {cpu_model()}, {os.cpu_count()} cores, {platform.platform()}",
+        f"- python {platform.python_version()}, numpy {np.__version__}, "
+        f"scipy {__import__('scipy').__version__}; one process, wall clock",
+        "- slab: sea ice 10 m thick, d0 = 1 m; raster: ice shelf 100-200 m thick, d0 = 5 m; "
+        "both with perturbation 0.05 d0 and porosity 0.1",
+        "- build = lattice + perturbation + KD-tree bonds + porosity (bonds: the KD-tree "
+        "search alone); write = `write_data` (atom_style bpm/sphere, Bonds section); "
+        "read (py) = `read_data`; read (lmp) = LAMMPS `read_data CPU`, serial\n",
+        "| body | particles | bonds written | bonds left out | build (s) | of which bonds (s) "
+        "| write (s) | build + write (s) | file (MB) | read (py) (s) | read (lmp) (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     ok = True
     for r in results:
         total = r["build"] + r["write"]
         # the requirement is for one million particles: scale linearly
         ok &= total * 1e6 / r["n"] < LIMIT_S
         lmp = f"{r['lmp']:.2f}" if r["lmp"] is not None else "-"
-        lines.append(f"| {r['name']} | {r['n']} | {r['bonds']} | {r['left_out']} | "
-                     f"{r['build']:.2f} | {r['bonds_t']:.2f} | {r['write']:.2f} | {total:.2f} | "
-                     f"{r['size'] / 1e6:.0f} | {r['read']:.2f} | {lmp} |")
+        lines.append(
+            f"| {r['name']} | {r['n']} | {r['bonds']} | {r['left_out']} | "
+            f"{r['build']:.2f} | {r['bonds_t']:.2f} | {r['write']:.2f} | {total:.2f} | "
+            f"{r['size'] / 1e6:.0f} | {r['read']:.2f} | {lmp} |"
+        )
     lines.append("")
-    lines.append(f"- requirement (1e6 particles and their bonds built and written in < "
-                 f"{LIMIT_S:.0f} s): {'met' if ok else 'NOT met'}")
+    lines.append(
+        f"- requirement (1e6 particles and their bonds built and written in < "
+        f"{LIMIT_S:.0f} s): {'met' if ok else 'NOT met'}"
+    )
     text = "\n".join(lines) + "\n"
     write_report(args.out, text)
     return 0 if ok else 1

@@ -1,5 +1,6 @@
 """What the benchmark scripts share: the machine's description and writing a
 markdown table (printed too) under bench/out/."""
+
 from __future__ import annotations
 
 import platform

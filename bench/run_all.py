@@ -4,6 +4,7 @@ Each benchmark writes its own markdown table under bench/out/ (ignored by git);
 this script runs them one after the other (so that they do not compete for the
 two cores) and concatenates the tables, with the machine and the date.
 """
+
 from __future__ import annotations
 
 import datetime
@@ -60,15 +61,22 @@ def main() -> int:
         parts += [(out / table).read_text().rstrip(), "", f"_({script}: {dt:.0f} s{note})_", ""]
     total = time.perf_counter() - t_all
     load1 = os.getloadavg()[0]
-    busy = (" (above the core count: other jobs shared the machine, and the 2-rank timings suffer most)"
-            if max(load0, load1) > (os.cpu_count() or 1) else " (no more than the core count)")
-    parts.insert(4, f"Total: {total / 60:.1f} min for all benchmarks; 1-minute load average {load0:.1f} at the "
-                    f"start, {load1:.1f} at the end{busy}"
-                    f"{' (failed: ' + ', '.join(failed) + ')' if failed else ''}.")
+    busy = (
+        " (above the core count: other jobs shared the machine, and the 2-rank timings suffer most)"
+        if max(load0, load1) > (os.cpu_count() or 1)
+        else " (no more than the core count)"
+    )
+    parts.insert(
+        4,
+        f"Total: {total / 60:.1f} min for all benchmarks; 1-minute load average {load0:.1f} at the "
+        f"start, {load1:.1f} at the end{busy}"
+        f"{' (failed: ' + ', '.join(failed) + ')' if failed else ''}.",
+    )
     parts.insert(5, "")
     (HERE / "RESULTS.md").write_text("\n".join(parts) + "\n")
     import shutil
-    for png in ("compare.png", "pareto.png"):        # the plots, next to RESULTS.md (bench/out is not kept)
+
+    for png in ("compare.png", "pareto.png"):  # the plots, next to RESULTS.md (bench/out is not kept)
         if (out / png).exists():
             shutil.copy(out / png, HERE / png)
     print(f"wrote {HERE / 'RESULTS.md'}")

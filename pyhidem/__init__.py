@@ -21,13 +21,18 @@ Modules: ``lattice`` (FCC ice bodies), ``datafile`` (LAMMPS data files),
 __version__ = "0.1.0"  # the one place it is written: pyproject.toml reads it (metadata.version)
 
 _LAZY = {
-    "Scene": "scene", "preset": "scene", "PRESETS": "scene",
-    "write_scene": "deck", "estimate": "deck",
+    "Scene": "scene",
+    "preset": "scene",
+    "PRESETS": "scene",
+    "write_scene": "deck",
+    "estimate": "deck",
     "write_slurm": "slurm",
     # (pyhidem.figures is the module of the figures; a run folder's figures are
     # pyhidem.rheology.figures)
-    "run_probes": "rheology", "analyze": "rheology",
-    "Slab": "lattice", "RasterBody": "lattice",
+    "run_probes": "rheology",
+    "analyze": "rheology",
+    "Slab": "lattice",
+    "RasterBody": "lattice",
     "LammpsError": "launch",
 }
 
@@ -35,12 +40,32 @@ __all__ = sorted(_LAZY) + ["__version__"]
 
 
 def __getattr__(name):
-    if name in ("runner", "rheology", "theory", "fragments", "figures", "dumps", "lattice",
-                "datafile", "scene", "deck", "timestep", "validation", "engine", "launch",
-                "progress", "slurm", "folder", "probes", "runstats"):
+    if name in (
+        "runner",
+        "rheology",
+        "theory",
+        "fragments",
+        "figures",
+        "dumps",
+        "lattice",
+        "datafile",
+        "scene",
+        "deck",
+        "timestep",
+        "validation",
+        "engine",
+        "launch",
+        "progress",
+        "slurm",
+        "folder",
+        "probes",
+        "runstats",
+    ):
         import importlib
+
         return importlib.import_module(f".{name}", __name__)
     if name in _LAZY:
         import importlib
+
         return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
     raise AttributeError(f"module 'pyhidem' has no attribute {name!r}")

@@ -1,4 +1,5 @@
 """``python -m pyhidem``: the ``pyhidem`` command (:func:`pyhidem.cli.main`)."""
+
 import sys
 
 from .cli import main

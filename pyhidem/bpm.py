@@ -9,19 +9,28 @@ the same small-deformation response.  See ``lammps-plugin/doc/bpm_mapping.rst``
 for the derivation, the measured agreement and the places where the two models
 differ; ``tests/test_bpm_mapping.py`` checks every statement made here.
 """
+
 from __future__ import annotations
 
 import math
 
-__all__ = ["beam_section", "rotational_coefficients", "bpm_bond_coeff", "scene_bond_coeff", "bpm_deck", "BOND_MODELS",
-           "spring_coefficients", "spring_bond_coeff", "NO_BREAK"]
+__all__ = [
+    "beam_section",
+    "rotational_coefficients",
+    "bpm_bond_coeff",
+    "scene_bond_coeff",
+    "bpm_deck",
+    "BOND_MODELS",
+    "spring_coefficients",
+    "spring_bond_coeff",
+    "NO_BREAK",
+]
 
 #: threshold used for a criterion term that hidem/beam does not have (or that is
 #: switched off): large enough that its share of the B-sum is below 1e-290
 NO_BREAK = 1.0e300
 
-_ROT_ORDER = ("Kr", "Ks", "Kt", "Kb", "Fcr", "Fcs", "Tct", "Tcb",
-              "gnorm", "gslide", "groll", "gtwist")
+_ROT_ORDER = ("Kr", "Ks", "Kt", "Kb", "Fcr", "Fcs", "Tct", "Tcb", "gnorm", "gslide", "groll", "gtwist")
 
 
 def beam_section(E, nu, w, torsion="hidem"):
@@ -44,8 +53,9 @@ def beam_section(E, nu, w, torsion="hidem"):
     return dict(A=w * w, I=w**4 / 12.0, J=J, G=E / (2.0 * (1.0 + nu)))
 
 
-def rotational_coefficients(E, nu, w, L0, eps_c, alpha, damp=(0.0, 0.0, 0.0, 0.0),
-                            torsion="hidem", normalize=False, breakable=True):
+def rotational_coefficients(
+    E, nu, w, L0, eps_c, alpha, damp=(0.0, 0.0, 0.0, 0.0), torsion="hidem", normalize=False, breakable=True
+):
     """``bond_style bpm/rotational`` coefficients equivalent to a hidem/beam bond.
 
     Parameters
@@ -151,9 +161,20 @@ def rotational_coefficients(E, nu, w, L0, eps_c, alpha, damp=(0.0, 0.0, 0.0, 0.0
     else:
         Fcr = Tcb = Tct = NO_BREAK
     gn, gs, gr, gt = (float(g) for g in damp)
-    out = dict(Kr=Kr * (L0 if normalize else 1.0), Ks=Ks * (L0 if normalize else 1.0),
-               Kt=Kt, Kb=Kb, Fcr=Fcr, Fcs=NO_BREAK, Tct=Tct, Tcb=Tcb,
-               gnorm=gn, gslide=gs, groll=2.0 * gr / L0, gtwist=2.0 * gt)
+    out = dict(
+        Kr=Kr * (L0 if normalize else 1.0),
+        Ks=Ks * (L0 if normalize else 1.0),
+        Kt=Kt,
+        Kb=Kb,
+        Fcr=Fcr,
+        Fcs=NO_BREAK,
+        Tct=Tct,
+        Tcb=Tcb,
+        gnorm=gn,
+        gslide=gs,
+        groll=2.0 * gr / L0,
+        gtwist=2.0 * gt,
+    )
     out.update(L0=L0, theta_c=theta_c, normalize=bool(normalize))
     return out
 
@@ -203,12 +224,14 @@ def scene_bond_coeff(scene, style, breakable=True) -> str:
     beams of a :class:`pyhidem.scene.Scene` (rest length ``scene.d0``)."""
     damp = scene.beam_damping_coefficients() if scene.beam_damping > 0 else (0.0, 0.0, 0.0, 0.0)
     if style == "bpm/rotational":
-        c = rotational_coefficients(scene.E, scene.nu, scene.w, scene.d0, scene.eps_c, scene.alpha,
-                                    damp=damp, breakable=breakable)
+        c = rotational_coefficients(
+            scene.E, scene.nu, scene.w, scene.d0, scene.eps_c, scene.alpha, damp=damp, breakable=breakable
+        )
         return " ".join(f"{float(c[k])!r}" for k in _ROT_ORDER)
     if style == "bpm/spring":
-        c = spring_coefficients(scene.E, scene.nu, scene.w, scene.d0,
-                                scene.eps_c if breakable else NO_BREAK, damp=damp[0])
+        c = spring_coefficients(
+            scene.E, scene.nu, scene.w, scene.d0, scene.eps_c if breakable else NO_BREAK, damp=damp[0]
+        )
         return f"{c['k']!r} {c['ecrit']!r} {c['gamma']!r}"
     raise ValueError(f"style must be 'bpm/rotational' or 'bpm/spring', not {style!r}")
 
@@ -234,17 +257,19 @@ def bpm_deck(text: str, scene, style: str, n_bonds: int) -> str:
     """
     if style not in ("bpm/rotational", "bpm/spring"):
         raise ValueError(f"style must be 'bpm/rotational' or 'bpm/spring', not {style!r}")
-    counters = ("compute         bpm_nb all nbond/atom\n"
-                "compute         bpm_nbs all reduce sum c_bpm_nb\n"
-                "variable        bpm_intact equal c_bpm_nbs/2\n"
-                f"variable        bpm_total equal {int(n_bonds)}\n"
-                "variable        bpm_breaks equal v_bpm_total-v_bpm_intact")
+    counters = (
+        "compute         bpm_nb all nbond/atom\n"
+        "compute         bpm_nbs all reduce sum c_bpm_nb\n"
+        "variable        bpm_intact equal c_bpm_nbs/2\n"
+        f"variable        bpm_total equal {int(n_bonds)}\n"
+        "variable        bpm_breaks equal v_bpm_total-v_bpm_intact"
+    )
     out, defined, box, held = [], False, False, None
     for line in text.splitlines():
         words = line.split()
         if words[:1] in (["read_data"], ["read_restart"]):
             box = True
-            if held:                    # BPM styles need the box: after read_data
+            if held:  # BPM styles need the box: after read_data
                 line += "\n" + held
                 held = None
         if words[:2] == ["bond_style", "hidem/beam"]:
@@ -253,8 +278,10 @@ def bpm_deck(text: str, scene, style: str, n_bonds: int) -> str:
                 held = line
                 continue
         elif words[:1] == ["bond_coeff"] and words[1:2] not in (["1"], ["*"]):
-            raise ValueError(f"bpm_deck maps one bond type; this deck has several ({line.strip()!r}: "
-                             "a scene with strength classes, Scene.strength_weibull)")
+            raise ValueError(
+                f"bpm_deck maps one bond type; this deck has several ({line.strip()!r}: "
+                "a scene with strength classes, Scene.strength_weibull)"
+            )
         elif words[:2] in (["bond_coeff", "1"], ["bond_coeff", "*"]):
             breakable = "break" not in words or words[words.index("break") + 1] != "no"
             line = f"bond_coeff      1 {scene_bond_coeff(scene, style, breakable)}"
@@ -263,8 +290,11 @@ def bpm_deck(text: str, scene, style: str, n_bonds: int) -> str:
                 defined = True
         elif words[:3] == ["variable", "level", "index"]:
             line = "run             0 post no\n" + line
-        line = (line.replace("f_hidem_beam[1]", "v_bpm_breaks").replace("f_hidem_beam[5]", "v_bpm_intact")
-                .replace("f_hidem_beam[6]", "v_bpm_total"))
+        line = (
+            line.replace("f_hidem_beam[1]", "v_bpm_breaks")
+            .replace("f_hidem_beam[5]", "v_bpm_intact")
+            .replace("f_hidem_beam[6]", "v_bpm_total")
+        )
         out.append(line)
     if "hidem" in "\n".join(l for l in out if not l.lstrip().startswith("#")):
         raise ValueError("the deck still uses hidem/beam after the rewrite")

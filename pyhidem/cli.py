@@ -17,6 +17,7 @@ A bad argument or a folder that cannot be used ends with one line on stderr
 line and status 1; Ctrl-C with one line (for ``run``: where to resume) and
 status 130.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,8 +28,7 @@ import warnings
 from . import __version__
 
 #: scene fields set by the command line's own arguments, not by --set
-_NOT_SETTABLE = {"preset": "the preset is the first argument (pyhidem deck sea-ice ...)",
-                 "size": "the size is --size"}
+_NOT_SETTABLE = {"preset": "the preset is the first argument (pyhidem deck sea-ice ...)", "size": "the size is --size"}
 
 
 class _Usage(Exception):
@@ -39,6 +39,7 @@ def _err(cmd: str, msg) -> None:
     """``pyhidem CMD: message`` on stderr: one line, but a LAMMPS error keeps its
     ERROR and ``Last input line`` lines."""
     from .launch import LammpsError
+
     text = str(msg) if isinstance(msg, LammpsError) else " ".join(str(msg).split())
     print(f"pyhidem {cmd}: {text}", file=sys.stderr)
 
@@ -68,8 +69,7 @@ def _local_launcher(launcher: str | None) -> bool:
 def _check_ranks(cmd: str, ranks: int, what: str, launcher: str | None = "mpiexec") -> None:
     cores = _cores()
     if ranks > cores and _local_launcher(launcher):
-        _warn(cmd, f"{what} is more than the {cores} cores here: the ranks share cores "
-                   "and run slower than on fewer")
+        _warn(cmd, f"{what} is more than the {cores} cores here: the ranks share cores and run slower than on fewer")
 
 
 def _settings(cmd: str, items) -> list[str]:
@@ -101,9 +101,12 @@ def _cmd_deck(args) -> int:
     if args.preset == "rubble":
         return _cmd_deck_rubble(args)
     if args.engine != "lammps":
-        _err("deck", f"--engine {args.engine}: only the rubble scene runs on LIGGGHTS "
-                     f"(the {args.preset} scene needs bond_style hidem/beam, a LAMMPS plugin; "
-                     "see docs/engines.md)")
+        _err(
+            "deck",
+            f"--engine {args.engine}: only the rubble scene runs on LIGGGHTS "
+            f"(the {args.preset} scene needs bond_style hidem/beam, a LAMMPS plugin; "
+            "see docs/engines.md)",
+        )
         return 2
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -115,23 +118,33 @@ def _cmd_deck(args) -> int:
             return 2
     _show_warnings("deck", caught)
     est = estimate(scene)
-    print(f"{scene.preset} / {scene.size}: about {est['particles']:,} particles, {est['bonds']:,} beams, "
-          f"{est['steps']:,} steps of {est['dt_s']:.3g} s ({est['simulated_s']:.3g} s simulated)")
+    print(
+        f"{scene.preset} / {scene.size}: about {est['particles']:,} particles, {est['bonds']:,} beams, "
+        f"{est['steps']:,} steps of {est['dt_s']:.3g} s ({est['simulated_s']:.3g} s simulated)"
+    )
     print(f"  time step: {est['dt_reason']}")
     if scene.dt is not None:
         _, bounds, _ = choose_timestep(scene)
         mode = min(bounds, key=bounds.get)
         if scene.dt > bounds[mode]:
-            _warn("deck", f"dt = {scene.dt:g} s is {scene.dt / bounds[mode]:.2f} x the stability "
-                          f"bound 2/omega = {bounds[mode]:.3g} s ({mode}): the run will be unstable "
-                          f"(beams break by themselves); leave dt out for {scene.safety:g} x the bound")
-    print(f"  estimated cost: {est['core_hours']:.3g} core-hours at 1e6 atom-steps per core-second; "
-          f"data file about {est['data_file_GB']:.3g} GB")
+            _warn(
+                "deck",
+                f"dt = {scene.dt:g} s is {scene.dt / bounds[mode]:.2f} x the stability "
+                f"bound 2/omega = {bounds[mode]:.3g} s ({mode}): the run will be unstable "
+                f"(beams break by themselves); leave dt out for {scene.safety:g} x the bound",
+            )
+    print(
+        f"  estimated cost: {est['core_hours']:.3g} core-hours at 1e6 atom-steps per core-second; "
+        f"data file about {est['data_file_GB']:.3g} GB"
+    )
     if est["particles"] > 5_000_000 and not args.yes:
-        print("  this is a cluster run: add --yes to build and write it "
-              f"(needs about {est['memory_GB']:.3g} GB of memory here)")
+        print(
+            "  this is a cluster run: add --yes to build and write it "
+            f"(needs about {est['memory_GB']:.3g} GB of memory here)"
+        )
         return 0
     from .folder import RunFolder, summarize
+
     old = RunFolder(args.out).results() if args.replace and os.path.isdir(args.out) else []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -143,15 +156,16 @@ def _cmd_deck(args) -> int:
             return 2
         except OSError as exc:
             _show_warnings("deck", caught)
-            _err("deck", f"--out {args.out}: {exc.strerror or exc}"
-                         + (f" ({exc.filename})" if exc.filename else ""))
+            _err("deck", f"--out {args.out}: {exc.strerror or exc}" + (f" ({exc.filename})" if exc.filename else ""))
             return 2
     _show_warnings("deck", caught)
     if old:
         print(f"--replace: deleted the earlier run's results ({summarize(info.folder, old)})")
-    print(f"wrote {info.deck} ({info.n_atoms:,} particles, {info.n_bonds:,} beams, "
-          f"{info.total_steps:,} steps); run it with: pyhidem run {args.out}  "
-          f"or  cd {args.out} && lmp -in {info.deck.name}")
+    print(
+        f"wrote {info.deck} ({info.n_atoms:,} particles, {info.n_bonds:,} beams, "
+        f"{info.total_steps:,} steps); run it with: pyhidem run {args.out}  "
+        f"or  cd {args.out} && lmp -in {info.deck.name}"
+    )
     return 0
 
 
@@ -172,20 +186,24 @@ def _cmd_deck_rubble(args) -> int:
         _err("deck", exc)
         return 2
     except OSError as exc:
-        _err("deck", f"--out {args.out}: {exc.strerror or exc}"
-                     + (f" ({exc.filename})" if exc.filename else ""))
+        _err("deck", f"--out {args.out}: {exc.strerror or exc}" + (f" ({exc.filename})" if exc.filename else ""))
         return 2
     exe = "lmp" if args.engine == "lammps" else "liggghts"
-    print(f"rubble / {rubble.size} for {args.engine}: {info.n_fragments:,} fragments of "
-          f"{rubble.d_min:g} to {rubble.d_max:g} m, time step {info.dt:.3g} s ({info.dt_reason})")
+    print(
+        f"rubble / {rubble.size} for {args.engine}: {info.n_fragments:,} fragments of "
+        f"{rubble.d_min:g} to {rubble.d_max:g} m, time step {info.dt:.3g} s ({info.dt_reason})"
+    )
     for tag, deck in info.decks.items():
-        print(f"  {deck}: strain rate {info.rates[tag]:g} 1/s, {info.steps[tag]:,} steps; "
-              f"run it with: cd {args.out} && {exe} -in {deck.name}")
+        print(
+            f"  {deck}: strain rate {info.rates[tag]:g} 1/s, {info.steps[tag]:,} steps; "
+            f"run it with: cd {args.out} && {exe} -in {deck.name}"
+        )
     return 0
 
 
 def _resume_hint(dir) -> str:
     from .runner import find_restart, read_run_json
+
     try:
         cfg = read_run_json(dir)
         restart = find_restart(dir, cfg["restart_glob"])
@@ -198,18 +216,24 @@ def _resume_hint(dir) -> str:
 def _cmd_run(args) -> int:
     from .launch import LammpsError
     from .runner import run
+
     _positive("--np", args.np)
     _check_ranks("run", args.np, f"--np {args.np}", args.launcher)
     say = None if args.quiet else (lambda m: print(f"pyhidem run: {m}", file=sys.stderr))
     try:
-        result = run(args.dir, np=args.np, launcher=args.launcher,
-                     progress=None if args.quiet else True, resume=not args.fresh, log=say)
+        result = run(
+            args.dir,
+            np=args.np,
+            launcher=args.launcher,
+            progress=None if args.quiet else True,
+            resume=not args.fresh,
+            log=say,
+        )
     except LammpsError as exc:
         _err("run", exc)
         return 1
     except KeyboardInterrupt:
-        print(f"\npyhidem run: interrupted; LAMMPS stopped; {_resume_hint(args.dir)}",
-              file=sys.stderr)
+        print(f"\npyhidem run: interrupted; LAMMPS stopped; {_resume_hint(args.dir)}", file=sys.stderr)
         return 130
     for w in result.warnings:
         _warn("run", w)
@@ -222,8 +246,9 @@ def _cmd_probe(args) -> int:
     import signal
 
     from .folder import RunFolder, held_lock
-    from .rheology import run_probes
     from .launch import LammpsError
+    from .rheology import run_probes
+
     _positive("--np", args.np)
     _positive("--jobs", args.jobs)
     _check_ranks("probe", args.np * args.jobs, f"--np {args.np} x --jobs {args.jobs}")
@@ -237,15 +262,20 @@ def _cmd_probe(args) -> int:
         # the probes run in threads: end their LAMMPS groups so that they return
         lock = held_lock(args.dir)
         if lock is not None:
-            lock.stop()                     # and no queued probe starts
+            lock.stop()  # and no queued probe starts
         raise KeyboardInterrupt
 
     try:
         with folder.lock("probe", log=lambda m: print(m, file=sys.stderr)):
             old = signal.signal(signal.SIGINT, stop) if _main_thread() else None
             try:
-                logs = run_probes(args.dir, np=args.np, levels=args.level or None, jobs=args.jobs,
-                                  progress=(None if args.quiet else lambda m: print(m, flush=True)))
+                logs = run_probes(
+                    args.dir,
+                    np=args.np,
+                    levels=args.level or None,
+                    jobs=args.jobs,
+                    progress=(None if args.quiet else lambda m: print(m, flush=True)),
+                )
             finally:
                 if old is not None:
                     signal.signal(signal.SIGINT, old)
@@ -253,15 +283,21 @@ def _cmd_probe(args) -> int:
         _err("probe", exc)
         return 1
     except KeyboardInterrupt:
-        print(f"\npyhidem probe: interrupted; the probes stopped (complete logs are kept; "
-              f"run pyhidem probe {args.dir} again for the rest)", file=sys.stderr)
+        print(
+            f"\npyhidem probe: interrupted; the probes stopped (complete logs are kept; "
+            f"run pyhidem probe {args.dir} again for the rest)",
+            file=sys.stderr,
+        )
         return 130
     except (FileNotFoundError, RuntimeError, ValueError) as exc:
         _err("probe", exc)
         return 1
     if not logs:
-        _err("probe", f"nothing to do: no checkpoint to probe in {args.dir}"
-                      + (f" for --level {' '.join(args.level)}" if args.level else ""))
+        _err(
+            "probe",
+            f"nothing to do: no checkpoint to probe in {args.dir}"
+            + (f" for --level {' '.join(args.level)}" if args.level else ""),
+        )
         return 1
     if not args.quiet:
         print(f"{len(logs)} probe logs in {args.dir}/probes")
@@ -270,11 +306,13 @@ def _cmd_probe(args) -> int:
 
 def _main_thread() -> bool:
     import threading
+
     return threading.current_thread() is threading.main_thread()
 
 
 def _cmd_analyze(args) -> int:
     from .rheology import analyze, figures, format_table, transition_summary
+
     try:
         rows = analyze(args.dir)
     except (FileNotFoundError, ValueError) as exc:
@@ -291,8 +329,8 @@ def _cmd_analyze(args) -> int:
 
 def _cmd_slurm(args) -> int:
     from .slurm import write_slurm
-    path = write_slurm(args.dir, args.ntasks, time=args.time, partition=args.partition,
-                       account=args.account)
+
+    path = write_slurm(args.dir, args.ntasks, time=args.time, partition=args.partition, account=args.account)
     print(f"wrote {path}; submit it from {args.dir} with: sbatch {path.name}")
     return 0
 
@@ -317,16 +355,23 @@ def presets_text() -> str:
     for name, sizes in PRESETS.items():
         for size in sizes:
             with warnings.catch_warnings():
-                warnings.simplefilter("ignore")      # (a listing, not a scene to run)
+                warnings.simplefilter("ignore")  # (a listing, not a scene to run)
                 s = preset(name, size)
-            thick = (f"{s.thickness:g} m thick" if s.thickness_max is None
-                     else f"{s.thickness:g} to {s.thickness_max:g} m thick")
-            lines.append(f"  {name:9s} {size:5s}  {s.lx:g} x {s.ly:g} m, {thick}, d0 = {s.d0:g} m, "
-                         f"strain rate {s.strain_rate:g} 1/s to {s.strain_max:g}")
-    lines.append("  rubble    tiny, demo  beam-free ice fragments (pyhidem deck rubble --engine "
-                 "lammps|liggghts)")
-    lines += ["", "parameters (pyhidem deck ... --set name=value; SI units; see pyhidem.scene.Scene):",
-              f"  {'name':24s} {'type':14s} {'default':16s} set by the presets"]
+            thick = (
+                f"{s.thickness:g} m thick"
+                if s.thickness_max is None
+                else f"{s.thickness:g} to {s.thickness_max:g} m thick"
+            )
+            lines.append(
+                f"  {name:9s} {size:5s}  {s.lx:g} x {s.ly:g} m, {thick}, d0 = {s.d0:g} m, "
+                f"strain rate {s.strain_rate:g} 1/s to {s.strain_max:g}"
+            )
+    lines.append("  rubble    tiny, demo  beam-free ice fragments (pyhidem deck rubble --engine lammps|liggghts)")
+    lines += [
+        "",
+        "parameters (pyhidem deck ... --set name=value; SI units; see pyhidem.scene.Scene):",
+        f"  {'name':24s} {'type':14s} {'default':16s} set by the presets",
+    ]
     for f in dataclasses.fields(Scene):
         if f.name in _NOT_SETTABLE:
             continue
@@ -349,24 +394,34 @@ def _cmd_presets(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The ``pyhidem`` command line: one subcommand per step (deck, run,
     probe, analyze) and the helpers around them."""
-    ap = argparse.ArgumentParser(prog="pyhidem",
-                                 description="First-principles ice fracture in stock LAMMPS (SI units).")
+    ap = argparse.ArgumentParser(
+        prog="pyhidem", description="First-principles ice fracture in stock LAMMPS (SI units)."
+    )
     ap.add_argument("--version", action="version", version=f"pyhidem {__version__}")
     sub = ap.add_subparsers(dest="command", metavar="command")
 
     d = sub.add_parser("deck", help="build a scene and write its data file and decks")
     d.add_argument("preset", help="sea-ice, ice-shelf, or rubble (beam-free fragments, LAMMPS or LIGGGHTS)")
     d.add_argument("--size", default="tiny", choices=["tiny", "demo", "paper"])
-    d.add_argument("--out", required=True,
-                   help="folder to write (DIR/in.lammps, or DIR/in.liggghts, is the main deck)")
-    d.add_argument("--engine", default="lammps", choices=["lammps", "liggghts"],
-                   help="engine the decks are written for (liggghts: the rubble scene only)")
-    d.add_argument("--set", action="append", metavar="name=value",
-                   help="override a scene parameter (repeatable), e.g. --set strain_rate=0.005; "
-                        "pyhidem presets lists them")
-    d.add_argument("--replace", action="store_true",
-                   help="delete the results of an earlier run in --out (restarts, checkpoints, "
-                        "probes, logs, rheology.*) instead of refusing")
+    d.add_argument("--out", required=True, help="folder to write (DIR/in.lammps, or DIR/in.liggghts, is the main deck)")
+    d.add_argument(
+        "--engine",
+        default="lammps",
+        choices=["lammps", "liggghts"],
+        help="engine the decks are written for (liggghts: the rubble scene only)",
+    )
+    d.add_argument(
+        "--set",
+        action="append",
+        metavar="name=value",
+        help="override a scene parameter (repeatable), e.g. --set strain_rate=0.005; pyhidem presets lists them",
+    )
+    d.add_argument(
+        "--replace",
+        action="store_true",
+        help="delete the results of an earlier run in --out (restarts, checkpoints, "
+        "probes, logs, rheology.*) instead of refusing",
+    )
     d.add_argument("--yes", action="store_true", help="build even a cluster-size scene here")
     d.set_defaults(func=_cmd_deck)
 
@@ -374,8 +429,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("dir")
     r.add_argument("--np", type=int, default=1, help="MPI ranks")
     r.add_argument("--launcher", default="mpiexec", help='"mpiexec" (default) or "srun ..."')
-    r.add_argument("--fresh", action="store_true",
-                   help="start over even if restart files exist (deletes the earlier run's results)")
+    r.add_argument(
+        "--fresh",
+        action="store_true",
+        help="start over even if restart files exist (deletes the earlier run's results)",
+    )
     r.add_argument("--quiet", action="store_true", help="print nothing but warnings and errors")
     r.set_defaults(func=_cmd_run)
 
@@ -400,8 +458,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--account")
     b.set_defaults(func=_cmd_slurm)
 
-    sub.add_parser("presets", help="list the presets, sizes and the parameters --set takes"
-                   ).set_defaults(func=_cmd_presets)
+    sub.add_parser("presets", help="list the presets, sizes and the parameters --set takes").set_defaults(
+        func=_cmd_presets
+    )
     sub.add_parser("plugin", help="print the folder of the LAMMPS plugin (for LAMMPS_PLUGIN_PATH)")
     sub.add_parser("demo", help="run the demo scene and print what it measured", add_help=False)
     return ap
@@ -412,10 +471,12 @@ def main(argv=None) -> int:
     args, rest = ap.parse_known_args(argv)
     if args.command == "plugin":
         from .engine import plugin_dir
+
         print(plugin_dir())
         return 0
     if args.command == "demo":
         from .demo import main as demo_main
+
         return demo_main(rest)
     if rest:
         ap.error(f"unrecognised arguments: {' '.join(rest)}")

@@ -41,6 +41,7 @@ Ghost atoms: on more than one MPI rank the ghost cutoff (pair cutoff, or
 largest perturbation; a deck with no pair style fails with "Bond atoms ...
 missing" otherwise.
 """
+
 from __future__ import annotations
 
 import math
@@ -50,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .lattice import IceBody, effective_density
+from .lattice import IceBody
 
 __all__ = ["DataFileInfo", "DataFile", "write_data", "read_data", "box_bounds"]
 
@@ -174,6 +175,7 @@ def _fmt_float(v: float) -> str:
 
 def _title(body: IceBody, title: str | None) -> str:
     from . import __version__
+
     meta = {
         "kind": body.info.get("kind", "body"),
         "d0": _fmt_float(body.d0),
@@ -186,16 +188,27 @@ def _title(body: IceBody, title: str | None) -> str:
         "perturbation": _fmt_float(body.info.get("perturbation", 0.0)),
         "seed": body.info.get("seed", 0),
     }
-    head = title.replace("\n", " ").strip() if title else \
-        f"pyhidem {__version__} FCC ice, atom_style bpm/sphere"
+    head = title.replace("\n", " ").strip() if title else f"pyhidem {__version__} FCC ice, atom_style bpm/sphere"
     return head + " | " + " ".join(f"{k}={v}" for k, v in meta.items())
 
 
-def write_data(path, body: IceBody, *, margin=None, box=None, mol=1, atom_type: int = 1,
-               bond_type: int = 1, n_atom_types: int | None = None,
-               n_bond_types: int | None = None, extra_bond_per_atom: int = 0,
-               extra_special_per_atom: int = 0, title: str | None = None,
-               chunk: int = _CHUNK, diameter: float | None = None) -> DataFileInfo:
+def write_data(
+    path,
+    body: IceBody,
+    *,
+    margin=None,
+    box=None,
+    mol=1,
+    atom_type: int = 1,
+    bond_type: int = 1,
+    n_atom_types: int | None = None,
+    n_bond_types: int | None = None,
+    extra_bond_per_atom: int = 0,
+    extra_special_per_atom: int = 0,
+    title: str | None = None,
+    chunk: int = _CHUNK,
+    diameter: float | None = None,
+) -> DataFileInfo:
     """Write ``body`` as a LAMMPS data file for ``atom_style bpm/sphere``.
 
     Parameters
@@ -240,8 +253,7 @@ def write_data(path, body: IceBody, *, margin=None, box=None, mol=1, atom_type: 
     path = Path(path)
     if not isinstance(body, IceBody):
         raise TypeError(f"body must be an IceBody, got {type(body).__name__}")
-    bond_type_arr, n_atom_types, n_bond_types = _check_types(
-        body, atom_type, bond_type, n_atom_types, n_bond_types)
+    bond_type_arr, n_atom_types, n_bond_types = _check_types(body, atom_type, bond_type, n_atom_types, n_bond_types)
     _check_counts(extra_bond_per_atom, extra_special_per_atom, chunk)
     chunk = int(chunk)
     pos = np.ascontiguousarray(body.positions, dtype=np.float64)
@@ -252,17 +264,25 @@ def write_data(path, body: IceBody, *, margin=None, box=None, mol=1, atom_type: 
     nb = bonds.shape[0]
     max_bpa = int(np.bincount(bonds.ravel(), minlength=n).max()) if nb else 0
     diam, dens = _sphere_columns(body, diameter)
-    head = _header_lines(body, title, n, nb, n_atom_types, n_bond_types, extra_bond_per_atom,
-                         extra_special_per_atom, bx)
+    head = _header_lines(
+        body, title, n, nb, n_atom_types, n_bond_types, extra_bond_per_atom, extra_special_per_atom, bx
+    )
     with open(path, "w", buffering=1 << 22) as f:
         f.write("\n".join(head))
         _write_atoms(f, pos, mol_arr, mol_const, atom_type, diam, dens, chunk)
         if nb:
             _write_bonds(f, bonds, bond_type, bond_type_arr, chunk)
-    return DataFileInfo(path=path, n_atoms=n, n_bonds=nb, n_bonds_left_out=body.n_bonds_broken,
-                        n_bonds_full=body.n_bonds_full, box=bx, max_bonds_per_atom=max_bpa,
-                        extra_bond_per_atom=int(extra_bond_per_atom),
-                        extra_special_per_atom=int(extra_special_per_atom))
+    return DataFileInfo(
+        path=path,
+        n_atoms=n,
+        n_bonds=nb,
+        n_bonds_left_out=body.n_bonds_broken,
+        n_bonds_full=body.n_bonds_full,
+        box=bx,
+        max_bonds_per_atom=max_bpa,
+        extra_bond_per_atom=int(extra_bond_per_atom),
+        extra_special_per_atom=int(extra_special_per_atom),
+    )
 
 
 def _check_types(body: IceBody, atom_type, bond_type, n_atom_types, n_bond_types):
@@ -270,10 +290,15 @@ def _check_types(body: IceBody, atom_type, bond_type, n_atom_types, n_bond_types
     bond_type_arr = None
     if np.ndim(bond_type) == 1:
         bond_type_arr = np.asarray(bond_type)
-        if bond_type_arr.shape != (len(body.bonds),) or not np.issubdtype(bond_type_arr.dtype, np.integer) \
-                or (bond_type_arr.size and bond_type_arr.min() < 1):
-            raise ValueError(f"bond_type must be one integer >= 1 or one per bond ({len(body.bonds)}), "
-                             f"got an array of shape {bond_type_arr.shape} and dtype {bond_type_arr.dtype}")
+        if (
+            bond_type_arr.shape != (len(body.bonds),)
+            or not np.issubdtype(bond_type_arr.dtype, np.integer)
+            or (bond_type_arr.size and bond_type_arr.min() < 1)
+        ):
+            raise ValueError(
+                f"bond_type must be one integer >= 1 or one per bond ({len(body.bonds)}), "
+                f"got an array of shape {bond_type_arr.shape} and dtype {bond_type_arr.dtype}"
+            )
         bond_type_max = int(bond_type_arr.max()) if bond_type_arr.size else 1
     else:
         bond_type_max = bond_type
@@ -291,8 +316,7 @@ def _check_types(body: IceBody, atom_type, bond_type, n_atom_types, n_bond_types
 
 def _check_counts(extra_bond_per_atom, extra_special_per_atom, chunk) -> None:
     """Check the header's extra-per-atom reserves (>= 0) and the chunk size (>= 1)."""
-    for name, v in (("extra_bond_per_atom", extra_bond_per_atom),
-                    ("extra_special_per_atom", extra_special_per_atom)):
+    for name, v in (("extra_bond_per_atom", extra_bond_per_atom), ("extra_special_per_atom", extra_special_per_atom)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
             raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
     if int(chunk) < 1:
@@ -305,12 +329,12 @@ def _data_box(body: IceBody, pos: np.ndarray, margin, box) -> np.ndarray:
         return box_bounds(body, margin)
     bx = np.asarray(box, dtype=np.float64)
     if bx.shape != (3, 2) or not np.all(np.isfinite(bx)) or np.any(bx[:, 1] <= bx[:, 0]):
-        raise ValueError(f"box must be finite [[xlo, xhi], [ylo, yhi], [zlo, zhi]] with "
-                         f"lo < hi, got {box!r}")
+        raise ValueError(f"box must be finite [[xlo, xhi], [ylo, yhi], [zlo, zhi]] with lo < hi, got {box!r}")
     outside = np.any((pos < bx[:, 0]) | (pos >= bx[:, 1]), axis=1)
     if outside.any():
-        raise ValueError(f"box must contain every particle centre: {int(outside.sum())} "
-                         f"of {pos.shape[0]} are outside {bx.tolist()}")
+        raise ValueError(
+            f"box must contain every particle centre: {int(outside.sum())} of {pos.shape[0]} are outside {bx.tolist()}"
+        )
     return bx
 
 
@@ -320,8 +344,7 @@ def _mol_column(mol, n: int):
     if mol_arr.ndim == 0:
         return None, int(mol)
     if mol_arr.shape != (n,):
-        raise ValueError(f"mol must be one integer or one per particle ({n}), got shape "
-                         f"{mol_arr.shape}")
+        raise ValueError(f"mol must be one integer or one per particle ({n}), got shape {mol_arr.shape}")
     return mol_arr, None
 
 
@@ -336,12 +359,26 @@ def _sphere_columns(body: IceBody, diameter):
     return diam, dens
 
 
-def _header_lines(body: IceBody, title, n: int, nb: int, n_atom_types, n_bond_types,
-                  extra_bond_per_atom, extra_special_per_atom, bx: np.ndarray) -> list[str]:
+def _header_lines(
+    body: IceBody,
+    title,
+    n: int,
+    nb: int,
+    n_atom_types,
+    n_bond_types,
+    extra_bond_per_atom,
+    extra_special_per_atom,
+    bx: np.ndarray,
+) -> list[str]:
     """Title, counts, box and the ``Atoms`` keyword: the lines before the first atom."""
-    lines = [_title(body, title), "",
-             f"{n} atoms", f"{n_atom_types} atom types",
-             f"{nb} bonds", f"{n_bond_types} bond types"]
+    lines = [
+        _title(body, title),
+        "",
+        f"{n} atoms",
+        f"{n_atom_types} atom types",
+        f"{nb} bonds",
+        f"{n_bond_types} bond types",
+    ]
     if extra_bond_per_atom:
         lines.append(f"{int(extra_bond_per_atom)} extra bond per atom")
     if extra_special_per_atom:
@@ -353,8 +390,7 @@ def _header_lines(body: IceBody, title, n: int, nb: int, n_atom_types, n_bond_ty
     return lines
 
 
-def _write_atoms(f, pos: np.ndarray, mol_arr, mol_const, atom_type, diam: str, dens: str,
-                 chunk: int) -> None:
+def _write_atoms(f, pos: np.ndarray, mol_arr, mol_const, atom_type, diam: str, dens: str, chunk: int) -> None:
     """Write the ``Atoms`` rows ``id mol type diameter density x y z``, ``chunk`` rows per write."""
     n = pos.shape[0]
     ids = np.arange(1, n + 1, dtype=np.float64)
@@ -395,17 +431,54 @@ def _write_bonds(f, bonds: np.ndarray, bond_type, bond_type_arr, chunk: int) -> 
 # --------------------------------------------------------------------------
 # reading
 
-_HEADER_KEYS = ("atoms", "bonds", "angles", "dihedrals", "impropers", "atom types",
-                "bond types", "angle types", "dihedral types", "improper types",
-                "extra bond per atom", "extra angle per atom", "extra dihedral per atom",
-                "extra improper per atom", "extra special per atom", "ellipsoids", "lines",
-                "triangles", "bodies")
-_SECTIONS = ("Atoms", "Velocities", "Masses", "Bonds", "Angles", "Dihedrals", "Impropers",
-             "Pair Coeffs", "PairIJ Coeffs", "Bond Coeffs", "Angle Coeffs",
-             "Dihedral Coeffs", "Improper Coeffs", "BondBond Coeffs", "BondAngle Coeffs",
-             "MiddleBondTorsion Coeffs", "EndBondTorsion Coeffs", "AngleTorsion Coeffs",
-             "AngleAngleTorsion Coeffs", "BondBond13 Coeffs", "AngleAngle Coeffs",
-             "Ellipsoids", "Lines", "Triangles", "Bodies")
+_HEADER_KEYS = (
+    "atoms",
+    "bonds",
+    "angles",
+    "dihedrals",
+    "impropers",
+    "atom types",
+    "bond types",
+    "angle types",
+    "dihedral types",
+    "improper types",
+    "extra bond per atom",
+    "extra angle per atom",
+    "extra dihedral per atom",
+    "extra improper per atom",
+    "extra special per atom",
+    "ellipsoids",
+    "lines",
+    "triangles",
+    "bodies",
+)
+_SECTIONS = (
+    "Atoms",
+    "Velocities",
+    "Masses",
+    "Bonds",
+    "Angles",
+    "Dihedrals",
+    "Impropers",
+    "Pair Coeffs",
+    "PairIJ Coeffs",
+    "Bond Coeffs",
+    "Angle Coeffs",
+    "Dihedral Coeffs",
+    "Improper Coeffs",
+    "BondBond Coeffs",
+    "BondAngle Coeffs",
+    "MiddleBondTorsion Coeffs",
+    "EndBondTorsion Coeffs",
+    "AngleTorsion Coeffs",
+    "AngleAngleTorsion Coeffs",
+    "BondBond13 Coeffs",
+    "AngleAngle Coeffs",
+    "Ellipsoids",
+    "Lines",
+    "Triangles",
+    "Bodies",
+)
 
 
 def _parse_value(v: str):
@@ -470,15 +543,25 @@ def read_data(path) -> DataFile:
         body = sections["Atoms"].strip()
         ncol = len(body.split("\n", 1)[0].split("#", 1)[0].split())
         if ncol not in (8, 11):
-            raise ValueError(f"{path}: Atoms lines have {ncol} columns; bpm/sphere has "
-                             f"8 (id mol type diameter density x y z) or 11 (with images)")
+            raise ValueError(
+                f"{path}: Atoms lines have {ncol} columns; bpm/sphere has "
+                f"8 (id mol type diameter density x y z) or 11 (with images)"
+            )
         atoms = _numbers(body, ncol, np.float64)[:, :8]
         if atoms.shape[0] != n:
             raise ValueError(f"{path}: {atoms.shape[0]} Atoms lines, header says {n}")
-    out = DataFile(title=title.strip(), meta=meta, header=header, box=box,
-                   ids=atoms[:, 0].astype(np.int64), mol=atoms[:, 1].astype(np.int64),
-                   types=atoms[:, 2].astype(np.int64), diameter=atoms[:, 3].copy(),
-                   density=atoms[:, 4].copy(), positions=atoms[:, 5:8].copy())
+    out = DataFile(
+        title=title.strip(),
+        meta=meta,
+        header=header,
+        box=box,
+        ids=atoms[:, 0].astype(np.int64),
+        mol=atoms[:, 1].astype(np.int64),
+        types=atoms[:, 2].astype(np.int64),
+        diameter=atoms[:, 3].copy(),
+        density=atoms[:, 4].copy(),
+        positions=atoms[:, 5:8].copy(),
+    )
     nb = header.get("bonds", 0)
     if nb:
         if "Bonds" not in sections:

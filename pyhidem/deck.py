@@ -5,6 +5,7 @@ Templates are plain LAMMPS inputs with ``@name@`` placeholders (LAMMPS's own
 with a placeholder left unfilled or a value that the template does not use, so a
 typo cannot silently produce a wrong deck.
 """
+
 from __future__ import annotations
 
 import json
@@ -25,6 +26,7 @@ def _decks_dir() -> Path:
     source checkout (``PYTHONPATH=<checkout>``) has no such copy and reads the
     checkout's ``decks/``."""
     from importlib.resources import files
+
     packaged = Path(str(files("pyhidem") / "decks"))
     return packaged if packaged.is_dir() else packaged.parent.parent / "decks"
 
@@ -75,8 +77,6 @@ def render_file(path: Path, name: str, values: dict) -> str:
 # the compression protocol
 
 
-
-
 @dataclass
 class DeckInfo:
     """What :func:`write_scene` wrote (paths) and decided (counts, steps, dt)."""
@@ -103,7 +103,7 @@ def _beam_coeff(scene, eps_c: float | None = None) -> str:
     eps_c = scene.eps_c if eps_c is None else eps_c
     base = f"{scene.E!r} {scene.nu!r} {scene.w!r} {eps_c!r} {scene.alpha!r}"
     if scene.beam_damping == 0:
-        return base                     # no damping: the keyword (and its cost) left out
+        return base  # no damping: the keyword (and its cost) left out
     gn, gs, gr, gt = scene.beam_damping_coefficients()
     return base + f" damp {gn:.6g} {gs:.6g} {gr:.6g} {gt:.6g}"
 
@@ -114,8 +114,10 @@ def _coeff_lines(scene) -> str:
     levels = scene.strength_levels()
     if len(levels) == 1:
         return f"bond_coeff      1 {_beam_coeff(scene)}"
-    lines = [f"# {len(levels)} strength classes: eps_c Weibull (m = {scene.strength_weibull:g}) "
-             f"quantiles, mean {scene.eps_c:g}"]
+    lines = [
+        f"# {len(levels)} strength classes: eps_c Weibull (m = {scene.strength_weibull:g}) "
+        f"quantiles, mean {scene.eps_c:g}"
+    ]
     lines += [f"bond_coeff      {k + 1} {_beam_coeff(scene, e)}" for k, e in enumerate(levels)]
     return "\n".join(lines)
 
@@ -132,28 +134,30 @@ def _bond_types(scene, n_bonds: int) -> int | np.ndarray:
 def _contacts_block(scene) -> str:
     """Contacts (``pair_style granular``), or a note that the scene has none."""
     if not scene.contacts:
-        return ("# --- contacts: off (Scene.contacts = False): no pair style, no neighbour "
-                "lists for contacts")
-    return ("# --- contacts: Hertz normal force with damping, Mindlin friction (upstream granular)\n"
-            "pair_style      granular\n"
-            f"pair_coeff      * * hertz/material {_fmt(scene.contact_modulus)} {_fmt(scene.restitution)} "
-            f"{_fmt(scene.contact_nu)} tangential mindlin NULL 1.0 {_fmt(scene.friction)} damping tsuji")
+        return "# --- contacts: off (Scene.contacts = False): no pair style, no neighbour lists for contacts"
+    return (
+        "# --- contacts: Hertz normal force with damping, Mindlin friction (upstream granular)\n"
+        "pair_style      granular\n"
+        f"pair_coeff      * * hertz/material {_fmt(scene.contact_modulus)} {_fmt(scene.restitution)} "
+        f"{_fmt(scene.contact_nu)} tangential mindlin NULL 1.0 {_fmt(scene.friction)} damping tsuji"
+    )
 
 
 def _floating_block(scene) -> str:
     """Gravity and buoyancy, or a note that the scene has neither."""
     if not scene.floating:
         return "# floating: off (Scene.floating = False): no gravity, no fix buoyancy"
-    text = (f"fix             grav all gravity {_fmt(scene.g)} vector 0 0 -1\n"
-            f"fix             float all buoyancy {_fmt(scene.rho_w)} {_fmt(scene.rho_i)} 0.0 "
-            f"{_fmt(scene.g)} linear {_fmt(scene.water_drag)}")
+    text = (
+        f"fix             grav all gravity {_fmt(scene.g)} vector 0 0 -1\n"
+        f"fix             float all buoyancy {_fmt(scene.rho_w)} {_fmt(scene.rho_i)} 0.0 "
+        f"{_fmt(scene.g)} linear {_fmt(scene.water_drag)}"
+    )
     if scene.energy_tally:
         text += "\nfix_modify      float energy yes"
     return text
 
 
-def _confinement_block(scene, x_lo: float, x_hi: float, gap: float, n_elo: int, n_ehi: int,
-                       area_x: float) -> str:
+def _confinement_block(scene, x_lo: float, x_hi: float, gap: float, n_elo: int, n_ehi: int, area_x: float) -> str:
     """The confining pressure in x, as ``scene.confinement`` says (constant
     ``fix addforce``; no per-atom variable to evaluate each step). Left out when
     P = 0.
@@ -166,36 +170,44 @@ def _confinement_block(scene, x_lo: float, x_hi: float, gap: float, n_elo: int, 
     them, and is 0 until the ice has spread by ``gap`` on a side."""
     P = scene.pressure
     if P == 0:
-        return ("# confinement: off (confining pressure 0)\n"
-                "variable        sigx equal 0.0")
+        return "# confinement: off (confining pressure 0)\nvariable        sigx equal 0.0"
     if scene.confinement == "edges":
         flo, fhi = P * area_x / n_elo, P * area_x / n_ehi
-        return (f"# confinement (edges): {_fmt(P)} Pa on the x-edge columns from the start of the loading\n"
-                f"# (a biaxial test: sigma_x is the pressure from t = 0); {n_elo} + {n_ehi} particles\n"
-                f"fix             confl exlo addforce {_fmt(flo)} 0.0 0.0\n"
-                f"fix             confr exhi addforce {_fmt(-fhi)} 0.0 0.0\n"
-                f"variable        sigx equal {_fmt(P)}")
-    f = P * scene.d0 ** 2
+        return (
+            f"# confinement (edges): {_fmt(P)} Pa on the x-edge columns from the start of the loading\n"
+            f"# (a biaxial test: sigma_x is the pressure from t = 0); {n_elo} + {n_ehi} particles\n"
+            f"fix             confl exlo addforce {_fmt(flo)} 0.0 0.0\n"
+            f"fix             confr exhi addforce {_fmt(-fhi)} 0.0 0.0\n"
+            f"variable        sigx equal {_fmt(P)}"
+        )
+    f = P * scene.d0**2
     spread = 2.0 * gap / (x_hi - x_lo - 2.0 * gap)
-    return (f"# confinement (outside, the study's rule): {_fmt(P)} Pa on ice past the footprint: a\n"
-            f"# particle is pushed once it has moved {gap:.4g} m out, an x strain of {spread:.3g} if the\n"
-            f"# ice spreads uniformly (at 10 km the same distance is a strain of {2 * gap / 1e4:.2g}); before\n"
-            "# that sigma_x = 0 and the ice is loaded unconfined\n"
-            f"region          rconfl block INF {_fmt(x_lo)} INF INF INF INF units box\n"
-            f"region          rconfr block {_fmt(x_hi)} INF INF INF INF INF units box\n"
-            f"fix             confl all addforce {_fmt(f)} 0.0 0.0 region rconfl\n"
-            f"fix             confr all addforce {_fmt(-f)} 0.0 0.0 region rconfr\n"
-            f"variable        sigx equal {_fmt(f)}*(count(all,rconfl)+count(all,rconfr))/(2*v_area_x)")
+    return (
+        f"# confinement (outside, the study's rule): {_fmt(P)} Pa on ice past the footprint: a\n"
+        f"# particle is pushed once it has moved {gap:.4g} m out, an x strain of {spread:.3g} if the\n"
+        f"# ice spreads uniformly (at 10 km the same distance is a strain of {2 * gap / 1e4:.2g}); before\n"
+        "# that sigma_x = 0 and the ice is loaded unconfined\n"
+        f"region          rconfl block INF {_fmt(x_lo)} INF INF INF INF units box\n"
+        f"region          rconfr block {_fmt(x_hi)} INF INF INF INF INF units box\n"
+        f"fix             confl all addforce {_fmt(f)} 0.0 0.0 region rconfl\n"
+        f"fix             confr all addforce {_fmt(-f)} 0.0 0.0 region rconfr\n"
+        f"variable        sigx equal {_fmt(f)}*(count(all,rconfl)+count(all,rconfr))/(2*v_area_x)"
+    )
 
 
 def _confinement_note(scene) -> str:
     """The header's line on the confinement: where it acts and why this pressure."""
-    where = ("on the x-edge columns from the start of the loading (a biaxial test)" if scene.confinement == "edges"
-             else "on ice that leaves the original footprint (the study's rule)")
+    where = (
+        "on the x-edge columns from the start of the loading (a biaxial test)"
+        if scene.confinement == "edges"
+        else "on ice that leaves the original footprint (the study's rule)"
+    )
     if scene.confining_pressure is not None:
         return where + "; set by the user"
-    return (where + f";\n#      a tenth of the floating layer's ridging scale (rho_w - rho_i) g h = "
-            f"{scene.ridging_stress:.4g} Pa, well below what its rubble carries (measured 0.2-0.5 of it)")
+    return (
+        where + f";\n#      a tenth of the floating layer's ridging scale (rho_w - rho_i) g h = "
+        f"{scene.ridging_stress:.4g} Pa, well below what its rubble carries (measured 0.2-0.5 of it)"
+    )
 
 
 def _energy_block(scene, every: int, path: str) -> str:
@@ -203,11 +215,13 @@ def _energy_block(scene, every: int, path: str) -> str:
     steps), only when the scene asks for it."""
     if not scene.energy_tally:
         return ""
-    return ("\n# energy tally (Scene.energy_tally): potential (beams, contacts, buoyancy) and "
-            "kinetic energy, J\n"
-            "compute         etally_pe all pe\n"
-            "compute         etally_ke all ke\n"
-            f"fix             etally all ave/time {every} 1 {every} c_etally_pe c_etally_ke file {path}")
+    return (
+        "\n# energy tally (Scene.energy_tally): potential (beams, contacts, buoyancy) and "
+        "kinetic energy, J\n"
+        "compute         etally_pe all pe\n"
+        "compute         etally_ke all ke\n"
+        f"fix             etally all ave/time {every} 1 {every} c_etally_pe c_etally_ke file {path}"
+    )
 
 
 def _levels(scene, info) -> list[float]:
@@ -230,11 +244,12 @@ def strain_levels(scene) -> list[str]:
 @dataclass
 class _Body:
     """The ice body of a scene and the lengths the deck needs (m)."""
-    body: object            # lattice.Body
-    H: float                # mean thickness
+
+    body: object  # lattice.Body
+    H: float  # mean thickness
     lx_eff: float
     ly_eff: float
-    h: float                # lattice layer spacing
+    h: float  # lattice layer spacing
 
 
 @dataclass
@@ -242,6 +257,7 @@ class _Footprint:
     """Where the loading acts: the y plates (outer particle rows, masks
     ``plo``/``phi``) and the x edges (outer columns, ``elo``/``ehi``), with
     their region bounds and starting separations (m)."""
+
     xmin: float
     xmax: float
     y_plo: float
@@ -259,10 +275,11 @@ class _Footprint:
 @dataclass
 class _Schedule:
     """Steps of the run: settling, the loading with its ramp, output intervals."""
+
     dt: float
     dt_reason: str
     settle: int
-    t_ramp: float           # s
+    t_ramp: float  # s
     load: int
     thermo: int
     restart_every: int
@@ -295,45 +312,87 @@ def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False)
     for sub in (rf.path, rf.restart_dir, rf.checkpoint_dir):
         sub.mkdir(parents=True, exist_ok=True)
     ice = _build_body(scene)
-    margin = np.array([[0.3 * scene.lx + 2 * scene.d0] * 2, [2 * scene.d0] * 2,
-                       [max(ice.H, 5 * scene.d0)] * 2])
-    info = write_data(rf.data_file, ice.body, margin=margin, diameter=scene.d0 * (1 - 2 * scene.perturbation),
-                      bond_type=_bond_types(scene, len(ice.body.bonds)))
+    margin = np.array([[0.3 * scene.lx + 2 * scene.d0] * 2, [2 * scene.d0] * 2, [max(ice.H, 5 * scene.d0)] * 2])
+    info = write_data(
+        rf.data_file,
+        ice.body,
+        margin=margin,
+        diameter=scene.d0 * (1 - 2 * scene.perturbation),
+        bond_type=_bond_types(scene, len(ice.body.bonds)),
+    )
     fp = _footprint(ice.body.positions, ice.h)
     sch = _schedule(scene)
     if scene.dump_every:
         rf.dump_dir.mkdir(exist_ok=True)
-    physics = render("compression_physics", contacts=_contacts_block(scene), skin=0.1 * scene.d0,
-                     dt=sch.dt, floating=_floating_block(scene)).rstrip()
+    physics = render(
+        "compression_physics",
+        contacts=_contacts_block(scene),
+        skin=0.1 * scene.d0,
+        dt=sch.dt,
+        floating=_floating_block(scene),
+    ).rstrip()
     coeffs = _coeff_lines(scene)
     comm_cutoff = 1.35 * scene.d0
     # the loading block, shared by the main run, its resume deck and the probes
     load_vals = _loading_values(scene, ice, fp, sch, info)
-    loading = (render("loading", rest="variable        rest equal v_restmain", **load_vals).rstrip()
-               + _energy_block(scene, sch.thermo, rf.ENERGY)).rstrip()
+    loading = (
+        render("loading", rest="variable        rest equal v_restmain", **load_vals).rstrip()
+        + _energy_block(scene, sch.thermo, rf.ENERGY)
+    ).rstrip()
     deck_vals = _deck_values(scene, ice, sch, info, comm_cutoff)
-    begin = render("compression_begin",
-                   beam_style_args=_beam_style_args(scene, rf.BREAKS, sch.thermo, False),
-                   data_file=rf.DATA, y_plo=fp.y_plo, y_phi=fp.y_phi, x_elo=fp.x_elo, x_ehi=fp.x_ehi,
-                   physics=physics, beam_coeff=_beam_coeff(scene), coeffs=coeffs, settle_steps=sch.settle)
-    resume = render("compression_resume",
-                    beam_style_args=_beam_style_args(scene, rf.BREAKS, sch.thermo, True),
-                    coeffs=coeffs, physics=physics)
+    begin = render(
+        "compression_begin",
+        beam_style_args=_beam_style_args(scene, rf.BREAKS, sch.thermo, False),
+        data_file=rf.DATA,
+        y_plo=fp.y_plo,
+        y_phi=fp.y_phi,
+        x_elo=fp.x_elo,
+        x_ehi=fp.x_ehi,
+        physics=physics,
+        beam_coeff=_beam_coeff(scene),
+        coeffs=coeffs,
+        settle_steps=sch.settle,
+    )
+    resume = render(
+        "compression_resume",
+        beam_style_args=_beam_style_args(scene, rf.BREAKS, sch.thermo, True),
+        coeffs=coeffs,
+        physics=physics,
+    )
     deck = rf.path / deck_name
-    deck.write_text(render("compression", deck_name=deck_name, begin=begin.rstrip(), loading=loading,
-                           **deck_vals))
-    rf.resume_deck.write_text(render("compression", deck_name=f"{rf.RESUME_DECK} -var restart_file FILE",
-                                     begin=resume.rstrip(), loading=loading, **deck_vals))
+    deck.write_text(render("compression", deck_name=deck_name, begin=begin.rstrip(), loading=loading, **deck_vals))
+    rf.resume_deck.write_text(
+        render(
+            "compression",
+            deck_name=f"{rf.RESUME_DECK} -var restart_file FILE",
+            begin=resume.rstrip(),
+            loading=loading,
+            **deck_vals,
+        )
+    )
     # the probes, each continuing a checkpoint (pyhidem/probes.py)
-    probes = write_probes(rf.path, ProbeContext(scene=scene, load_vals=load_vals, coeffs=coeffs,
-                                                physics=physics + "\n", comm_cutoff=comm_cutoff,
-                                                dt=sch.dt))
+    probes = write_probes(
+        rf.path,
+        ProbeContext(
+            scene=scene, load_vals=load_vals, coeffs=coeffs, physics=physics + "\n", comm_cutoff=comm_cutoff, dt=sch.dt
+        ),
+    )
     rf.run_json.write_text(json.dumps(_run_json(scene, deck_name, sch, info, probes), indent=1) + "\n")
     rf.scene_json.write_text(scene_json(scene))
-    return DeckInfo(folder=rf.path, deck=deck, resume_deck=rf.resume_deck, data_file=rf.data_file,
-                    n_atoms=info.n_atoms, n_bonds=info.n_bonds,
-                    n_bonds_left_out=info.n_bonds_left_out, dt=sch.dt, dt_reason=sch.dt_reason,
-                    settle_steps=sch.settle, load_steps=sch.load, total_steps=sch.total)
+    return DeckInfo(
+        folder=rf.path,
+        deck=deck,
+        resume_deck=rf.resume_deck,
+        data_file=rf.data_file,
+        n_atoms=info.n_atoms,
+        n_bonds=info.n_bonds,
+        n_bonds_left_out=info.n_bonds_left_out,
+        dt=sch.dt,
+        dt_reason=sch.dt_reason,
+        settle_steps=sch.settle,
+        load_steps=sch.load,
+        total_steps=sch.total,
+    )
 
 
 def _build_body(scene) -> _Body:
@@ -345,8 +404,16 @@ def _build_body(scene) -> _Body:
     frac = scene.rho_i / scene.rho_w
     p = scene.perturbation
     if scene.thickness_max is None:
-        slab = Slab(lx=scene.lx, ly=scene.ly, thickness=scene.thickness, d0=scene.d0, rho=scene.rho_i,
-                    perturbation=p, porosity=scene.porosity, seed=scene.seed)
+        slab = Slab(
+            lx=scene.lx,
+            ly=scene.ly,
+            thickness=scene.thickness,
+            d0=scene.d0,
+            rho=scene.rho_i,
+            perturbation=p,
+            porosity=scene.porosity,
+            seed=scene.seed,
+        )
         body = slab.build()
         # float at equilibrium: draft rho_i/rho_w of the thickness
         body.positions[:, 2] -= frac * slab.thickness_eff
@@ -356,13 +423,22 @@ def _build_body(scene) -> _Body:
     xs = np.linspace(0.0, scene.lx, nx)
     thick = scene.thickness + (scene.thickness_max - scene.thickness) * xs / scene.lx
     Hgrid = np.tile(thick, (ny, 1))
-    raster = RasterBody(surface=(1 - frac) * Hgrid, base=-frac * Hgrid, dx=scene.lx / (nx - 1),
-                        dy=scene.ly / (ny - 1), d0=scene.d0, rho=scene.rho_i, perturbation=p,
-                        porosity=scene.porosity, seed=scene.seed)
+    raster = RasterBody(
+        surface=(1 - frac) * Hgrid,
+        base=-frac * Hgrid,
+        dx=scene.lx / (nx - 1),
+        dy=scene.ly / (ny - 1),
+        d0=scene.d0,
+        rho=scene.rho_i,
+        perturbation=p,
+        porosity=scene.porosity,
+        seed=scene.seed,
+    )
     body = raster.build()
     h = raster.h
-    return _Body(body, float(thick.mean()), float(np.ptp(body.positions[:, 0])) + h,
-                 float(np.ptp(body.positions[:, 1])) + h, h)
+    return _Body(
+        body, float(thick.mean()), float(np.ptp(body.positions[:, 0])) + h, float(np.ptp(body.positions[:, 1])) + h, h
+    )
 
 
 def _footprint(pos: np.ndarray, h: float) -> _Footprint:
@@ -373,9 +449,20 @@ def _footprint(pos: np.ndarray, h: float) -> _Footprint:
     x_elo, x_ehi = xmin + 0.5 * h, xmax - 0.5 * h
     plo, phi = pos[:, 1] < y_plo, pos[:, 1] > y_phi
     elo, ehi = pos[:, 0] < x_elo, pos[:, 0] > x_ehi
-    return _Footprint(xmin, xmax, y_plo, y_phi, x_elo, x_ehi, plo, phi, elo, ehi,
-                      Ly0=pos[phi, 1].mean() - pos[plo, 1].mean(),
-                      Wx0=pos[ehi, 0].mean() - pos[elo, 0].mean())
+    return _Footprint(
+        xmin,
+        xmax,
+        y_plo,
+        y_phi,
+        x_elo,
+        x_ehi,
+        plo,
+        phi,
+        elo,
+        ehi,
+        Ly0=pos[phi, 1].mean() - pos[plo, 1].mean(),
+        Wx0=pos[ehi, 0].mean() - pos[elo, 0].mean(),
+    )
 
 
 def _schedule(scene) -> _Schedule:
@@ -404,36 +491,74 @@ def _dumps_block(scene) -> str:
     """The per-atom dumps every ``scene.dump_every`` steps, or nothing."""
     if not scene.dump_every:
         return ""
-    return ("compute         nb all nbond/atom\n"
-            f"dump            atoms all custom {scene.dump_every} dumps/atoms.*.txt id mol x y z vx vy vz c_nb\n"
-            "dump_modify     atoms sort id format float %.9g")
+    return (
+        "compute         nb all nbond/atom\n"
+        f"dump            atoms all custom {scene.dump_every} dumps/atoms.*.txt id mol x y z vx vy vz c_nb\n"
+        "dump_modify     atoms sort id format float %.9g"
+    )
 
 
 def _loading_values(scene, ice: _Body, fp: _Footprint, sch: _Schedule, info) -> dict:
     """The values of the ``loading`` template (also the probes')."""
-    return dict(strain_rate=scene.strain_rate, S=scene.boundary_stiffness, t_load=sch.settle * sch.dt,
-                t_ramp=sch.t_ramp, Ly0=fp.Ly0, Wx0=fp.Wx0, area_y=ice.lx_eff * ice.H,
-                area_x=ice.ly_eff * ice.H, dt=sch.dt, n_phi=int(fp.phi.sum()), n_plo=int(fp.plo.sum()),
-                confinement=_confinement_block(scene, fp.xmin - 0.25 * ice.h, fp.xmax + 0.25 * ice.h,
-                                               0.25 * ice.h, int(fp.elo.sum()), int(fp.ehi.sum()),
-                                               ice.ly_eff * ice.H),
-                thermo=sch.thermo, n_left_out=info.n_bonds_left_out)
+    return dict(
+        strain_rate=scene.strain_rate,
+        S=scene.boundary_stiffness,
+        t_load=sch.settle * sch.dt,
+        t_ramp=sch.t_ramp,
+        Ly0=fp.Ly0,
+        Wx0=fp.Wx0,
+        area_y=ice.lx_eff * ice.H,
+        area_x=ice.ly_eff * ice.H,
+        dt=sch.dt,
+        n_phi=int(fp.phi.sum()),
+        n_plo=int(fp.plo.sum()),
+        confinement=_confinement_block(
+            scene,
+            fp.xmin - 0.25 * ice.h,
+            fp.xmax + 0.25 * ice.h,
+            0.25 * ice.h,
+            int(fp.elo.sum()),
+            int(fp.ehi.sum()),
+            ice.ly_eff * ice.H,
+        ),
+        thermo=sch.thermo,
+        n_left_out=info.n_bonds_left_out,
+    )
 
 
 def _deck_values(scene, ice: _Body, sch: _Schedule, info, comm_cutoff: float) -> dict:
     """The values of the ``compression`` template but its ``begin``/``loading``."""
-    return dict(preset=scene.preset, size=scene.size, S=scene.boundary_stiffness,
-                comm_cutoff=comm_cutoff, strain_rate=scene.strain_rate,
-                P=scene.pressure, confinement=_confinement_note(scene), rho_w=scene.rho_w, rho_i=scene.rho_i,
-                n_atoms=info.n_atoms, d0=scene.d0, n_bonds=info.n_bonds,
-                n_bonds_left_out=info.n_bonds_left_out, lx=ice.lx_eff, ly=ice.ly_eff, thickness=ice.H,
-                dt=sch.dt, dt_reason=sch.dt_reason, dt_vs_hidem=f"{sch.dt / 1e-4:.2f}",
-                settle_steps=sch.settle, load_steps=sch.load, strain_max=scene.strain_max,
-                t_ramp=sch.t_ramp, restart_every=sch.restart_every, dumps=_dumps_block(scene),
-                levels=" ".join(f"{c:.4g}" for c in _levels(scene, info)),
-                elevels=" ".join(strain_levels(scene)),
-                halt_every=scene.checkpoint_every or max(1, min(sch.thermo, 25)),
-                total_steps=sch.total)
+    return dict(
+        preset=scene.preset,
+        size=scene.size,
+        S=scene.boundary_stiffness,
+        comm_cutoff=comm_cutoff,
+        strain_rate=scene.strain_rate,
+        P=scene.pressure,
+        confinement=_confinement_note(scene),
+        rho_w=scene.rho_w,
+        rho_i=scene.rho_i,
+        n_atoms=info.n_atoms,
+        d0=scene.d0,
+        n_bonds=info.n_bonds,
+        n_bonds_left_out=info.n_bonds_left_out,
+        lx=ice.lx_eff,
+        ly=ice.ly_eff,
+        thickness=ice.H,
+        dt=sch.dt,
+        dt_reason=sch.dt_reason,
+        dt_vs_hidem=f"{sch.dt / 1e-4:.2f}",
+        settle_steps=sch.settle,
+        load_steps=sch.load,
+        strain_max=scene.strain_max,
+        t_ramp=sch.t_ramp,
+        restart_every=sch.restart_every,
+        dumps=_dumps_block(scene),
+        levels=" ".join(f"{c:.4g}" for c in _levels(scene, info)),
+        elevels=" ".join(strain_levels(scene)),
+        halt_every=scene.checkpoint_every or max(1, min(sch.thermo, 25)),
+        total_steps=sch.total,
+    )
 
 
 def _run_json(scene, deck_name: str, sch: _Schedule, info, probes: dict) -> dict:
@@ -442,17 +567,33 @@ def _run_json(scene, deck_name: str, sch: _Schedule, info, probes: dict) -> dict
     from .folder import RunFolder, scene_hash
 
     rf = RunFolder
-    return {"deck": deck_name, "total_steps": sch.total, "dt_s": sch.dt, "settle_steps": sch.settle,
-            "load_steps": sch.load, "n_atoms": info.n_atoms, "n_bonds": info.n_bonds,
-            "n_bonds_left_out": info.n_bonds_left_out,
-            "thermo_columns": {"step": "Step", "time": "v_simt", "damage": "v_damage",
-                               "sigma_x": "v_sigx", "sigma_y": "v_sigy", "eps_x": "v_epsx",
-                               "eps_y": "v_epsy", "breaks": "f_hidem_beam[1]"},
-            "units": {"time": "s", "sigma_x": "Pa", "sigma_y": "Pa", "eps_x": "1", "eps_y": "1",
-                      "damage": "1"},
-            "restart_glob": f"{rf.RESTART}/restart.*.restart", "resume_deck": rf.RESUME_DECK,
-            "checkpoint_glob": f"{rf.CHECKPOINTS}/ckpt.*.restart", "break_log": rf.BREAKS,
-            "probes": probes, "scene_hash": scene_hash(scene)}
+    return {
+        "deck": deck_name,
+        "total_steps": sch.total,
+        "dt_s": sch.dt,
+        "settle_steps": sch.settle,
+        "load_steps": sch.load,
+        "n_atoms": info.n_atoms,
+        "n_bonds": info.n_bonds,
+        "n_bonds_left_out": info.n_bonds_left_out,
+        "thermo_columns": {
+            "step": "Step",
+            "time": "v_simt",
+            "damage": "v_damage",
+            "sigma_x": "v_sigx",
+            "sigma_y": "v_sigy",
+            "eps_x": "v_epsx",
+            "eps_y": "v_epsy",
+            "breaks": "f_hidem_beam[1]",
+        },
+        "units": {"time": "s", "sigma_x": "Pa", "sigma_y": "Pa", "eps_x": "1", "eps_y": "1", "damage": "1"},
+        "restart_glob": f"{rf.RESTART}/restart.*.restart",
+        "resume_deck": rf.RESUME_DECK,
+        "checkpoint_glob": f"{rf.CHECKPOINTS}/ckpt.*.restart",
+        "break_log": rf.BREAKS,
+        "probes": probes,
+        "scene_hash": scene_hash(scene),
+    }
 
 
 def estimate(scene, atom_steps_per_core_s: float = 1.0e6) -> dict:
@@ -468,6 +609,14 @@ def estimate(scene, atom_steps_per_core_s: float = 1.0e6) -> dict:
     dt, _, reason = choose_timestep(scene)
     steps = math.ceil(scene.settle_seconds() / dt) + math.ceil(scene.strain_max / scene.strain_rate / dt)
     core_hours = n * steps / atom_steps_per_core_s / 3600.0
-    return {"particles": int(round(n)), "bonds": int(round(6 * n)), "steps": int(steps), "dt_s": dt,
-            "dt_reason": reason, "simulated_s": steps * dt, "core_hours": core_hours,
-            "data_file_GB": n * 250e-9, "memory_GB": n * 2.5e-6}
+    return {
+        "particles": int(round(n)),
+        "bonds": int(round(6 * n)),
+        "steps": int(steps),
+        "dt_s": dt,
+        "dt_reason": reason,
+        "simulated_s": steps * dt,
+        "core_hours": core_hours,
+        "data_file_GB": n * 250e-9,
+        "memory_GB": n * 2.5e-6,
+    }

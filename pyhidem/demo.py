@@ -7,19 +7,19 @@
    analysis;
 3. the table of G(d), eta(d), tau(d) and the figures (SI units).
 """
+
 from __future__ import annotations
 
 import argparse
 import re
 import sys
-import tempfile
 import time
 from pathlib import Path
 
-from .folder import RunFolder
-from .rheology import format_table, transition_summary
-from .launch import run_deck
 from .dumps import read_break_log
+from .folder import RunFolder
+from .launch import run_deck
+from .rheology import format_table, transition_summary
 from .validation import Cantilever, PullTest
 
 
@@ -33,14 +33,14 @@ def validation(out: Path) -> bool:
     run_deck(p.deck(), out / "pull")
     brk = read_break_log(out / "pull" / p.log)
     strain = float(brk[0]["strain"]) if len(brk) else float("nan")
-    rows.append((f"pull test: strain at break (eps_c = {p.eps_c:g}, {p.strain_per_step:.1e} per step)",
-                 "-", p.eps_c, strain))
+    rows.append(
+        (f"pull test: strain at break (eps_c = {p.eps_c:g}, {p.strain_per_step:.1e} per step)", "-", p.eps_c, strain)
+    )
     w = max(len(r[0]) for r in rows)
     print(f"{'validation':{w}s}  {'unit':4s}  {'analytic':>12s}  {'measured':>12s}  {'rel. error':>10s}")
     for name, unit, ref, val in rows:
         print(f"{name:{w}s}  {unit:4s}  {ref:12.6g}  {val:12.6g}  {abs(val / ref - 1):10.2e}")
-    return (abs(rows[0][3] / rows[0][2] - 1) < 5e-3
-            and p.eps_c < strain <= p.eps_c + p.strain_per_step * (1 + 1e-9))
+    return abs(rows[0][3] / rows[0][2] - 1) < 5e-3 and p.eps_c < strain <= p.eps_c + p.strain_per_step * (1 + 1e-9)
 
 
 def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
@@ -52,21 +52,23 @@ def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
     scene = preset("sea-ice", size, dump_every=4000 if size == "demo" else 500)
     scene = scene.with_settings(settings)
     t0 = time.perf_counter()
-    info = write_scene(scene, out, replace=True)   # a demo run replaces the last one
-    print(f"\nscene sea-ice/{size}: {info.n_atoms:,} particles, {info.n_bonds:,} beams "
-          f"(+{info.n_bonds_left_out:,} broken from the start), {info.total_steps:,} steps of "
-          f"{info.dt:.3g} s; folder {out}")
+    info = write_scene(scene, out, replace=True)  # a demo run replaces the last one
+    print(
+        f"\nscene sea-ice/{size}: {info.n_atoms:,} particles, {info.n_bonds:,} beams "
+        f"(+{info.n_bonds_left_out:,} broken from the start), {info.total_steps:,} steps of "
+        f"{info.dt:.3g} s; folder {out}"
+    )
     res = run(out, np=np, progress=True)
     t_run = time.perf_counter() - t0
-    logs = run_probes(out, np=1, jobs=np, progress=None)   # small scenes: one rank per probe, np at once
+    logs = run_probes(out, np=1, jobs=np, progress=None)  # small scenes: one rank per probe, np at once
     t_probe = time.perf_counter() - t0 - t_run
     rows = analyze(out)
     n_kinds = len(RunFolder(out).require_run()["probes"])
-    print(f"run {t_run:.0f} s, {len(logs) // n_kinds} checkpoints probed in {t_probe:.0f} s "
-          f"({np} probes at a time)\n")
+    print(f"run {t_run:.0f} s, {len(logs) // n_kinds} checkpoints probed in {t_probe:.0f} s ({np} probes at a time)\n")
     print(format_table(rows))
     print(transition_summary(rows))
     from .rheology import figures
+
     figs = figures(out, rows, log=print)
     print(f"\ntable: {out / 'rheology.csv'} (and rheology.json)")
     for f in figs:
@@ -81,24 +83,33 @@ def measured_enough(rows) -> str:
     fails) when no G and no eta was resolved at any level."""
     from .probes import RESOLVED
     from .rheology import transition
+
     n_G = sum(r.G.status == RESOLVED for r in rows)
     n_eta = sum(r.eta.status == RESOLVED for r in rows)
     if n_G == 0 and n_eta == 0:
-        return (f"NOTHING MEASURED: none of the {len(rows)} probed levels has a resolved G or eta "
-                "(see the reasons in rheology.json)")
+        return (
+            f"NOTHING MEASURED: none of the {len(rows)} probed levels has a resolved G or eta "
+            "(see the reasons in rheology.json)"
+        )
     tr = transition(rows)
     text = f"measured: resolved G at {n_G} and resolved eta at {n_eta} of {len(rows)} levels"
     if tr.get("found"):
-        text += (f"; eta drop {'>= ' if tr['orders_is_lower_bound'] else ''}{tr['orders']:.2f} orders "
-                 f"({'G on both sides: ' + format(tr['G_orders'], '+.2f') + ' orders' if tr['G_orders'] is not None else 'G not resolved on both sides'})")
+        G_part = (
+            "G not resolved on both sides"
+            if tr["G_orders"] is None
+            else f"G on both sides: {tr['G_orders']:+.2f} orders"
+        )
+        text += f"; eta drop {'>= ' if tr['orders_is_lower_bound'] else ''}{tr['orders']:.2f} orders ({G_part})"
+
     else:
         text += f"; no transition measured ({tr['reason']})"
     return text
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="pyhidem demo", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="pyhidem demo", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--out", default=None, help="folder for the runs (default: demo-out/)")
     ap.add_argument("--size", default="demo", choices=["tiny", "demo"])
     ap.add_argument("--np", type=int, default=2, help="MPI ranks for the compression run")

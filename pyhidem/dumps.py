@@ -60,6 +60,7 @@ Intact bonds
 the data file minus the beams the break log reports broken up to a step or a
 time.
 """
+
 from __future__ import annotations
 
 import glob as _glob
@@ -74,11 +75,25 @@ from typing import Iterable, Iterator, Sequence, Union
 import numpy as np
 
 __all__ = [
-    "DumpFrame", "read_dump", "iter_dump_file", "dump_files", "iter_dumps", "read_dumps",
-    "dump_step", "mdanalysis_universe", "read_dump_mdanalysis",
-    "BREAK_COLUMNS", "BREAK_DTYPE", "read_break_log",
-    "ThermoParser", "parse_thermo", "read_thermo", "merge_thermo",
-    "intact_mask", "intact_bonds", "bonds_at",
+    "DumpFrame",
+    "read_dump",
+    "iter_dump_file",
+    "dump_files",
+    "iter_dumps",
+    "read_dumps",
+    "dump_step",
+    "mdanalysis_universe",
+    "read_dump_mdanalysis",
+    "BREAK_COLUMNS",
+    "BREAK_DTYPE",
+    "read_break_log",
+    "ThermoParser",
+    "parse_thermo",
+    "read_thermo",
+    "merge_thermo",
+    "intact_mask",
+    "intact_bonds",
+    "bonds_at",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -165,8 +180,7 @@ class DumpFrame:
                 if names[0].startswith("xs"):
                     r = _unscale(r, self.box, self.tilt)
                 return r
-        raise KeyError(f"no coordinate columns (x y z, xu yu zu, xs ys zs, xsu ysu zsu) "
-                       f"in {self.names}")
+        raise KeyError(f"no coordinate columns (x y z, xu yu zu, xs ys zs, xsu ysu zsu) in {self.names}")
 
     @property
     def velocities(self) -> np.ndarray:
@@ -239,8 +253,7 @@ def _read_header(fh, path) -> dict | None:
         elif item.startswith("BOX BOUNDS"):
             flags = item.split()[2:]
             if "abc" in flags or "origin" in flags:
-                raise ValueError(f"{path}: general triclinic boxes ('BOX BOUNDS abc origin') "
-                                 f"are not supported")
+                raise ValueError(f"{path}: general triclinic boxes ('BOX BOUNDS abc origin') are not supported")
             rows = [[float(v) for v in fh.readline().split()] for _ in range(3)]
             if flags[:3] == ["xy", "xz", "yz"]:
                 if any(len(r) != 3 for r in rows):
@@ -251,8 +264,7 @@ def _read_header(fh, path) -> dict | None:
             hdr["boundary"] = tuple(flags)
         elif item.startswith("ATOMS"):
             hdr["names"] = item.split()[1:]
-            for key, label in (("step", "TIMESTEP"), ("n", "NUMBER OF ATOMS"),
-                               ("box", "BOX BOUNDS")):
+            for key, label in (("step", "TIMESTEP"), ("n", "NUMBER OF ATOMS"), ("box", "BOX BOUNDS")):
                 if key not in hdr:
                     raise ValueError(f"{path}: snapshot header lacks ITEM: {label}")
             return hdr
@@ -267,16 +279,17 @@ def _read_frame(fh, path, sort: bool, columns) -> DumpFrame | None:
     names, n = hdr["names"], hdr["n"]
     lines = list(itertools.islice(fh, n))
     if len(lines) != n:
-        raise ValueError(f"{path}: step {hdr['step']}: {len(lines)} atom lines, "
-                         f"NUMBER OF ATOMS says {n}")
+        raise ValueError(f"{path}: step {hdr['step']}: {len(lines)} atom lines, NUMBER OF ATOMS says {n}")
     if n:
         try:
             data = np.loadtxt(lines, dtype=np.float64, ndmin=2)
         except ValueError as exc:
             raise ValueError(f"{path}: step {hdr['step']}: bad atom line ({exc})") from None
         if data.shape[1] != len(names):
-            raise ValueError(f"{path}: step {hdr['step']}: atom lines have {data.shape[1]} "
-                             f"numbers, header names {len(names)} columns {names}")
+            raise ValueError(
+                f"{path}: step {hdr['step']}: atom lines have {data.shape[1]} "
+                f"numbers, header names {len(names)} columns {names}"
+            )
     else:
         data = np.zeros((0, len(names)))
     if columns is not None:
@@ -293,13 +306,19 @@ def _read_frame(fh, path, sort: bool, columns) -> DumpFrame | None:
     if sort and "id" in cols and n > 1 and np.any(np.diff(cols["id"]) < 0):
         order = np.argsort(cols["id"], kind="stable")
         cols = {k: v[order] for k, v in cols.items()}
-    return DumpFrame(step=hdr["step"], box=hdr["box"], columns=cols, tilt=hdr.get("tilt"),
-                     boundary=hdr.get("boundary", ()), time=hdr.get("time"),
-                     units=hdr.get("units"), path=Path(path))
+    return DumpFrame(
+        step=hdr["step"],
+        box=hdr["box"],
+        columns=cols,
+        tilt=hdr.get("tilt"),
+        boundary=hdr.get("boundary", ()),
+        time=hdr.get("time"),
+        units=hdr.get("units"),
+        path=Path(path),
+    )
 
 
-def iter_dump_file(path: PathLike, *, sort: bool = True,
-                   columns: Sequence[str] | None = None) -> Iterator[DumpFrame]:
+def iter_dump_file(path: PathLike, *, sort: bool = True, columns: Sequence[str] | None = None) -> Iterator[DumpFrame]:
     """Yield the snapshots of one dump file, in file order.
 
     Parameters
@@ -324,8 +343,7 @@ def iter_dump_file(path: PathLike, *, sort: bool = True,
             yield fr
 
 
-def read_dump(path: PathLike, frame: int = 0, *, sort: bool = True,
-              columns: Sequence[str] | None = None) -> DumpFrame:
+def read_dump(path: PathLike, frame: int = 0, *, sort: bool = True, columns: Sequence[str] | None = None) -> DumpFrame:
     """Read one snapshot of a LAMMPS text dump with the numpy reader.
 
     Parameters
@@ -406,14 +424,14 @@ def dump_files(source, pattern: str = "atoms.*.txt") -> list[Path]:
         elif _glob.has_magic(s):
             files = [Path(f) for f in _glob.glob(s)]
         else:
-            raise ValueError(f"source: {s!r} is neither a file, a folder nor a glob pattern "
-                             f"that matches anything")
+            raise ValueError(f"source: {s!r} is neither a file, a folder nor a glob pattern that matches anything")
     else:
         try:
             files = [Path(f) for f in source]
         except TypeError:
-            raise ValueError(f"source must be a path, glob pattern or list of paths, "
-                             f"got {type(source).__name__}") from None
+            raise ValueError(
+                f"source must be a path, glob pattern or list of paths, got {type(source).__name__}"
+            ) from None
     if not files:
         raise ValueError(f"source: no dump files found in {source!r} (pattern {pattern!r})")
     steps = [dump_step(f) for f in files]
@@ -421,9 +439,14 @@ def dump_files(source, pattern: str = "atoms.*.txt") -> list[Path]:
     return [files[i] for i in order]
 
 
-def iter_dumps(source, *, pattern: str = "atoms.*.txt", sort: bool = True,
-               columns: Sequence[str] | None = None,
-               steps: Iterable[int] | None = None) -> Iterator[DumpFrame]:
+def iter_dumps(
+    source,
+    *,
+    pattern: str = "atoms.*.txt",
+    sort: bool = True,
+    columns: Sequence[str] | None = None,
+    steps: Iterable[int] | None = None,
+) -> Iterator[DumpFrame]:
     """Yield the snapshots of a run's dump files in step order.
 
     Parameters
@@ -462,8 +485,7 @@ def read_dumps(source, **kwargs) -> list[DumpFrame]:
     return list(iter_dumps(source, **kwargs))
 
 
-def mdanalysis_universe(source, pattern: str = "atoms.*.txt", additional_columns=True,
-                        **kwargs):
+def mdanalysis_universe(source, pattern: str = "atoms.*.txt", additional_columns=True, **kwargs):
     """An MDAnalysis ``Universe`` over a run's dump files (format ``LAMMPSDUMP``).
 
     Parameters
@@ -490,9 +512,14 @@ def mdanalysis_universe(source, pattern: str = "atoms.*.txt", additional_columns
         warnings.filterwarnings("ignore", message="Guessed all Masses", category=UserWarning)
         warnings.filterwarnings("ignore", message="Set all atom types", category=UserWarning)
         warnings.filterwarnings("ignore", message="Reader has no dt", category=UserWarning)
-        return mda.Universe(files[0], files if len(files) > 1 else files[0],
-                            topology_format="LAMMPSDUMP", format="LAMMPSDUMP",
-                            additional_columns=additional_columns, **kwargs)
+        return mda.Universe(
+            files[0],
+            files if len(files) > 1 else files[0],
+            topology_format="LAMMPSDUMP",
+            format="LAMMPSDUMP",
+            additional_columns=additional_columns,
+            **kwargs,
+        )
 
 
 def read_dump_mdanalysis(path: PathLike, frame: int = 0) -> DumpFrame:
@@ -545,26 +572,56 @@ def read_dump_mdanalysis(path: PathLike, frame: int = 0) -> DumpFrame:
     # file order of the names
     order = [n for n in hdr["names"] if n in cols] + [n for n in cols if n not in hdr["names"]]
     cols = {n: cols[n] for n in order}
-    return DumpFrame(step=int(ts.data["step"]), box=hdr["box"], columns=cols,
-                     boundary=hdr.get("boundary", ()), time=hdr.get("time"),
-                     units=hdr.get("units"), path=p)
+    return DumpFrame(
+        step=int(ts.data["step"]),
+        box=hdr["box"],
+        columns=cols,
+        boundary=hdr.get("boundary", ()),
+        time=hdr.get("time"),
+        units=hdr.get("units"),
+        path=p,
+    )
 
 
 # --------------------------------------------------------------------------- break log
 #: columns of the ``bond_style hidem/beam log`` file, in order
-BREAK_COLUMNS = ("step", "time", "tag_lo", "tag_hi", "x", "y", "z", "strain", "dtheta_rad",
-                 "tension_term", "rotation_term", "type", "dominant")
+BREAK_COLUMNS = (
+    "step",
+    "time",
+    "tag_lo",
+    "tag_hi",
+    "x",
+    "y",
+    "z",
+    "strain",
+    "dtheta_rad",
+    "tension_term",
+    "rotation_term",
+    "type",
+    "dominant",
+)
 
 #: dtype of :func:`read_break_log`: step, atom ids and bond type int64; time in
 #: s; x y z (where the beam broke) in m; strain (axial, elongation positive) and
 #: the fracture terms dimensionless (over eps_c L0); dtheta_rad in rad;
 #: dominant 't' (tension) or 'r' (rotation)
-BREAK_DTYPE = np.dtype([
-    ("step", np.int64), ("time", np.float64), ("tag_lo", np.int64), ("tag_hi", np.int64),
-    ("x", np.float64), ("y", np.float64), ("z", np.float64), ("strain", np.float64),
-    ("dtheta_rad", np.float64), ("tension_term", np.float64), ("rotation_term", np.float64),
-    ("type", np.int64), ("dominant", "U1"),
-])
+BREAK_DTYPE = np.dtype(
+    [
+        ("step", np.int64),
+        ("time", np.float64),
+        ("tag_lo", np.int64),
+        ("tag_hi", np.int64),
+        ("x", np.float64),
+        ("y", np.float64),
+        ("z", np.float64),
+        ("strain", np.float64),
+        ("dtheta_rad", np.float64),
+        ("tension_term", np.float64),
+        ("rotation_term", np.float64),
+        ("type", np.int64),
+        ("dominant", "U1"),
+    ]
+)
 
 
 def read_break_log(path: PathLike) -> np.ndarray:
@@ -598,12 +655,15 @@ def read_break_log(path: PathLike) -> np.ndarray:
             if s.startswith("#"):
                 tok = s[1:].split()
                 if tok[:1] == ["step"] and tuple(tok) != BREAK_COLUMNS:
-                    raise ValueError(f"{p}:{lineno}: break-log columns {tok} differ from "
-                                     f"the expected {list(BREAK_COLUMNS)}")
+                    raise ValueError(
+                        f"{p}:{lineno}: break-log columns {tok} differ from the expected {list(BREAK_COLUMNS)}"
+                    )
                 continue
             if len(s.split()) != len(BREAK_COLUMNS):
-                raise ValueError(f"{p}:{lineno}: {len(s.split())} fields, a break-log row "
-                                 f"has {len(BREAK_COLUMNS)} ({' '.join(BREAK_COLUMNS)})")
+                raise ValueError(
+                    f"{p}:{lineno}: {len(s.split())} fields, a break-log row "
+                    f"has {len(BREAK_COLUMNS)} ({' '.join(BREAK_COLUMNS)})"
+                )
             rows.append(s)
     if not rows:
         return np.zeros(0, dtype=BREAK_DTYPE)
@@ -727,8 +787,7 @@ def read_thermo(path: PathLike) -> list[dict[str, np.ndarray]]:
     return parse_thermo(p.read_text(errors="replace"))
 
 
-def merge_thermo(blocks: Sequence[dict], columns: Sequence[str] | None = None
-                 ) -> dict[str, np.ndarray]:
+def merge_thermo(blocks: Sequence[dict], columns: Sequence[str] | None = None) -> dict[str, np.ndarray]:
     """Join thermo blocks into one table.
 
     Blocks that hold all of ``columns`` are concatenated in order; a row whose
@@ -786,8 +845,7 @@ def _pair_keys(pairs: np.ndarray, base: int) -> np.ndarray:
     return lo * base + hi
 
 
-def intact_mask(bonds, breaks, step: int | None = None, time: float | None = None,
-                strict: bool = False) -> np.ndarray:
+def intact_mask(bonds, breaks, step: int | None = None, time: float | None = None, strict: bool = False) -> np.ndarray:
     """Which bonds are intact: not in the break log up to ``step`` / ``time``.
 
     Parameters
@@ -838,13 +896,14 @@ def intact_mask(bonds, breaks, step: int | None = None, time: float | None = Non
         unknown = ~np.isin(kx, kb)
         if unknown.any():
             j = int(np.flatnonzero(unknown)[0])
-            raise ValueError(f"breaks: {int(unknown.sum())} broken pairs are not in bonds "
-                             f"(first: {tuple(int(v) for v in broken[j])})")
+            raise ValueError(
+                f"breaks: {int(unknown.sum())} broken pairs are not in bonds "
+                f"(first: {tuple(int(v) for v in broken[j])})"
+            )
     return ~np.isin(kb, kx)
 
 
-def intact_bonds(bonds, breaks, step: int | None = None, time: float | None = None,
-                 strict: bool = False) -> np.ndarray:
+def intact_bonds(bonds, breaks, step: int | None = None, time: float | None = None, strict: bool = False) -> np.ndarray:
     """The intact bonds (rows of ``bonds``) after the breaks up to ``step``/``time``.
 
     See :func:`intact_mask` for the arguments. Returns an (M', 2) int64 array
@@ -854,8 +913,9 @@ def intact_bonds(bonds, breaks, step: int | None = None, time: float | None = No
     return b[intact_mask(b, breaks, step=step, time=time, strict=strict)]
 
 
-def bonds_at(data_path: PathLike, break_log: PathLike, step: int | None = None,
-             time: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def bonds_at(
+    data_path: PathLike, break_log: PathLike, step: int | None = None, time: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """All bonds of a data file and which are intact at ``step`` or ``time``.
 
     Parameters

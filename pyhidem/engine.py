@@ -4,6 +4,7 @@ The wheel's ``liblammps.so`` links ``libmpi.so.12`` from the ``mpich`` wheel,
 which the dynamic loader does not find by itself when LAMMPS is used in-process;
 :func:`load_lammps` pre-loads it so that ``from lammps import lammps`` works.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -22,6 +23,7 @@ def _mpi_library() -> str | None:
     candidates = []
     try:
         from importlib import metadata
+
         for f in metadata.files("mpich") or []:
             if Path(str(f)).name.startswith("libmpi.so.12"):
                 candidates.append(str(f.locate()))
@@ -43,6 +45,7 @@ def load_lammps():
             ctypes.CDLL(lib, mode=ctypes.RTLD_GLOBAL)
         _preloaded = True
     from lammps import lammps
+
     return lammps
 
 
@@ -72,4 +75,5 @@ def plugin_dir() -> str:
     """Folder holding ``hidemplugin.so`` (``HIDEM_PLUGIN_DIR`` overrides; the
     entry point that ``lmp`` uses answers the same)."""
     import pyhidem_lammps
+
     return pyhidem_lammps.plugin_dir()

@@ -12,6 +12,7 @@ Figures are built on :class:`matplotlib.figure.Figure` with the Agg canvas
 * :func:`strain_map_figure` -- a strain-change map (Fig. 2d): tension cracks
   show as narrow lines, shear bands as broad diagonal bands.
 """
+
 from __future__ import annotations
 
 import math
@@ -19,13 +20,23 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
 
-from .fragments import (OBSERVED, ExponentialFit, Grid2D, PowerLawFit, SlopeFit, StrainField,
-                        binned_pdf, fit_exponential, fit_power_law, fit_spectrum_slope,
-                        log_binned_pdf)
+from .fragments import (
+    OBSERVED,
+    ExponentialFit,
+    Grid2D,
+    PowerLawFit,
+    SlopeFit,
+    StrainField,
+    binned_pdf,
+    fit_exponential,
+    fit_power_law,
+    fit_spectrum_slope,
+    log_binned_pdf,
+)
 from .theory import RunFit, TheoryError, fit_run
 
 __all__ = ["figure3", "figure4", "NoFit", "damage_map_figure", "strain_map_figure"]
@@ -49,17 +60,36 @@ def _save(fig: Figure, path, dpi: int) -> None:
 
 
 def _no_data(ax, what: str) -> None:
-    ax.text(0.5, 0.5, f"no {what}", transform=ax.transAxes, ha="center", va="center",
-            color="0.4")
+    ax.text(0.5, 0.5, f"no {what}", transform=ax.transAxes, ha="center", va="center", color="0.4")
 
 
 def _note(ax, text: str) -> None:
-    ax.text(0.03, 0.03, text, transform=ax.transAxes, ha="left", va="bottom", fontsize=7.5,
-            color="0.2", bbox=dict(fc="white", ec="0.8", alpha=0.85, pad=2.0))
+    ax.text(
+        0.03,
+        0.03,
+        text,
+        transform=ax.transAxes,
+        ha="left",
+        va="bottom",
+        fontsize=7.5,
+        color="0.2",
+        bbox=dict(fc="white", ec="0.8", alpha=0.85, pad=2.0),
+    )
 
 
-def _power_panel(ax, data, fit, discrete: bool, unit_label: str, var: str, what: str,
-                 obs_alpha: float, n_bins: int, compare: bool, fit_unit: str):
+def _power_panel(
+    ax,
+    data,
+    fit,
+    discrete: bool,
+    unit_label: str,
+    var: str,
+    what: str,
+    obs_alpha: float,
+    n_bins: int,
+    compare: bool,
+    fit_unit: str,
+):
     v = np.asarray(data, dtype=np.float64) if data is not None else np.zeros(0)
     v = v[np.isfinite(v) & (v > 0)]
     if v.size == 0:
@@ -79,14 +109,12 @@ def _power_panel(ax, data, fit, discrete: bool, unit_label: str, var: str, what:
         xs = np.logspace(math.log10(fit.xmin), math.log10(max(hi, fit.xmin * 1.01)), 100)
         xs[0], xs[-1] = fit.xmin, max(hi, fit.xmin * 1.01)
         ys = fit.pdf(xs)
-        ax.loglog(xs, ys, **_FIT_STYLE,
-                  label=f"fit ${var}^{{-{fit.alpha:.2f}\\pm{fit.sigma:.2f}}}$")
+        ax.loglog(xs, ys, **_FIT_STYLE, label=f"fit ${var}^{{-{fit.alpha:.2f}\\pm{fit.sigma:.2f}}}$")
         # observed law through the fit at the geometric middle of the tail
         xm = math.sqrt(fit.xmin * max(hi, fit.xmin))
         ym = float(fit.pdf(np.array([xm]))[0])
         if ym > 0:
-            ax.loglog(xs, ym * (xs / xm) ** (-obs_alpha), **_OBS_STYLE,
-                      label=f"observed ${var}^{{-{obs_alpha:g}}}$")
+            ax.loglog(xs, ym * (xs / xm) ** (-obs_alpha), **_OBS_STYLE, label=f"observed ${var}^{{-{obs_alpha:g}}}$")
         txt = f"$x_{{min}}$ = {fit.xmin:.3g} {fit_unit}".rstrip()
         if math.isfinite(fit.R_lognormal):
             txt += f"\nvs lognormal: R = {fit.R_lognormal:.2g}, p = {fit.p_lognormal:.2g}"
@@ -96,13 +124,27 @@ def _power_panel(ax, data, fit, discrete: bool, unit_label: str, var: str, what:
     return fit
 
 
-def figure3(path=None, *, sizes=None, keels=None, dstrain=None, spectrum=None,
-            size_fit: PowerLawFit | None = None, keel_fit: ExponentialFit | None = None,
-            strain_fit: PowerLawFit | None = None, spectrum_fit: SlopeFit | None = None,
-            size_unit: str = "particles", discrete_sizes: bool | None = None,
-            keel_threshold: float = 0.0, window_s: float | None = None,
-            observed: dict | None = None, compare: bool = True, n_bins: int = 20,
-            title: str | None = None, dpi: int = 150) -> Figure:
+def figure3(
+    path=None,
+    *,
+    sizes=None,
+    keels=None,
+    dstrain=None,
+    spectrum=None,
+    size_fit: PowerLawFit | None = None,
+    keel_fit: ExponentialFit | None = None,
+    strain_fit: PowerLawFit | None = None,
+    spectrum_fit: SlopeFit | None = None,
+    size_unit: str = "particles",
+    discrete_sizes: bool | None = None,
+    keel_threshold: float = 0.0,
+    window_s: float | None = None,
+    observed: dict | None = None,
+    compare: bool = True,
+    n_bins: int = 20,
+    title: str | None = None,
+    dpi: int = 150,
+) -> Figure:
     """The study's Figure 3: n(s), n(h), n(de), P(k) with fits and observations.
 
     Parameters
@@ -146,11 +188,11 @@ def figure3(path=None, *, sizes=None, keels=None, dstrain=None, spectrum=None,
     fig = _new_figure((10.0, 8.4))
     axs = fig.subplots(2, 2)
     fits: dict = {}
-    fits["size"] = _size_panel(axs[0, 0], sizes, size_fit, size_unit, discrete_sizes,
-                               obs["size_exponent"], n_bins, compare)
+    fits["size"] = _size_panel(
+        axs[0, 0], sizes, size_fit, size_unit, discrete_sizes, obs["size_exponent"], n_bins, compare
+    )
     fits["keel"] = _keel_panel(axs[0, 1], keels, keel_fit, keel_threshold, obs["keel_h0_m"], n_bins)
-    fits["strain"] = _strain_panel(axs[1, 0], dstrain, strain_fit, window_s,
-                                   obs["strain_exponent"], n_bins, compare)
+    fits["strain"] = _strain_panel(axs[1, 0], dstrain, strain_fit, window_s, obs["strain_exponent"], n_bins, compare)
     fits["spectrum"] = _spectrum_panel(axs[1, 1], spectrum, spectrum_fit, obs["spectrum_slope"])
     if title:
         fig.suptitle(title)
@@ -177,15 +219,13 @@ def _figure3_options(size_unit: str, observed: dict | None, discrete_sizes: bool
     return obs, discrete_sizes
 
 
-def _size_panel(ax, sizes, size_fit, size_unit: str, discrete: bool, obs_alpha: float,
-                n_bins: int, compare: bool):
+def _size_panel(ax, sizes, size_fit, size_unit: str, discrete: bool, obs_alpha: float, n_bins: int, compare: bool):
     """Figure 3 (a): n(s) of the fragment sizes with its power-law fit; returns the fit."""
     if size_unit == "particles":
         xl, yl, fu = "fragment size $s$ (particles)", "$n(s)$ (1/particle)", "particles"
     else:
         xl, yl, fu = "fragment area $s$ (m$^2$)", "$n(s)$ (1/m$^2$)", "m2"
-    fit = _power_panel(ax, sizes, size_fit, discrete, xl, "s", "fragments", obs_alpha, n_bins,
-                       compare, fu)
+    fit = _power_panel(ax, sizes, size_fit, discrete, xl, "s", "fragments", obs_alpha, n_bins, compare, fu)
     ax.set_ylabel(yl)
     ax.set_title("(a) fragment sizes", fontsize=10)
     return fit
@@ -210,11 +250,11 @@ def _keel_panel(ax, keels, keel_fit, keel_threshold: float, h0o: float, n_bins: 
                 _note(ax, f"no fit: {exc}")
         if kf is not None:
             hs = np.linspace(kf.threshold, max(hv.max(), kf.threshold + 1e-9), 100)
-            ax.semilogy(hs, kf.pdf(hs), **_FIT_STYLE,
-                        label=f"fit exp($-h$/{kf.h0:.2f} m), $\\pm${kf.sigma:.2f} m")
+            ax.semilogy(hs, kf.pdf(hs), **_FIT_STYLE, label=f"fit exp($-h$/{kf.h0:.2f} m), $\\pm${kf.sigma:.2f} m")
             y0 = float(kf.pdf(np.array([kf.threshold]))[0])
-            ax.semilogy(hs, y0 * np.exp(-(hs - kf.threshold) / h0o), **_OBS_STYLE,
-                        label=f"observed exp($-h$/{h0o:g} m)")
+            ax.semilogy(
+                hs, y0 * np.exp(-(hs - kf.threshold) / h0o), **_OBS_STYLE, label=f"observed exp($-h$/{h0o:g} m)"
+            )
             _note(ax, f"{kf.n} keels, threshold {kf.threshold:.3g} m")
         ax.legend(fontsize=8, loc="upper right")
     ax.set_xlabel("keel depth $h$ below level ice (m)")
@@ -223,13 +263,22 @@ def _keel_panel(ax, keels, keel_fit, keel_threshold: float, h0o: float, n_bins: 
     return kf
 
 
-def _strain_panel(ax, dstrain, strain_fit, window_s: float | None, obs_alpha: float,
-                  n_bins: int, compare: bool):
+def _strain_panel(ax, dstrain, strain_fit, window_s: float | None, obs_alpha: float, n_bins: int, compare: bool):
     """Figure 3 (c): n(de) of the local strain changes with its power-law fit; returns the fit."""
     win = f" over {window_s:.3g} s" if window_s is not None else ""
-    fit = _power_panel(ax, dstrain, strain_fit, False,
-                       f"local strain change $\\Delta\\varepsilon${win} (1)",
-                       "\\Delta\\varepsilon", "strain data", obs_alpha, n_bins, compare, "")
+    fit = _power_panel(
+        ax,
+        dstrain,
+        strain_fit,
+        False,
+        f"local strain change $\\Delta\\varepsilon${win} (1)",
+        "\\Delta\\varepsilon",
+        "strain data",
+        obs_alpha,
+        n_bins,
+        compare,
+        "",
+    )
     ax.set_ylabel("$n(\\Delta\\varepsilon)$ (1)")
     ax.set_title("(c) local strain change", fontsize=10)
     return fit
@@ -256,11 +305,9 @@ def _spectrum_panel(ax, spectrum, spectrum_fit, so: float):
                     _note(ax, f"no fit: {exc}")
             if sf is not None:
                 ks = np.logspace(math.log10(sf.kmin), math.log10(sf.kmax), 50)
-                ax.loglog(ks, sf(ks), **_FIT_STYLE,
-                          label=f"fit $k^{{{sf.slope:.2f}\\pm{sf.stderr:.2f}}}$")
+                ax.loglog(ks, sf(ks), **_FIT_STYLE, label=f"fit $k^{{{sf.slope:.2f}\\pm{sf.stderr:.2f}}}$")
                 km = math.sqrt(sf.kmin * sf.kmax)
-                ax.loglog(ks, float(sf(km)) * (ks / km) ** so, **_OBS_STYLE,
-                          label=f"observed $k^{{{so:g}}}$")
+                ax.loglog(ks, float(sf(km)) * (ks / km) ** so, **_OBS_STYLE, label=f"observed $k^{{{so:g}}}$")
                 _note(ax, f"fit range {sf.kmin:.3g} - {sf.kmax:.3g} rad/m")
             ax.legend(fontsize=8, loc="upper right")
     ax.set_xlabel("wavenumber $k$ (rad/m)")
@@ -269,11 +316,20 @@ def _spectrum_panel(ax, spectrum, spectrum_fit, so: float):
     return sf
 
 
-def _map_axes(fig, grid: Grid2D, data: np.ndarray, cmap: str, label: str, vmin=None, vmax=None,
-              title: str | None = None):
+def _map_axes(
+    fig, grid: Grid2D, data: np.ndarray, cmap: str, label: str, vmin=None, vmax=None, title: str | None = None
+):
     ax = fig.add_subplot(1, 1, 1)
-    im = ax.imshow(np.ma.masked_invalid(data), origin="lower", extent=grid.extent,
-                   cmap=cmap, vmin=vmin, vmax=vmax, interpolation="nearest", aspect="equal")
+    im = ax.imshow(
+        np.ma.masked_invalid(data),
+        origin="lower",
+        extent=grid.extent,
+        cmap=cmap,
+        vmin=vmin,
+        vmax=vmax,
+        interpolation="nearest",
+        aspect="equal",
+    )
     cb = fig.colorbar(im, ax=ax)
     cb.set_label(label)
     ax.set_xlabel("x (m)")
@@ -283,8 +339,9 @@ def _map_axes(fig, grid: Grid2D, data: np.ndarray, cmap: str, label: str, vmin=N
     return ax
 
 
-def damage_map_figure(dmap, grid: Grid2D, path=None, *, title: str | None = None,
-                      dpi: int = 150, figsize: Sequence[float] = (6.4, 5.2)) -> Figure:
+def damage_map_figure(
+    dmap, grid: Grid2D, path=None, *, title: str | None = None, dpi: int = 150, figsize: Sequence[float] = (6.4, 5.2)
+) -> Figure:
     """Map of the intact-beam fraction per cell (Fig. 2c).
 
     Parameters
@@ -301,17 +358,25 @@ def damage_map_figure(dmap, grid: Grid2D, path=None, *, title: str | None = None
     if d.shape != grid.shape:
         raise ValueError(f"dmap has shape {d.shape}, grid {grid.shape}")
     fig = _new_figure(tuple(figsize))
-    _map_axes(fig, grid, d, "magma", "intact beam fraction d (1)", 0.0, 1.0,
-              title or "damage: fraction of intact beams")
+    _map_axes(
+        fig, grid, d, "magma", "intact beam fraction d (1)", 0.0, 1.0, title or "damage: fraction of intact beams"
+    )
     fig.tight_layout()
     _save(fig, path, dpi)
     return fig
 
 
-def strain_map_figure(field: StrainField, path=None, *, quantity: str = "shear",
-                      window_s: float | None = None, title: str | None = None,
-                      log: bool = True, dpi: int = 150,
-                      figsize: Sequence[float] = (6.4, 5.2)) -> Figure:
+def strain_map_figure(
+    field: StrainField,
+    path=None,
+    *,
+    quantity: str = "shear",
+    window_s: float | None = None,
+    title: str | None = None,
+    log: bool = True,
+    dpi: int = 150,
+    figsize: Sequence[float] = (6.4, 5.2),
+) -> Figure:
     """Map of a strain change per cell (Fig. 2d).
 
     Parameters
@@ -329,29 +394,51 @@ def strain_map_figure(field: StrainField, path=None, *, quantity: str = "shear",
     """
     if not isinstance(field, StrainField):
         raise ValueError(f"field must be a StrainField, got {type(field).__name__}")
-    options = {"shear": field.shear, "dilatation": field.dilatation, "exx": field.exx,
-               "eyy": field.eyy, "exy": field.exy}
+    options = {
+        "shear": field.shear,
+        "dilatation": field.dilatation,
+        "exx": field.exx,
+        "eyy": field.eyy,
+        "exy": field.exy,
+    }
     if quantity not in options:
         raise ValueError(f"quantity must be one of {sorted(options)}, got {quantity!r}")
     v = np.asarray(options[quantity], dtype=np.float64)
     win = f" over {window_s:.3g} s" if window_s is not None else ""
-    names = {"shear": "largest shear strain", "dilatation": "dilatation",
-             "exx": "$\\varepsilon_{xx}$", "eyy": "$\\varepsilon_{yy}$",
-             "exy": "$\\varepsilon_{xy}$"}
+    names = {
+        "shear": "largest shear strain",
+        "dilatation": "dilatation",
+        "exx": "$\\varepsilon_{xx}$",
+        "eyy": "$\\varepsilon_{yy}$",
+        "exy": "$\\varepsilon_{xy}$",
+    }
     fig = _new_figure(tuple(figsize))
     if quantity == "shear" and log:
         with np.errstate(divide="ignore", invalid="ignore"):
             lv = np.where(v > 0, np.log10(v), np.nan)
-        _map_axes(fig, field.grid, lv, "viridis",
-                  f"log$_{{10}}$ {names[quantity]} change{win} (1)", title=title or
-                  "strain change")
+        _map_axes(
+            fig,
+            field.grid,
+            lv,
+            "viridis",
+            f"log$_{{10}}$ {names[quantity]} change{win} (1)",
+            title=title or "strain change",
+        )
     else:
         fin = v[np.isfinite(v)]
         lim = float(np.max(np.abs(fin))) if fin.size else 1.0
         cmap = "viridis" if quantity == "shear" else "RdBu_r"
         vmin = 0.0 if quantity == "shear" else -lim
-        _map_axes(fig, field.grid, v, cmap, f"{names[quantity]} change{win} (1)", vmin, lim or 1.0,
-                  title=title or "strain change")
+        _map_axes(
+            fig,
+            field.grid,
+            v,
+            cmap,
+            f"{names[quantity]} change{win} (1)",
+            vmin,
+            lim or 1.0,
+            title=title or "strain change",
+        )
     fig.tight_layout()
     _save(fig, path, dpi)
     return fig
@@ -365,10 +452,19 @@ class NoFit:
     eta_critical = eta_exponential = tau_post = None
 
 
-def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = None,
-            path: str | Path = "figure4.png", *, title: str | None = None,
-            relaxation_panel: bool = True, eta_lower: ArrayLike | None = None,
-            G_inf: ArrayLike | None = None, dpi: int = 150) -> Path:
+def figure4(
+    d: ArrayLike,
+    G: ArrayLike,
+    eta: ArrayLike,
+    fit: RunFit | None = None,
+    path: str | Path = "figure4.png",
+    *,
+    title: str | None = None,
+    relaxation_panel: bool = True,
+    eta_lower: ArrayLike | None = None,
+    G_inf: ArrayLike | None = None,
+    dpi: int = 150,
+) -> Path:
     """The study's Figure 4: G(d) and eta(d) on log axes with the theory over them.
 
     Panels: G (Pa) and eta (Pa s) against d on a logarithmic y axis, and
@@ -411,7 +507,7 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
     if fit is None:
         try:
             fit = fit_run(dd, GG, ee)
-        except TheoryError:         # too few points for the theory: draw the points alone
+        except TheoryError:  # too few points for the theory: draw the points alone
             fit = None
     seq = fit.eta_sequence if fit is not None else None
     df, d_end = (seq.d_frac.value, seq.d_end.value) if seq is not None else (float("nan"), float("nan"))
@@ -419,8 +515,7 @@ def figure4(d: ArrayLike, G: ArrayLike, eta: ArrayLike, fit: RunFit | None = Non
     npan = 3 if relaxation_panel else 2
     fig = _new_figure((6.4, 2.6 * npan + 0.4))
     axes = fig.subplots(npan, 1, sharex=True)
-    low = (np.zeros(dd.shape, bool) if eta_lower is None
-           else np.asarray(eta_lower, dtype=bool).ravel())
+    low = np.zeros(dd.shape, bool) if eta_lower is None else np.asarray(eta_lower, dtype=bool).ravel()
     pts = _Fig4Points(dd, low)
     Gi = None if G_inf is None else np.asarray(G_inf, dtype=float).ravel()
     if fit is None:
@@ -460,14 +555,16 @@ class _Fig4Points:
         """Plot ``v`` against d: circles, triangles at lower bounds, grey squares for a bound."""
         dd = self.dd
         ok = self.fin & np.isfinite(v) & (v > 0)
-        if grey:                 # an upper bound of the same quantity (G_affine)
+        if grey:  # an upper bound of the same quantity (G_affine)
             if ok.any():
                 ax.plot(dd[ok], v[ok], "s", ms=3.5, color="0.55", label=label)
         else:
             lower = self.low if bounds else np.zeros_like(ok)
-            for sel, mark, ms, text in ((ok & ~lower, "o", 4, f"{label} (resolved)"),
-                                        (ok & lower, "^", 5, f"{label} ≥ (lower bound)")):
-                if sel.any():            # no legend entry for an empty series
+            for sel, mark, ms, text in (
+                (ok & ~lower, "o", 4, f"{label} (resolved)"),
+                (ok & lower, "^", 5, f"{label} ≥ (lower bound)"),
+            ):
+                if sel.any():  # no legend entry for an empty series
                     ax.plot(dd[sel], v[sel], mark, ms=ms, mfc="none", color="k", label=text)
 
     def draw(self, ax, f, dsel, style, label, data=None):
@@ -476,7 +573,7 @@ class _Fig4Points:
             return
         y = np.asarray(f(dsel), dtype=float)
         ok = np.isfinite(y) & (y > 0)
-        if data is not None:     # keep a diverging law inside the data's decades
+        if data is not None:  # keep a diverging law inside the data's decades
             v = data[self.fin & np.isfinite(data) & (data > 0)]
             if v.size:
                 ok &= (y <= 3.0 * v.max()) & (y >= v.min() / 3.0)
@@ -493,11 +590,11 @@ def _figure4_G_panel(axG, pts: _Fig4Points, GG, Gi, fit, dense, df: float, d_end
         gs = fit.G_sequence
         pts.draw(axG, gs.curve, dense, "C0-", f"eqs. 1+3: l/L={gs.l_over_L.value:.3g}")
     if fit.G_intact is not None:
-        pts.draw(axG, fit.G_intact.curve, dense[dense >= df], "C2:",
-                 f"G0 d, G0={fit.G_intact.S0.value:.3g} Pa")
+        pts.draw(axG, fit.G_intact.curve, dense[dense >= df], "C2:", f"G0 d, G0={fit.G_intact.S0.value:.3g} Pa")
     if fit.G_exponential is not None:
-        pts.draw(axG, fit.G_exponential.curve, dense[dense < d_end], "C3--",
-                 f"exp(c d), c={fit.G_exponential.c.value:.3g}")
+        pts.draw(
+            axG, fit.G_exponential.curve, dense[dense < d_end], "C3--", f"exp(c d), c={fit.G_exponential.c.value:.3g}"
+        )
     axG.set_ylabel("G (Pa)")
 
 
@@ -505,16 +602,20 @@ def _figure4_eta_panel(axE, pts: _Fig4Points, ee, seq, fit, dense, df: float, d_
     """Figure 4's eta panel: the points, the sequence, critical-law and exponential fits."""
     pts.points(axE, ee, "η", bounds=True)
     if seq is not None:
-        pts.draw(axE, seq.curve, dense, "C0-",
-                 f"eqs. 2+3: l/L={seq.l_over_L.value:.3g}, d_frac={df:.3g}")
+        pts.draw(axE, seq.curve, dense, "C0-", f"eqs. 2+3: l/L={seq.l_over_L.value:.3g}, d_frac={df:.3g}")
     if fit.eta_critical is not None:
         cr = fit.eta_critical
         w0, w1 = cr.window
         sel = dense[(cr.d_frac.value - dense > max(w0, 1e-4)) & (cr.d_frac.value - dense <= w1)]
         pts.draw(axE, cr.curve, sel, "C1-.", f"A (d_frac−d)^−γ, γ={cr.gamma.value:.3g}", data=ee)
     if fit.eta_exponential is not None:
-        pts.draw(axE, fit.eta_exponential.curve, dense[dense < d_end], "C3--",
-                 f"exp(c d), c={fit.eta_exponential.c.value:.3g}")
+        pts.draw(
+            axE,
+            fit.eta_exponential.curve,
+            dense[dense < d_end],
+            "C3--",
+            f"exp(c d), c={fit.eta_exponential.c.value:.3g}",
+        )
     axE.set_ylabel("η (Pa·s)")
 
 
@@ -525,11 +626,11 @@ def _figure4_tau_panel(axT, pts: _Fig4Points, GG, ee, Gi, seq, fit, dense) -> No
         if Gi is not None:
             pts.points(axT, ee / Gi, "η/G_affine (lower bound of τ)", grey=True)
     if fit.G_sequence is not None and seq is not None:
-        pts.draw(axT, lambda x: np.asarray(seq.curve(x)) / np.asarray(fit.G_sequence.curve(x)),
-                 dense, "C0-", "model ratio")
+        pts.draw(
+            axT, lambda x: np.asarray(seq.curve(x)) / np.asarray(fit.G_sequence.curve(x)), dense, "C0-", "model ratio"
+        )
     if fit.tau_post is not None:
-        axT.axhline(fit.tau_post.value, color="C3", ls="--", lw=1,
-                    label=f"post: {fit.tau_post.value:.3g} s")
+        axT.axhline(fit.tau_post.value, color="C3", ls="--", lw=1, label=f"post: {fit.tau_post.value:.3g} s")
     axT.set_ylabel("η/G (s)")
 
 
@@ -539,9 +640,8 @@ def _figure4_finish_axes(axes, df: float) -> None:
         ys = [y for line in ax.get_lines() for y in np.asarray(line.get_ydata(), dtype=float)]
         if any(np.isfinite(y) and y > 0 for y in ys):
             ax.set_yscale("log")
-        else:                   # e.g. no clean G probe in the run
-            ax.text(0.5, 0.5, "no measured points", transform=ax.transAxes, ha="center",
-                    va="center", color="0.4")
+        else:  # e.g. no clean G probe in the run
+            ax.text(0.5, 0.5, "no measured points", transform=ax.transAxes, ha="center", va="center", color="0.4")
         if np.isfinite(df):
             ax.axvline(df, color="0.5", ls="--", lw=0.8)
         if ax.get_legend_handles_labels()[0]:

@@ -29,6 +29,7 @@ restart file it resumes from; :func:`restart_step` reads that step from a
 LAMMPS binary restart file; :func:`atomic_file` writes a file under a
 temporary name and moves it into place only when it is complete.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -45,9 +46,22 @@ import threading
 from pathlib import Path
 from typing import Iterator
 
-__all__ = ["RunFolder", "FolderError", "FolderBusy", "scene_json", "scene_hash", "text_hash",
-           "restart_step", "cut_back", "merge_energy", "summarize", "atomic_file",
-           "register_child", "unregister_child", "held_lock"]
+__all__ = [
+    "RunFolder",
+    "FolderError",
+    "FolderBusy",
+    "scene_json",
+    "scene_hash",
+    "text_hash",
+    "restart_step",
+    "cut_back",
+    "merge_energy",
+    "summarize",
+    "atomic_file",
+    "register_child",
+    "unregister_child",
+    "held_lock",
+]
 
 
 def _json_object(path: Path) -> dict | None:
@@ -116,7 +130,7 @@ def restart_step(path) -> int | None:
             break
     else:
         return None
-    p = pos + 8                                   # endian flag, format revision
+    p = pos + 8  # endian flag, format revision
     # header fields before NTIMESTEP: VERSION (string), SMALLINT, IMAGEINT,
     # TAGINT, BIGINT (ints), UNITS (string); NTIMESTEP is a bigint
     strings, ints, ntimestep = {0, 4}, {1, 2, 3, 48}, 5
@@ -154,11 +168,11 @@ def _proc_stat_full(pid: int) -> tuple[str, int, int, int] | None:
     except OSError:
         return None
     i, j = text.find("("), text.rfind(")")
-    fields = text[j + 2:].split()
+    fields = text[j + 2 :].split()
     # fields[0] is the state (field 3); ppid field 4, pgrp field 5, starttime field 22
     if len(fields) < 20 or fields[0] in ("Z", "X"):
         return None
-    return text[i + 1:j], int(fields[1]), int(fields[2]), int(fields[19])
+    return text[i + 1 : j], int(fields[1]), int(fields[2]), int(fields[19])
 
 
 def _proc_stat(pid: int) -> tuple[str, int, int] | None:
@@ -260,9 +274,14 @@ class Lock:
     def __init__(self, path: Path, what: str):
         self.path = path
         self.what = what
-        self.info = {"pid": os.getpid(), "start": _self_start(), "what": what,
-                     "command": " ".join([Path(sys.argv[0]).name] + sys.argv[1:]) if sys.argv else "",
-                     "since": _dt.datetime.now().isoformat(timespec="seconds"), "groups": []}
+        self.info = {
+            "pid": os.getpid(),
+            "start": _self_start(),
+            "what": what,
+            "command": " ".join([Path(sys.argv[0]).name] + sys.argv[1:]) if sys.argv else "",
+            "since": _dt.datetime.now().isoformat(timespec="seconds"),
+            "groups": [],
+        }
         self.guard = threading.Lock()
         #: set by :meth:`stop`: no new LAMMPS may start under this lock
         self.stopped = False
@@ -294,6 +313,7 @@ class Lock:
 
     def _watch(self, entry: dict) -> None:
         import time
+
         t0 = time.monotonic()
         known = set()
         while _alive(entry["pgid"], entry["start"]):
@@ -465,11 +485,17 @@ class RunFolder:
     SCENE_TAG = "SCENE"
     SLURM = "job.slurm"
     #: analysis outputs of ``pyhidem analyze``
-    ANALYSIS = ("rheology.csv", "rheology.json", "figure3.png", "figure4.png",
-                "damage_map.png", "strain_map.png")
+    ANALYSIS = ("rheology.csv", "rheology.json", "figure3.png", "figure4.png", "damage_map.png", "strain_map.png")
     #: files of the rubble scene (``pyhidem deck rubble``)
-    RUBBLE = ("rubble.json", "rubble.data", "in.liggghts", "in.slow.lammps", "in.slow.liggghts",
-              "wall_top.stl", "wall_bottom.stl")
+    RUBBLE = (
+        "rubble.json",
+        "rubble.data",
+        "in.liggghts",
+        "in.slow.lammps",
+        "in.slow.liggghts",
+        "wall_top.stl",
+        "wall_bottom.stl",
+    )
     #: folders whose whole contents are results
     RESULT_DIRS = (RESTART, CHECKPOINTS, PROBES, DUMPS)
     #: the part of the energy tally written before a resume (see cut_back)
@@ -539,8 +565,7 @@ class RunFolder:
 
     def inputs(self) -> tuple[str, ...]:
         """Names of the files the deck writer writes."""
-        return (self.DECK, self.RESUME_DECK, *self.PROBE_DECKS, self.DATA, self.RUN_JSON,
-                self.SCENE_JSON)
+        return (self.DECK, self.RESUME_DECK, *self.PROBE_DECKS, self.DATA, self.RUN_JSON, self.SCENE_JSON)
 
     # -- what the folder holds --------------------------------------------
     def read_run(self) -> dict | None:
@@ -551,12 +576,14 @@ class RunFolder:
         """``run.json`` as a dict; a missing or broken one is a
         :class:`FolderError` that says what to do."""
         if not self.run_json.is_file():
-            raise FolderError(f"{self.path}: no {self.RUN_JSON} (not a pyhidem run folder? "
-                              f"write one with `pyhidem deck`)")
+            raise FolderError(
+                f"{self.path}: no {self.RUN_JSON} (not a pyhidem run folder? write one with `pyhidem deck`)"
+            )
         run = self.read_run()
         if run is None:
-            raise FolderError(f"{self.run_json}: not a JSON object (write the folder again "
-                              f"with `pyhidem deck --replace`)")
+            raise FolderError(
+                f"{self.run_json}: not a JSON object (write the folder again with `pyhidem deck --replace`)"
+            )
         return run
 
     def checkpoint_glob(self, run: dict | None = None) -> str:
@@ -613,28 +640,45 @@ class RunFolder:
             if d.is_dir():
                 out += sorted(p for p in d.iterdir() if p.name != self.SCENE_TAG)
         if (self.path / "-p").is_dir():
-            out.append(self.path / "-p")          # an older deck's `shell mkdir -p` made it
+            out.append(self.path / "-p")  # an older deck's `shell mkdir -p` made it
         for p in sorted(self.path.iterdir()):
             n = p.name
-            if (n in (self.BREAKS, self.ENERGY, self.ENERGY_BEFORE) or n in self.ANALYSIS
-                    or n.startswith("log.") or re.fullmatch(r"slurm-\d+\.out", n)):
+            if (
+                n in (self.BREAKS, self.ENERGY, self.ENERGY_BEFORE)
+                or n in self.ANALYSIS
+                or n.startswith("log.")
+                or re.fullmatch(r"slurm-\d+\.out", n)
+            ):
                 out.append(p)
         return out
 
     def known(self) -> set[str]:
         """Names in the folder's top level that pyhidem writes."""
-        return {*self.inputs(), *self.RESULT_DIRS, "-p", self.BREAKS, self.ENERGY, self.ENERGY_BEFORE,
-                *self.ANALYSIS, *self.RUBBLE, self.SLURM, self.LOCK}
+        return {
+            *self.inputs(),
+            *self.RESULT_DIRS,
+            "-p",
+            self.BREAKS,
+            self.ENERGY,
+            self.ENERGY_BEFORE,
+            *self.ANALYSIS,
+            *self.RUBBLE,
+            self.SLURM,
+            self.LOCK,
+        }
 
     def _pyhidem_names_present(self) -> list[str]:
         names = []
         for p in sorted(self.path.iterdir()):
             n = p.name
-            if (n in self.known() or n.startswith("log.") or re.fullmatch(r"slurm-\d+\.out", n)
-                    or re.fullmatch(r"(probe_\w+|in\.[\w.]+)\.lammps", n)):
-                if p.is_dir() and n in self.RESULT_DIRS and \
-                        not any(q.name != self.SCENE_TAG for q in p.iterdir()):
-                    continue                       # an empty restart/ etc. overwrites nothing
+            if (
+                n in self.known()
+                or n.startswith("log.")
+                or re.fullmatch(r"slurm-\d+\.out", n)
+                or re.fullmatch(r"(probe_\w+|in\.[\w.]+)\.lammps", n)
+            ):
+                if p.is_dir() and n in self.RESULT_DIRS and not any(q.name != self.SCENE_TAG for q in p.iterdir()):
+                    continue  # an empty restart/ etc. overwrites nothing
                 names.append(n + ("/" if p.is_dir() else ""))
         return names
 
@@ -651,8 +695,10 @@ class RunFolder:
         pids = " ".join(str(p) for p, _ in live)
         what = info.get("what", "run") if info else "run"
         since = f" since {info['since']}" if info and info.get("since") else ""
-        return (f"{self.path} is in use by a live {what} ({_describe(live)}{since}); "
-                f"wait for it to end or stop it (kill {pids})")
+        return (
+            f"{self.path} is in use by a live {what} ({_describe(live)}{since}); "
+            f"wait for it to end or stop it (kill {pids})"
+        )
 
     # -- the deck writer's check -----------------------------------------
     def prepare(self, scene=None, replace: bool = False, log=None) -> None:
@@ -694,14 +740,18 @@ class RunFolder:
         present = [n for n in present if n != self.LOCK]
         if present and not self.is_pyhidem():
             shown = ", ".join(present[:6]) + (", ..." if len(present) > 6 else "")
-            raise FolderError(f"--out {p}: holds files that pyhidem did not write ({shown}); "
-                              "not overwriting them: choose a new or empty folder")
+            raise FolderError(
+                f"--out {p}: holds files that pyhidem did not write ({shown}); "
+                "not overwriting them: choose a new or empty folder"
+            )
         results = self.results()
         if results:
             if not replace:
-                raise FolderError(f"--out {p}: holds the results of an earlier run "
-                                  f"({summarize(p, results)}); add --replace to delete them, "
-                                  "or choose another folder")
+                raise FolderError(
+                    f"--out {p}: holds the results of an earlier run "
+                    f"({summarize(p, results)}); add --replace to delete them, "
+                    "or choose another folder"
+                )
             for r in results:
                 if r.is_dir() and not r.is_symlink():
                     shutil.rmtree(r)
@@ -715,7 +765,7 @@ class RunFolder:
                 with contextlib.suppress(FileNotFoundError):
                     (p / n).unlink()
         with contextlib.suppress(FileNotFoundError):
-            self.lock_path.unlink()                    # a stale lock (checked above)
+            self.lock_path.unlink()  # a stale lock (checked above)
         if scene is not None:
             self.write_tags(scene_hash(scene))
 
@@ -731,8 +781,7 @@ class RunFolder:
                 r.unlink()
         return summarize(self.path, results) if results else ""
 
-    def clear_run_outputs(self, restart_glob: str = "restart/*.restart",
-                          break_log: str | None = BREAKS) -> str:
+    def clear_run_outputs(self, restart_glob: str = "restart/*.restart", break_log: str | None = BREAKS) -> str:
         """Delete what a compression run writes (restart files, checkpoints,
         dumps, the break log, the energy tally): a fresh start's first step.
         Probes, logs and ``rheology.*`` stay. Returns a summary ('' for nothing)."""
@@ -757,10 +806,15 @@ class RunFolder:
             return
         tag = self.tag(sub)
         if tag != stored:
-            raise FolderError(f"{self.path / sub}: " + (
-                f"holds files of another scene ({tag}; run.json: {stored})" if tag else
-                f"cannot tell which scene wrote it (no {self.SCENE_TAG})")
-                + "; write the deck again with pyhidem deck ... --replace")
+            raise FolderError(
+                f"{self.path / sub}: "
+                + (
+                    f"holds files of another scene ({tag}; run.json: {stored})"
+                    if tag
+                    else f"cannot tell which scene wrote it (no {self.SCENE_TAG})"
+                )
+                + "; write the deck again with pyhidem deck ... --replace"
+            )
 
     # -- pyhidem run's check --------------------------------------------
     def check_resume(self, restart: Path) -> None:
@@ -773,17 +827,23 @@ class RunFolder:
             return
         now = self.scene_hash()
         if now is not None and now != stored:
-            raise FolderError(f"{self.scene_json} (scene {now}) is not the scene the decks were "
-                              f"written for (run.json: {stored}); write the deck again "
-                              "(pyhidem deck ... --replace)")
+            raise FolderError(
+                f"{self.scene_json} (scene {now}) is not the scene the decks were "
+                f"written for (run.json: {stored}); write the deck again "
+                "(pyhidem deck ... --replace)"
+            )
         tag = self.tag(self.RESTART)
         rel = restart.relative_to(self.path) if restart.is_relative_to(self.path) else restart
         if tag is None:
-            raise FolderError(f"{rel}: cannot tell which scene wrote it (no {self.RESTART}/"
-                              f"{self.SCENE_TAG}); start over with pyhidem run --fresh")
+            raise FolderError(
+                f"{rel}: cannot tell which scene wrote it (no {self.RESTART}/"
+                f"{self.SCENE_TAG}); start over with pyhidem run --fresh"
+            )
         if tag != stored:
-            raise FolderError(f"{rel} was written by another scene ({tag}, this folder's is "
-                              f"{stored}); start over with pyhidem run --fresh")
+            raise FolderError(
+                f"{rel} was written by another scene ({tag}, this folder's is "
+                f"{stored}); start over with pyhidem run --fresh"
+            )
 
     # -- the lock ----------------------------------------------------------
     @contextlib.contextmanager
@@ -816,14 +876,17 @@ class RunFolder:
                 if info is None:
                     # being written this instant, or garbage: look again, then take it
                     import time
+
                     time.sleep(0.2)
                     info = self.lock_info() or {}
                 live = _lock_live(info)
                 if live:
                     raise FolderBusy(self._busy_message(live, info)) from None
-                note = (f"{self.path}: taking over the lock of a {info.get('what', 'run')} "
-                        f"that is no longer running (pid {info.get('pid', '?')}"
-                        f"{', started ' + info['since'] if info.get('since') else ''})")
+                note = (
+                    f"{self.path}: taking over the lock of a {info.get('what', 'run')} "
+                    f"that is no longer running (pid {info.get('pid', '?')}"
+                    f"{', started ' + info['since'] if info.get('since') else ''})"
+                )
                 (log or (lambda m: print(f"pyhidem: {m}", file=sys.stderr)))(note)
                 stale = self.lock_path.with_name(f".{self.LOCK}.stale.{os.getpid()}")
                 with contextlib.suppress(FileNotFoundError):
@@ -831,13 +894,13 @@ class RunFolder:
                     stale.unlink()
                 continue
             except OSError as exc:
-                raise FolderError(f"{self.path}: cannot create the lock file {self.LOCK} "
-                                  f"({exc.strerror or exc})") from None
+                raise FolderError(
+                    f"{self.path}: cannot create the lock file {self.LOCK} ({exc.strerror or exc})"
+                ) from None
             with os.fdopen(fd, "w") as fh:
                 fh.write(json.dumps(lk.info) + "\n")
             return lk
-        raise FolderBusy(f"{self.path}: could not take the lock {self.LOCK} (other processes "
-                         "keep taking it)")
+        raise FolderBusy(f"{self.path}: could not take the lock {self.LOCK} (other processes keep taking it)")
 
 
 def summarize(root: Path, paths: list[Path]) -> str:
@@ -876,7 +939,7 @@ def _cut_rows(path: Path, step: int, step_of) -> int:
                     dropped += 1
                     continue
             if not line.endswith("\n"):
-                dropped += 1                       # torn, unterminated
+                dropped += 1  # torn, unterminated
                 continue
             kept.append(line)
     if dropped:
@@ -891,8 +954,9 @@ def _int_field(s: list[str]) -> int:
     return int(v)
 
 
-def cut_back(folder, step: int, restart_glob: str = "restart/*.restart",
-             break_log: str | None = "breaks.txt") -> list[str]:
+def cut_back(
+    folder, step: int, restart_glob: str = "restart/*.restart", break_log: str | None = "breaks.txt"
+) -> list[str]:
     """Trim what an interrupted run wrote after step ``step`` (the step of the
     restart file it resumes from), so that the resumed run continues the
     outputs instead of duplicating them.
@@ -909,7 +973,7 @@ def cut_back(folder, step: int, restart_glob: str = "restart/*.restart",
     d = Path(folder)
     rf = RunFolder(d)
     notes = []
-    merge_energy(d)                       # a journal left by a resumed run that was killed
+    merge_energy(d)  # a journal left by a resumed run that was killed
     if break_log:
         n = _cut_rows(d / break_log, step, _int_field)
         if n:

@@ -59,6 +59,7 @@ Damage map
 Grids are :class:`Grid2D`; maps are (ny, nx) arrays (row = y), NaN where a
 cell holds nothing.
 """
+
 from __future__ import annotations
 
 import math
@@ -71,22 +72,38 @@ from scipy.sparse.csgraph import connected_components
 
 __all__ = [
     "Grid2D",
-    "bonds_to_index", "fragment_labels", "fragment_sizes", "fragment_area",
-    "BinnedPDF", "log_binned_pdf", "binned_pdf",
-    "PowerLawFit", "fit_power_law", "ExponentialFit", "fit_exponential",
-    "ice_draft_map", "keel_depths",
-    "StrainField", "cell_strain", "common_positions", "strain_changes",
-    "density_map", "radial_power_spectrum", "SlopeFit", "fit_spectrum_slope",
-    "bond_midpoints", "damage_map",
+    "bonds_to_index",
+    "fragment_labels",
+    "fragment_sizes",
+    "fragment_area",
+    "BinnedPDF",
+    "log_binned_pdf",
+    "binned_pdf",
+    "PowerLawFit",
+    "fit_power_law",
+    "ExponentialFit",
+    "fit_exponential",
+    "ice_draft_map",
+    "keel_depths",
+    "StrainField",
+    "cell_strain",
+    "common_positions",
+    "strain_changes",
+    "density_map",
+    "radial_power_spectrum",
+    "SlopeFit",
+    "fit_spectrum_slope",
+    "bond_midpoints",
+    "damage_map",
     "OBSERVED",
 ]
 
 #: observed values the study compares with (SPEC.md section 5)
 OBSERVED = {
-    "size_exponent": 2.2,      # n(s) ~ s^-2.2
-    "keel_h0_m": 2.25,         # n(h) ~ exp(-h / 2.25 m)
-    "strain_exponent": 2.4,    # n(de) ~ de^-2.4
-    "spectrum_slope": -1.0,    # P(k) ~ 1/k
+    "size_exponent": 2.2,  # n(s) ~ s^-2.2
+    "keel_h0_m": 2.25,  # n(h) ~ exp(-h / 2.25 m)
+    "strain_exponent": 2.4,  # n(de) ~ de^-2.4
+    "spectrum_slope": -1.0,  # P(k) ~ 1/k
 }
 
 
@@ -104,8 +121,7 @@ def _finite_scalar(name: str, value, positive: bool = False) -> float:
 def _points(a, name: str, min_dim: int = 2) -> np.ndarray:
     arr = np.asarray(a, dtype=np.float64)
     if arr.ndim != 2 or arr.shape[1] < min_dim or arr.shape[1] > 3:
-        raise ValueError(f"{name} must be an (N, 2) or (N, 3) array of positions in m, "
-                         f"got shape {arr.shape}")
+        raise ValueError(f"{name} must be an (N, 2) or (N, 3) array of positions in m, got shape {arr.shape}")
     return arr
 
 
@@ -152,23 +168,22 @@ class Grid2D:
                 raise ValueError(f"{n} must be a positive integer, got {v!r}")
 
     @classmethod
-    def from_bounds(cls, xmin: float, xmax: float, ymin: float, ymax: float, cell: float,
-                    cell_y: float | None = None) -> "Grid2D":
+    def from_bounds(
+        cls, xmin: float, xmax: float, ymin: float, ymax: float, cell: float, cell_y: float | None = None
+    ) -> "Grid2D":
         """Cells of ``cell`` x ``cell_y`` m from ``(xmin, ymin)`` covering up to ``(xmax, ymax)``."""
         dx = _finite_scalar("cell", cell, positive=True)
         dy = dx if cell_y is None else _finite_scalar("cell_y", cell_y, positive=True)
         xmin, xmax = _finite_scalar("xmin", xmin), _finite_scalar("xmax", xmax)
         ymin, ymax = _finite_scalar("ymin", ymin), _finite_scalar("ymax", ymax)
         if xmax < xmin or ymax < ymin:
-            raise ValueError(f"bounds: need xmin <= xmax and ymin <= ymax, got "
-                             f"x [{xmin}, {xmax}], y [{ymin}, {ymax}]")
+            raise ValueError(f"bounds: need xmin <= xmax and ymin <= ymax, got x [{xmin}, {xmax}], y [{ymin}, {ymax}]")
         nx = max(1, int(math.ceil((xmax - xmin) / dx - 1e-9)))
         ny = max(1, int(math.ceil((ymax - ymin) / dy - 1e-9)))
         return cls(xmin, ymin, dx, dy, nx, ny)
 
     @classmethod
-    def covering(cls, xy, cell: float, cell_y: float | None = None,
-                 pad: float = 0.0) -> "Grid2D":
+    def covering(cls, xy, cell: float, cell_y: float | None = None, pad: float = 0.0) -> "Grid2D":
         """The grid of ``cell``-sized cells over the horizontal extent of points ``xy`` (m).
 
         The last row/column is widened by a hair so that the extreme points
@@ -233,8 +248,7 @@ class Grid2D:
         w = None
         if weights is not None:
             w = np.broadcast_to(np.asarray(weights, dtype=np.float64), idx.shape)[ok]
-        return np.bincount(idx[ok], weights=w, minlength=self.size).reshape(self.shape).astype(
-            np.float64)
+        return np.bincount(idx[ok], weights=w, minlength=self.size).reshape(self.shape).astype(np.float64)
 
 
 # --------------------------------------------------------------------------- fragments
@@ -290,8 +304,7 @@ def bonds_to_index(bonds, ids) -> np.ndarray:
         return b.reshape(0, 2)
     bad = sid[pos_c] != b
     if bad.any():
-        raise ValueError(f"bonds: atom id {int(b[bad][0])} is not in ids "
-                         f"({int(bad.any(axis=1).sum())} bonds affected)")
+        raise ValueError(f"bonds: atom id {int(b[bad][0])} is not in ids ({int(bad.any(axis=1).sum())} bonds affected)")
     return order[pos_c]
 
 
@@ -382,8 +395,9 @@ class BinnedPDF:
     n_total: int
 
 
-def log_binned_pdf(values, n_bins: int = 20, discrete: bool = False,
-                   xmin: float | None = None, xmax: float | None = None) -> BinnedPDF:
+def log_binned_pdf(
+    values, n_bins: int = 20, discrete: bool = False, xmin: float | None = None, xmax: float | None = None
+) -> BinnedPDF:
     """Log-binned probability density n(x) of positive values.
 
     Parameters
@@ -442,8 +456,7 @@ def binned_pdf(values, bins=20, range: tuple[float, float] | None = None) -> Bin
     v = v[np.isfinite(v)]
     counts, e = np.histogram(v, bins=bins, range=range)
     n = max(int(v.size), 1)
-    return BinnedPDF(0.5 * (e[:-1] + e[1:]), counts / (n * np.diff(e)),
-                     counts.astype(np.int64), e, int(v.size))
+    return BinnedPDF(0.5 * (e[:-1] + e[1:]), counts / (n * np.diff(e)), counts.astype(np.int64), e, int(v.size))
 
 
 # --------------------------------------------------------------------------- fits
@@ -498,6 +511,7 @@ class PowerLawFit:
         with np.errstate(divide="ignore", invalid="ignore"):
             if self.discrete:
                 from scipy.special import zeta
+
                 y = frac * np.power(x, -a) / zeta(a, xm)
             else:
                 y = frac * (a - 1.0) / xm * np.power(x / xm, -a)
@@ -511,9 +525,11 @@ class PowerLawFit:
 
     def describe(self) -> str:
         u = f" {self.unit}" if self.unit else ""
-        return (f"alpha = {self.alpha:.3f} +- {self.sigma:.3f} (n(x) ~ x^-alpha), "
-                f"x_min = {self.xmin:.4g}{u}, {self.n_tail} of {self.n} in the tail, "
-                f"R(power law / lognormal) = {self.R_lognormal:.3g}, p = {self.p_lognormal:.3g}")
+        return (
+            f"alpha = {self.alpha:.3f} +- {self.sigma:.3f} (n(x) ~ x^-alpha), "
+            f"x_min = {self.xmin:.4g}{u}, {self.n_tail} of {self.n} in the tail, "
+            f"R(power law / lognormal) = {self.R_lognormal:.3g}, p = {self.p_lognormal:.3g}"
+        )
 
 
 def _ks_scan_continuous(x: np.ndarray, candidates: np.ndarray, min_tail: int) -> float:
@@ -542,10 +558,18 @@ def _ks_scan_continuous(x: np.ndarray, candidates: np.ndarray, min_tail: int) ->
     return best
 
 
-def fit_power_law(data, *, discrete: bool = False, xmin: float | None = None,
-                  xmax: float | None = None, compare: bool = True, unit: str = "",
-                  max_candidates: int = 400, min_tail: int = 10,
-                  alpha_range: tuple[float, float] = (1.0, 10.0)) -> PowerLawFit:
+def fit_power_law(
+    data,
+    *,
+    discrete: bool = False,
+    xmin: float | None = None,
+    xmax: float | None = None,
+    compare: bool = True,
+    unit: str = "",
+    max_candidates: int = 400,
+    min_tail: int = 10,
+    alpha_range: tuple[float, float] = (1.0, 10.0),
+) -> PowerLawFit:
     """Maximum-likelihood power-law fit of a distribution's tail (``powerlaw`` package).
 
     Parameters
@@ -594,8 +618,9 @@ def fit_power_law(data, *, discrete: bool = False, xmin: float | None = None,
     else:
         x_in = x
     if x_in.size < max(min_tail, 2):
-        raise ValueError(f"data: {x_in.size} positive finite values, need at least "
-                         f"{max(min_tail, 2)} for a power-law fit")
+        raise ValueError(
+            f"data: {x_in.size} positive finite values, need at least {max(min_tail, 2)} for a power-law fit"
+        )
     if discrete and not np.all(x == np.rint(x)):
         raise ValueError("data: discrete=True needs integer values")
     lo_a, hi_a = (float(v) for v in alpha_range)
@@ -613,20 +638,17 @@ def fit_power_law(data, *, discrete: bool = False, xmin: float | None = None,
                 xmin_use = _ks_scan_continuous(x_in, cand, min_tail)
             else:
                 if uniq.size < 3:
-                    raise ValueError(f"data: {uniq.size} distinct values, too few to choose "
-                                     f"x_min (give xmin)")
+                    raise ValueError(f"data: {uniq.size} distinct values, too few to choose x_min (give xmin)")
                 # keep at least min_tail values in the tail
                 top = float(np.sort(x_in)[-min_tail])
                 rng = (float(uniq[0]), top if top > uniq[0] else float(uniq[1]))
-                fit0 = powerlaw.Fit(x, discrete=discrete, xmin=rng, xmax=xmax, verbose=0,
-                                    parameter_ranges=pr)
+                fit0 = powerlaw.Fit(x, discrete=discrete, xmin=rng, xmax=xmax, verbose=0, parameter_ranges=pr)
                 xmin_use = float(fit0.xmin)
                 if not math.isfinite(xmin_use):
                     raise ValueError("data: powerlaw found no usable x_min")
         else:
             xmin_use = _finite_scalar("xmin", xmin, positive=True)
-        fit = powerlaw.Fit(x, discrete=discrete, xmin=xmin_use, xmax=xmax, verbose=0,
-                           parameter_ranges=pr)
+        fit = powerlaw.Fit(x, discrete=discrete, xmin=xmin_use, xmax=xmax, verbose=0, parameter_ranges=pr)
         pl = fit.power_law
         alpha, D = float(pl.alpha), float(pl.D)
         sigma = float(getattr(pl, "standard_err", None) if hasattr(pl, "standard_err") else pl.sigma)
@@ -639,9 +661,20 @@ def fit_power_law(data, *, discrete: bool = False, xmin: float | None = None,
                 notes.append(f"lognormal comparison failed: {exc}")
     notes += sorted({str(w.message) for w in caught if "standard_err" not in str(w.message)})
     n_tail = int(np.sum((x_in >= xmin_use)))
-    return PowerLawFit(alpha=alpha, sigma=sigma, xmin=float(xmin_use), xmax=xmax,
-                       n_tail=n_tail, n=int(x_in.size), discrete=bool(discrete), D=D,
-                       R_lognormal=R, p_lognormal=p, unit=unit, notes=notes)
+    return PowerLawFit(
+        alpha=alpha,
+        sigma=sigma,
+        xmin=float(xmin_use),
+        xmax=xmax,
+        n_tail=n_tail,
+        n=int(x_in.size),
+        discrete=bool(discrete),
+        D=D,
+        R_lognormal=R,
+        p_lognormal=p,
+        unit=unit,
+        notes=notes,
+    )
 
 
 @dataclass
@@ -681,8 +714,10 @@ class ExponentialFit:
 
     def describe(self) -> str:
         u = f" {self.unit}" if self.unit else ""
-        return (f"h0 = {self.h0:.4g} +- {self.sigma:.2g}{u} (n(h) ~ exp(-h/h0)), "
-                f"threshold {self.threshold:.4g}{u}, {self.n} of {self.n_total} values")
+        return (
+            f"h0 = {self.h0:.4g} +- {self.sigma:.2g}{u} (n(h) ~ exp(-h/h0)), "
+            f"threshold {self.threshold:.4g}{u}, {self.n} of {self.n_total} values"
+        )
 
 
 def fit_exponential(values, threshold: float = 0.0, unit: str = "m") -> ExponentialFit:
@@ -717,8 +752,9 @@ def fit_exponential(values, threshold: float = 0.0, unit: str = "m") -> Exponent
     h0 = float(tail.mean())
     if h0 <= 0:
         raise ValueError("values: all values equal the threshold; h0 would be 0")
-    return ExponentialFit(h0=h0, sigma=h0 / math.sqrt(tail.size), threshold=t,
-                          n=int(tail.size), n_total=int(v.size), unit=unit)
+    return ExponentialFit(
+        h0=h0, sigma=h0 / math.sqrt(tail.size), threshold=t, n=int(tail.size), n_total=int(v.size), unit=unit
+    )
 
 
 # --------------------------------------------------------------------------- keels
@@ -759,8 +795,9 @@ def ice_draft_map(positions, radius, grid: Grid2D, waterline: float = 0.0) -> np
     return out.reshape(grid.shape)
 
 
-def keel_depths(draft, level_draft: float | None = None, threshold: float = 0.0,
-                method: str = "cells", axis: str = "x") -> np.ndarray:
+def keel_depths(
+    draft, level_draft: float | None = None, threshold: float = 0.0, method: str = "cells", axis: str = "x"
+) -> np.ndarray:
     """Keel depths below the level ice from a draft map, m.
 
     Parameters
@@ -790,8 +827,7 @@ def keel_depths(draft, level_draft: float | None = None, threshold: float = 0.0,
     fin = np.isfinite(d)
     if not fin.any():
         return np.zeros(0)
-    lev = float(np.median(d[fin])) if level_draft is None else _finite_scalar("level_draft",
-                                                                              level_draft)
+    lev = float(np.median(d[fin])) if level_draft is None else _finite_scalar("level_draft", level_draft)
     thr = _finite_scalar("threshold", threshold)
     h = d - lev
     if method == "cells":
@@ -892,8 +928,7 @@ def common_positions(ids0, pos0, ids1, pos1) -> tuple[np.ndarray, np.ndarray, np
     return common, p0[a], p1[b]
 
 
-def cell_strain(x0, x1, grid: Grid2D | float, *, measure: str = "green",
-                min_particles: int = 3) -> StrainField:
+def cell_strain(x0, x1, grid: Grid2D | float, *, measure: str = "green", min_particles: int = 3) -> StrainField:
     """Strain change per cell from the displacements between two snapshots.
 
     Parameters
@@ -961,9 +996,16 @@ def cell_strain(x0, x1, grid: Grid2D | float, *, measure: str = "green",
         exy = 0.5 * (hxy + hyx) + 0.5 * (hxx * hxy + hyx * hyy)
         rot = np.arctan2(hyx - hxy, 2.0 + hxx + hyy)
     sh = grid.shape
-    return StrainField(grid=grid, exx=exx.reshape(sh), eyy=eyy.reshape(sh), exy=exy.reshape(sh),
-                       rotation=rot.reshape(sh), grad=H.reshape(sh + (2, 2)),
-                       count=n.astype(np.int64).reshape(sh), measure=measure)
+    return StrainField(
+        grid=grid,
+        exx=exx.reshape(sh),
+        eyy=eyy.reshape(sh),
+        exy=exy.reshape(sh),
+        rotation=rot.reshape(sh),
+        grad=H.reshape(sh + (2, 2)),
+        count=n.astype(np.int64).reshape(sh),
+        measure=measure,
+    )
 
 
 def strain_changes(field: StrainField, quantity: str = "shear") -> np.ndarray:
@@ -1002,9 +1044,9 @@ def density_map(x, y, grid: Grid2D, weights=None) -> np.ndarray:
     return grid.accumulate(np.column_stack([xa, ya]), weights) / grid.cell_area
 
 
-def radial_power_spectrum(field, dx: float, dy: float | None = None, *,
-                          window: str | None = None, bins: str = "log",
-                          n_bins: int = 30) -> tuple[np.ndarray, np.ndarray]:
+def radial_power_spectrum(
+    field, dx: float, dy: float | None = None, *, window: str | None = None, bins: str = "log", n_bins: int = 30
+) -> tuple[np.ndarray, np.ndarray]:
     """Angularly averaged 2-D power spectrum P(k) of a gridded field.
 
     Parameters
@@ -1102,12 +1144,21 @@ class SlopeFit:
         return asdict(self)
 
     def describe(self) -> str:
-        return (f"slope d log P/d log k = {self.slope:.3f} +- {self.stderr:.3f} over "
-                f"k = {self.kmin:.3g} .. {self.kmax:.3g} rad/m ({self.n} points)")
+        return (
+            f"slope d log P/d log k = {self.slope:.3f} +- {self.stderr:.3f} over "
+            f"k = {self.kmin:.3g} .. {self.kmax:.3g} rad/m ({self.n} points)"
+        )
 
 
-def fit_spectrum_slope(k, P, kmin: float | None = None, kmax: float | None = None, *,
-                       dk: float | None = None, k_nyquist: float | None = None) -> SlopeFit:
+def fit_spectrum_slope(
+    k,
+    P,
+    kmin: float | None = None,
+    kmax: float | None = None,
+    *,
+    dk: float | None = None,
+    k_nyquist: float | None = None,
+) -> SlopeFit:
     """Slope of log P(k) against log k over a wavenumber range.
 
     Parameters
@@ -1134,8 +1185,7 @@ def fit_spectrum_slope(k, P, kmin: float | None = None, kmax: float | None = Non
     if ok.sum() < 3:
         raise ValueError("k, P: fewer than 3 positive points")
     dk = float(ka[ok].min()) if dk is None else _finite_scalar("dk", dk, positive=True)
-    kn = float(ka[ok].max()) if k_nyquist is None else _finite_scalar("k_nyquist", k_nyquist,
-                                                                       positive=True)
+    kn = float(ka[ok].max()) if k_nyquist is None else _finite_scalar("k_nyquist", k_nyquist, positive=True)
     lo = 4.0 * dk if kmin is None else _finite_scalar("kmin", kmin, positive=True)
     hi = 0.5 * kn if kmax is None else _finite_scalar("kmax", kmax, positive=True)
     if hi <= lo:
@@ -1144,8 +1194,9 @@ def fit_spectrum_slope(k, P, kmin: float | None = None, kmax: float | None = Non
     if sel.sum() < 3:
         raise ValueError(f"k: fewer than 3 spectrum points in [{lo:.4g}, {hi:.4g}] rad/m")
     r = stats.linregress(np.log10(ka[sel]), np.log10(Pa[sel]))
-    return SlopeFit(slope=float(r.slope), stderr=float(r.stderr), intercept=float(r.intercept),
-                    kmin=lo, kmax=hi, n=int(sel.sum()))
+    return SlopeFit(
+        slope=float(r.slope), stderr=float(r.stderr), intercept=float(r.intercept), kmin=lo, kmax=hi, n=int(sel.sum())
+    )
 
 
 # --------------------------------------------------------------------------- damage
@@ -1167,8 +1218,7 @@ def bond_midpoints(positions, ids, bonds) -> np.ndarray:
     p = np.asarray(positions, dtype=np.float64)
     idarr = _ids_array(ids)
     if p.ndim != 2 or p.shape[0] != idarr.size:
-        raise ValueError(f"positions must be (N, d) with N = len(ids) = {idarr.size}, "
-                         f"got shape {p.shape}")
+        raise ValueError(f"positions must be (N, d) with N = len(ids) = {idarr.size}, got shape {p.shape}")
     ix = bonds_to_index(bonds, idarr)
     return 0.5 * (p[ix[:, 0]] + p[ix[:, 1]])
 
@@ -1202,8 +1252,7 @@ def damage_map(positions, ids, bonds, intact, grid: Grid2D) -> np.ndarray:
     ok = np.asarray(intact)
     b = np.asarray(bonds)
     if ok.shape != (len(b),):
-        raise ValueError(f"intact must be a boolean array of one entry per bond ({len(b)}), "
-                         f"got shape {ok.shape}")
+        raise ValueError(f"intact must be a boolean array of one entry per bond ({len(b)}), got shape {ok.shape}")
     mid = bond_midpoints(positions, ids, b)[:, :2]
     total = grid.accumulate(mid)
     kept = grid.accumulate(mid, ok.astype(np.float64))

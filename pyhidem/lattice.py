@@ -36,6 +36,7 @@ Example
 >>> body.n_particles, body.n_bonds
 (784, 3630)
 """
+
 from __future__ import annotations
 
 import math
@@ -120,12 +121,12 @@ def _check_common(obj) -> None:
         raise ValueError(
             f"perturbation must be in [0, {MAX_PERTURBATION:.6f}) (fraction of d0; larger "
             f"displacements mix nearest and second-nearest neighbours, so the 12-neighbour "
-            f"bonding is no longer defined), got {obj.perturbation!r}")
+            f"bonding is no longer defined), got {obj.perturbation!r}"
+        )
     obj.perturbation = p
     q = _check_finite("porosity", obj.porosity)
     if not (0.0 <= q < 1.0):
-        raise ValueError(f"porosity must be in [0, 1) (fraction of bonds broken from the "
-                         f"start), got {obj.porosity!r}")
+        raise ValueError(f"porosity must be in [0, 1) (fraction of bonds broken from the start), got {obj.porosity!r}")
     obj.porosity = q
     if isinstance(obj.seed, bool) or not isinstance(obj.seed, (int, np.integer)) or obj.seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {obj.seed!r}")
@@ -304,15 +305,15 @@ class IceBody:
 
 
 def _finish(positions, d0, rho, perturbation, porosity, seed, bounds, info):
-    rng_perturb, rng_pores = (np.random.default_rng(s)
-                              for s in np.random.SeedSequence(seed).spawn(2))
+    rng_perturb, rng_pores = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     pos = perturb(positions, perturbation * d0, rng_perturb)
     bonds = fcc_bonds(pos, d0)
     intact, broken = break_bonds(bonds, porosity, rng_pores)
     info = dict(info)
     info.update(perturbation=perturbation, porosity=porosity, seed=int(seed))
-    return IceBody(positions=pos, bonds=intact, broken_bonds=broken, d0=d0, rho=rho,
-                   bounds=np.asarray(bounds, float), info=info)
+    return IceBody(
+        positions=pos, bonds=intact, broken_bonds=broken, d0=d0, rho=rho, bounds=np.asarray(bounds, float), info=info
+    )
 
 
 # --------------------------------------------------------------------------
@@ -370,8 +371,9 @@ class Slab:
         for name in ("lx", "ly", "thickness"):
             v = _check_finite(name, getattr(self, name))
             if v < self.d0:
-                raise ValueError(f"{name} must be >= d0 = {self.d0!r} m (at least one "
-                                 f"particle across), got {getattr(self, name)!r}")
+                raise ValueError(
+                    f"{name} must be >= d0 = {self.d0!r} m (at least one particle across), got {getattr(self, name)!r}"
+                )
             setattr(self, name, v)
         for name in ("z_offset", "x0", "y0"):
             setattr(self, name, _check_finite(name, getattr(self, name)))
@@ -417,15 +419,20 @@ class Slab:
         # sort by z, then y, then x (layers from the base up)
         order = np.lexsort((i, j, k))
         i, j, k = i[order], j[order], k[order]
-        pos = np.column_stack([self.x0 + (i + 0.5) * h, self.y0 + (j + 0.5) * h,
-                               self.z_offset + (k + 0.5) * h])
-        bounds = [[self.x0, self.x0 + nx * h], [self.y0, self.y0 + ny * h],
-                  [self.z_offset, self.z_offset + nz * h]]
-        info = dict(kind="slab", lx=self.lx, ly=self.ly, thickness=self.thickness,
-                    cells=(nx, ny, nz), lx_eff=nx * h, ly_eff=ny * h, thickness_eff=nz * h,
-                    z_offset=self.z_offset)
-        return _finish(pos, self.d0, self.rho, self.perturbation, self.porosity,
-                       self.seed, bounds, info)
+        pos = np.column_stack([self.x0 + (i + 0.5) * h, self.y0 + (j + 0.5) * h, self.z_offset + (k + 0.5) * h])
+        bounds = [[self.x0, self.x0 + nx * h], [self.y0, self.y0 + ny * h], [self.z_offset, self.z_offset + nz * h]]
+        info = dict(
+            kind="slab",
+            lx=self.lx,
+            ly=self.ly,
+            thickness=self.thickness,
+            cells=(nx, ny, nz),
+            lx_eff=nx * h,
+            ly_eff=ny * h,
+            thickness_eff=nz * h,
+            z_offset=self.z_offset,
+        )
+        return _finish(pos, self.d0, self.rho, self.perturbation, self.porosity, self.seed, bounds, info)
 
 
 @dataclass(eq=False)
@@ -485,31 +492,31 @@ class RasterBody:
             except (TypeError, ValueError):
                 raise TypeError(f"{name} must be a 2-D array of numbers") from None
             if a.ndim != 2 or a.shape[0] < 2 or a.shape[1] < 2:
-                raise ValueError(f"{name} must be a 2-D array of shape (ny, nx) with "
-                                 f"ny, nx >= 2, got shape {a.shape}")
+                raise ValueError(f"{name} must be a 2-D array of shape (ny, nx) with ny, nx >= 2, got shape {a.shape}")
             if np.isinf(a).any():
                 raise ValueError(f"{name} must not contain infinities (use NaN for no ice)")
             arrays[name] = a
         if arrays["surface"].shape != arrays["base"].shape:
-            raise ValueError(f"surface and base must have the same shape, got "
-                             f"{arrays['surface'].shape} and {arrays['base'].shape}")
+            raise ValueError(
+                f"surface and base must have the same shape, got {arrays['surface'].shape} and {arrays['base'].shape}"
+            )
         self.surface, self.base = arrays["surface"], arrays["base"]
         thick = self.surface - self.base
         bad = np.isfinite(thick) & (thick < 0.0)
         if bad.any():
             j, i = np.argwhere(bad)[0]
-            raise ValueError(f"surface must be >= base (thickness >= 0) wherever both are "
-                             f"given; at node [j={j}, i={i}] surface - base = {thick[j, i]!r} m "
-                             f"({int(bad.sum())} nodes)")
+            raise ValueError(
+                f"surface must be >= base (thickness >= 0) wherever both are "
+                f"given; at node [j={j}, i={i}] surface - base = {thick[j, i]!r} m "
+                f"({int(bad.sum())} nodes)"
+            )
         tmax = np.nanmax(thick) if np.isfinite(thick).any() else float("nan")
         if not (tmax >= self.d0):
-            raise ValueError(f"the thickest ice (surface - base = {tmax!r} m) must be >= d0 "
-                             f"= {self.d0!r} m")
+            raise ValueError(f"the thickest ice (surface - base = {tmax!r} m) must be >= d0 = {self.d0!r} m")
         ny, nx = self.surface.shape
         for name, ext in (("x", (nx - 1) * self.dx), ("y", (ny - 1) * self.dy)):
             if ext < self.d0:
-                raise ValueError(f"the raster's {name} extent ({ext!r} m) must be >= d0 = "
-                                 f"{self.d0!r} m")
+                raise ValueError(f"the raster's {name} extent ({ext!r} m) must be >= d0 = {self.d0!r} m")
 
     @property
     def h(self) -> float:
@@ -533,8 +540,9 @@ class RasterBody:
         pts = np.column_stack([np.ravel(y), np.ravel(x)])
         out = []
         for a in (self.surface, self.base):
-            f = RegularGridInterpolator((self.y_nodes, self.x_nodes), a, method="linear",
-                                        bounds_error=False, fill_value=np.nan)
+            f = RegularGridInterpolator(
+                (self.y_nodes, self.x_nodes), a, method="linear", bounds_error=False, fill_value=np.nan
+            )
             out.append(f(pts).reshape(np.shape(x)) + self.z_offset)
         return out[0], out[1]
 
@@ -573,10 +581,15 @@ class RasterBody:
         if pos.shape[0] == 0:
             raise ValueError("the raster holds no ice thick enough for bonded particles")
         zhi = float(np.max(pos[:, 2]) + 0.5 * h)
-        bounds = [[xlo, xlo + nxc * h], [ylo, ylo + nyc * h],
-                  [float(np.min(pos[:, 2]) - 0.5 * h), zhi]]
-        info = dict(kind="raster", dx=self.dx, dy=self.dy, shape=self.surface.shape,
-                    columns=(nxc, nyc), z_ref=zlo, n_isolated_dropped=n_isolated,
-                    z_offset=self.z_offset)
-        return _finish(pos, self.d0, self.rho, self.perturbation, self.porosity,
-                       self.seed, bounds, info)
+        bounds = [[xlo, xlo + nxc * h], [ylo, ylo + nyc * h], [float(np.min(pos[:, 2]) - 0.5 * h), zhi]]
+        info = dict(
+            kind="raster",
+            dx=self.dx,
+            dy=self.dy,
+            shape=self.surface.shape,
+            columns=(nxc, nyc),
+            z_ref=zlo,
+            n_isolated_dropped=n_isolated,
+            z_offset=self.z_offset,
+        )
+        return _finish(pos, self.d0, self.rho, self.perturbation, self.porosity, self.seed, bounds, info)

@@ -6,6 +6,7 @@ group, and turns a LAMMPS ERROR into a Python exception that quotes it.
 returns its output (probes, validation scenes); :func:`pyhidem.runner.run`
 runs a whole run folder with progress and resume on the same two pieces.
 """
+
 from __future__ import annotations
 
 import os
@@ -19,8 +20,7 @@ from typing import Mapping, Sequence
 
 from .engine import lmp_executable, mpiexec_executable
 
-__all__ = ["LammpsError", "launch_command", "run_deck", "terminate", "RANK_FILES",
-           "rank_wrapper", "rank_error"]
+__all__ = ["LammpsError", "launch_command", "run_deck", "terminate", "RANK_FILES", "rank_wrapper", "rank_error"]
 
 #: Files the ranks other than 0 write their screen output to (see :func:`rank_wrapper`).
 RANK_FILES = "log.rank*.txt"
@@ -31,13 +31,22 @@ RANK_FILES = "log.rank*.txt"
 # to 30 here); a file the rank writes itself keeps it. The rank comes from the
 # launcher's environment (hydra, Open MPI, SLURM); without one every process
 # keeps the pipe, as before.
-_RANK_SH = ('r="${PMI_RANK:-${OMPI_COMM_WORLD_RANK:-${SLURM_PROCID:-0}}}"; '
-            'if [ "$r" = 0 ]; then exec "$@"; fi; exec "$@" > "log.rank$r.txt" 2>&1')
+_RANK_SH = (
+    'r="${PMI_RANK:-${OMPI_COMM_WORLD_RANK:-${SLURM_PROCID:-0}}}"; '
+    'if [ "$r" = 0 ]; then exec "$@"; fi; exec "$@" > "log.rank$r.txt" 2>&1'
+)
 
 
-_LAUNCHERS = {"mpiexec": "mpiexec", "mpirun": "mpiexec", "mpiexec.hydra": "mpiexec",
-              "mpirun.openmpi": "mpiexec", "mpiexec.openmpi": "mpiexec",
-              "mpirun.mpich": "mpiexec", "mpiexec.mpich": "mpiexec", "srun": "srun"}
+_LAUNCHERS = {
+    "mpiexec": "mpiexec",
+    "mpirun": "mpiexec",
+    "mpiexec.hydra": "mpiexec",
+    "mpirun.openmpi": "mpiexec",
+    "mpiexec.openmpi": "mpiexec",
+    "mpirun.mpich": "mpiexec",
+    "mpiexec.mpich": "mpiexec",
+    "srun": "srun",
+}
 _NO_LAUNCHER = {"", "none", "serial"}
 
 _ERROR_RE = re.compile(r"^\s*(ERROR(?: on proc \d+)?:.*)$", re.M)
@@ -68,10 +77,14 @@ class LammpsError(RuntimeError):
         As given.
     """
 
-    def __init__(self, message: str, returncode: int | None = None,
-                 log_path: str | os.PathLike | None = None,
-                 deck_path: str | os.PathLike | None = None,
-                 output_tail: str = ""):
+    def __init__(
+        self,
+        message: str,
+        returncode: int | None = None,
+        log_path: str | os.PathLike | None = None,
+        deck_path: str | os.PathLike | None = None,
+        output_tail: str = "",
+    ):
         self.message = message
         self.returncode = returncode
         self.log_path = Path(log_path) if log_path is not None else None
@@ -95,7 +108,7 @@ class LammpsError(RuntimeError):
             return None
         msg = m.group(1).rstrip()
         # LAMMPS prints "Last input line:" right after the ERROR line (rank 0 only)
-        nxt = output[m.end():].lstrip("\r\n").splitlines()[:3]
+        nxt = output[m.end() :].lstrip("\r\n").splitlines()[:3]
         for line in nxt:
             lm = _LAST_INPUT_RE.match(line)
             if lm:
@@ -104,19 +117,21 @@ class LammpsError(RuntimeError):
         return msg
 
     @classmethod
-    def from_output(cls, output: str, returncode: int | None, log_path=None,
-                    deck_path=None, tail_lines: int = 20) -> "LammpsError":
+    def from_output(
+        cls, output: str, returncode: int | None, log_path=None, deck_path=None, tail_lines: int = 20
+    ) -> "LammpsError":
         """Build the error from LAMMPS's screen output: quote its ERROR line,
         or, if there is none, the last ``tail_lines`` lines of the output."""
         lines = output.rstrip().splitlines()
         tail = "\n".join(lines[-tail_lines:])
         msg = cls.find_error(output)
         if msg is None:
-            msg = (f"lmp exited with status {returncode} without an ERROR line; "
-                   f"last output:\n{tail}" if tail else
-                   f"lmp exited with status {returncode} and no output")
-        return cls(msg, returncode=returncode, log_path=log_path,
-                   deck_path=deck_path, output_tail=tail)
+            msg = (
+                f"lmp exited with status {returncode} without an ERROR line; last output:\n{tail}"
+                if tail
+                else f"lmp exited with status {returncode} and no output"
+            )
+        return cls(msg, returncode=returncode, log_path=log_path, deck_path=deck_path, output_tail=tail)
 
 
 def rank_wrapper(lmp_cmd: list[str]) -> list[str]:
@@ -149,9 +164,12 @@ def _which(exe: str, env: Mapping[str, str]) -> str | None:
     return shutil.which(exe, path=env.get("PATH", os.defpath))
 
 
-def launch_command(np: int = 1, launcher: str | None = "mpiexec",
-                   lmp: str | Sequence[str] | None = None,
-                   env: Mapping[str, str] | None = None) -> list[str]:
+def launch_command(
+    np: int = 1,
+    launcher: str | None = "mpiexec",
+    lmp: str | Sequence[str] | None = None,
+    env: Mapping[str, str] | None = None,
+) -> list[str]:
     """The launcher part of the command line: ``[lmp]``, ``[mpiexec, -n, N, lmp]``
     or ``[srun, ..., -n, N, lmp]``.
 
@@ -208,13 +226,14 @@ def launch_command(np: int = 1, launcher: str | None = "mpiexec",
         raise ValueError(f"launcher must be a string or None, got {launcher!r}")
     if not words or words[0].lower() in _NO_LAUNCHER:
         if np != 1:
-            raise ValueError(f"np={np} needs a launcher (launcher={launcher!r}): "
-                             "use 'mpiexec' or 'srun'")
+            raise ValueError(f"np={np} needs a launcher (launcher={launcher!r}): use 'mpiexec' or 'srun'")
         return lmp_cmd
     kind = _LAUNCHERS.get(os.path.basename(words[0]))
     if kind is None:
-        raise ValueError(f"unknown launcher {words[0]!r} (launcher={launcher!r}): "
-                         f"expected one of {sorted(set(_LAUNCHERS))} or 'none'")
+        raise ValueError(
+            f"unknown launcher {words[0]!r} (launcher={launcher!r}): "
+            f"expected one of {sorted(set(_LAUNCHERS))} or 'none'"
+        )
     if kind == "mpiexec" and np == 1:
         return lmp_cmd
     if words[0] == "mpiexec":
@@ -230,9 +249,16 @@ def launch_command(np: int = 1, launcher: str | None = "mpiexec",
     return [exe] + words[1:] + ["-n", str(np)] + rank_wrapper(lmp_cmd)
 
 
-
-def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *, variables=None,
-             log: str = "log.lammps", timeout: float | None = None) -> str:
+def run_deck(
+    deck: str | None,
+    workdir,
+    np: int = 1,
+    name: str = "in.lammps",
+    *,
+    variables=None,
+    log: str = "log.lammps",
+    timeout: float | None = None,
+) -> str:
     """Write ``deck`` (unless None) to ``workdir/name`` and run it with ``lmp``.
 
     Returns LAMMPS's screen output. Raises :class:`LammpsError` quoting the
@@ -257,9 +283,17 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *,
         cmd += ["-var", str(key), str(value)]
     if np > 1:
         rank_error(workdir, remove=True)
-    proc = subprocess.Popen(cmd, cwd=workdir, env=env, stdin=subprocess.DEVNULL,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            errors="replace", start_new_session=True)
+    proc = subprocess.Popen(
+        cmd,
+        cwd=workdir,
+        env=env,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        errors="replace",
+        start_new_session=True,
+    )
     try:
         register_child(workdir, proc.pid, os.path.basename(cmd[0]))
         stdout, stderr = proc.communicate(timeout=timeout)
@@ -280,8 +314,7 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *,
                     logged = None
             if logged:
                 out = logged + "\n" + out
-        raise LammpsError.from_output(out, proc.returncode, log_path=workdir / log,
-                                      deck_path=workdir / name)
+        raise LammpsError.from_output(out, proc.returncode, log_path=workdir / log, deck_path=workdir / name)
     if np > 1:
         rank_error(workdir, remove=True)
     return out
@@ -290,6 +323,7 @@ def run_deck(deck: str | None, workdir, np: int = 1, name: str = "in.lammps", *,
 def terminate(proc: subprocess.Popen, grace: float = 10.0) -> None:
     """Stop ``proc``'s process group (``lmp``, or the launcher and its ranks):
     SIGTERM, then SIGKILL after ``grace`` s (at once on a second Ctrl-C)."""
+
     def send(sig):
         try:
             if hasattr(os, "killpg"):
@@ -298,6 +332,7 @@ def terminate(proc: subprocess.Popen, grace: float = 10.0) -> None:
                 proc.send_signal(sig)
         except (ProcessLookupError, PermissionError):
             pass
+
     if proc.poll() is None:
         send(signal.SIGTERM)
         try:

@@ -46,6 +46,7 @@ Every measurement is a :class:`Measurement`: a value in SI units, its status
 uncertainty and the reason for the status. A log is written under a temporary
 name and moved into place when LAMMPS printed its end line.
 """
+
 from __future__ import annotations
 
 import math
@@ -56,10 +57,25 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Measurement", "ProbeContext", "write_probes", "probe_kinds", "run_probes", "probe_table",
-           "measure_G", "measure_G_affine", "measure_G_tail", "better_G", "measure_eta_rate", "measure_eta_creep",
-           "RESOLVED",
-           "LOWER_BOUND", "UPPER_BOUND", "UNRESOLVED", "END_MARKER"]
+__all__ = [
+    "Measurement",
+    "ProbeContext",
+    "write_probes",
+    "probe_kinds",
+    "run_probes",
+    "probe_table",
+    "measure_G",
+    "measure_G_affine",
+    "measure_G_tail",
+    "better_G",
+    "measure_eta_rate",
+    "measure_eta_creep",
+    "RESOLVED",
+    "LOWER_BOUND",
+    "UPPER_BOUND",
+    "UNRESOLVED",
+    "END_MARKER",
+]
 
 RESOLVED, LOWER_BOUND, UPPER_BOUND, UNRESOLVED = "resolved", "lower_bound", "upper_bound", "unresolved"
 END_MARKER = re.compile(r"^PROBE (\S+) end step", re.M)
@@ -71,7 +87,7 @@ class Measurement:
     """One measured quantity (SI units) and what it is worth."""
 
     value: float
-    status: str                      # resolved | lower_bound | upper_bound | unresolved
+    status: str  # resolved | lower_bound | upper_bound | unresolved
     uncertainty: float = float("nan")  # one sigma, same unit as value
     reason: str = ""
     info: dict = field(default_factory=dict)
@@ -81,8 +97,13 @@ class Measurement:
         return self.status == RESOLVED
 
     def to_dict(self) -> dict:
-        return {"value": self.value, "status": self.status, "uncertainty": self.uncertainty,
-                "reason": self.reason, **self.info}
+        return {
+            "value": self.value,
+            "status": self.status,
+            "uncertainty": self.uncertainty,
+            "reason": self.reason,
+            **self.info,
+        }
 
 
 def unresolved(reason: str, value: float = float("nan"), **info) -> Measurement:
@@ -95,9 +116,9 @@ class ProbeContext:
     """What the probe decks share with the main run (from :func:`pyhidem.deck.write_scene`)."""
 
     scene: object
-    load_vals: dict           # values of decks/loading.lammps
-    coeffs: str               # bond_coeff lines
-    physics: str              # contacts, integrator, floating
+    load_vals: dict  # values of decks/loading.lammps
+    coeffs: str  # bond_coeff lines
+    physics: str  # contacts, integrator, floating
     comm_cutoff: float
     dt: float
 
@@ -126,22 +147,40 @@ def write_probes(out: Path, ctx: ProbeContext) -> dict:
             vals["confinement"] = _held_x_block(tau)
         loading = render("loading", rest=rest, **vals).rstrip()
         if kind != "G":
-            loading += ("\n# stop if the ice runs away (a safeguard: the boundary controls the strain)\n"
-                        f"fix             runaway all halt {thermo} v_epsy > $(v_epsy_now+"
-                        f"{spec['max_strain']!r}) error continue")
+            loading += (
+                "\n# stop if the ice runs away (a safeguard: the boundary controls the strain)\n"
+                f"fix             runaway all halt {thermo} v_epsy > $(v_epsy_now+"
+                f"{spec['max_strain']!r}) error continue"
+            )
         if scene.energy_tally:
             from .deck import _energy_block
+
             loading += _energy_block(scene, thermo, f"probes/energy.{kind}.${{tag}}.txt")
         name = f"probe_{kind}.lammps"
-        probe_log = (f" log probes/breaks.{kind}.${{tag}}.txt log/every {thermo}" if scene.break_log else "")
+        probe_log = f" log probes/breaks.{kind}.${{tag}}.txt log/every {thermo}" if scene.break_log else ""
         before = before(loading) if callable(before) else before
         if scene.probe_x == "held":
             before = _hold_lines(kind, rest, tau, dt) + "\n" + before
         after = after(loading, thermo) if callable(after) else after
-        (out / name).write_text(render(
-            "probe", kind=kind, preset=scene.preset, size=scene.size, deck_name=name, purpose=purpose,
-            dt=dt, comm_cutoff=ctx.comm_cutoff, coeffs=ctx.coeffs, physics=ctx.physics.rstrip(),
-            loading=loading, probe_log=probe_log, steps=steps, before=before, after=after))
+        (out / name).write_text(
+            render(
+                "probe",
+                kind=kind,
+                preset=scene.preset,
+                size=scene.size,
+                deck_name=name,
+                purpose=purpose,
+                dt=dt,
+                comm_cutoff=ctx.comm_cutoff,
+                coeffs=ctx.coeffs,
+                physics=ctx.physics.rstrip(),
+                loading=loading,
+                probe_log=probe_log,
+                steps=steps,
+                before=before,
+                after=after,
+            )
+        )
         probes[kind] = {"deck": name, "steps": steps, "thermo": thermo, "transit_s": transit, **spec}
     return probes
 
@@ -154,13 +193,15 @@ def _held_x_block(tau: float) -> str:
     the group's force before it is replaced), over the x-loaded area. An
     instant stop of rubble that spreads at ~0.05 m/s broke 9 % of the beams
     left in it (the 100 m scene at d = 0.144); over tau = 0.2 s, 0.5 %."""
-    return ("# x held (Scene.probe_x = held): the x-edge columns first brought to rest over "
-            f"tau = {tau:.3g} s (x velocity ~ exp(-t/tau)),\n"
-            "# then held; sigma_x = their reaction (compressive positive) over the x-loaded area\n"
-            f"variable        holdx atom -mass*vx/{tau!r}\n"
-            "fix             confl exlo setforce v_holdx NULL NULL\n"
-            "fix             confr exhi setforce v_holdx NULL NULL\n"
-            "variable        sigx equal (f_confr[1]-f_confl[1])/(2*v_area_x)")
+    return (
+        "# x held (Scene.probe_x = held): the x-edge columns first brought to rest over "
+        f"tau = {tau:.3g} s (x velocity ~ exp(-t/tau)),\n"
+        "# then held; sigma_x = their reaction (compressive positive) over the x-loaded area\n"
+        f"variable        holdx atom -mass*vx/{tau!r}\n"
+        "fix             confl exlo setforce v_holdx NULL NULL\n"
+        "fix             confr exhi setforce v_holdx NULL NULL\n"
+        "variable        sigx equal (f_confr[1]-f_confl[1])/(2*v_area_x)"
+    )
 
 
 def _hold_lines(kind: str, rest: str, tau: float, dt: float) -> str:
@@ -171,46 +212,60 @@ def _hold_lines(kind: str, rest: str, tau: float, dt: float) -> str:
     mark: the probe's measurements start there (:func:`probe_table`)."""
     steps = int(math.ceil(4.0 * tau / dt))
     again = [ln for ln in rest.splitlines() if ln.strip() and not ln.startswith("variable        rest0 ")]
-    return "\n".join([
-        f"# the x edges come to rest: {steps} steps (4 tau) with the y boundary where the checkpoint left it",
-        "variable        rest equal v_rest0",
-        f"run             {steps}",
-        "unfix           confl",
-        "unfix           confr",
-        "velocity        exlo set 0.0 NULL NULL units box",
-        "velocity        exhi set 0.0 NULL NULL units box",
-        "fix             confl exlo setforce 0.0 NULL NULL",
-        "fix             confr exhi setforce 0.0 NULL NULL",
-        "# the probe proper starts here: its time origin and boundary law anew",
-        *again,
-        f'print           "PROBE {kind} hold end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"'])
+    return "\n".join(
+        [
+            f"# the x edges come to rest: {steps} steps (4 tau) with the y boundary where the checkpoint left it",
+            "variable        rest equal v_rest0",
+            f"run             {steps}",
+            "unfix           confl",
+            "unfix           confr",
+            "velocity        exlo set 0.0 NULL NULL units box",
+            "velocity        exhi set 0.0 NULL NULL units box",
+            "fix             confl exlo setforce 0.0 NULL NULL",
+            "fix             confr exhi setforce 0.0 NULL NULL",
+            "# the probe proper starts here: its time origin and boundary law anew",
+            *again,
+            f'print           "PROBE {kind} hold end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"',
+        ]
+    )
 
 
 def _G_spec(scene, kind, dt, transit):
     t_ramp = scene.probe_G_transits * transit
     steps = int(math.ceil(t_ramp / dt))
     x = "(v_simt-v_tck)"
-    rest = (f"variable        tck equal $(step*{dt!r})\n"
-            "variable        rest0 equal $(v_restmain)\n"
-            "# the unloading amplitude, set after G_affine below\n"
-            "variable        gamp equal 0.0\n"
-            "# the boundary's rest position moves back (unloads) by gamp over the ramp\n"
-            f"variable        rest equal v_rest0-v_gamp*ternary({x}<{t_ramp!r},{x}/{t_ramp!r},1)")
+    rest = (
+        f"variable        tck equal $(step*{dt!r})\n"
+        "variable        rest0 equal $(v_restmain)\n"
+        "# the unloading amplitude, set after G_affine below\n"
+        "variable        gamp equal 0.0\n"
+        "# the boundary's rest position moves back (unloads) by gamp over the ramp\n"
+        f"variable        rest equal v_rest0-v_gamp*ternary({x}<{t_ramp!r},{x}/{t_ramp!r},1)"
+    )
     e, frac, cap = scene.probe_instant_strain, scene.probe_G_fraction, scene.probe_fast_strain
 
     def before(loading):
-        amp = (f"(({frac!r})*(v_sigy-v_sigx)/v_gaff)")
-        return (_affine_block(loading, e) + "\n"
-                "variable        gaff equal $((v_ginf_p-v_ginf_m)/(2*" + repr(float(e)) + "))\n"
-                f"# unload by at most {cap:g}, and by at most {frac:g} of the elastic range (sigma_y - sigma_x)/G_affine\n"
-                f"variable        gamp equal $(ternary(v_gaff>0&&(v_sigy-v_sigx)>0,ternary({amp}<{cap!r},{amp},{cap!r}),{cap!r}))\n"
-                'print           "PROBE G amplitude $(v_gamp:%.10g) ramp ' + repr(t_ramp) + ' s"')
+        amp = f"(({frac!r})*(v_sigy-v_sigx)/v_gaff)"
+        return (
+            _affine_block(loading, e) + "\n"
+            "variable        gaff equal $((v_ginf_p-v_ginf_m)/(2*" + repr(float(e)) + "))\n"
+            f"# unload by at most {cap:g}, and by at most {frac:g} of the elastic range (sigma_y - sigma_x)/G_affine\n"
+            f"variable        gamp equal $(ternary(v_gaff>0&&(v_sigy-v_sigx)>0,ternary({amp}<{cap!r},{amp},{cap!r}),{cap!r}))\n"  # noqa: E501
+            'print           "PROBE G amplitude $(v_gamp:%.10g) ramp ' + repr(t_ramp) + ' s"'
+        )
 
-    purpose = (f"G: G_affine (affine step of +-{e:g}, the Voigt upper bound), then the boundary unloads by "
-               f"at most {cap:g} (and {frac:g} of the elastic range) over {scene.probe_G_transits:g} elastic "
-               "transits; G = slope of (sigma_y - sigma_x) against (eps_y - eps_x) over the ramp")
-    spec = {"ramp_s": t_ramp, "fit_from_s": scene.probe_G_skip_transits * transit,
-            "max_strain": cap, "fraction": frac, "instant_strain": e}
+    purpose = (
+        f"G: G_affine (affine step of +-{e:g}, the Voigt upper bound), then the boundary unloads by "
+        f"at most {cap:g} (and {frac:g} of the elastic range) over {scene.probe_G_transits:g} elastic "
+        "transits; G = slope of (sigma_y - sigma_x) against (eps_y - eps_x) over the ramp"
+    )
+    spec = {
+        "ramp_s": t_ramp,
+        "fit_from_s": scene.probe_G_skip_transits * transit,
+        "max_strain": cap,
+        "fraction": frac,
+        "instant_strain": e,
+    }
     return rest, before, steps, purpose, spec
 
 
@@ -234,37 +289,53 @@ def _eta_spec(scene, kind, dt, transit):
     t_flow = max(t_win, scene.probe_eta_flow_strain / min(rate, _eta_rate(scene, "eta")))
     steps = int(math.ceil(t_win / dt))
     ext = int(math.ceil((t_flow - t_win) / dt))
-    rest = (f"variable        tck equal $(step*{dt!r})\n"
-            "variable        rest0 equal $(v_restmain)\n"
-            f"# the boundary goes on loading at {rate:g} 1/s\n"
-            f"variable        rest equal v_rest0+{rate!r}*(v_simt-v_tck)")
+    rest = (
+        f"variable        tck equal $(step*{dt!r})\n"
+        "variable        rest0 equal $(v_restmain)\n"
+        f"# the boundary goes on loading at {rate:g} 1/s\n"
+        f"variable        rest equal v_rest0+{rate!r}*(v_simt-v_tck)"
+    )
     tol = scene.probe_d_tolerance
-    before = ("# d may fall by at most the probe's tolerance: past it the flow extension stops\n"
-              f"variable        dstop equal $(v_damage-{tol!r})")
+    before = (
+        "# d may fall by at most the probe's tolerance: past it the flow extension stops\n"
+        f"variable        dstop equal $(v_damage-{tol!r})"
+    )
     tail = kind == "eta"
-    purpose = (f"eta ({kind}): the boundary goes on loading at {rate:g} 1/s for {t_win:.4g} s "
-               f"({t_win / transit:.3g} elastic transits), then on to {t_flow:.4g} s (a strain of "
-               f"{rate * t_flow:g}, rubble's way to its flow stress) while d holds; eta = "
-               "mean(sigma_y - sigma_x) / (d/dt)(eps_y - eps_x) over a window's second half where the stress is "
-               "steady (flow), a lower bound where it rises elastically (a solid)"
-               + ("; then the boundary unloads (G of the flowing state)" if tail else ""))
+    purpose = (
+        f"eta ({kind}): the boundary goes on loading at {rate:g} 1/s for {t_win:.4g} s "
+        f"({t_win / transit:.3g} elastic transits), then on to {t_flow:.4g} s (a strain of "
+        f"{rate * t_flow:g}, rubble's way to its flow stress) while d holds; eta = "
+        "mean(sigma_y - sigma_x) / (d/dt)(eps_y - eps_x) over a window's second half where the stress is "
+        "steady (flow), a lower bound where it rises elastically (a solid)"
+        + ("; then the boundary unloads (G of the flowing state)" if tail else "")
+    )
 
     def after(loading, thermo):
-        lines = ['print           "PROBE eta window end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"',
-                 f"# flow extension to {t_flow:.4g} s (a strain of {rate * t_flow:.3g}), stopped once d falls past dstop",
-                 f"fix             dhold all halt {thermo} v_damage < ${{dstop}} error continue",
-                 f"run             {ext}",
-                 "unfix           dhold",
-                 'print           "PROBE eta flow end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"']
+        lines = [
+            'print           "PROBE eta window end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"',
+            f"# flow extension to {t_flow:.4g} s (a strain of {rate * t_flow:.3g}), stopped once d falls past dstop",
+            f"fix             dhold all halt {thermo} v_damage < ${{dstop}} error continue",
+            f"run             {ext}",
+            "unfix           dhold",
+            'print           "PROBE eta flow end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"',
+        ]
         if tail:
             lines += _tail_lines(scene, loading, dt, 2.0 * t_flow)
         return "\n".join(lines)
 
-    spec = {"rate_1_per_s": rate, "window_s": t_win, "flow_s": t_flow,
-            "max_strain": rate * t_flow + scene.probe_eta_max_strain, "after": after}
+    spec = {
+        "rate_1_per_s": rate,
+        "window_s": t_win,
+        "flow_s": t_flow,
+        "max_strain": rate * t_flow + scene.probe_eta_max_strain,
+        "after": after,
+    }
     if tail:
-        spec.update(tail_transits=scene.probe_G_transits, tail_skip_transits=scene.probe_G_skip_transits,
-                    tail_fraction=scene.probe_G_tail_fraction)
+        spec.update(
+            tail_transits=scene.probe_G_transits,
+            tail_skip_transits=scene.probe_G_skip_transits,
+            tail_fraction=scene.probe_G_tail_fraction,
+        )
     return rest, before, steps, purpose, spec
 
 
@@ -289,10 +360,12 @@ def _tail_lines(scene, loading: str, dt: float, cap_s: float) -> list[str]:
         return f"variable        {name} equal $(ternary(v_gaff>0&&{stress}>0,ternary({a}<{c!r},{a},{c!r}),0))"
 
     def ramp(k: str, gamp: str) -> list[str]:
-        return [f"variable        restp{k} equal $(v_rest)",
-                f"variable        tck{k} equal $(v_simt)",
-                f"variable        rest equal v_restp{k}-v_{gamp}*ternary((v_simt-v_tck{k})<v_tramp2,"
-                f"(v_simt-v_tck{k})/v_tramp2,1)"]
+        return [
+            f"variable        restp{k} equal $(v_rest)",
+            f"variable        tck{k} equal $(v_simt)",
+            f"variable        rest equal v_restp{k}-v_{gamp}*ternary((v_simt-v_tck{k})<v_tramp2,"
+            f"(v_simt-v_tck{k})/v_tramp2,1)",
+        ]
 
     return [
         'if              "$(v_damage) < ${dstop}" then "jump SELF tail_skip"',
@@ -317,19 +390,24 @@ def _tail_lines(scene, loading: str, dt: float, cap_s: float) -> list[str]:
         'print           "PROBE eta tail2 start step $(step) t $(v_simt:%.10g) s amplitude $(v_gamp3:%.10g) '
         'ramp $(v_tramp2:%.10g) s"',
         "run             ${tsteps}",
-        "label           tail_skip"]
+        "label           tail_skip",
+    ]
 
 
 def _creep_spec(scene, kind, dt, transit):
     t_win = _eta_window(scene, "eta", transit)
     steps = int(math.ceil(t_win / dt))
-    rest = (f"variable        tck equal $(step*{dt!r})\n"
-            "variable        rest0 equal $(v_restmain)\n"
-            "variable        sigc equal $(v_S*(v_rest0-v_epsy_now))\n"
-            "# the boundary's rest position follows the ice: sigma_y = S (rest - eps_y) = sigc\n"
-            "variable        rest equal v_epsy+v_sigc/v_S")
-    purpose = (f"creep: the boundary holds the checkpoint's stress for {t_win:.4g} s "
-               f"(or until eps_y has grown by {scene.probe_eta_max_strain:g})")
+    rest = (
+        f"variable        tck equal $(step*{dt!r})\n"
+        "variable        rest0 equal $(v_restmain)\n"
+        "variable        sigc equal $(v_S*(v_rest0-v_epsy_now))\n"
+        "# the boundary's rest position follows the ice: sigma_y = S (rest - eps_y) = sigc\n"
+        "variable        rest equal v_epsy+v_sigc/v_S"
+    )
+    purpose = (
+        f"creep: the boundary holds the checkpoint's stress for {t_win:.4g} s "
+        f"(or until eps_y has grown by {scene.probe_eta_max_strain:g})"
+    )
     spec = {"window_s": t_win, "max_strain": scene.probe_eta_max_strain}
     return rest, "# (no step before the window)", steps, purpose, spec
 
@@ -342,30 +420,35 @@ def _affine_block(ploading: str, strain: float) -> str:
     positions are put back and the probe's own thermo lines restored."""
     restore = "\n".join(ln for ln in ploading.splitlines() if ln.startswith(("thermo_style", "thermo_modify")))
     e = repr(float(strain))
-    ramp = "displace_atoms  all ramp y $({k}*{e}*(v_ginf_yc-v_ginf_yl)) $(-{k}*{e}*(v_ginf_yh-v_ginf_yc)) " \
-           "y ${{ginf_yl}} ${{ginf_yh}} units box"
-    return "\n".join([
-        f"# G_affine: the ice compressed along y by +-{strain:g} in one affine step each (no time",
-        "# passes; the Voigt upper bound); virial stress of all particles over the loaded area x plate distance",
-        "compute         ginf_sa all stress/atom NULL virial",
-        "compute         ginf_sr all reduce sum c_ginf_sa[1] c_ginf_sa[2]",
-        "variable        ginf_s equal (c_ginf_sr[1]-c_ginf_sr[2])/(v_area_y*v_Ly0)",
-        "thermo_style    custom step v_simt v_ginf_s",
-        "thermo_modify   format float %.15g",
-        "variable        ginf_yl equal $(xcm(plo,y))",
-        "variable        ginf_yh equal $(xcm(phi,y))",
-        "variable        ginf_yc equal $(0.5*(v_ginf_yl+v_ginf_yh))",
-        ramp.format(k="1", e=e),
-        "run             0 post no",
-        "variable        ginf_p equal $(v_ginf_s)",
-        ramp.format(k="-2", e=e),
-        "run             0 post no",
-        "variable        ginf_m equal $(v_ginf_s)",
-        ramp.format(k="1", e=e),
-        f'print           "PROBE G inst strain {e} splus $(v_ginf_p:%.15g) sminus $(v_ginf_m:%.15g)"',
-        "uncompute       ginf_sr",
-        "uncompute       ginf_sa",
-        restore])
+    ramp = (
+        "displace_atoms  all ramp y $({k}*{e}*(v_ginf_yc-v_ginf_yl)) $(-{k}*{e}*(v_ginf_yh-v_ginf_yc)) "
+        "y ${{ginf_yl}} ${{ginf_yh}} units box"
+    )
+    return "\n".join(
+        [
+            f"# G_affine: the ice compressed along y by +-{strain:g} in one affine step each (no time",
+            "# passes; the Voigt upper bound); virial stress of all particles over the loaded area x plate distance",
+            "compute         ginf_sa all stress/atom NULL virial",
+            "compute         ginf_sr all reduce sum c_ginf_sa[1] c_ginf_sa[2]",
+            "variable        ginf_s equal (c_ginf_sr[1]-c_ginf_sr[2])/(v_area_y*v_Ly0)",
+            "thermo_style    custom step v_simt v_ginf_s",
+            "thermo_modify   format float %.15g",
+            "variable        ginf_yl equal $(xcm(plo,y))",
+            "variable        ginf_yh equal $(xcm(phi,y))",
+            "variable        ginf_yc equal $(0.5*(v_ginf_yl+v_ginf_yh))",
+            ramp.format(k="1", e=e),
+            "run             0 post no",
+            "variable        ginf_p equal $(v_ginf_s)",
+            ramp.format(k="-2", e=e),
+            "run             0 post no",
+            "variable        ginf_m equal $(v_ginf_s)",
+            ramp.format(k="1", e=e),
+            f'print           "PROBE G inst strain {e} splus $(v_ginf_p:%.15g) sminus $(v_ginf_m:%.15g)"',
+            "uncompute       ginf_sr",
+            "uncompute       ginf_sa",
+            restore,
+        ]
+    )
 
 
 # ---------------------------------------------------------------------------- running
@@ -375,6 +458,7 @@ def checkpoints(folder: Path, pattern: str | None = None) -> list[tuple[str, Pat
     ascending), i.e. in the order the run reaches them when d falls steadily.
     ``pattern``: run.json's ``checkpoint_glob`` (None: the folder's own)."""
     from .folder import RunFolder
+
     if pattern is None:
         pattern = RunFolder(folder).checkpoint_glob()
     out = []
@@ -388,6 +472,7 @@ def checkpoints(folder: Path, pattern: str | None = None) -> list[tuple[str, Pat
 def log_path(folder: Path, kind: str, tag: str) -> Path:
     """The log of probe ``kind`` from checkpoint ``tag``, in the folder's ``probes/``."""
     from .folder import RunFolder
+
     return RunFolder(folder).probe_dir / f"{kind}.{tag}.log"
 
 
@@ -434,8 +519,14 @@ def run_probes(folder, np: int = 1, levels=None, progress=print, jobs: int = 1) 
         part = final.with_name(final.name + ".part")
         if progress:
             progress(f"probe {kind} from {ckpt.name}")
-        run_deck(None, folder, np=np, name=run["probes"][kind]["deck"], log=part.relative_to(folder),
-                 variables={"ckpt": ckpt.relative_to(folder), "tag": tag})
+        run_deck(
+            None,
+            folder,
+            np=np,
+            name=run["probes"][kind]["deck"],
+            log=part.relative_to(folder),
+            variables={"ckpt": ckpt.relative_to(folder), "tag": tag},
+        )
         if not is_complete(part, kind):
             raise RuntimeError(f"{part}: the probe ended without its end line (log kept as .part)")
         os.replace(part, final)
@@ -459,6 +550,7 @@ def probe_table(log_path) -> dict[str, np.ndarray]:
     """Thermo rows of a probe log (columns ``Step`` and the loading's), runs
     joined; with x held, from the ``hold end`` mark on (the probe proper)."""
     from .dumps import merge_thermo, parse_thermo
+
     text = Path(log_path).read_text()
     blocks = [b for b in parse_thermo(text) if all(c in b for c in _COLS)]
     if not blocks:
@@ -484,9 +576,14 @@ def measure_G_affine(log_path) -> Measurement:
     strain, sp, sm = (float(x) for x in m[-1])
     if not strain > 0:
         raise ValueError(f"{log_path}: affine step of strain {strain} (must be > 0)")
-    return Measurement((sp - sm) / (2.0 * strain), UPPER_BOUND, float("nan"),
-                       "every particle displaced with the mean strain (Voigt bound): an upper bound of "
-                       "the stiffness, proportional to d by construction", {"strain": strain})
+    return Measurement(
+        (sp - sm) / (2.0 * strain),
+        UPPER_BOUND,
+        float("nan"),
+        "every particle displaced with the mean strain (Voigt bound): an upper bound of "
+        "the stiffness, proportional to d by construction",
+        {"strain": strain},
+    )
 
 
 def _ar1_factor(resid: np.ndarray) -> float:
@@ -517,8 +614,7 @@ def _damage(t: dict) -> dict:
     return {"d_start": d0, "d_change": d0 - float(t["v_damage"][-1])}
 
 
-def measure_G(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlinearity: float = 0.25
-              ) -> Measurement:
+def measure_G(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlinearity: float = 0.25) -> Measurement:
     """G (Pa) of a G-probe log: the slope of ``sigma_y - sigma_x`` against
     ``eps_y - eps_x`` over the unloading ramp (from ``fit_from_s`` to
     ``ramp_s`` of ``spec``, run.json's G entry).
@@ -531,8 +627,10 @@ def measure_G(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlinearit
     return _G_of_table(probe_table(log_path), spec, d_tolerance, max_nonlinearity, "unloading ramp")
 
 
-_MARK = re.compile(r"^PROBE \S+ (window end|flow end|tail start|tail2 start) step \S+ t (\S+) s(?: amplitude (\S+) ramp (\S+) s)?",
-                   re.M)
+_MARK = re.compile(
+    r"^PROBE \S+ (window end|flow end|tail start|tail2 start) step \S+ t (\S+) s(?: amplitude (\S+) ramp (\S+) s)?",
+    re.M,
+)
 
 
 def _marks(log_path) -> dict[str, tuple[float, ...]]:
@@ -545,8 +643,7 @@ def _rows(t: dict, keep: np.ndarray) -> dict:
     return {c: v[keep] for c, v in t.items()}
 
 
-def measure_G_tail(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlinearity: float = 0.25
-                   ) -> Measurement:
+def measure_G_tail(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlinearity: float = 0.25) -> Measurement:
     """G (Pa) of the tail of an ``eta`` log: the unloading from the state the
     slow loading reached (flowing rubble), judged as :func:`measure_G` judges
     the G probe; where a second, larger unloading followed (the first lowered
@@ -556,18 +653,34 @@ def measure_G_tail(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlin
     before the tail)."""
     marks = _marks(log_path)
     if "tail start" not in marks:
-        return unresolved("no unloading after the slow loading (d fell past the tolerance during it, or a "
-                          "probe deck from before the tail)")
+        return unresolved(
+            "no unloading after the slow loading (d fell past the tolerance during it, or a "
+            "probe deck from before the tail)"
+        )
     t = probe_table(log_path)
     t0, amp, ramp = marks["tail start"]
     t1 = marks.get("tail2 start", (np.inf,))[0]
-    first = _tail_ramp(_rows(t, (t["v_simt"] >= t0 - 1e-12) & (t["v_simt"] <= t1 + 1e-12)), spec, amp, ramp,
-                       d_tolerance, max_nonlinearity, "unloading after the slow loading (the flowing state)")
+    first = _tail_ramp(
+        _rows(t, (t["v_simt"] >= t0 - 1e-12) & (t["v_simt"] <= t1 + 1e-12)),
+        spec,
+        amp,
+        ramp,
+        d_tolerance,
+        max_nonlinearity,
+        "unloading after the slow loading (the flowing state)",
+    )
     if first.resolved or "tail2 start" not in marks:
         return first
     _, amp2, ramp2 = marks["tail2 start"]
-    second = _tail_ramp(_rows(t, t["v_simt"] >= t1 - 1e-12), spec, amp2, ramp2, d_tolerance, max_nonlinearity,
-                        "a second, larger unloading after the slow loading")
+    second = _tail_ramp(
+        _rows(t, t["v_simt"] >= t1 - 1e-12),
+        spec,
+        amp2,
+        ramp2,
+        d_tolerance,
+        max_nonlinearity,
+        "a second, larger unloading after the slow loading",
+    )
     return better_G(first, second, "the first unloading", "the second unloading")
 
 
@@ -583,8 +696,9 @@ def better_G(a: Measurement, b: Measurement, a_name: str, b_name: str) -> Measur
     return kept
 
 
-def _tail_ramp(rows: dict, spec: dict, amp: float, ramp: float, d_tolerance: float, max_nonlinearity: float,
-               method: str) -> Measurement:
+def _tail_ramp(
+    rows: dict, spec: dict, amp: float, ramp: float, d_tolerance: float, max_nonlinearity: float, method: str
+) -> Measurement:
     if not amp > 0:
         return unresolved("the tail did not unload (no compressive stress to unload from)", **_damage(rows))
     sub = {"fit_from_s": ramp * spec["tail_skip_transits"] / spec["tail_transits"], "ramp_s": ramp}
@@ -615,20 +729,29 @@ def _G_of_table(t: dict, spec: dict, d_tolerance: float, max_nonlinearity: float
     G1, G2 = slope(idx[:h])[0], slope(idx[h:])[0]
     deps_y, deps_x = float(ey[idx[-1]] - ey[idx[0]]), float(ex[idx[-1]] - ex[idx[0]])
     r_sx, r_sy = _rate_fit(time[idx], t["v_sigx"][idx])[0], _rate_fit(time[idx], t["v_sigy"][idx])[0]
-    info.update(G_first_half=G1, G_second_half=G2, strain=float(eps[idx[-1]] - eps[idx[0]]),
-                lateral_ratio=abs(deps_x / deps_y) if deps_y else float("inf"),
-                # x held: the reaction's share of the unloading (an elastic solid's Poisson ratio)
-                sigma_x_ratio=r_sx / r_sy if r_sy else float("nan"))
+    info.update(
+        G_first_half=G1,
+        G_second_half=G2,
+        strain=float(eps[idx[-1]] - eps[idx[0]]),
+        lateral_ratio=abs(deps_x / deps_y) if deps_y else float("inf"),
+        # x held: the reaction's share of the unloading (an elastic solid's Poisson ratio)
+        sigma_x_ratio=r_sx / r_sy if r_sy else float("nan"),
+    )
     nonlin = abs(G1 - G2) / abs(G) if G else float("inf")
     unc = max(se, 0.5 * abs(G1 - G2))
     if info["d_change"] > d_tolerance:
-        return unresolved(f"beams broke during the unloading: d fell by {info['d_change']:.4f} "
-                          f"(tolerance {d_tolerance:g})", G, **info)
+        return unresolved(
+            f"beams broke during the unloading: d fell by {info['d_change']:.4f} (tolerance {d_tolerance:g})", G, **info
+        )
     if not deps_y < 0:
         return unresolved("the ice did not unload along y (eps_y did not fall on the ramp)", G, **info)
     if info["lateral_ratio"] > 1.0:
-        return unresolved(f"the ice moved sideways {info['lateral_ratio']:.2f} x as much as it was unloaded "
-                          "(rubble rearranging, not an elastic response)", G, **info)
+        return unresolved(
+            f"the ice moved sideways {info['lateral_ratio']:.2f} x as much as it was unloaded "
+            "(rubble rearranging, not an elastic response)",
+            G,
+            **info,
+        )
     if not float(sig[idx[-1]]) > 0:
         return unresolved("unloaded out of compression (sigma_y - sigma_x <= 0 at the ramp's end)", G, **info)
     r_sig, _, rms = _rate_fit_rms(time[idx], sig[idx])
@@ -636,21 +759,32 @@ def _G_of_table(t: dict, spec: dict, d_tolerance: float, max_nonlinearity: float
     info.update(stress_change_Pa=change, stress_fluctuation_Pa=rms)
     if not change > 2.0 * rms:
         strain = abs(info["strain"])
-        why = (f"the unloading by {strain:.3g} changed the stress by {change:.3g} Pa, within its fluctuations "
-               f"({rms:.3g} Pa rms beyond the line and the ringing)")
+        why = (
+            f"the unloading by {strain:.3g} changed the stress by {change:.3g} Pa, within its fluctuations "
+            f"({rms:.3g} Pa rms beyond the line and the ringing)"
+        )
         if strain > 0 and float(sig[idx[0]]) > 0:
             # no elastic response stands out: a stiffer one would have; G <= (change + 2 rms) / strain
-            return Measurement((change + 2.0 * rms) / strain, UPPER_BOUND, float("nan"),
-                               why + ": G is at most (change + 2 rms) / strain", info)
+            return Measurement(
+                (change + 2.0 * rms) / strain,
+                UPPER_BOUND,
+                float("nan"),
+                why + ": G is at most (change + 2 rms) / strain",
+                info,
+            )
         return unresolved(why + ": no elastic response stands out", G, **info)
     if not G > 0:
         return unresolved(f"G = {G:.3g} Pa is not a stiffness", G, **info)
     if nonlin > max_nonlinearity:
-        return unresolved(f"the unloading is not linear: slopes {G1:.3g} and {G2:.3g} Pa over the two "
-                          f"halves of the ramp (differ by {nonlin:.0%}, tolerance {max_nonlinearity:.0%})",
-                          G, **info)
-    return Measurement(G, RESOLVED, unc, f"linear elastic unloading by {info['strain']:.3g} over "
-                       f"{spec['ramp_s']:.3g} s", info)
+        return unresolved(
+            f"the unloading is not linear: slopes {G1:.3g} and {G2:.3g} Pa over the two "
+            f"halves of the ramp (differ by {nonlin:.0%}, tolerance {max_nonlinearity:.0%})",
+            G,
+            **info,
+        )
+    return Measurement(
+        G, RESOLVED, unc, f"linear elastic unloading by {info['strain']:.3g} over {spec['ramp_s']:.3g} s", info
+    )
 
 
 def _rate_fit(t: np.ndarray, eps: np.ndarray) -> tuple[float, float]:
@@ -682,10 +816,10 @@ def _rate_fit_rms(t: np.ndarray, eps: np.ndarray) -> tuple[float, float, float]:
         spec = np.abs(np.fft.rfft(lin * np.hanning(n)))
         freqs = np.fft.rfftfreq(n, d=t[-1] / (n - 1))
         k = int(np.argmax(spec[1:])) + 1
-        if freqs[k] * t[-1] >= 1.0:                 # at least one period in the window
+        if freqs[k] * t[-1] >= 1.0:  # at least one period in the window
             grid = 2 * np.pi * np.linspace(max(freqs[k - 1], 0.5 / t[-1]), freqs[min(k + 1, len(freqs) - 1)], 41)
             omega = min(grid, key=lambda w: fit(w)[0])
-            if fit(omega)[0] > 0.9 * fit(0.0)[0]:   # no ringing worth fitting
+            if fit(omega)[0] > 0.9 * fit(0.0)[0]:  # no ringing worth fitting
                 omega = 0.0
     ssr, coef, A, resid = fit(omega)
     dof = max(1, n - A.shape[1])
@@ -694,8 +828,9 @@ def _rate_fit_rms(t: np.ndarray, eps: np.ndarray) -> tuple[float, float, float]:
     return float(coef[1]), se * _ar1_factor(resid), float(np.sqrt(ssr / n))
 
 
-def measure_eta_rate(log_path, spec: dict, G_ref: float, d_tolerance: float = 0.01,
-                     steady: float = 0.1, elastic: float = 0.5) -> Measurement:
+def measure_eta_rate(
+    log_path, spec: dict, G_ref: float, d_tolerance: float = 0.01, steady: float = 0.1, elastic: float = 0.5
+) -> Measurement:
     """eta (Pa s) of a rate-controlled probe log (``eta``/``eta2``): over the
     window's second half, the ice's own strain rate (fitted through the
     elastic ringing), the stress and its loading modulus M = (d sigma/dt) /
@@ -727,52 +862,75 @@ def measure_eta_rate(log_path, spec: dict, G_ref: float, d_tolerance: float = 0.
     t = probe_table(log_path)
     marks = _marks(log_path)
     first_end = marks.get("window end", (np.inf,))[0]
-    first = _eta_of_table(_rows(t, t["v_simt"] <= first_end + 1e-12), spec, spec["window_s"], G_ref,
-                          d_tolerance, steady, elastic)
+    first = _eta_of_table(
+        _rows(t, t["v_simt"] <= first_end + 1e-12), spec, spec["window_s"], G_ref, d_tolerance, steady, elastic
+    )
     if first.status == LOWER_BOUND or "flow end" not in marks or not spec.get("flow_s", 0) > spec["window_s"]:
         return first
-    flow = _eta_of_table(_rows(t, t["v_simt"] <= marks["flow end"][0] + 1e-12), spec, spec["flow_s"], G_ref,
-                         d_tolerance, steady, elastic)
+    flow = _eta_of_table(
+        _rows(t, t["v_simt"] <= marks["flow end"][0] + 1e-12), spec, spec["flow_s"], G_ref, d_tolerance, steady, elastic
+    )
     if first.status == RESOLVED:
         # a flow must last: steady over the window but broken on within the extension is the
         # peak before a failure (the stress is momentarily flat there), not a steady flow
         if flow.info.get("d_change", 0.0) > d_tolerance:
-            return unresolved(f"the stress was steady over the {spec['window_s']:.3g} s window, but the ice broke "
-                              f"on within the {spec['flow_s']:.3g} s extension (d fell by {flow.info['d_change']:.4f}, "
-                              f"tolerance {d_tolerance:g}): a peak before failure, not a steady flow",
-                              first.value, **first.info)
+            return unresolved(
+                f"the stress was steady over the {spec['window_s']:.3g} s window, but the ice broke "
+                f"on within the {spec['flow_s']:.3g} s extension (d fell by {flow.info['d_change']:.4f}, "
+                f"tolerance {d_tolerance:g}): a peak before failure, not a steady flow",
+                first.value,
+                **first.info,
+            )
         if flow.status == RESOLVED:
             first.info["confirmed_over_s"] = spec["flow_s"]
             return first
         if flow.status == LOWER_BOUND:
-            flow.reason = (f"{flow.reason} (the {spec['window_s']:.3g} s window looked steady: a pause of the "
-                           "loading, e.g. a local yield, not a flow)")
+            flow.reason = (
+                f"{flow.reason} (the {spec['window_s']:.3g} s window looked steady: a pause of the "
+                "loading, e.g. a local yield, not a flow)"
+            )
             return flow
-        return unresolved(f"steady over the {spec['window_s']:.3g} s window, but over the {spec['flow_s']:.3g} s "
-                          f"extension: {flow.reason}", first.value, **first.info)
+        return unresolved(
+            f"steady over the {spec['window_s']:.3g} s window, but over the {spec['flow_s']:.3g} s "
+            f"extension: {flow.reason}",
+            first.value,
+            **first.info,
+        )
     flow.info["window_unresolved_because"] = first.reason
     if flow.status == UNRESOLVED:
-        return unresolved(f"{first.reason}; over the {spec['flow_s']:.3g} s extension: {flow.reason}",
-                          flow.value, **flow.info)
+        return unresolved(
+            f"{first.reason}; over the {spec['flow_s']:.3g} s extension: {flow.reason}", flow.value, **flow.info
+        )
     flow.reason += f" (over the {spec['flow_s']:.3g} s extension; the {spec['window_s']:.3g} s window: {first.reason})"
     return flow
 
 
-def _eta_of_table(t: dict, spec: dict, window_s: float, G_ref: float, d_tolerance: float, steady: float,
-                  elastic: float) -> Measurement:
+def _eta_of_table(
+    t: dict, spec: dict, window_s: float, G_ref: float, d_tolerance: float, steady: float, elastic: float
+) -> Measurement:
     time = t["v_simt"]
     sig = t["v_sigy"] - t["v_sigx"]
     eps = t["v_epsy"] - t["v_epsx"]
     n = len(time)
-    info = {"method": "rate-controlled loading", "rate_imposed_1_per_s": spec["rate_1_per_s"],
-            "window_s": window_s, **_damage(t), "G_ref_Pa": G_ref}
+    info = {
+        "method": "rate-controlled loading",
+        "rate_imposed_1_per_s": spec["rate_1_per_s"],
+        "window_s": window_s,
+        **_damage(t),
+        "G_ref_Pa": G_ref,
+    }
     span = float(time[-1] - time[0])
     if info["d_change"] > d_tolerance:
-        return unresolved(f"d fell by {info['d_change']:.4f} during the probe (tolerance "
-                          f"{d_tolerance:g}): the ice broke on, it was not measured at one damage", **info)
+        return unresolved(
+            f"d fell by {info['d_change']:.4f} during the probe (tolerance "
+            f"{d_tolerance:g}): the ice broke on, it was not measured at one damage",
+            **info,
+        )
     if span < 0.95 * window_s:
-        return unresolved(f"the probe stopped after {span:.3g} s of its {window_s:.3g} s window "
-                          "(the strain ran away to its stop)", **info)
+        return unresolved(
+            f"the probe stopped after {span:.3g} s of its {window_s:.3g} s window (the strain ran away to its stop)",
+            **info,
+        )
     if n < 20:
         return unresolved(f"{n} thermo rows (need 20)", **info)
     half = slice(n // 2, n)
@@ -783,17 +941,26 @@ def _eta_of_table(t: dict, spec: dict, window_s: float, G_ref: float, d_toleranc
     end = s0 + s_slope * float(th[-1])
     change = s_slope * float(th[-1])
     M = s_slope / rate if rate else float("nan")
-    info.update(strain_rate_1_per_s=rate, strain_rate_uncertainty=u_rate, stress_Pa=mean,
-                stress_end_Pa=end, stress_change_Pa=change, loading_modulus_Pa=M)
+    info.update(
+        strain_rate_1_per_s=rate,
+        strain_rate_uncertainty=u_rate,
+        stress_Pa=mean,
+        stress_end_Pa=end,
+        stress_change_Pa=change,
+        loading_modulus_Pa=M,
+    )
     if not mean > 0:
         return unresolved(f"the stress sigma_y - sigma_x = {mean:.3g} Pa is not compressive", **info)
     if not (rate > 0 and rate > 3.0 * u_rate):
         return unresolved(f"the ice did not strain measurably ({rate:.3g} +- {u_rate:.2g} 1/s)", **info)
     ratio = rate / spec["rate_1_per_s"]
     if not 0.2 <= ratio <= 5.0:
-        return unresolved(f"the ice strained at {rate:.3g} 1/s, {ratio:.3g} x the imposed rate: it moves on its "
-                          "own (e.g. rubble spreading under gravity past its confinement), not under the "
-                          "loading", **info)
+        return unresolved(
+            f"the ice strained at {rate:.3g} 1/s, {ratio:.3g} x the imposed rate: it moves on its "
+            "own (e.g. rubble spreading under gravity past its confinement), not under the "
+            "loading",
+            **info,
+        )
     stiff = math.isfinite(G_ref) and G_ref > 0
     # flow: the stress no longer follows the strain (against the stiffness), or,
     # in a body with no elastic stiffness at all, the stress is steady
@@ -803,23 +970,38 @@ def _eta_of_table(t: dict, spec: dict, window_s: float, G_ref: float, d_toleranc
         s_unc = float(np.std(resid)) / math.sqrt(resid.size) * _ar1_factor(resid)
         eta = mean / rate
         rel = math.sqrt((u_rate / rate) ** 2 + (s_unc / mean) ** 2 + (0.5 * change / mean) ** 2)
-        return Measurement(eta, RESOLVED, eta * rel, f"flow: the stress changed {change / mean:+.1%} over "
-                           f"{th[-1]:.3g} s at {rate:.3g} 1/s (d sigma/d eps = {M:.3g} Pa, G_ref {G_ref:.3g} Pa)",
-                           info)
+        return Measurement(
+            eta,
+            RESOLVED,
+            eta * rel,
+            f"flow: the stress changed {change / mean:+.1%} over "
+            f"{th[-1]:.3g} s at {rate:.3g} 1/s (d sigma/d eps = {M:.3g} Pa, G_ref {G_ref:.3g} Pa)",
+            info,
+        )
     if not stiff:
-        return unresolved(f"the stress changed {change / mean:+.0%} over {th[-1]:.3g} s in a body with no "
-                          f"measured stiffness (G_ref {G_ref:.3g} Pa)", **info)
+        return unresolved(
+            f"the stress changed {change / mean:+.0%} over {th[-1]:.3g} s in a body with no "
+            f"measured stiffness (G_ref {G_ref:.3g} Pa)",
+            **info,
+        )
     if M >= elastic * G_ref:
-        return Measurement(end / rate, LOWER_BOUND, float("nan"),
-                           f"a solid: the stress rose elastically ({M:.3g} Pa per unit strain, G_ref "
-                           f"{G_ref:.3g} Pa) through the {window_s:.3g} s window; eta >= stress / strain "
-                           "rate at its end", info)
-    return unresolved(f"a transient: the stress follows the strain with {M / G_ref:.0%} of G_ref ({M:.3g} Pa), "
-                      f"neither flow (<= {steady:.0%}) nor elastic loading (>= {elastic:.0%})", **info)
+        return Measurement(
+            end / rate,
+            LOWER_BOUND,
+            float("nan"),
+            f"a solid: the stress rose elastically ({M:.3g} Pa per unit strain, G_ref "
+            f"{G_ref:.3g} Pa) through the {window_s:.3g} s window; eta >= stress / strain "
+            "rate at its end",
+            info,
+        )
+    return unresolved(
+        f"a transient: the stress follows the strain with {M / G_ref:.0%} of G_ref ({M:.3g} Pa), "
+        f"neither flow (<= {steady:.0%}) nor elastic loading (>= {elastic:.0%})",
+        **info,
+    )
 
 
-def measure_eta_creep(log_path, spec: dict, d_tolerance: float = 0.01, k_sigma: float = 3.0
-                      ) -> Measurement:
+def measure_eta_creep(log_path, spec: dict, d_tolerance: float = 0.01, k_sigma: float = 3.0) -> Measurement:
     """eta (Pa s) of a creep log (the checkpoint's stress held): over the
     second half, mean stress over the strain rate fitted through the ringing.
     Resolved when the rate is above ``k_sigma`` uncertainties and d held; a
@@ -833,11 +1015,13 @@ def measure_eta_creep(log_path, spec: dict, d_tolerance: float = 0.01, k_sigma: 
     info = {"method": "creep (held stress)", "window_s": spec["window_s"], **_damage(t)}
     span = float(time[-1] - time[0])
     if span < 0.95 * spec["window_s"]:
-        return unresolved(f"the strain ran away to its stop within {span:.3g} s under the held stress: the "
-                          "rate is the boundary's inertia, not a viscosity", **info)
+        return unresolved(
+            f"the strain ran away to its stop within {span:.3g} s under the held stress: the "
+            "rate is the boundary's inertia, not a viscosity",
+            **info,
+        )
     if info["d_change"] > d_tolerance:
-        return unresolved(f"d fell by {info['d_change']:.4f} during the creep (tolerance {d_tolerance:g})",
-                          **info)
+        return unresolved(f"d fell by {info['d_change']:.4f} during the creep (tolerance {d_tolerance:g})", **info)
     half = slice(n // 2, n)
     rate, unc = _rate_fit(time[half], eps[half])
     stress = float(sig[half].mean())
@@ -846,5 +1030,10 @@ def measure_eta_creep(log_path, spec: dict, d_tolerance: float = 0.01, k_sigma: 
         return unresolved(f"the held stress {stress:.3g} Pa is not compressive", **info)
     if rate > k_sigma * unc:
         return Measurement(stress / rate, RESOLVED, stress / rate * unc / rate, "creep resolved", info)
-    return Measurement(stress / (k_sigma * unc), LOWER_BOUND, float("nan"),
-                       f"no measurable creep over {span:.3g} s (rate {rate:.2g} +- {unc:.2g} 1/s): a solid", info)
+    return Measurement(
+        stress / (k_sigma * unc),
+        LOWER_BOUND,
+        float("nan"),
+        f"no measurable creep over {span:.3g} s (rate {rate:.2g} +- {unc:.2g} 1/s): a solid",
+        info,
+    )

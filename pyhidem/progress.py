@@ -4,6 +4,7 @@ terminal, plain lines elsewhere (logs, CI, ``nohup``), or nothing.
 :func:`make_progress` picks the display; :func:`pyhidem.runner.run` feeds it
 the rows of :class:`pyhidem.dumps.ThermoParser`.
 """
+
 from __future__ import annotations
 
 import math
@@ -125,7 +126,7 @@ class _Lines(Progress):
         if self.step is None:
             return
         now = _time.monotonic()
-        due = (self.last_shown is None or now - self.last_shown >= LINE_INTERVAL_S)
+        due = self.last_shown is None or now - self.last_shown >= LINE_INTERVAL_S
         if self.step == self.last_step_shown:
             return  # (a new run command repeats the last step)
         if due or final:
@@ -151,10 +152,12 @@ class _Bar(Progress):
             return
         if self.bar is None:
             from tqdm import tqdm
+
             # a resumed run starts the bar where its restart left off
             self.n = self.first_step or 0
-            self.bar = tqdm(total=self.total, initial=self.n, unit="step",
-                            file=sys.stderr, dynamic_ncols=True, desc="lammps")
+            self.bar = tqdm(
+                total=self.total, initial=self.n, unit="step", file=sys.stderr, dynamic_ncols=True, desc="lammps"
+            )
         delta = self.step - self.n
         if delta:
             self.n = self.step
@@ -175,11 +178,11 @@ class _Bar(Progress):
 
 def _have_tqdm() -> bool:
     import importlib.util
+
     return importlib.util.find_spec("tqdm") is not None
 
 
-def make_progress(progress, total: int | None, dt_s: float | None,
-                  columns: Mapping[str, str]) -> Progress:
+def make_progress(progress, total: int | None, dt_s: float | None, columns: Mapping[str, str]) -> Progress:
     """The progress display for ``progress`` (see :func:`pyhidem.runner.run`):
     True / ``"auto"`` a bar on a terminal with tqdm, else lines; False /
     ``"lines"``; ``"bar"``; None / ``"none"``. ``total`` steps (or None),
@@ -201,9 +204,6 @@ def make_progress(progress, total: int | None, dt_s: float | None,
             raise ValueError("progress='bar' needs tqdm (pip install tqdm)")
         kind = "bar"
     else:
-        raise ValueError(f"progress must be True, False, None, 'auto', 'bar', 'lines' "
-                         f"or 'none', got {progress!r}")
+        raise ValueError(f"progress must be True, False, None, 'auto', 'bar', 'lines' or 'none', got {progress!r}")
     cls = {"bar": _Bar, "lines": _Lines, "none": _Silent}[kind]
     return cls(total, dt_s, columns)
-
-

@@ -24,6 +24,7 @@ Statuses (SI units throughout):
 * tau = eta/G: ``resolved`` when both are, ``lower_bound`` when eta is a lower
   bound and G resolved, else ``unresolved``.
 """
+
 from __future__ import annotations
 
 import csv
@@ -35,12 +36,36 @@ from pathlib import Path
 
 import numpy as np
 
-from .probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, UPPER_BOUND, Measurement, checkpoints, is_complete, log_path,
-                     better_G, measure_eta_creep, measure_eta_rate, measure_G, measure_G_affine, measure_G_tail,
-                     run_probes, unresolved)
+from .probes import (
+    LOWER_BOUND,
+    RESOLVED,
+    UNRESOLVED,
+    UPPER_BOUND,
+    Measurement,
+    better_G,
+    checkpoints,
+    is_complete,
+    log_path,
+    measure_eta_creep,
+    measure_eta_rate,
+    measure_G,
+    measure_G_affine,
+    measure_G_tail,
+    run_probes,
+    unresolved,
+)
 
-__all__ = ["ProbeResult", "analyze", "figures", "read_rheology", "format_table", "transition",
-           "transition_summary", "run_probes", "MIN_FIT_POINTS"]
+__all__ = [
+    "ProbeResult",
+    "analyze",
+    "figures",
+    "read_rheology",
+    "format_table",
+    "transition",
+    "transition_summary",
+    "run_probes",
+    "MIN_FIT_POINTS",
+]
 
 MIN_FIT_POINTS = 4
 
@@ -49,12 +74,12 @@ MIN_FIT_POINTS = 4
 class ProbeResult:
     """One probed damage level: its measurements (:class:`~pyhidem.probes.Measurement`)."""
 
-    level: str              # the checkpoint's level, e.g. "d0.9"
-    d: float                # damage at the checkpoint (fraction of intact beams)
+    level: str  # the checkpoint's level, e.g. "d0.9"
+    d: float  # damage at the checkpoint (fraction of intact beams)
     G: Measurement
     G_affine: Measurement
     eta: Measurement
-    eta2: Measurement | None = None      # the second rate (rate probes)
+    eta2: Measurement | None = None  # the second rate (rate probes)
 
     @property
     def G_Pa(self) -> float:
@@ -98,16 +123,21 @@ class ProbeResult:
         if not self.G.resolved:
             bound, name = self.G_upper_bound
             if self.eta.status in (RESOLVED, LOWER_BOUND) and bound > 0:
-                return Measurement(self.eta.value / bound, LOWER_BOUND, float("nan"),
-                                   f"G {self.G.status}; G <= {name} = {bound:.3g} Pa, so tau >= eta / {name}")
+                return Measurement(
+                    self.eta.value / bound,
+                    LOWER_BOUND,
+                    float("nan"),
+                    f"G {self.G.status}; G <= {name} = {bound:.3g} Pa, so tau >= eta / {name}",
+                )
             return unresolved(f"G {self.G.status}")
         if self.eta.status == RESOLVED:
             v = self.eta.value / self.G.value
             rel = math.hypot(self.eta.uncertainty / self.eta.value, self.G.uncertainty / self.G.value)
             return Measurement(v, RESOLVED, v * rel, "eta / G")
         if self.eta.status == LOWER_BOUND:
-            return Measurement(self.eta.value / self.G.value, LOWER_BOUND, float("nan"),
-                               "eta is a lower bound: so is eta / G")
+            return Measurement(
+                self.eta.value / self.G.value, LOWER_BOUND, float("nan"), "eta is a lower bound: so is eta / G"
+            )
         return unresolved(f"eta {self.eta.status}")
 
     @property
@@ -129,9 +159,16 @@ class ProbeResult:
         return math.log(s2 / s1) / math.log(r2 / r1)
 
     def to_dict(self) -> dict:
-        out = {"level": self.level, "d": self.d, "d_end": self.d_end, "G": self.G.to_dict(),
-               "G_affine": self.G_affine.to_dict(), "eta": self.eta.to_dict(), "tau": self.tau.to_dict(),
-               "eta_rate_exponent": self.rate_exponent}
+        out = {
+            "level": self.level,
+            "d": self.d,
+            "d_end": self.d_end,
+            "G": self.G.to_dict(),
+            "G_affine": self.G_affine.to_dict(),
+            "eta": self.eta.to_dict(),
+            "tau": self.tau.to_dict(),
+            "eta_rate_exponent": self.rate_exponent,
+        }
         if self.eta2 is not None:
             out["eta2"] = self.eta2.to_dict()
         return out
@@ -151,8 +188,9 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
         G = better_G(G, tail, "the G probe", "unloaded after the slow loading")
     G_ref = G.value if G.resolved else G_aff.value
     if "creep" in probes:
-        return ProbeResult(tag, d, G, G_aff, measure_eta_creep(log_path(folder, "creep", tag), probes["creep"],
-                                                               d_tolerance=d_tol))
+        return ProbeResult(
+            tag, d, G, G_aff, measure_eta_creep(log_path(folder, "creep", tag), probes["creep"], d_tolerance=d_tol)
+        )
     eta = measure_eta_rate(log_path(folder, "eta", tag), probes["eta"], G_ref, d_tolerance=d_tol)
     eta2 = measure_eta_rate(log_path(folder, "eta2", tag), probes["eta2"], G_ref, d_tolerance=d_tol)
     return ProbeResult(tag, d, G, G_aff, eta, eta2)
@@ -161,6 +199,7 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
 def _scene_d_tolerance(folder: Path) -> float:
     try:
         from .folder import RunFolder
+
         return float(json.loads(RunFolder(folder).scene_json.read_text())["probe_d_tolerance"])
     except (OSError, ValueError, KeyError):
         return 0.01
@@ -177,7 +216,7 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
     folder = rf.path
     run = rf.require_run()
     if rf.probe_dir.is_dir():
-        rf.check_scene()                       # only this scene's probe logs
+        rf.check_scene()  # only this scene's probe logs
     probes = run.get("probes", {})
     if "G" not in probes:
         raise ValueError(f"{folder}/run.json names no G probe (a deck from an older pyhidem: write it again)")
@@ -191,22 +230,34 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
         if bad:
             why = ", ".join(f"{k} {'incomplete' if log_path(folder, k, tag).exists() else 'missing'}" for k in bad)
             missing.append({"level": tag, "reason": why})
-            warnings.warn(f"pyhidem analyze: level {tag} left out: {why} (run `pyhidem probe {folder} "
-                          f"--level {tag}`)", stacklevel=2)
+            warnings.warn(
+                f"pyhidem analyze: level {tag} left out: {why} (run `pyhidem probe {folder} --level {tag}`)",
+                stacklevel=2,
+            )
             continue
         results.append(_read_level(folder, tag, probes, d_tol))
     results.sort(key=lambda r: -r.d)
     if not results:
-        raise FileNotFoundError(f"{folder}: none of the {len(expected)} checkpoint level(s) has complete probe "
-                                f"logs (run `pyhidem probe {folder}` first)")
+        raise FileNotFoundError(
+            f"{folder}: none of the {len(expected)} checkpoint level(s) has complete probe "
+            f"logs (run `pyhidem probe {folder}` first)"
+        )
     _write_csv(folder / "rheology.csv", results)
     doc = {
-        "units": {"d": "1 (fraction of intact beams)", "G_Pa": "Pa", "eta_Pa_s": "Pa s", "tau_s": "s",
-                  "G_affine_Pa": "Pa", "eta_rate_exponent": "1 (sigma ~ eps_dot^n)"},
-        "statuses": {"resolved": "measured, with its one-sigma uncertainty",
-                     "lower_bound": "the true value is at least this (eta of a solid, set by the window)",
-                     "upper_bound": "the true value is at most this (G_affine, the Voigt bound)",
-                     "unresolved": "not measured; the reason says why"},
+        "units": {
+            "d": "1 (fraction of intact beams)",
+            "G_Pa": "Pa",
+            "eta_Pa_s": "Pa s",
+            "tau_s": "s",
+            "G_affine_Pa": "Pa",
+            "eta_rate_exponent": "1 (sigma ~ eps_dot^n)",
+        },
+        "statuses": {
+            "resolved": "measured, with its one-sigma uncertainty",
+            "lower_bound": "the true value is at least this (eta of a solid, set by the window)",
+            "upper_bound": "the true value is at most this (G_affine, the Voigt bound)",
+            "unresolved": "not measured; the reason says why",
+        },
         "levels_expected": [t for t, _ in expected],
         "levels_missing": missing,
         "rows": [r.to_dict() for r in results],
@@ -234,13 +285,38 @@ def _write_csv(path: Path, results: list[ProbeResult]) -> None:
 
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["d", "G_Pa", "G_err_Pa", "G_status", "eta_Pa_s", "eta_err_Pa_s", "eta_status", "tau_s",
-                    "tau_status", "G_affine_Pa", "eta_rate_exponent"])
+        w.writerow(
+            [
+                "d",
+                "G_Pa",
+                "G_err_Pa",
+                "G_status",
+                "eta_Pa_s",
+                "eta_err_Pa_s",
+                "eta_status",
+                "tau_s",
+                "tau_status",
+                "G_affine_Pa",
+                "eta_rate_exponent",
+            ]
+        )
         for r in results:
             tau = r.tau
-            w.writerow([f"{r.d:.6g}", val(r.G), f"{r.G.uncertainty:.3g}", r.G.status, val(r.eta),
-                        f"{r.eta.uncertainty:.3g}", r.eta.status, val(tau), tau.status,
-                        f"{r.G_affine.value:.6g}", f"{r.rate_exponent:.3g}"])
+            w.writerow(
+                [
+                    f"{r.d:.6g}",
+                    val(r.G),
+                    f"{r.G.uncertainty:.3g}",
+                    r.G.status,
+                    val(r.eta),
+                    f"{r.eta.uncertainty:.3g}",
+                    r.eta.status,
+                    val(tau),
+                    tau.status,
+                    f"{r.G_affine.value:.6g}",
+                    f"{r.rate_exponent:.3g}",
+                ]
+            )
 
 
 def read_rheology(folder) -> dict[str, np.ndarray]:
@@ -272,8 +348,15 @@ def transition(rows: list[ProbeResult]) -> dict:
         # the nearest level above that says something: a resolved eta, or a lower bound above eta here
         # (a bound below it, e.g. rubble loading elastically for a while, allows any drop and is skipped);
         # unresolved levels inside an avalanche are skipped too, and both are counted
-        i = next((k for k in range(j - 1, -1, -1) if rows[k].eta.status == RESOLVED
-                  or (rows[k].eta.status == LOWER_BOUND and rows[k].eta.value > b.eta.value)), None)
+        i = next(
+            (
+                k
+                for k in range(j - 1, -1, -1)
+                if rows[k].eta.status == RESOLVED
+                or (rows[k].eta.status == LOWER_BOUND and rows[k].eta.value > b.eta.value)
+            ),
+            None,
+        )
         if i is None:
             continue
         a = rows[i]
@@ -282,18 +365,36 @@ def transition(rows: list[ProbeResult]) -> dict:
             best = (orders, a, b, j - i - 1)
     if best is None:
         n_res = sum(r.eta.status == RESOLVED for r in rows)
-        return {"found": False, "reason": f"no level with a resolved eta below a level with a value "
-                                          f"(resolved or a lower bound) ({n_res} resolved eta of {len(rows)})"}
+        return {
+            "found": False,
+            "reason": f"no level with a resolved eta below a level with a value "
+            f"(resolved or a lower bound) ({n_res} resolved eta of {len(rows)})",
+        }
     orders, a, b, skipped = best
-    out = {"found": orders > 0, "levels_between_unresolved": skipped, "d_before": a.d, "d_after": b.d, "eta_before": a.eta.value,
-           "eta_after": b.eta.value, "eta_before_status": a.eta.status, "eta_after_status": b.eta.status,
-           "orders": orders, "orders_is_lower_bound": a.eta.status == LOWER_BOUND,
-           "G_before": a.G_Pa, "G_after": b.G_Pa, "G_before_status": a.G.status, "G_after_status": b.G.status,
-           "G_orders": (math.log10(a.G.value / b.G.value) if a.G.resolved and b.G.resolved else None),
-           # G after unresolved but bounded above (its own bound or G_affine): G falls at least this far
-           "G_orders_at_least": (math.log10(a.G.value / b.G_upper_bound[0])
-                                 if a.G.resolved and not b.G.resolved and b.G_upper_bound[0] > 0 else None),
-           "G_after_upper_bound": (b.G_upper_bound[1] or None) if not b.G.resolved else None}
+    out = {
+        "found": orders > 0,
+        "levels_between_unresolved": skipped,
+        "d_before": a.d,
+        "d_after": b.d,
+        "eta_before": a.eta.value,
+        "eta_after": b.eta.value,
+        "eta_before_status": a.eta.status,
+        "eta_after_status": b.eta.status,
+        "orders": orders,
+        "orders_is_lower_bound": a.eta.status == LOWER_BOUND,
+        "G_before": a.G_Pa,
+        "G_after": b.G_Pa,
+        "G_before_status": a.G.status,
+        "G_after_status": b.G.status,
+        "G_orders": (math.log10(a.G.value / b.G.value) if a.G.resolved and b.G.resolved else None),
+        # G after unresolved but bounded above (its own bound or G_affine): G falls at least this far
+        "G_orders_at_least": (
+            math.log10(a.G.value / b.G_upper_bound[0])
+            if a.G.resolved and not b.G.resolved and b.G_upper_bound[0] > 0
+            else None
+        ),
+        "G_after_upper_bound": (b.G_upper_bound[1] or None) if not b.G.resolved else None,
+    }
     if orders <= 0:
         out["reason"] = "eta does not fall between any two neighbouring levels with a resolved lower side"
     return out
@@ -305,21 +406,28 @@ def transition_summary(rows: list[ProbeResult]) -> str:
     if not tr.get("found"):
         return f"transition: none measured ({tr['reason']})"
     bound = "at least " if tr["orders_is_lower_bound"] else ""
-    text = (f"transition: eta falls {bound}{tr['orders']:.2f} orders of magnitude between d = {tr['d_before']:.4f} "
-            f"({'>= ' if tr['orders_is_lower_bound'] else ''}{tr['eta_before']:.3g} Pa s) and d = "
-            f"{tr['d_after']:.4f} ({tr['eta_after']:.3g} Pa s, resolved)"
-            + (f", {tr['levels_between_unresolved']} level(s) between unresolved or bounded below it"
-               if tr["levels_between_unresolved"]
-               else ""))
+    text = (
+        f"transition: eta falls {bound}{tr['orders']:.2f} orders of magnitude between d = {tr['d_before']:.4f} "
+        f"({'>= ' if tr['orders_is_lower_bound'] else ''}{tr['eta_before']:.3g} Pa s) and d = "
+        f"{tr['d_after']:.4f} ({tr['eta_after']:.3g} Pa s, resolved)"
+        + (
+            f", {tr['levels_between_unresolved']} level(s) between unresolved or bounded below it"
+            if tr["levels_between_unresolved"]
+            else ""
+        )
+    )
     if tr["G_orders"] is not None:
-        text += (f"; G (resolved on both sides) {tr['G_before']:.3g} -> {tr['G_after']:.3g} Pa, "
-                 f"{tr['G_orders']:+.2f} orders")
+        text += (
+            f"; G (resolved on both sides) {tr['G_before']:.3g} -> {tr['G_after']:.3g} Pa, {tr['G_orders']:+.2f} orders"
+        )
     else:
         text += f"; G not resolved on both sides ({tr['G_before_status']}, {tr['G_after_status']})"
         if tr.get("G_orders_at_least") is not None:
-            text += (f", but G after is at most {tr['G_after_upper_bound']}, so G falls at least "
-                     f"{tr['G_orders_at_least']:.2f} "
-                     f"orders ({tr['G_before']:.3g} Pa -> <= {10 ** -tr['G_orders_at_least'] * tr['G_before']:.3g} Pa)")
+            text += (
+                f", but G after is at most {tr['G_after_upper_bound']}, so G falls at least "
+                f"{tr['G_orders_at_least']:.2f} "
+                f"orders ({tr['G_before']:.3g} Pa -> <= {10 ** -tr['G_orders_at_least'] * tr['G_before']:.3g} Pa)"
+            )
     return text
 
 
@@ -333,8 +441,10 @@ def _fit_resolved(rows: list[ProbeResult]):
     eta_res = np.array([r.eta.status == RESOLVED for r in rows])
     n = int(eta_res.sum())
     if n < MIN_FIT_POINTS:
-        return None, (f"{n} resolved eta value(s), need at least {MIN_FIT_POINTS} "
-                      f"({int(sum(r.eta.status == LOWER_BOUND for r in rows))} lower bounds are censored, not values)")
+        return None, (
+            f"{n} resolved eta value(s), need at least {MIN_FIT_POINTS} "
+            f"({int(sum(r.eta.status == LOWER_BOUND for r in rows))} lower bounds are censored, not values)"
+        )
     eta = np.array([r.eta.value if ok else np.nan for r, ok in zip(rows, eta_res)])
     eta_err = np.array([r.eta.uncertainty if ok else np.nan for r, ok in zip(rows, eta_res)])
     G = np.array([r.G_Pa for r in rows])
@@ -342,8 +452,7 @@ def _fit_resolved(rows: list[ProbeResult]):
     eta_err = np.where(np.isfinite(eta_err) & (eta_err > 0), eta_err, np.nan)
     use_err = bool(np.all(np.isfinite(eta_err[eta_res])))
     try:
-        return theory.fit_run(d, G, eta, G_err=G_err if use_err else None,
-                              eta_err=eta_err if use_err else None), ""
+        return theory.fit_run(d, G, eta, G_err=G_err if use_err else None, eta_err=eta_err if use_err else None), ""
     except theory.TheoryError as exc:
         return None, f"{type(exc).__name__}: {exc}"
 
@@ -363,13 +472,20 @@ def fit_theory(rows: list[ProbeResult]) -> dict:
     if res is None:
         return {"status": "not fitted", "reason": why, "n_resolved_eta": n}
     errs = all(math.isfinite(r.eta.uncertainty) and r.eta.uncertainty > 0 for r in rows if r.eta.resolved)
-    out = {"status": "fitted", "n_resolved_eta": n, "uncertainties": "one sigma" if errs else
-           "from the scatter (covariance)", **res.to_dict()}
+    out = {
+        "status": "fitted",
+        "n_resolved_eta": n,
+        "uncertainties": "one sigma" if errs else "from the scatter (covariance)",
+        **res.to_dict(),
+    }
     low = [r for r in rows if r.eta.status == LOWER_BOUND]
     if low and res.eta_sequence is not None:
         model = np.asarray(res.eta_sequence.curve(np.array([r.d for r in low])), dtype=float)
-        out["censored_violations"] = [{"level": r.level, "d": r.d, "eta_lower_bound": r.eta.value,
-                                       "eta_fitted": float(m)} for r, m in zip(low, model) if m < r.eta.value]
+        out["censored_violations"] = [
+            {"level": r.level, "d": r.d, "eta_lower_bound": r.eta.value, "eta_fitted": float(m)}
+            for r, m in zip(low, model)
+            if m < r.eta.value
+        ]
     return out
 
 
@@ -377,23 +493,30 @@ def fit_theory(rows: list[ProbeResult]) -> dict:
 def format_table(rows: list[ProbeResult]) -> str:
     """The rheology table as text (SI units), every value with its status:
     ``>=`` a lower bound, ``?`` unresolved (the reason is in rheology.json)."""
+
     def cell(m: Measurement, width: int = 11) -> str:
         if m.status == UNRESOLVED:
             return f"{'?':>{width + 2}s}"
         mark = ">=" if m.status == LOWER_BOUND else ("<=" if m.status == "upper_bound" else "  ")
         return f"{mark}{m.value:{width}.4g}"
 
-    lines = [f"{'d':>7s} {'G (Pa)':>13s} {'eta (Pa s)':>13s} {'tau (s)':>13s} {'G_affine (Pa)':>14s} "
-             f"{'n (sigma~rate^n)':>16s}"]
+    lines = [
+        f"{'d':>7s} {'G (Pa)':>13s} {'eta (Pa s)':>13s} {'tau (s)':>13s} {'G_affine (Pa)':>14s} "
+        f"{'n (sigma~rate^n)':>16s}"
+    ]
     for r in rows:
         n = r.rate_exponent
-        lines.append(f"{r.d:7.4f} {cell(r.G)} {cell(r.eta)} {cell(r.tau)} {cell(r.G_affine, 12)} "
-                     f"{(f'{n:.2f}' if math.isfinite(n) else '?'):>16s}")
-    lines.append(">= lower bound (eta of a solid: the stress rose elastically through the probe's window; tau "
-                 "of such an eta, or eta / G_affine where G is unresolved); "
-                 "<= upper bound (G_affine: every particle moved with the mean strain, the Voigt bound, not G; "
-                 "G where an unloading changed the stress by less than its fluctuations); "
-                 "? unresolved (reason in rheology.json)")
+        lines.append(
+            f"{r.d:7.4f} {cell(r.G)} {cell(r.eta)} {cell(r.tau)} {cell(r.G_affine, 12)} "
+            f"{(f'{n:.2f}' if math.isfinite(n) else '?'):>16s}"
+        )
+    lines.append(
+        ">= lower bound (eta of a solid: the stress rose elastically through the probe's window; tau "
+        "of such an eta, or eta / G_affine where G is unresolved); "
+        "<= upper bound (G_affine: every particle moved with the mean strain, the Voigt bound, not G; "
+        "G where an unloading changed the stress by less than its fluctuations); "
+        "? unresolved (reason in rheology.json)"
+    )
     return "\n".join(lines)
 
 
@@ -419,26 +542,45 @@ def figures(folder, results=None, log=print) -> list[Path]:
     ok = np.isfinite(d) & ((eta > 0) | (G > 0) | (G_aff > 0))
     if ok.any():
         fit, _ = _fit_resolved(results)
-        made.append(Path(figure4(d[ok], G[ok], eta[ok], fit if fit is not None else NoFit(),
-                                 folder / "figure4.png", eta_lower=lower[ok], G_inf=G_aff[ok],
-                                 title=f"{folder.name}: G(d), eta(d), tau(d)")))
+        made.append(
+            Path(
+                figure4(
+                    d[ok],
+                    G[ok],
+                    eta[ok],
+                    fit if fit is not None else NoFit(),
+                    folder / "figure4.png",
+                    eta_lower=lower[ok],
+                    G_inf=G_aff[ok],
+                    title=f"{folder.name}: G(d), eta(d), tau(d)",
+                )
+            )
+        )
     n_bad = int(np.sum(~np.isfinite(G)))
     if n_bad and log:
         log(f"figure4: {n_bad} probed level(s) without a resolved G (not drawn there)")
     if list((folder / "dumps").glob("atoms.*.txt")):
         from .figures import damage_map_figure, figure3, strain_map_figure
         from .runstats import run_statistics
+
         try:
             st = run_statistics(folder)
-        except (ValueError, FileNotFoundError) as exc:     # a statistic that cannot be computed here
+        except (ValueError, FileNotFoundError) as exc:  # a statistic that cannot be computed here
             if log:
                 log(f"figure3: not made ({exc})")
             return made
-        figure3(folder / "figure3.png", sizes=st.sizes, keels=st.keels, dstrain=st.dstrain,
-                spectrum=(st.k, st.P), window_s=st.time - st.time0,
-                title=f"{folder.name}: step {st.step}, d = {st.damage:.3f}")
-        damage_map_figure(st.damage_map, st.grid, folder / "damage_map.png",
-                          title=f"intact beams per cell, t = {st.time:.3g} s")
+        figure3(
+            folder / "figure3.png",
+            sizes=st.sizes,
+            keels=st.keels,
+            dstrain=st.dstrain,
+            spectrum=(st.k, st.P),
+            window_s=st.time - st.time0,
+            title=f"{folder.name}: step {st.step}, d = {st.damage:.3f}",
+        )
+        damage_map_figure(
+            st.damage_map, st.grid, folder / "damage_map.png", title=f"intact beams per cell, t = {st.time:.3g} s"
+        )
         strain_map_figure(st.strain, folder / "strain_map.png", window_s=st.time - st.time0)
         made += [folder / "figure3.png", folder / "damage_map.png", folder / "strain_map.png"]
     elif log:

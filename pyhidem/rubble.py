@@ -41,6 +41,7 @@ Example
 >>> r = rubble_preset("tiny", strain_rate=0.4)          # doctest: +SKIP
 >>> write_rubble(r, "rub-lg", engine="liggghts")       # doctest: +SKIP
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -51,17 +52,35 @@ import re
 import shutil
 import subprocess
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .scene import ParameterError, Settable
 
-__all__ = ["Rubble", "RubbleDeck", "RubbleResult", "ENGINES", "RUBBLE_PRESETS", "RUBBLE_SIZES",
-           "rubble_preset", "fragment_diameters", "pack", "rayleigh_time", "choose_rubble_timestep",
-           "tangential_damping_ratio", "write_rubble", "run_rubble", "read_rubble_log",
-           "analyze_rubble", "window_stress", "rubble_width_strain", "liggghts_executable", "LiggghtsError"]
+__all__ = [
+    "Rubble",
+    "RubbleDeck",
+    "RubbleResult",
+    "ENGINES",
+    "RUBBLE_PRESETS",
+    "RUBBLE_SIZES",
+    "rubble_preset",
+    "fragment_diameters",
+    "pack",
+    "rayleigh_time",
+    "choose_rubble_timestep",
+    "tangential_damping_ratio",
+    "write_rubble",
+    "run_rubble",
+    "read_rubble_log",
+    "analyze_rubble",
+    "window_stress",
+    "rubble_width_strain",
+    "liggghts_executable",
+    "LiggghtsError",
+]
 
 #: engines a rubble deck can be written for
 ENGINES = ("lammps", "liggghts")
@@ -97,7 +116,7 @@ class Rubble(Settable):
         thermo rows, no dumps).
     """
 
-    _kind = "rubble"      # names it in parameter errors (not a field)
+    _kind = "rubble"  # names it in parameter errors (not a field)
 
     size: str = "tiny"
     lx: float = 8.0
@@ -131,13 +150,27 @@ class Rubble(Settable):
     # -- validation ---------------------------------------------------------------
     def validate(self) -> None:
         """Raise :class:`~pyhidem.scene.ParameterError` naming the first bad parameter."""
+
         def positive(name):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
 
-        for name in ("lx", "ly", "lz", "d_min", "d_max", "packing", "rho_i", "E", "restitution",
-                     "strain_rate", "rate_ratio", "strain_max", "safety"):
+        for name in (
+            "lx",
+            "ly",
+            "lz",
+            "d_min",
+            "d_max",
+            "packing",
+            "rho_i",
+            "E",
+            "restitution",
+            "strain_rate",
+            "rate_ratio",
+            "strain_max",
+            "safety",
+        ):
             positive(name)
         if self.size not in RUBBLE_SIZES:
             raise ParameterError(f"size must be one of {list(RUBBLE_SIZES)}, got {self.size!r}")
@@ -145,11 +178,12 @@ class Rubble(Settable):
             raise ParameterError(f"d_max = {self.d_max} m must be >= d_min = {self.d_min} m")
         for name in ("lx", "ly", "lz"):
             if getattr(self, name) < 2 * self.d_max:
-                raise ParameterError(f"{name} = {getattr(self, name)} m must be >= 2 d_max = "
-                                     f"{2 * self.d_max} m")
+                raise ParameterError(f"{name} = {getattr(self, name)} m must be >= 2 d_max = {2 * self.d_max} m")
         if not self.packing < 0.6:
-            raise ParameterError(f"packing must be < 0.6 (random spheres between walls are packed "
-                                 f"without overlap only below jamming), got {self.packing}")
+            raise ParameterError(
+                f"packing must be < 0.6 (random spheres between walls are packed "
+                f"without overlap only below jamming), got {self.packing}"
+            )
         if not -1.0 < self.nu < 0.5:
             raise ParameterError(f"nu must be in (-1, 0.5), got {self.nu}")
         if not self.restitution <= 1.0:
@@ -163,8 +197,10 @@ class Rubble(Settable):
         if not self.strain_max < 0.5:
             raise ParameterError(f"strain_max must be < 0.5, got {self.strain_max}")
         if len(self.window) != 2 or not 0.0 <= self.window[0] < self.window[1] <= self.strain_max:
-            raise ParameterError(f"window must be (lo, hi) strains with 0 <= lo < hi <= strain_max = "
-                                 f"{self.strain_max}, got {self.window}")
+            raise ParameterError(
+                f"window must be (lo, hi) strains with 0 <= lo < hi <= strain_max = "
+                f"{self.strain_max}, got {self.window}"
+            )
         if self.safety > 1.0:
             raise ParameterError(f"safety must be in (0, 1], got {self.safety}")
         if self.dt is not None and not (math.isfinite(self.dt) and self.dt > 0):
@@ -306,8 +342,10 @@ def pack(rubble: Rubble, max_iter: int = 5000) -> tuple[np.ndarray, np.ndarray]:
         new = np.clip(pos + vel, lo, hi)
         vel, pos = new - pos, new
     else:
-        raise ValueError(f"packing = {r.packing}: the fragments could not be packed without "
-                         f"overlap in {max_iter} sweeps; use a smaller packing")
+        raise ValueError(
+            f"packing = {r.packing}: the fragments could not be packed without "
+            f"overlap in {max_iter} sweeps; use a smaller packing"
+        )
     return pos, d
 
 
@@ -322,8 +360,10 @@ def choose_rubble_timestep(rubble: Rubble) -> tuple[float, str]:
     """(dt in s, why): the given ``dt`` or ``safety`` x :func:`rayleigh_time`
     (the DEM convention for contacts; :func:`pyhidem.timestep.pick_timestep`)."""
     from .timestep import pick_timestep
-    bound = {f"smallest fragment (d = {rubble.d_min:g} m, E = {rubble.E:g} Pa, "
-             f"nu = {rubble.nu:g})": rayleigh_time(rubble)}
+
+    bound = {
+        f"smallest fragment (d = {rubble.d_min:g} m, E = {rubble.E:g} Pa, nu = {rubble.nu:g})": rayleigh_time(rubble)
+    }
     return pick_timestep(bound, rubble.safety, rubble.dt, what="Rayleigh time")
 
 
@@ -344,13 +384,13 @@ class RubbleDeck:
 
     folder: Path
     engine: str
-    decks: dict          # tag ("fast", "slow") -> deck path
+    decks: dict  # tag ("fast", "slow") -> deck path
     data_file: Path
     n_fragments: int
     dt: float
     dt_reason: str
-    steps: dict          # tag -> steps
-    rates: dict          # tag -> strain rate, 1/s
+    steps: dict  # tag -> steps
+    rates: dict  # tag -> strain rate, 1/s
 
 
 def _write_data(path: Path, pos: np.ndarray, d: np.ndarray, box: np.ndarray, rho: float) -> None:
@@ -419,10 +459,29 @@ def write_rubble(rubble: Rubble, out, engine: str = "lammps") -> RubbleDeck:
     template = DECKS_DIR / f"rubble.{ext}"
     if not template.exists():
         raise FileNotFoundError(f"no deck template {template.name} in {DECKS_DIR}")
-    common = dict(size=r.size, n=len(d), d_min=r.d_min, d_max=r.d_max, ly=r.ly, lx=r.lx, lz=r.lz,
-                  P=r.confining_pressure, g=r.g, dt=dt, dt_reason=reason, data_file="rubble.data",
-                  skin=0.1 * r.d_min, E=r.E, nu=r.nu, restitution=r.restitution, friction=r.friction,
-                  rho_i=r.rho_i, area_y=r.lx * r.lz, area_x=r.ly * r.lz, strain_max=r.strain_max)
+    common = dict(
+        size=r.size,
+        n=len(d),
+        d_min=r.d_min,
+        d_max=r.d_max,
+        ly=r.ly,
+        lx=r.lx,
+        lz=r.lz,
+        P=r.confining_pressure,
+        g=r.g,
+        dt=dt,
+        dt_reason=reason,
+        data_file="rubble.data",
+        skin=0.1 * r.d_min,
+        E=r.E,
+        nu=r.nu,
+        restitution=r.restitution,
+        friction=r.friction,
+        rho_i=r.rho_i,
+        area_y=r.lx * r.lz,
+        area_x=r.ly * r.lz,
+        strain_max=r.strain_max,
+    )
     if engine == "lammps":
         common["x_gamma_t"] = tangential_damping_ratio(r.nu)
     else:
@@ -432,8 +491,7 @@ def write_rubble(rubble: Rubble, out, engine: str = "lammps") -> RubbleDeck:
         _write_stl(out / "wall_top.stl", r.ly, x0, x1, z0, z1, -1.0)
         _write_stl(out / "wall_bottom.stl", 0.0, x0, x1, z0, z1, 1.0)
         common.update(stl_top="wall_top.stl", stl_bot="wall_bottom.stl")
-    gravity = (f"fix             gravity all gravity {r.g!r} vector 0 0 -1" if r.g > 0
-               else "# (no gravity)")
+    gravity = f"fix             gravity all gravity {r.g!r} vector 0 0 -1" if r.g > 0 else "# (no gravity)"
     decks, steps = {}, {}
     for tag, rate in r.rates().items():
         name = f"in.{ext}" if tag == "fast" else f"in.{tag}.{ext}"
@@ -441,28 +499,57 @@ def write_rubble(rubble: Rubble, out, engine: str = "lammps") -> RubbleDeck:
         thermo = r.thermo_every or max(1, n_steps // 400)
         if r.dump_every:
             (out / "dumps").mkdir(exist_ok=True)
-            dumps = (f"dump            frags all custom {r.dump_every} dumps/{tag}.*.txt "
-                     "id type radius x y z vx vy vz\n")
+            dumps = f"dump            frags all custom {r.dump_every} dumps/{tag}.*.txt id type radius x y z vx vy vz\n"
             # LIGGGHTS (an older LAMMPS) takes one format for the whole line and
             # writes 6 digits without it
-            dumps += ('dump_modify     frags sort id format "%d %d' + " %.10g" * 7 + '"'
-                      if engine == "liggghts" else "dump_modify     frags sort id format float %.10g")
+            dumps += (
+                'dump_modify     frags sort id format "%d %d' + " %.10g" * 7 + '"'
+                if engine == "liggghts"
+                else "dump_modify     frags sort id format float %.10g"
+            )
         else:
             dumps = "# (no dumps: dump_every)"
-        text = render_file(template, template.name,
-                           dict(common, deck_name=name, strain_rate=rate, v_wall=rate * r.ly, steps=n_steps,
-                                thermo=thermo, dumps=dumps, gravity=gravity))
+        text = render_file(
+            template,
+            template.name,
+            dict(
+                common,
+                deck_name=name,
+                strain_rate=rate,
+                v_wall=rate * r.ly,
+                steps=n_steps,
+                thermo=thermo,
+                dumps=dumps,
+                gravity=gravity,
+            ),
+        )
         (out / name).write_text(text)
         decks[tag], steps[tag] = out / name, n_steps
-    meta = {"engine": engine, "rubble": r.to_dict(), "n_fragments": int(len(d)), "dt_s": dt,
-            "dt_reason": reason, "rates_1_per_s": r.rates(), "steps": steps,
-            "decks": {k: v.name for k, v in decks.items()},
-            "logs": {k: _log_name(engine, k) for k in decks},
-            "packing_fraction": float(np.sum(math.pi / 6 * d**3) / (r.lx * r.ly * r.lz)),
-            "units": {"sigma": "Pa", "eta": "Pa s", "rates": "1/s", "lengths": "m"}}
+    meta = {
+        "engine": engine,
+        "rubble": r.to_dict(),
+        "n_fragments": int(len(d)),
+        "dt_s": dt,
+        "dt_reason": reason,
+        "rates_1_per_s": r.rates(),
+        "steps": steps,
+        "decks": {k: v.name for k, v in decks.items()},
+        "logs": {k: _log_name(engine, k) for k in decks},
+        "packing_fraction": float(np.sum(math.pi / 6 * d**3) / (r.lx * r.ly * r.lz)),
+        "units": {"sigma": "Pa", "eta": "Pa s", "rates": "1/s", "lengths": "m"},
+    }
     (out / "rubble.json").write_text(json.dumps(meta, indent=1) + "\n")
-    return RubbleDeck(folder=out, engine=engine, decks=decks, data_file=out / "rubble.data",
-                      n_fragments=int(len(d)), dt=dt, dt_reason=reason, steps=steps, rates=r.rates())
+    return RubbleDeck(
+        folder=out,
+        engine=engine,
+        decks=decks,
+        data_file=out / "rubble.data",
+        n_fragments=int(len(d)),
+        dt=dt,
+        dt_reason=reason,
+        steps=steps,
+        rates=r.rates(),
+    )
 
 
 def _log_name(engine: str, tag: str) -> str:
@@ -489,11 +576,9 @@ def _run_liggghts(folder: Path, deck: str, log: str, timeout: float | None) -> s
     # output (the ERROR line included): make stdout line-buffered
     if shutil.which("stdbuf"):
         cmd = ["stdbuf", "-oL", "-eL"] + cmd
-    env = {k: v for k, v in os.environ.items()
-           if not k.startswith(("OMPI_", "PMIX_", "PMI_", "HYDRA_", "MPICH_"))}
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_", "HYDRA_", "MPICH_"))}
     env["OMP_NUM_THREADS"] = "1"
-    proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True, errors="replace", env=env,
-                          timeout=timeout)
+    proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True, errors="replace", env=env, timeout=timeout)
     out = proc.stdout + proc.stderr
     if proc.returncode != 0 or "ERROR" in proc.stdout:
         m = re.search(r"^.*ERROR.*$", out, re.M)
@@ -587,9 +672,9 @@ class RubbleResult:
     """What :func:`analyze_rubble` measured in one folder (SI units)."""
 
     engine: str
-    rates: dict          # tag -> strain rate, 1/s
-    sigma: dict          # tag -> mean effective stress over the window, Pa
-    sigma_sem: dict      # tag -> its standard error (block averages), Pa
+    rates: dict  # tag -> strain rate, 1/s
+    sigma: dict  # tag -> mean effective stress over the window, Pa
+    sigma_sem: dict  # tag -> its standard error (block averages), Pa
     eta_Pa_s: float
     window: tuple
 
@@ -599,9 +684,11 @@ class RubbleResult:
         return self.sigma["fast"]
 
     def to_dict(self) -> dict:
-        return {**dataclasses.asdict(self), "sigma_Pa": self.sigma_Pa,
-                "units": {"rates": "1/s", "sigma": "Pa", "sigma_sem": "Pa", "eta_Pa_s": "Pa s",
-                          "window": "1 (strain)"}}
+        return {
+            **dataclasses.asdict(self),
+            "sigma_Pa": self.sigma_Pa,
+            "units": {"rates": "1/s", "sigma": "Pa", "sigma_sem": "Pa", "eta_Pa_s": "Pa s", "window": "1 (strain)"},
+        }
 
 
 def window_stress(t: dict, window) -> tuple[float, float]:
@@ -643,8 +730,7 @@ def analyze_rubble(folder, window=None) -> RubbleResult:
         sigma[tag], sem[tag] = window_stress(read_rubble_log(folder / log), window)
     rates = meta["rates_1_per_s"]
     eta = (sigma["fast"] - sigma["slow"]) / (rates["fast"] - rates["slow"])
-    res = RubbleResult(engine=meta["engine"], rates=rates, sigma=sigma, sigma_sem=sem, eta_Pa_s=eta,
-                       window=window)
+    res = RubbleResult(engine=meta["engine"], rates=rates, sigma=sigma, sigma_sem=sem, eta_Pa_s=eta, window=window)
     (folder / "rubble_result.json").write_text(json.dumps(res.to_dict(), indent=1) + "\n")
     return res
 

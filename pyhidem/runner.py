@@ -18,6 +18,7 @@ the resume deck, which reads the restart file named by the LAMMPS variable
 ``restart_file``.  :func:`pyhidem.slurm.write_slurm` writes a SLURM batch script doing the
 same on a cluster.
 """
+
 from __future__ import annotations
 
 import json
@@ -33,10 +34,9 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 from .dumps import ThermoParser
-from .folder import (RunFolder, cut_back, merge_energy, register_child,
-                     restart_step, unregister_child)
-from .progress import Progress, make_progress
+from .folder import RunFolder, cut_back, merge_energy, register_child, restart_step, unregister_child
 from .launch import LammpsError, launch_command, rank_error, terminate
+from .progress import Progress, make_progress
 
 __all__ = ["RunResult", "LammpsError", "run", "read_run_json", "find_restart"]
 
@@ -130,8 +130,7 @@ def read_run_json(dir) -> dict:
     out = dict(data)
     total = data.get("total_steps")
     if total is not None:
-        if isinstance(total, bool) or not isinstance(total, (int, float)) or total < 0 \
-                or int(total) != total:
+        if isinstance(total, bool) or not isinstance(total, (int, float)) or total < 0 or int(total) != total:
             raise ValueError(f"{path}: total_steps must be a non-negative integer, got {total!r}")
         total = int(total)
     out["total_steps"] = total
@@ -147,15 +146,13 @@ def read_run_json(dir) -> dict:
         raise ValueError(f"{path}: thermo_columns must be an object, got {given!r}")
     cols.update({k: v for k, v in given.items() if v})
     out["thermo_columns"] = cols
-    for key, default in (("restart_glob", DEFAULT_RESTART_GLOB),
-                         ("resume_deck", DEFAULT_RESUME_DECK)):
+    for key, default in (("restart_glob", DEFAULT_RESTART_GLOB), ("resume_deck", DEFAULT_RESUME_DECK)):
         v = data.get(key) or default
         if not isinstance(v, str):
             raise ValueError(f"{path}: {key} must be a string, got {v!r}")
         out[key] = v
     if Path(out["restart_glob"]).is_absolute() or ".." in Path(out["restart_glob"]).parts:
-        raise ValueError(f"{path}: restart_glob must be relative to the run folder, "
-                         f"got {out['restart_glob']!r}")
+        raise ValueError(f"{path}: restart_glob must be relative to the run folder, got {out['restart_glob']!r}")
     return out
 
 
@@ -242,8 +239,17 @@ def _reader(stream, q: queue.Queue) -> None:
         q.put(None)
 
 
-def run(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True, resume: bool = True,
-        lmp=None, env=None, timeout=None, log=None) -> RunResult:
+def run(
+    dir,
+    np: int = 1,
+    launcher: str | None = "mpiexec",
+    progress=True,
+    resume: bool = True,
+    lmp=None,
+    env=None,
+    timeout=None,
+    log=None,
+) -> RunResult:
     """Run a folder's deck; see :func:`_run_once` for the parameters.
 
     The folder is locked while the run works in it (:meth:`RunFolder.lock
@@ -270,21 +276,41 @@ def run(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True, resum
     with RunFolder(d).lock("run", log=log):
         while True:
             try:
-                return _run_once(d, np=np, launcher=launcher, progress=progress, resume=resume,
-                                 lmp=lmp, env=env, timeout=timeout, note=note, notes=notes)
+                return _run_once(
+                    d,
+                    np=np,
+                    launcher=launcher,
+                    progress=progress,
+                    resume=resume,
+                    lmp=lmp,
+                    env=env,
+                    timeout=timeout,
+                    note=note,
+                    notes=notes,
+                )
             except LammpsError as exc:
                 bad = getattr(exc, "resumed_from", None)
                 if bad is None or "restart" not in str(exc).lower() or not Path(bad).exists():
                     raise
                 Path(bad).rename(Path(str(bad) + ".bad"))
-                note(f"{Path(bad).relative_to(d)} cannot be read (cut short?): renamed "
-                     f"{Path(bad).name}.bad, resuming from the one before")
+                note(
+                    f"{Path(bad).relative_to(d)} cannot be read (cut short?): renamed "
+                    f"{Path(bad).name}.bad, resuming from the one before"
+                )
 
 
-def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
-        resume: bool = True, lmp: str | Sequence[str] | None = None,
-        env: Mapping[str, str] | None = None, timeout: float | None = None,
-        note=None, notes=None) -> RunResult:
+def _run_once(
+    dir,
+    np: int = 1,
+    launcher: str | None = "mpiexec",
+    progress=True,
+    resume: bool = True,
+    lmp: str | Sequence[str] | None = None,
+    env: Mapping[str, str] | None = None,
+    timeout: float | None = None,
+    note=None,
+    notes=None,
+) -> RunResult:
     """Run LAMMPS on a run folder, with progress, errors and resume.
 
     Runs ``lmp -in in.lammps -log log.lammps`` in ``dir`` (under the MPI
@@ -396,20 +422,26 @@ def _run_once(dir, np: int = 1, launcher: str | None = "mpiexec", progress=True,
     warnings = []
     break_log = _break_log(cfg)
     if RunFolder(d).is_pyhidem() and break_log:
-        w = _check_break_log(d / break_log, cfg["thermo_columns"].get("breaks"),
-                             cfg["thermo_columns"].get("step", "Step"), out.last_row)
+        w = _check_break_log(
+            d / break_log, cfg["thermo_columns"].get("breaks"), cfg["thermo_columns"].get("step", "Step"), out.last_row
+        )
         if w:
             warnings.append(w)
-    return RunResult(returncode=rc, log_path=d / LOG,
-                     steps_done=bar.step if bar.step is not None else 0,
-                     wall_s=wall, resumed_from=resumed_from, command=cmd,
-                     notes=list(notes), warnings=warnings)
+    return RunResult(
+        returncode=rc,
+        log_path=d / LOG,
+        steps_done=bar.step if bar.step is not None else 0,
+        wall_s=wall,
+        resumed_from=resumed_from,
+        command=cmd,
+        notes=list(notes),
+        warnings=warnings,
+    )
 
 
 def _run_env(timeout, resume, env) -> dict[str, str]:
     """The child's environment, after checking :func:`_run_once`'s plain arguments."""
-    if timeout is not None and (isinstance(timeout, bool) or
-                                not isinstance(timeout, (int, float)) or not timeout > 0):
+    if timeout is not None and (isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not timeout > 0):
         raise ValueError(f"timeout must be a positive number of seconds or None, got {timeout!r}")
     if not isinstance(resume, bool):
         raise ValueError(f"resume must be True or False, got {resume!r}")
@@ -441,14 +473,12 @@ def _start(d: Path, cfg: dict, resume: bool, note) -> tuple[list[str], Path, Pat
         step = restart_step(restart)
         if step is None:
             step = _last_int(restart.name)
-        note(f"resuming from {restart.relative_to(d).as_posix()}"
-             + (f" (step {step})" if step is not None else ""))
+        note(f"resuming from {restart.relative_to(d).as_posix()}" + (f" (step {step})" if step is not None else ""))
         if ours and step is not None:
             for msg in cut_back(d, step, restart_glob, break_log=break_log):
                 note(f"resuming at step {step}: {msg}")
         _rotate_log(d)
-        args = ["-in", cfg["resume_deck"], "-log", LOG,
-                "-var", "restart_file", restart.relative_to(d).as_posix()]
+        args = ["-in", cfg["resume_deck"], "-log", LOG, "-var", "restart_file", restart.relative_to(d).as_posix()]
         return args, resume_deck, restart
     if not resume and ours:
         gone = rf.clear_results()
@@ -460,16 +490,16 @@ def _start(d: Path, cfg: dict, resume: bool, note) -> tuple[list[str], Path, Pat
     elif ours:
         gone = rf.clear_run_outputs(restart_glob, break_log)
         if gone:
-            note(f"no restart file to resume from: starting over without the "
-                 f"earlier start's outputs ({gone})")
+            note(f"no restart file to resume from: starting over without the earlier start's outputs ({gone})")
     return ["-in", DECK, "-log", LOG], d / DECK, None
 
 
 @dataclass
 class _Output:
     """What :func:`_stream` kept of the screen output."""
+
     tail: deque = field(default_factory=lambda: deque(maxlen=400))
-    error_lines: list = field(default_factory=list)   # the first ERROR line and the few after it
+    error_lines: list = field(default_factory=list)  # the first ERROR line and the few after it
     last_row: dict = field(default_factory=dict)
 
     def take(self, line: str) -> None:
@@ -480,19 +510,28 @@ class _Output:
             self.error_lines.append(line)
 
 
-def _stream(cmd: list[str], d: Path, full_env: dict, timeout: float | None,
-            parser: ThermoParser, bar: Progress) -> tuple[int, _Output]:
+def _stream(
+    cmd: list[str], d: Path, full_env: dict, timeout: float | None, parser: ThermoParser, bar: Progress
+) -> tuple[int, _Output]:
     """Run ``cmd`` in ``d`` in a process group of its own, feeding its screen
     output to the parser and the progress; stop the group on any exception
     (Ctrl-C, the timeout)."""
     out = _Output()
     deadline = _time.monotonic() + timeout if timeout is not None else None
-    rank_error(d, remove=True)                 # an earlier run's rank files
+    rank_error(d, remove=True)  # an earlier run's rank files
     try:
-        proc = subprocess.Popen(cmd, cwd=d, env=full_env, stdin=subprocess.DEVNULL,
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                text=True, errors="replace", bufsize=1,
-                                start_new_session=True)
+        proc = subprocess.Popen(
+            cmd,
+            cwd=d,
+            env=full_env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            errors="replace",
+            bufsize=1,
+            start_new_session=True,
+        )
     except BaseException:
         _close_quietly(bar)
         raise
@@ -569,8 +608,10 @@ def _check_break_log(path: Path, column: str | None, step_col: str, last_row: di
                     pass
     if n == counted:
         return None
-    return (f"{path.name} holds {n} breaks up to step {step}, the run counted {counted} "
-            f"({column}): the break log is {'incomplete' if n < counted else 'duplicated'}")
+    return (
+        f"{path.name} holds {n} breaks up to step {step}, the run counted {counted} "
+        f"({column}): the break log is {'incomplete' if n < counted else 'duplicated'}"
+    )
 
 
 def _read_text(path: Path) -> str:
@@ -585,5 +626,3 @@ def _close_quietly(bar: Progress) -> None:
         bar.close()
     except Exception:
         pass
-
-

@@ -5,6 +5,7 @@ the fracture pattern's spectrum and the damage map at one dumped step.
 ``run.json``) and hands plain arrays to :mod:`pyhidem.fragments`, which knows
 nothing of run folders.
 """
+
 from __future__ import annotations
 
 import json
@@ -15,9 +16,21 @@ from pathlib import Path
 import numpy as np
 
 from .folder import RunFolder
-from .fragments import (Grid2D, StrainField, _finite_scalar, cell_strain, common_positions,
-                        damage_map, density_map, fragment_area, fragment_sizes, ice_draft_map,
-                        keel_depths, radial_power_spectrum, strain_changes)
+from .fragments import (
+    Grid2D,
+    StrainField,
+    _finite_scalar,
+    cell_strain,
+    common_positions,
+    damage_map,
+    density_map,
+    fragment_area,
+    fragment_sizes,
+    ice_draft_map,
+    keel_depths,
+    radial_power_spectrum,
+    strain_changes,
+)
 
 __all__ = ["RunStatistics", "run_statistics"]
 
@@ -73,10 +86,17 @@ class RunStatistics:
     info: dict
 
 
-def run_statistics(run_dir, *, step: int | None = None, window: float = 30.0,
-                   cell: float | None = None, keel_cell: float | None = None,
-                   keel_threshold: float = 0.0, data_file: str = RunFolder.DATA,
-                   break_log: str = RunFolder.BREAKS) -> RunStatistics:
+def run_statistics(
+    run_dir,
+    *,
+    step: int | None = None,
+    window: float = 30.0,
+    cell: float | None = None,
+    keel_cell: float | None = None,
+    keel_threshold: float = 0.0,
+    data_file: str = RunFolder.DATA,
+    break_log: str = RunFolder.BREAKS,
+) -> RunStatistics:
     """Compute the Figure-3 statistics of a pyhidem run folder.
 
     Parameters
@@ -128,8 +148,7 @@ def run_statistics(run_dir, *, step: int | None = None, window: float = 30.0,
         thickness = float(z.max() - z.min() + d0 / math.sqrt(2.0))
     files = dump_files(rd)
     steps = np.array([dump_step(f) for f in files])
-    i1 = len(files) - 1 if step is None else int(np.flatnonzero(steps == step)[0]) \
-        if np.any(steps == step) else None
+    i1 = len(files) - 1 if step is None else int(np.flatnonzero(steps == step)[0]) if np.any(steps == step) else None
     if i1 is None:
         raise ValueError(f"step: no dump at step {step} (dumps at {steps.tolist()})")
     t1 = steps[i1] * dt
@@ -161,15 +180,31 @@ def run_statistics(run_dir, *, step: int | None = None, window: float = 30.0,
 
     sel = breaks["step"] <= f1.step
     dens = density_map(breaks["x"][sel], breaks["y"][sel], grid)
-    k, P = radial_power_spectrum(dens, grid.dx, grid.dy) if min(grid.shape) >= 4 else (
-        np.zeros(0), np.zeros(0))
+    k, P = radial_power_spectrum(dens, grid.dx, grid.dy) if min(grid.shape) >= 4 else (np.zeros(0), np.zeros(0))
     dmap = damage_map(pos1, f1.ids, data.bonds, ok, grid)
-    return RunStatistics(step=int(f1.step), time=float(t1), step0=int(f0.step),
-                         time0=float(f0.step * dt),
-                         damage=float(ok.sum() / n_full) if n_full else 1.0,
-                         sizes=sizes, areas=areas, keels=keels, level_draft=level,
-                         strain=strain, dstrain=dstrain, k=k, P=P, grid=grid,
-                         damage_map=dmap,
-                         info={"d0_m": d0, "thickness_m": float(thickness), "dt_s": float(dt),
-                               "cell_m": cell, "keel_cell_m": keel_cell,
-                               "dump_end": str(files[i1]), "dump_start": str(files[i0])})
+    return RunStatistics(
+        step=int(f1.step),
+        time=float(t1),
+        step0=int(f0.step),
+        time0=float(f0.step * dt),
+        damage=float(ok.sum() / n_full) if n_full else 1.0,
+        sizes=sizes,
+        areas=areas,
+        keels=keels,
+        level_draft=level,
+        strain=strain,
+        dstrain=dstrain,
+        k=k,
+        P=P,
+        grid=grid,
+        damage_map=dmap,
+        info={
+            "d0_m": d0,
+            "thickness_m": float(thickness),
+            "dt_s": float(dt),
+            "cell_m": cell,
+            "keel_cell_m": keel_cell,
+            "dump_end": str(files[i1]),
+            "dump_start": str(files[i0]),
+        },
+    )

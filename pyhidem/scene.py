@@ -13,12 +13,13 @@ Example
 >>> s.thickness, s.d0
 (10.0, 2.0)
 """
+
 from __future__ import annotations
 
 import dataclasses
 import math
 import warnings
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -298,6 +299,7 @@ class Scene(Settable):
         m = self.particle_mass
         inertia = 0.4 * m * (0.5 * self.d0) ** 2
         from .bpm import beam_section
+
         L, E = self.d0, self.E
         sec = beam_section(E, self.nu, self.w)
         ka = E * sec["A"] / L
@@ -305,8 +307,12 @@ class Scene(Settable):
         kr = 4 * E * sec["I"] / L
         kt = sec["G"] * sec["J"] / L
         z = self.beam_damping
-        return (2 * z * math.sqrt(ka * m / 2), 2 * z * math.sqrt(ks * m / 2),
-                2 * z * math.sqrt(kr * inertia / 2), 2 * z * math.sqrt(kt * inertia / 2))
+        return (
+            2 * z * math.sqrt(ka * m / 2),
+            2 * z * math.sqrt(ks * m / 2),
+            2 * z * math.sqrt(kr * inertia / 2),
+            2 * z * math.sqrt(kt * inertia / 2),
+        )
 
     def settle_seconds(self) -> float:
         """Settling time, s: the given one, else 20 crossings of the thickness by
@@ -322,7 +328,7 @@ class Scene(Settable):
             return [self.eps_c]
         n = self.strength_types
         u = (np.arange(n) + 0.5) / n
-        q = (-np.log1p(-u)) ** (1.0 / self.strength_weibull)      # Weibull quantiles, unit scale
+        q = (-np.log1p(-u)) ** (1.0 / self.strength_weibull)  # Weibull quantiles, unit scale
         return [float(v) for v in self.eps_c * q / q.mean()]
 
     # -- validation -----------------------------------------------------------
@@ -344,15 +350,32 @@ class Scene(Settable):
 
     def _validate_geometry(self) -> None:
         """Sizes, densities, rates and the lattice fitting in the ice."""
-        for name in ("lx", "ly", "thickness", "d0", "E", "width_ratio", "eps_c", "rho_i", "rho_w",
-                     "g", "strain_rate", "strain_max", "boundary_stiffness", "safety"):
+        for name in (
+            "lx",
+            "ly",
+            "thickness",
+            "d0",
+            "E",
+            "width_ratio",
+            "eps_c",
+            "rho_i",
+            "rho_w",
+            "g",
+            "strain_rate",
+            "strain_max",
+            "boundary_stiffness",
+            "safety",
+        ):
             self._positive(name)
         if self.thickness_max is not None and not self.thickness_max >= self.thickness:
-            raise ParameterError(f"thickness_max must be >= thickness = {self.thickness} m or None, "
-                                 f"got {self.thickness_max}")
+            raise ParameterError(
+                f"thickness_max must be >= thickness = {self.thickness} m or None, got {self.thickness_max}"
+            )
         if self.d0 > self.thickness:
-            raise ParameterError(f"d0 = {self.d0} m must not exceed thickness = {self.thickness} m "
-                                 "(at least one particle layer through the ice)")
+            raise ParameterError(
+                f"d0 = {self.d0} m must not exceed thickness = {self.thickness} m "
+                "(at least one particle layer through the ice)"
+            )
         for name in ("lx", "ly"):
             if getattr(self, name) < 4 * self.d0:
                 raise ParameterError(f"{name} = {getattr(self, name)} m must be >= 4 d0 = {4 * self.d0} m")
@@ -362,16 +385,22 @@ class Scene(Settable):
         if not -1.0 < self.nu < 0.5:
             raise ParameterError(f"nu must be in (-1, 0.5), got {self.nu}")
         if not 0.0 <= self.perturbation < MAX_PERTURBATION:
-            raise ParameterError(f"perturbation must be in [0, {MAX_PERTURBATION:.4f}) (fraction of d0), "
-                                 f"got {self.perturbation}")
+            raise ParameterError(
+                f"perturbation must be in [0, {MAX_PERTURBATION:.4f}) (fraction of d0), got {self.perturbation}"
+            )
         if not 0.0 <= self.porosity < 1.0:
             raise ParameterError(f"porosity must be in [0, 1), got {self.porosity}")
-        if self.strength_weibull is not None and not (math.isfinite(self.strength_weibull)
-                                                      and self.strength_weibull > 0):
-            raise ParameterError(f"strength_weibull must be a Weibull modulus > 0 or None, got "
-                                 f"{self.strength_weibull!r}")
-        if isinstance(self.strength_types, bool) or not isinstance(self.strength_types, int) \
-                or not 1 <= self.strength_types <= 1000:
+        if self.strength_weibull is not None and not (
+            math.isfinite(self.strength_weibull) and self.strength_weibull > 0
+        ):
+            raise ParameterError(
+                f"strength_weibull must be a Weibull modulus > 0 or None, got {self.strength_weibull!r}"
+            )
+        if (
+            isinstance(self.strength_types, bool)
+            or not isinstance(self.strength_types, int)
+            or not 1 <= self.strength_types <= 1000
+        ):
             raise ParameterError(f"strength_types must be an integer in [1, 1000], got {self.strength_types!r}")
         if self.strength_weibull is not None:
             weakest = min(self.strength_levels()) / self.eps_c
@@ -380,19 +409,20 @@ class Scene(Settable):
                     f"strength_weibull = {self.strength_weibull:g} with strength_types = {self.strength_types} "
                     f"gives a weakest class with eps_c = {weakest:.2e} x the mean (below "
                     f"{MIN_STRENGTH_RATIO:g}): those beams break at the first vibration, they are porosity, "
-                    "not strength; use a larger modulus, fewer types, or porosity")
+                    "not strength; use a larger modulus, fewer types, or porosity"
+                )
         if self.alpha < 0:
             raise ParameterError(f"alpha must be >= 0 (m), got {self.alpha}")
 
     def _validate_physics(self) -> None:
         """Floating, confinement, damping, contacts."""
         if self.rho_i >= self.rho_w:
-            raise ParameterError(f"rho_i = {self.rho_i} must be < rho_w = {self.rho_w} kg/m^3 for "
-                                 "floating ice")
+            raise ParameterError(f"rho_i = {self.rho_i} must be < rho_w = {self.rho_w} kg/m^3 for floating ice")
         if self.confinement not in CONFINEMENTS:
             raise ParameterError(f"confinement must be one of {list(CONFINEMENTS)}, got {self.confinement!r}")
-        if self.confining_pressure is not None and not (math.isfinite(self.confining_pressure)
-                                                        and self.confining_pressure >= 0):
+        if self.confining_pressure is not None and not (
+            math.isfinite(self.confining_pressure) and self.confining_pressure >= 0
+        ):
             raise ParameterError(f"confining_pressure must be >= 0 (Pa) or None, got {self.confining_pressure!r}")
         for name in ("beam_damping", "water_drag", "friction"):
             if getattr(self, name) < 0:
@@ -420,7 +450,8 @@ class Scene(Settable):
             raise ParameterError(
                 f"strain_rate = {self.strain_rate} 1/s is not quasi-static for this scene: the "
                 f"strain added while an elastic wave crosses it ({transit:.3g} s) must be < 1e-3; "
-                f"use strain_rate <= {1e-3 / transit:.3g} 1/s")
+                f"use strain_rate <= {1e-3 / transit:.3g} 1/s"
+            )
         # brittle fracture is only quasi-static when the strain added while a
         # wave crosses a fracture's reach (the scene, at most 5 thicknesses) is
         # small against the beams' critical strain; faster loading shatters the
@@ -433,21 +464,37 @@ class Scene(Settable):
                 f"while an elastic wave crosses {reach:.3g} m ({t_reach:.3g} s), more than 0.1 eps_c = "
                 f"{0.1 * self.eps_c:.2g}: fracture will be dynamic (more shattering, fewer states near "
                 f"the transition); strain_rate <= {0.1 * self.eps_c / t_reach:.3g} 1/s is quasi-static "
-                "for fracture", DynamicLoadingWarning, stacklevel=4)
+                "for fracture",
+                DynamicLoadingWarning,
+                stacklevel=4,
+            )
 
     def _validate_probes(self) -> None:
         """Checkpoints and probe settings."""
         for c in self.checkpoints:
             if not 0.0 < c < 1.0:
                 raise ParameterError(f"checkpoints must be damage levels in (0, 1), got {c}")
-        for name in ("probe_fast_strain", "probe_G_fraction", "probe_G_transits", "probe_instant_strain",
-                     "probe_eta_rate_factor", "probe_eta_strain", "probe_eta_min_transits", "probe_eta_max_strain",
-                     "probe_d_tolerance", "probe_eta_flow_strain", "probe_G_tail_fraction",
-                     "probe_G_tail_max_strain", "probe_x_hold_transits"):
+        for name in (
+            "probe_fast_strain",
+            "probe_G_fraction",
+            "probe_G_transits",
+            "probe_instant_strain",
+            "probe_eta_rate_factor",
+            "probe_eta_strain",
+            "probe_eta_min_transits",
+            "probe_eta_max_strain",
+            "probe_d_tolerance",
+            "probe_eta_flow_strain",
+            "probe_G_tail_fraction",
+            "probe_G_tail_max_strain",
+            "probe_x_hold_transits",
+        ):
             self._positive(name)
         if not self.probe_G_skip_transits < self.probe_G_transits:
-            raise ParameterError(f"probe_G_skip_transits = {self.probe_G_skip_transits} must be < "
-                                 f"probe_G_transits = {self.probe_G_transits} (the fit needs part of the ramp)")
+            raise ParameterError(
+                f"probe_G_skip_transits = {self.probe_G_skip_transits} must be < "
+                f"probe_G_transits = {self.probe_G_transits} (the fit needs part of the ramp)"
+            )
         if self.probe_x not in PROBE_X:
             raise ParameterError(f"probe_x must be one of {list(PROBE_X)}, got {self.probe_x!r}")
         if self.probe_eta_kind not in ("rate", "creep"):
@@ -455,8 +502,7 @@ class Scene(Settable):
         if self.probe_eta_rate is not None and not self.probe_eta_rate > 0:
             raise ParameterError(f"probe_eta_rate must be > 0 (1/s) or None, got {self.probe_eta_rate!r}")
         if self.probe_eta_rate_factor == 1.0:
-            raise ParameterError("probe_eta_rate_factor must differ from 1 (the second rate gives the rate "
-                                 "exponent)")
+            raise ParameterError("probe_eta_rate_factor must differ from 1 (the second rate gives the rate exponent)")
 
     def _validate_output(self) -> None:
         """Switches and output intervals."""
@@ -470,11 +516,11 @@ class Scene(Settable):
             if v is not None and (not isinstance(v, int) or v < 1):
                 raise ParameterError(f"{name} must be an integer >= 1 or None, got {v!r}")
 
-
     def write(self, folder, deck_name: str = "in.lammps"):
         """Write this scene's data file and decks into ``folder``
         (:func:`pyhidem.deck.write_scene`); returns the :class:`~pyhidem.deck.DeckInfo`."""
         from .deck import write_scene
+
         return write_scene(self, folder, deck_name=deck_name)
 
     def run(self, folder, np: int = 1, **kwargs):
@@ -483,6 +529,7 @@ class Scene(Settable):
         from pathlib import Path
 
         from .runner import run
+
         if not (Path(folder) / "in.lammps").exists():
             self.write(folder)
         return run(folder, np=np, **kwargs)
@@ -523,8 +570,16 @@ PRESETS: dict[str, dict[str, dict]] = {
         # tiny: the test scene (seconds); quasi-static for fracture (1e-3 1/s: 0.1 eps_c per
         # transit of its 5 thicknesses), strain levels every 2.5e-4 sample the phases between
         # its avalanches, where the damage levels cannot (d jumps past them)
-        "tiny": dict(lx=24.0, ly=24.0, thickness=10.0, d0=2.0, strain_rate=1e-3, strain_max=0.003,
-                     checkpoints=(0.99, 0.9, 0.7), checkpoint_strain_every=2.5e-4),
+        "tiny": dict(
+            lx=24.0,
+            ly=24.0,
+            thickness=10.0,
+            d0=2.0,
+            strain_rate=1e-3,
+            strain_max=0.003,
+            checkpoints=(0.99, 0.9, 0.7),
+            checkpoint_strain_every=2.5e-4,
+        ),
         # demo: slow enough for quasi-static fracture (2e-4 1/s adds 1e-5 = 0.05 eps_c per
         # transit), the study's alpha = 0.35 m, porosity 0.1, loaded to 1 % (the signed
         # criterion makes compressed beams stronger: the avalanche came at eps_y = 3.1e-3 in
@@ -533,11 +588,29 @@ PRESETS: dict[str, dict[str, dict]] = {
         # (levels inside the avalanche land in its rubble once a probe's x hold has passed,
         # d ~ 0.01: they repeated the strain levels at 1/4 of the probes' cost), strain levels
         # every 1e-3 for the rubble after it (it keeps its d)
-        "demo": dict(lx=50.0, ly=50.0, thickness=10.0, d0=2.0, strain_rate=2e-4, strain_max=0.01,
-                     alpha=0.35, porosity=0.1, checkpoint_strain_every=1e-3,
-                     checkpoints=(0.99, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.68, 0.66, 0.64, 0.6)),
-        "paper": dict(lx=10000.0, ly=10000.0, thickness=10.0, d0=2.0, strain_rate=2.8e-5,
-                      strain_max=0.10, alpha=0.35, porosity=0.1, confinement="outside"),
+        "demo": dict(
+            lx=50.0,
+            ly=50.0,
+            thickness=10.0,
+            d0=2.0,
+            strain_rate=2e-4,
+            strain_max=0.01,
+            alpha=0.35,
+            porosity=0.1,
+            checkpoint_strain_every=1e-3,
+            checkpoints=(0.99, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.68, 0.66, 0.64, 0.6),
+        ),
+        "paper": dict(
+            lx=10000.0,
+            ly=10000.0,
+            thickness=10.0,
+            d0=2.0,
+            strain_rate=2.8e-5,
+            strain_max=0.10,
+            alpha=0.35,
+            porosity=0.1,
+            confinement="outside",
+        ),
     },
     "ice-shelf": {
         # tiny: quasi-static for fracture (1e-4 1/s: 0.1 eps_c per transit of the 240 m scene);
@@ -546,13 +619,39 @@ PRESETS: dict[str, dict[str, dict]] = {
         # 1.5 % at any pressure, d falling 0.2-0.5 in every probe, no level resolved, and a
         # LAMMPS comm-cutoff warning on 2 ranks); uniform: G resolved at 6 levels, eta lower
         # bounds at 9, no comm-cutoff warning
-        "tiny": dict(lx=240.0, ly=240.0, thickness=100.0, thickness_max=None, d0=20.0,
-                     strain_rate=1e-4, strain_max=0.003, alpha=3.5,
-                     checkpoints=(0.99, 0.9, 0.7), checkpoint_strain_every=2.5e-4),
-        "demo": dict(lx=1000.0, ly=1000.0, thickness=100.0, thickness_max=200.0, d0=20.0,
-                     strain_rate=5e-4, strain_max=0.05, alpha=3.5),
-        "paper": dict(lx=10000.0, ly=10000.0, thickness=100.0, thickness_max=200.0, d0=10.0,
-                      strain_rate=2.8e-5, strain_max=0.10, alpha=1.75, confinement="outside"),
+        "tiny": dict(
+            lx=240.0,
+            ly=240.0,
+            thickness=100.0,
+            thickness_max=None,
+            d0=20.0,
+            strain_rate=1e-4,
+            strain_max=0.003,
+            alpha=3.5,
+            checkpoints=(0.99, 0.9, 0.7),
+            checkpoint_strain_every=2.5e-4,
+        ),
+        "demo": dict(
+            lx=1000.0,
+            ly=1000.0,
+            thickness=100.0,
+            thickness_max=200.0,
+            d0=20.0,
+            strain_rate=5e-4,
+            strain_max=0.05,
+            alpha=3.5,
+        ),
+        "paper": dict(
+            lx=10000.0,
+            ly=10000.0,
+            thickness=100.0,
+            thickness_max=200.0,
+            d0=10.0,
+            strain_rate=2.8e-5,
+            strain_max=0.10,
+            alpha=1.75,
+            confinement="outside",
+        ),
     },
 }
 

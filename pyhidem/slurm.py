@@ -5,6 +5,7 @@ fresh start from ``in.lammps``, or, when the folder holds restart files, a
 resume through the resume deck after the same checks and cut-backs, so that
 resubmitting a job that ran out of time continues it.
 """
+
 from __future__ import annotations
 
 import re
@@ -37,9 +38,11 @@ def _slurm_cut_back(break_log: str | None) -> list[str]:
     ]
     if break_log:
         q = shlex.quote(break_log)
-        lines += [f"    if [ -f {q} ]; then",
-                  f"        awk -v s=\"$restart_step\" '/^#/ || $1 <= s' {q} > {q}.tmp && mv {q}.tmp {q}",
-                  "    fi"]
+        lines += [
+            f"    if [ -f {q} ]; then",
+            f"        awk -v s=\"$restart_step\" '/^#/ || $1 <= s' {q} > {q}.tmp && mv {q}.tmp {q}",
+            "    fi",
+        ]
     lines += [
         "    # (an energy tally set aside by a resume that was killed: joined first)",
         "    if [ -f .energy.txt.before ] && [ -f energy.txt ]; then",
@@ -74,10 +77,17 @@ def _sbatch_value(name: str, value) -> str:
     return s
 
 
-def write_slurm(dir, ntasks: int, time: str = "24:00:00", partition: str | None = None,
-                account: str | None = None, job_name: str | None = None,
-                modules: Iterable[str] = (), lmp: str = "lmp",
-                extra_sbatch: Iterable[str] = ()) -> Path:
+def write_slurm(
+    dir,
+    ntasks: int,
+    time: str = "24:00:00",
+    partition: str | None = None,
+    account: str | None = None,
+    job_name: str | None = None,
+    modules: Iterable[str] = (),
+    lmp: str = "lmp",
+    extra_sbatch: Iterable[str] = (),
+) -> Path:
     """Write a SLURM batch script ``DIR/job.slurm`` that runs the folder.
 
     The script runs ``srun lmp -in in.lammps -log log.lammps``; when the
@@ -125,8 +135,7 @@ def write_slurm(dir, ntasks: int, time: str = "24:00:00", partition: str | None 
     if isinstance(ntasks, bool) or not isinstance(ntasks, int) or ntasks < 1:
         raise ValueError(f"ntasks must be an integer >= 1, got {ntasks!r}")
     if not isinstance(time, str) or not _TIME_RE.match(time.strip()):
-        raise ValueError(f"time must be a SLURM time limit such as '24:00:00' or "
-                         f"'2-00:00:00', got {time!r}")
+        raise ValueError(f"time must be a SLURM time limit such as '24:00:00' or '2-00:00:00', got {time!r}")
     if isinstance(modules, str):
         modules = [modules]
     if isinstance(extra_sbatch, str):
@@ -138,9 +147,14 @@ def write_slurm(dir, ntasks: int, time: str = "24:00:00", partition: str | None 
     sb = _sbatch_lines(name, ntasks, time.strip(), partition, account, extra_sbatch)
     mods = [f"module load {shlex.quote(_sbatch_value('modules', m))}" for m in modules]
     lmp_q = " ".join(shlex.quote(w) for w in shlex.split(lmp))
-    lines = ["#!/bin/bash", *sb, "", *_preamble(d.name, mods, _glob_static_dir(restart_glob)),
-             *_newest_restart(restart_glob),
-             *_launch(lmp_q, resume_deck, break_log)]
+    lines = [
+        "#!/bin/bash",
+        *sb,
+        "",
+        *_preamble(d.name, mods, _glob_static_dir(restart_glob)),
+        *_newest_restart(restart_glob),
+        *_launch(lmp_q, resume_deck, break_log),
+    ]
     path = d / "job.slurm"
     path.write_text("\n".join(lines))
     return path
@@ -153,21 +167,24 @@ def _folder_names(d: Path) -> tuple[str, str, str | None]:
     restart_glob, resume_deck = cfg["restart_glob"], cfg["resume_deck"]
     break_log = cfg.get("break_log") if isinstance(cfg.get("break_log"), str) else None
     if break_log is not None and not _SAFE_GLOB_RE.match(break_log):
-        raise ValueError(f"break_log {break_log!r} in {d / RUN_JSON} has characters the batch "
-                         "script cannot use safely")
+        raise ValueError(f"break_log {break_log!r} in {d / RUN_JSON} has characters the batch script cannot use safely")
     if not _SAFE_GLOB_RE.match(restart_glob):
-        raise ValueError(f"restart_glob {restart_glob!r} in {d / RUN_JSON} has characters "
-                         "the batch script cannot glob safely")
+        raise ValueError(
+            f"restart_glob {restart_glob!r} in {d / RUN_JSON} has characters the batch script cannot glob safely"
+        )
     return restart_glob, resume_deck, break_log
 
 
-def _sbatch_lines(name: str, ntasks: int, time: str, partition: str | None,
-                  account: str | None, extra_sbatch: Iterable[str]) -> list[str]:
+def _sbatch_lines(
+    name: str, ntasks: int, time: str, partition: str | None, account: str | None, extra_sbatch: Iterable[str]
+) -> list[str]:
     """The ``#SBATCH`` lines."""
-    sb = [f"#SBATCH --job-name={_sbatch_value('job_name', name)}",
-          f"#SBATCH --ntasks={ntasks}",
-          f"#SBATCH --time={time}",
-          "#SBATCH --output=slurm-%j.out"]
+    sb = [
+        f"#SBATCH --job-name={_sbatch_value('job_name', name)}",
+        f"#SBATCH --ntasks={ntasks}",
+        f"#SBATCH --time={time}",
+        "#SBATCH --output=slurm-%j.out",
+    ]
     if partition is not None:
         sb.append(f"#SBATCH --partition={_sbatch_value('partition', partition)}")
     if account is not None:
@@ -175,7 +192,7 @@ def _sbatch_lines(name: str, ntasks: int, time: str, partition: str | None,
     for opt in extra_sbatch:
         o = _sbatch_value("extra_sbatch", opt)
         if o.startswith("#SBATCH"):
-            o = o[len("#SBATCH"):].strip()
+            o = o[len("#SBATCH") :].strip()
         if not o.startswith("-"):
             raise ValueError(f"extra_sbatch entries must be sbatch options like '--mem=8G', got {opt!r}")
         sb.append(f"#SBATCH {o}")
@@ -214,7 +231,7 @@ def _newest_restart(restart_glob: str) -> list[str]:
         f"for f in {restart_glob}; do",
         '    [ -f "$f" ] || continue',
         '    n=$(basename "$f" | grep -o "[0-9][0-9]*" | tail -n 1 || true)',
-        '    n=$((10#${n:-0}))',
+        "    n=$((10#${n:-0}))",
         '    if [ "$n" -gt "$restart_step" ]; then',
         '        restart="$f"',
         '        restart_step="$n"',
@@ -241,7 +258,7 @@ def _launch(lmp_q: str, resume_deck: str, break_log: str | None) -> list[str]:
         f'    srun {lmp_q} -in {q_resume} -log {q_log} -var restart_file "$restart" || rc=$?',
         "    # the resumed deck wrote its energy tally anew: join the part before",
         "    if [ -f .energy.txt.before ]; then",
-        '        if [ -f energy.txt ]; then awk -v s="$restart_step" \'!/^#/ && $1 > s\' energy.txt '
+        "        if [ -f energy.txt ]; then awk -v s=\"$restart_step\" '!/^#/ && $1 > s' energy.txt "
         ">> .energy.txt.before; fi",
         "        mv .energy.txt.before energy.txt",
         "    fi",

@@ -51,6 +51,7 @@ small frozen dataclasses of :class:`Estimate` (value, stderr, units) with
 ``to_dict()`` for JSON. :func:`pyhidem.figures.figure4` draws the study's Figure 4
 (this module needs no plotting library).
 """
+
 from __future__ import annotations
 
 import json
@@ -66,19 +67,42 @@ from scipy.optimize import OptimizeWarning, curve_fit
 
 __all__ = [
     # errors
-    "TheoryError", "DomainError", "InsufficientDataError", "FitError",
+    "TheoryError",
+    "DomainError",
+    "InsufficientDataError",
+    "FitError",
     # eqs 1-3
-    "effective_modulus", "series_coupling", "mean_damage", "band_damage",
-    "drop_orders", "band_damage_for_drop",
+    "effective_modulus",
+    "series_coupling",
+    "mean_damage",
+    "band_damage",
+    "drop_orders",
+    "band_damage_for_drop",
     # sequence and laws
-    "BRANCH_INTACT", "BRANCH_BAND", "BRANCH_POST",
-    "sequence_end", "sequence_state", "sequence_curve",
-    "critical_power_law", "exponential_law", "maxwell_viscosity",
+    "BRANCH_INTACT",
+    "BRANCH_BAND",
+    "BRANCH_POST",
+    "sequence_end",
+    "sequence_state",
+    "sequence_curve",
+    "critical_power_law",
+    "exponential_law",
+    "maxwell_viscosity",
     # fits
-    "Estimate", "SequenceFit", "CriticalFit", "DecayFit", "IntactFit",
-    "MaxwellFit", "RunFit",
-    "fit_sequence", "fit_critical", "fit_decay", "fit_intact", "fit_maxwell",
-    "alpha_from_sequence", "fit_run",
+    "Estimate",
+    "SequenceFit",
+    "CriticalFit",
+    "DecayFit",
+    "IntactFit",
+    "MaxwellFit",
+    "RunFit",
+    "fit_sequence",
+    "fit_critical",
+    "fit_decay",
+    "fit_intact",
+    "fit_maxwell",
+    "alpha_from_sequence",
+    "fit_run",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -88,9 +112,9 @@ UNITS_ETA = "Pa s"
 UNITS_TIME = "s"
 UNITS_NONE = "1"
 
-BRANCH_INTACT = 0   #: d >= d_frac: no band, S = S0 d
-BRANCH_BAND = 1     #: d_end <= d < d_frac: band collapsing, d_d = d_frac
-BRANCH_POST = 2     #: d < d_end: after the band has collapsed
+BRANCH_INTACT = 0  #: d >= d_frac: no band, S = S0 d
+BRANCH_BAND = 1  #: d_end <= d < d_frac: band collapsing, d_d = d_frac
+BRANCH_POST = 2  #: d < d_end: after the band has collapsed
 
 
 # --------------------------------------------------------------------------- errors
@@ -122,8 +146,7 @@ def _as_float(name: str, x: ArrayLike) -> FloatArray:
 
 def _check_unit_interval(name: str, a: FloatArray) -> None:
     if a.size and (np.min(a) < 0.0 or np.max(a) > 1.0):
-        raise DomainError(f"{name} must lie in [0, 1]; got values in "
-                          f"[{np.min(a):.6g}, {np.max(a):.6g}]")
+        raise DomainError(f"{name} must lie in [0, 1]; got values in [{np.min(a):.6g}, {np.max(a):.6g}]")
 
 
 def _check_nonneg(name: str, a: FloatArray) -> None:
@@ -180,8 +203,7 @@ def effective_modulus(S_d: ArrayLike, S_b: ArrayLike, l_over_L: ArrayLike) -> Fl
     return _scalar_out(out)
 
 
-def series_coupling(d_d: ArrayLike, d_b: ArrayLike, l_over_L: ArrayLike,
-                    S0: ArrayLike = 1.0) -> FloatArray | float:
+def series_coupling(d_d: ArrayLike, d_b: ArrayLike, l_over_L: ArrayLike, S0: ArrayLike = 1.0) -> FloatArray | float:
     """Eq. (1)/(2) with the mean field ``S_d = S0 d_d``, ``S_b = S0 d_b``.
 
     Parameters
@@ -284,8 +306,7 @@ def drop_orders(d_b: ArrayLike, d_frac: ArrayLike, l_over_L: ArrayLike) -> Float
     return _scalar_out(np.asarray(out, dtype=float))
 
 
-def band_damage_for_drop(orders: ArrayLike, d_frac: ArrayLike,
-                         l_over_L: ArrayLike) -> FloatArray | float:
+def band_damage_for_drop(orders: ArrayLike, d_frac: ArrayLike, l_over_L: ArrayLike) -> FloatArray | float:
     """Band damage that makes S fall by ``orders`` decades across the transition.
 
     Inverse of :func:`drop_orders`: ``d_b = (l/L) d_frac / (10**orders - 1 + l/L)``.
@@ -304,8 +325,7 @@ def band_damage_for_drop(orders: ArrayLike, d_frac: ArrayLike,
     if np.any((x == 0.0) & (o > 0.0)):
         raise DomainError("a drop needs a band: l_over_L must be > 0")
     den = np.power(10.0, o) - 1.0 + x
-    out = np.divide(x * df, den, out=np.array(df * np.ones_like(den), dtype=float),
-                    where=den > 0.0)
+    out = np.divide(x * df, den, out=np.array(df * np.ones_like(den), dtype=float), where=den > 0.0)
     return _scalar_out(np.asarray(out, dtype=float))
 
 
@@ -324,8 +344,12 @@ def sequence_end(d_frac: float, l_over_L: float, d_b_min: float = 0.0) -> float:
     return df * (1.0 - x) + dbm * x
 
 
-def sequence_state(d: ArrayLike, d_frac: float, l_over_L: float, d_b_min: float = 0.0,
-                   ) -> tuple[FloatArray, FloatArray, NDArray[np.int_]]:
+def sequence_state(
+    d: ArrayLike,
+    d_frac: float,
+    l_over_L: float,
+    d_b_min: float = 0.0,
+) -> tuple[FloatArray, FloatArray, NDArray[np.int_]]:
     """Diffuse and band damage along the sequence, and the branch used.
 
     Parameters
@@ -374,8 +398,9 @@ def sequence_state(d: ArrayLike, d_frac: float, l_over_L: float, d_b_min: float 
     return d_d, d_b, branch.astype(int)
 
 
-def sequence_curve(d: ArrayLike, S0: float, d_frac: float, l_over_L: float,
-                   d_b_min: float = 0.0, c: float | None = None) -> FloatArray | float:
+def sequence_curve(
+    d: ArrayLike, S0: float, d_frac: float, l_over_L: float, d_b_min: float = 0.0, c: float | None = None
+) -> FloatArray | float:
     """S(d) along the fragmentation sequence of SPEC section 2.
 
     Parameters
@@ -482,8 +507,7 @@ class Estimate:
 
     def to_dict(self) -> dict[str, Any]:
         """``{"value", "stderr", "units"}`` with non-finite numbers as ``None``."""
-        return {"value": _jsonable(self.value), "stderr": _jsonable(self.stderr),
-                "units": self.units}
+        return {"value": _jsonable(self.value), "stderr": _jsonable(self.stderr), "units": self.units}
 
     def __float__(self) -> float:
         return float(self.value)
@@ -581,8 +605,9 @@ class SequenceFit(_Result):
 
     def curve(self, d: ArrayLike) -> FloatArray | float:
         """The fitted :func:`sequence_curve` at ``d``."""
-        return sequence_curve(d, self.S0.value, self.d_frac.value, self.l_over_L.value,
-                              self.d_b_min.value, self.c.value)
+        return sequence_curve(
+            d, self.S0.value, self.d_frac.value, self.l_over_L.value, self.d_b_min.value, self.c.value
+        )
 
 
 @dataclass(frozen=True)
@@ -682,9 +707,15 @@ class RunFit(_Result):
 
 
 # --------------------------------------------------------------------------- fitting core
-def _prepare(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None, name: str,
-             d_lo: float = -np.inf, d_hi: float = np.inf, hi_inclusive: bool = True,
-             ) -> tuple[FloatArray, FloatArray, FloatArray | None, int]:
+def _prepare(
+    d: ArrayLike,
+    S: ArrayLike,
+    sigma: ArrayLike | None,
+    name: str,
+    d_lo: float = -np.inf,
+    d_hi: float = np.inf,
+    hi_inclusive: bool = True,
+) -> tuple[FloatArray, FloatArray, FloatArray | None, int]:
     """Window and clean the data; returns (d, ln S, sigma of ln S or None, n_excluded)."""
     dd = np.asarray(d, dtype=float).ravel()
     SS = np.asarray(S, dtype=float).ravel()
@@ -710,17 +741,24 @@ def _need(n: int, n_min: int, what: str) -> None:
         raise InsufficientDataError(f"{what}: {n} usable point(s), need at least {n_min}")
 
 
-def _curve_fit(f: Callable, x: FloatArray, y: FloatArray, p0: Sequence[float],
-               sigma: FloatArray | None, bounds=(-np.inf, np.inf), max_nfev: int = 20000,
-               ) -> tuple[FloatArray, FloatArray, float]:
+def _curve_fit(
+    f: Callable,
+    x: FloatArray,
+    y: FloatArray,
+    p0: Sequence[float],
+    sigma: FloatArray | None,
+    bounds=(-np.inf, np.inf),
+    max_nfev: int = 20000,
+) -> tuple[FloatArray, FloatArray, float]:
     """curve_fit in log space; returns (popt, pcov, sum of squared weighted residuals)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", OptimizeWarning)
         try:
             unbounded = bool(np.all(np.isinf(np.asarray(bounds, dtype=float))))
             budget = {"maxfev": max_nfev} if unbounded else {"max_nfev": max_nfev}
-            popt, pcov = curve_fit(f, x, y, p0=list(p0), sigma=sigma,
-                                   absolute_sigma=sigma is not None, bounds=bounds, **budget)
+            popt, pcov = curve_fit(
+                f, x, y, p0=list(p0), sigma=sigma, absolute_sigma=sigma is not None, bounds=bounds, **budget
+            )
         except (RuntimeError, ValueError) as exc:
             raise FitError(f"least-squares fit failed: {exc}") from exc
     r = (f(x, *popt) - y) / (1.0 if sigma is None else sigma)
@@ -733,8 +771,7 @@ def _stderr(pcov: FloatArray) -> FloatArray:
     return np.sqrt(diag)
 
 
-def _propagate(g: Callable[[FloatArray], float], p: FloatArray, cov: FloatArray,
-               steps: FloatArray) -> float:
+def _propagate(g: Callable[[FloatArray], float], p: FloatArray, cov: FloatArray, steps: FloatArray) -> float:
     """Delta-method standard error of g(p)."""
     if not np.all(np.isfinite(cov)):
         return math.inf
@@ -757,8 +794,12 @@ def _rms_log10(f: Callable, x: FloatArray, y: FloatArray, p: FloatArray) -> floa
 _LN_TINY = math.log(1e-300)
 
 
-def _seq_basis(d: FloatArray, d_frac: float, x: float, dbm: float,
-               ) -> tuple[FloatArray, FloatArray]:
+def _seq_basis(
+    d: FloatArray,
+    d_frac: float,
+    x: float,
+    dbm: float,
+) -> tuple[FloatArray, FloatArray]:
     """``ln S = ln S0 + g(d) + c h(d)``: returns (g, h) for the sequence model."""
     d_frac = min(max(d_frac, 1e-300), 1.0)
     x = min(max(x, 0.0), 1.0)
@@ -788,17 +829,17 @@ def _dfrac_from_end(d_end: float, x: float, dbm: float) -> float:
     return min((d_end - x * dbm) / (1.0 - x), 1.0)
 
 
-def _ln_sequence(d: FloatArray, lnS0: float, d_end: float, x: float, log10_dbm: float,
-                 c: float) -> FloatArray:
+def _ln_sequence(d: FloatArray, lnS0: float, d_end: float, x: float, log10_dbm: float, c: float) -> FloatArray:
     """Fit form of :func:`sequence_curve`, parametrised by the end of the band
     collapse ``d_end`` (the sharp feature) instead of ``d_frac``."""
-    dbm = min(10.0 ** log10_dbm, d_end)
+    dbm = min(10.0**log10_dbm, d_end)
     g, h = _seq_basis(d, _dfrac_from_end(d_end, x, dbm), x, dbm)
     return lnS0 + g + c * h
 
 
-def _sequence_starts(d: FloatArray, y: FloatArray, w: FloatArray, n_keep: int,
-                     x_grid: Sequence[float]) -> list[tuple[float, list[float]]]:
+def _sequence_starts(
+    d: FloatArray, y: FloatArray, w: FloatArray, n_keep: int, x_grid: Sequence[float]
+) -> list[tuple[float, list[float]]]:
     """Coarse grid over (d_end, l/L, d_b_min); ln S0 and c by weighted linear
     least squares at each node (variable projection). ``d_end`` is tried
     inside the three gaps between neighbouring d values with the largest
@@ -810,8 +851,7 @@ def _sequence_starts(d: FloatArray, y: FloatArray, w: FloatArray, n_keep: int,
     gap = ds[1:] - ds[:-1]
     rise = np.where(gap > 0, rise, -np.inf)
     gaps = [int(j) for j in np.argsort(-rise)[:3] if np.isfinite(rise[j])]
-    ends = sorted({float(ds[j + 1] - f * gap[j]) for j in gaps
-                   for f in np.geomspace(1e-6, 0.9, 7)})
+    ends = sorted({float(ds[j + 1] - f * gap[j]) for j in gaps for f in np.geomspace(1e-6, 0.9, 7)})
     ldb_grid = np.linspace(-14.0, -0.5, 10)
     nodes: list[tuple[float, list[float]]] = []
     sw = w.sum()
@@ -820,7 +860,7 @@ def _sequence_starts(d: FloatArray, y: FloatArray, w: FloatArray, n_keep: int,
             continue
         for x in x_grid:
             for ldb in ldb_grid:
-                dbm = min(10.0 ** ldb, d_end)
+                dbm = min(10.0**ldb, d_end)
                 g, h = _seq_basis(d, _dfrac_from_end(d_end, float(x), dbm), float(x), dbm)
                 r = y - g
                 swh, swhh = (w * h).sum(), (w * h * h).sum()
@@ -832,14 +872,17 @@ def _sequence_starts(d: FloatArray, y: FloatArray, w: FloatArray, n_keep: int,
                     c = 3.0
                 lnS0 = (swr - c * swh) / sw
                 res = r - lnS0 - c * h
-                nodes.append((float((w * res * res).sum()),
-                              [lnS0, d_end, float(x), math.log10(dbm), c]))
+                nodes.append((float((w * res * res).sum()), [lnS0, d_end, float(x), math.log10(dbm), c]))
     nodes.sort(key=lambda t: t[0])
     return nodes[:n_keep]
 
 
-def _profile_interval(lx: FloatArray, costs: FloatArray, threshold: float, lx_best: float,
-                      ) -> tuple[float, float]:
+def _profile_interval(
+    lx: FloatArray,
+    costs: FloatArray,
+    threshold: float,
+    lx_best: float,
+) -> tuple[float, float]:
     """Range of x = exp(lx) where the profile cost stays under ``threshold``,
     walking out from the best point and interpolating the crossings linearly
     in ln x; a side that never crosses ends at the grid end."""
@@ -859,7 +902,7 @@ def _profile_interval(lx: FloatArray, costs: FloatArray, threshold: float, lx_be
     return (float(math.exp(ends[0])), float(math.exp(ends[1])))
 
 
-_SEQ_NPAR = 5   # ln S0, d_end, l/L, log10 d_b_min, c: the parameters of _ln_sequence
+_SEQ_NPAR = 5  # ln S0, d_end, l/L, log10 d_b_min, c: the parameters of _ln_sequence
 
 
 class _SequenceProblem:
@@ -877,8 +920,9 @@ class _SequenceProblem:
         self.lo_a, self.hi_a = np.array(self.lo), np.array(self.hi)
         self.errors: list[str] = []
 
-    def refine(self, p0: Sequence[float], fixed: tuple[int, float] | None = None,
-               nfev: int | None = None) -> tuple[FloatArray, FloatArray, float] | None:
+    def refine(
+        self, p0: Sequence[float], fixed: tuple[int, float] | None = None, nfev: int | None = None
+    ) -> tuple[FloatArray, FloatArray, float] | None:
         """curve_fit from p0, optionally with parameter fixed[0] held at fixed[1]
         (its covariance is then NaN); None if the fit fails. ``nfev``: the
         evaluation budget, default ``max_nfev``."""
@@ -887,23 +931,25 @@ class _SequenceProblem:
         p0 = np.clip(np.asarray(p0, dtype=float), lo_a + 1e-9, hi_a - 1e-9)
         try:
             if fixed is None:
-                return _curve_fit(_ln_sequence, self.dd, self.y, p0, self.sig, bounds=(lo, hi),
-                                  max_nfev=nfev)
+                return _curve_fit(_ln_sequence, self.dd, self.y, p0, self.sig, bounds=(lo, hi), max_nfev=nfev)
             i_fix, v_fix = fixed
             keep = [i for i in range(_SEQ_NPAR) if i != i_fix]
 
             def f4(dv: FloatArray, *q: float) -> FloatArray:
                 return _ln_sequence(dv, *np.insert(np.asarray(q), i_fix, v_fix))
-            p4, _, cost = _curve_fit(f4, self.dd, self.y, p0[keep], self.sig,
-                                     bounds=(lo_a[keep], hi_a[keep]), max_nfev=nfev)
+
+            p4, _, cost = _curve_fit(
+                f4, self.dd, self.y, p0[keep], self.sig, bounds=(lo_a[keep], hi_a[keep]), max_nfev=nfev
+            )
             return np.insert(p4, i_fix, v_fix), np.full((_SEQ_NPAR, _SEQ_NPAR), np.nan), cost
         except FitError as exc:
             self.errors.append(str(exc))
             return None
 
 
-def _fit_from_starts(prob: _SequenceProblem, n_starts: int, l_over_L_grid: Sequence[float],
-                     quantity: str) -> tuple[FloatArray, FloatArray, float]:
+def _fit_from_starts(
+    prob: _SequenceProblem, n_starts: int, l_over_L_grid: Sequence[float], quantity: str
+) -> tuple[FloatArray, FloatArray, float]:
     """Refine the best ``n_starts`` nodes of :func:`_sequence_starts`; the
     lowest-cost fit as (popt, pcov, cost). Raises FitError if none converged."""
     best: tuple[FloatArray, FloatArray, float] | None = None
@@ -916,8 +962,9 @@ def _fit_from_starts(prob: _SequenceProblem, n_starts: int, l_over_L_grid: Seque
     return best
 
 
-def _profile_l_over_L(prob: _SequenceProblem, best: tuple[FloatArray, FloatArray, float],
-                      n_profile: int) -> tuple[tuple, FloatArray, FloatArray, list]:
+def _profile_l_over_L(
+    prob: _SequenceProblem, best: tuple[FloatArray, FloatArray, float], n_profile: int
+) -> tuple[tuple, FloatArray, FloatArray, list]:
     """Profile of the cost over l/L (the other four parameters refitted at each
     of ``n_profile`` log-spaced values plus the best one), from the best fit
     and from the best grid node at that l/L. A profile point cheaper than the
@@ -939,7 +986,7 @@ def _profile_l_over_L(prob: _SequenceProblem, best: tuple[FloatArray, FloatArray
         costs = np.array([np.inf if q is None else q[2] for q in prof])
         k = int(np.argmin(costs))
         if costs[k] < best[2] * (1.0 - 1e-6) - 1e-12:
-            res = prob.refine(prof[k][0])           # a better basin: refit everything there
+            res = prob.refine(prof[k][0])  # a better basin: refit everything there
             ok_res = res is not None and res[2] <= costs[k] * (1.0 + 1e-6) + 1e-12
             best = res if ok_res else (prof[k][0], np.full((_SEQ_NPAR, _SEQ_NPAR), np.inf), costs[k])
             continue
@@ -947,8 +994,9 @@ def _profile_l_over_L(prob: _SequenceProblem, best: tuple[FloatArray, FloatArray
     return best, xs, costs, extra
 
 
-def _scan_d_end(prob: _SequenceProblem, popt: FloatArray, interval: tuple[float, float],
-                threshold: float) -> list[FloatArray]:
+def _scan_d_end(
+    prob: _SequenceProblem, popt: FloatArray, interval: tuple[float, float], threshold: float
+) -> list[FloatArray]:
     """Second scan, over d_end inside the gap between the data around it: at
     fixed l/L the bottom of the drop can still slide between two samples.
     Refits with d_end held at fractions of the gap, l/L started at the best
@@ -969,13 +1017,13 @@ def _scan_d_end(prob: _SequenceProblem, popt: FloatArray, interval: tuple[float,
             p[1], p[2] = ef, x_
             cands.append(p)
         # every acceptable refit counts: in a flat direction the minimum is arbitrary
-        accepted += [q[0] for q in (prob.refine(p, (1, ef), 300) for p in cands)
-                     if q is not None and q[2] <= threshold]
+        accepted += [q[0] for q in (prob.refine(p, (1, ef), 300) for p in cands) if q is not None and q[2] <= threshold]
     return accepted
 
 
-def _sequence_intervals(prob: _SequenceProblem, best: tuple[FloatArray, FloatArray, float],
-                        n_profile: int) -> tuple[tuple, tuple[float, float], tuple[float, float]]:
+def _sequence_intervals(
+    prob: _SequenceProblem, best: tuple[FloatArray, FloatArray, float], n_profile: int
+) -> tuple[tuple, tuple[float, float], tuple[float, float]]:
     """The profile scans of :func:`fit_sequence`: an interval of l/L that stays
     honest when the data do not resolve the width of the drop, and the range
     of d_frac over all acceptable refits (cost within one residual variance,
@@ -993,8 +1041,9 @@ def _sequence_intervals(prob: _SequenceProblem, best: tuple[FloatArray, FloatArr
     return best, interval, df_interval
 
 
-def _bootstrap_cov(prob: _SequenceProblem, popt: FloatArray, pcov: FloatArray, n_boot: int,
-                   seed: int | None) -> tuple[FloatArray, str]:
+def _bootstrap_cov(
+    prob: _SequenceProblem, popt: FloatArray, pcov: FloatArray, n_boot: int, seed: int | None
+) -> tuple[FloatArray, str]:
     """Covariance from ``n_boot`` bootstrap resamples (points with replacement,
     refit from ``popt``) and its label ``"bootstrap(N)"``; ``(pcov,
     "covariance")`` unchanged if fewer than 2 resamples could be fitted."""
@@ -1006,9 +1055,15 @@ def _bootstrap_cov(prob: _SequenceProblem, popt: FloatArray, pcov: FloatArray, n
         if np.unique(dd[idx]).size < _SEQ_NPAR + 1:
             continue
         try:
-            pb, _, _ = _curve_fit(_ln_sequence, dd[idx], y[idx], popt,
-                                  None if sig is None else sig[idx], bounds=(prob.lo, prob.hi),
-                                  max_nfev=prob.max_nfev)
+            pb, _, _ = _curve_fit(
+                _ln_sequence,
+                dd[idx],
+                y[idx],
+                popt,
+                None if sig is None else sig[idx],
+                bounds=(prob.lo, prob.hi),
+                max_nfev=prob.max_nfev,
+            )
         except FitError:
             continue
         samples.append(pb)
@@ -1035,20 +1090,28 @@ def _n_in_drop(dd: FloatArray, popt: FloatArray, d_frac: float) -> int:
     band = (dd < d_frac) & (dd >= d_end)
     ln_model = _ln_sequence(dd, *popt)
     ln_bottom = _ln_sequence(np.array([d_end]), *popt)[0]
-    return int(np.sum(band & (ln_model < lnS0 + np.log(np.maximum(dd, 1e-300)) - 0.1)
-                      & (ln_model > ln_bottom + 0.1)))
+    return int(np.sum(band & (ln_model < lnS0 + np.log(np.maximum(dd, 1e-300)) - 0.1) & (ln_model > ln_bottom + 0.1)))
 
 
-def _sequence_result(prob: _SequenceProblem, popt: FloatArray, pcov: FloatArray, method: str,
-                     interval: tuple[float, float], df_interval: tuple[float, float], *,
-                     quantity: str, units: str, n_excluded: int) -> SequenceFit:
+def _sequence_result(
+    prob: _SequenceProblem,
+    popt: FloatArray,
+    pcov: FloatArray,
+    method: str,
+    interval: tuple[float, float],
+    df_interval: tuple[float, float],
+    *,
+    quantity: str,
+    units: str,
+    n_excluded: int,
+) -> SequenceFit:
     """The :class:`SequenceFit` of the best parameters: the derived d_frac,
     d_end, d_b_min and drop with delta-method errors; a resolved drop (2 or
     more points inside it) widens the scan intervals to at least ± stderr."""
     err = _stderr(pcov)
     lnS0, d_end, x, ldb, c = popt
     S0 = math.exp(lnS0)
-    dbm = min(10.0 ** ldb, d_end)
+    dbm = min(10.0**ldb, d_end)
     steps = 1e-7 * np.maximum(np.abs(popt), 1e-3)
     df = _d_frac_of(popt)
     n_in = _n_in_drop(prob.dd, popt, df)
@@ -1059,8 +1122,7 @@ def _sequence_result(prob: _SequenceProblem, popt: FloatArray, pcov: FloatArray,
     sdf = _propagate(_d_frac_of, popt, pcov, steps)
     if n_in >= 2 and np.isfinite(df_interval[0]) and math.isfinite(sdf):
         df_interval = (min(df_interval[0], df - sdf), max(df_interval[1], df + sdf))
-    df_interval = (min(df_interval[0], df), max(df_interval[1], df)) \
-        if np.isfinite(df_interval[0]) else df_interval
+    df_interval = (min(df_interval[0], df), max(df_interval[1], df)) if np.isfinite(df_interval[0]) else df_interval
     return SequenceFit(
         S0=Estimate(S0, S0 * err[0], units),
         d_frac=Estimate(df, sdf, UNITS_NONE),
@@ -1068,20 +1130,34 @@ def _sequence_result(prob: _SequenceProblem, popt: FloatArray, pcov: FloatArray,
         d_b_min=Estimate(dbm, dbm * math.log(10.0) * err[3], UNITS_NONE),
         c=Estimate(c, err[4], UNITS_NONE),
         d_end=Estimate(d_end, err[1], UNITS_NONE),
-        drop_orders=Estimate(_drop_orders_of(popt), _propagate(_drop_orders_of, popt, pcov, steps),
-                             UNITS_NONE),
-        quantity=quantity, n_points=int(prob.dd.size), n_excluded=n_excluded,
-        rms_log10=_rms_log10(_ln_sequence, prob.dd, prob.y, popt), cov=pcov.tolist(),
-        stderr_method=method, l_over_L_interval=interval, d_frac_interval=df_interval,
-        n_in_drop=n_in)
+        drop_orders=Estimate(_drop_orders_of(popt), _propagate(_drop_orders_of, popt, pcov, steps), UNITS_NONE),
+        quantity=quantity,
+        n_points=int(prob.dd.size),
+        n_excluded=n_excluded,
+        rms_log10=_rms_log10(_ln_sequence, prob.dd, prob.y, popt),
+        cov=pcov.tolist(),
+        stderr_method=method,
+        l_over_L_interval=interval,
+        d_frac_interval=df_interval,
+        n_in_drop=n_in,
+    )
 
 
-def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
-                 quantity: str = "eta", units: str | None = None,
-                 d_range: tuple[float, float] = (0.0, 1.0),
-                 l_over_L_grid: Sequence[float] = tuple(float(v) for v in np.geomspace(1e-3, 0.6, 12)),
-                 n_starts: int = 6, n_profile: int = 16, n_boot: int = 0,
-                 seed: int | None = 0, max_nfev: int = 2000) -> SequenceFit:
+def fit_sequence(
+    d: ArrayLike,
+    S: ArrayLike,
+    sigma: ArrayLike | None = None,
+    *,
+    quantity: str = "eta",
+    units: str | None = None,
+    d_range: tuple[float, float] = (0.0, 1.0),
+    l_over_L_grid: Sequence[float] = tuple(float(v) for v in np.geomspace(1e-3, 0.6, 12)),
+    n_starts: int = 6,
+    n_profile: int = 16,
+    n_boot: int = 0,
+    seed: int | None = 0,
+    max_nfev: int = 2000,
+) -> SequenceFit:
     """Fit eqs. (1)/(2) + (3) (mean field) with an exponential tail, in log space.
 
     The model is :func:`sequence_curve` ``(d, S0, d_frac, l_over_L, d_b_min, c)``:
@@ -1159,8 +1235,9 @@ def fit_sequence(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
     method = "covariance"
     if n_boot > 0:
         pcov, method = _bootstrap_cov(prob, popt, pcov, n_boot, seed)
-    return _sequence_result(prob, popt, pcov, method, interval, df_interval,
-                            quantity=quantity, units=units, n_excluded=n_excl)
+    return _sequence_result(
+        prob, popt, pcov, method, interval, df_interval, quantity=quantity, units=units, n_excluded=n_excl
+    )
 
 
 # --------------------------------------------------------------------------- simple fits
@@ -1168,9 +1245,16 @@ def _ln_power(d: FloatArray, lnA: float, gamma: float, d_frac: float) -> FloatAr
     return lnA - gamma * np.log(np.maximum(d_frac - d, 1e-300))
 
 
-def fit_critical(d: ArrayLike, eta: ArrayLike, d_frac: float, sigma: ArrayLike | None = None, *,
-                 window: tuple[float, float] = (0.0, 0.15), fit_d_frac: bool = False,
-                 units: str = UNITS_ETA) -> CriticalFit:
+def fit_critical(
+    d: ArrayLike,
+    eta: ArrayLike,
+    d_frac: float,
+    sigma: ArrayLike | None = None,
+    *,
+    window: tuple[float, float] = (0.0, 0.15),
+    fit_d_frac: bool = False,
+    units: str = UNITS_ETA,
+) -> CriticalFit:
     """Fit the critical law ``eta = A (d_frac - d)^(-gamma)`` on the fragmented side.
 
     Parameters
@@ -1218,8 +1302,10 @@ def fit_critical(d: ArrayLike, eta: ArrayLike, d_frac: float, sigma: ArrayLike |
         popt, pcov, _ = _curve_fit(_ln_power, dd, y, p0, sig, bounds=(lo, hi))
         f = _ln_power
     else:
+
         def f(dv: FloatArray, lnA: float, gamma: float) -> FloatArray:
             return _ln_power(dv, lnA, gamma, df)
+
         popt, pcov, _ = _curve_fit(f, dd, y, [icpt, -slope], sig)
     err = _stderr(pcov)
     A = math.exp(popt[0])
@@ -1227,16 +1313,26 @@ def fit_critical(d: ArrayLike, eta: ArrayLike, d_frac: float, sigma: ArrayLike |
         gamma=Estimate(float(popt[1]), float(err[1])),
         A=Estimate(A, A * float(err[0]), units),
         d_frac=Estimate(float(popt[2]) if fit_d_frac else df, float(err[2]) if fit_d_frac else 0.0),
-        window=(w0, w1), n_points=int(dd.size), n_excluded=n_excl,
-        rms_log10=_rms_log10(f, dd, y, popt))
+        window=(w0, w1),
+        n_points=int(dd.size),
+        n_excluded=n_excl,
+        rms_log10=_rms_log10(f, dd, y, popt),
+    )
 
 
 def _ln_exp(d: FloatArray, lnA: float, c: float) -> FloatArray:
     return lnA + c * d
 
 
-def fit_decay(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
-              d_max: float, d_min: float = 0.0, units: str = UNITS_G) -> DecayFit:
+def fit_decay(
+    d: ArrayLike,
+    S: ArrayLike,
+    sigma: ArrayLike | None = None,
+    *,
+    d_max: float,
+    d_min: float = 0.0,
+    units: str = UNITS_G,
+) -> DecayFit:
     """Fit the post-fragmentation ansatz ``S = A exp(c d)`` to points with ``d_min <= d < d_max``.
 
     Parameters
@@ -1271,14 +1367,19 @@ def fit_decay(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
     popt, pcov, _ = _curve_fit(_ln_exp, dd, y, [a0, c0], sig)
     err = _stderr(pcov)
     A = math.exp(popt[0])
-    return DecayFit(c=Estimate(float(popt[1]), float(err[1])),
-                    A=Estimate(A, A * float(err[0]), units),
-                    d_range=(float(d_min), float(d_max)), n_points=int(dd.size),
-                    n_excluded=n_excl, rms_log10=_rms_log10(_ln_exp, dd, y, popt))
+    return DecayFit(
+        c=Estimate(float(popt[1]), float(err[1])),
+        A=Estimate(A, A * float(err[0]), units),
+        d_range=(float(d_min), float(d_max)),
+        n_points=int(dd.size),
+        n_excluded=n_excl,
+        rms_log10=_rms_log10(_ln_exp, dd, y, popt),
+    )
 
 
-def fit_intact(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
-               d_min: float, units: str = UNITS_G) -> IntactFit:
+def fit_intact(
+    d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *, d_min: float, units: str = UNITS_G
+) -> IntactFit:
     """Fit the intact mean field ``S = S0 d`` to points with ``d >= d_min`` (log space).
 
     Raises
@@ -1294,19 +1395,30 @@ def fit_intact(d: ArrayLike, S: ArrayLike, sigma: ArrayLike | None = None, *,
 
     def f(dv: FloatArray, lnS0: float) -> FloatArray:
         return lnS0 + np.log(dv)
+
     popt, pcov, _ = _curve_fit(f, dd, y, [float(np.median(y - np.log(dd)))], sig)
     S0 = math.exp(popt[0])
-    return IntactFit(S0=Estimate(S0, S0 * float(_stderr(pcov)[0]), units), d_min=float(d_min),
-                     n_points=int(dd.size), n_excluded=n_excl,
-                     rms_log10=_rms_log10(f, dd, y, popt))
+    return IntactFit(
+        S0=Estimate(S0, S0 * float(_stderr(pcov)[0]), units),
+        d_min=float(d_min),
+        n_points=int(dd.size),
+        n_excluded=n_excl,
+        rms_log10=_rms_log10(f, dd, y, popt),
+    )
 
 
 def _ln_maxwell(d: FloatArray, lneta0: float, alpha: float) -> FloatArray:
     return lneta0 + alpha * np.log(d)
 
 
-def fit_maxwell(d: ArrayLike, eta: ArrayLike, sigma: ArrayLike | None = None, *,
-                d_range: tuple[float, float] = (0.0, 1.0), units: str = UNITS_ETA) -> MaxwellFit:
+def fit_maxwell(
+    d: ArrayLike,
+    eta: ArrayLike,
+    sigma: ArrayLike | None = None,
+    *,
+    d_range: tuple[float, float] = (0.0, 1.0),
+    units: str = UNITS_ETA,
+) -> MaxwellFit:
     """The Maxwell elasto-brittle exponent: fit ``ln eta = ln eta0 + alpha ln d``.
 
     Parameters
@@ -1339,15 +1451,25 @@ def fit_maxwell(d: ArrayLike, eta: ArrayLike, sigma: ArrayLike | None = None, *,
     popt, pcov, _ = _curve_fit(_ln_maxwell, dd, y, [b, a], sig)
     err = _stderr(pcov)
     eta0 = math.exp(popt[0])
-    return MaxwellFit(alpha=Estimate(float(popt[1]), float(err[1])),
-                      eta0=Estimate(eta0, eta0 * float(err[0]), units),
-                      d_range=(float(d_range[0]), float(d_range[1])), n_points=int(dd.size),
-                      n_excluded=n_excl, rms_log10=_rms_log10(_ln_maxwell, dd, y, popt))
+    return MaxwellFit(
+        alpha=Estimate(float(popt[1]), float(err[1])),
+        eta0=Estimate(eta0, eta0 * float(err[0]), units),
+        d_range=(float(d_range[0]), float(d_range[1])),
+        n_points=int(dd.size),
+        n_excluded=n_excl,
+        rms_log10=_rms_log10(_ln_maxwell, dd, y, popt),
+    )
 
 
-def alpha_from_sequence(l_over_L: ArrayLike, d_frac: float = 0.74, d_b_min: float = 1e-4, *,
-                        d_min: float = 0.5, c: float | None = None, n: int = 400,
-                        ) -> FloatArray | float:
+def alpha_from_sequence(
+    l_over_L: ArrayLike,
+    d_frac: float = 0.74,
+    d_b_min: float = 1e-4,
+    *,
+    d_min: float = 0.5,
+    c: float | None = None,
+    n: int = 400,
+) -> FloatArray | float:
     """The Maxwell elasto-brittle alpha implied by a sequence curve.
 
     The least-squares slope of ``ln eta`` vs ``ln d`` of :func:`sequence_curve`
@@ -1419,15 +1541,15 @@ def _implied_alpha(dd: FloatArray, seq: SequenceFit, notes: dict[str, str]) -> E
     fin = np.isfinite(dd)
     dmin = float(np.min(dd[fin])) if fin.any() else 0.0
     if 0.0 < dmin < df:
-        a_val = float(alpha_from_sequence(seq.l_over_L.value, df, seq.d_b_min.value, d_min=dmin,
-                                          c=seq.c.value))
+        a_val = float(alpha_from_sequence(seq.l_over_L.value, df, seq.d_b_min.value, d_min=dmin, c=seq.c.value))
         return Estimate(a_val, math.nan, UNITS_NONE)
     notes["alpha_implied"] = "needs 0 < min(d) < d_frac"
     return None
 
 
-def _relaxation_times(dd: FloatArray, GG: FloatArray, ee: FloatArray, d_frac: float, d_end: float,
-                      notes: dict[str, str]) -> tuple[Estimate | None, Estimate | None]:
+def _relaxation_times(
+    dd: FloatArray, GG: FloatArray, ee: FloatArray, d_frac: float, d_end: float, notes: dict[str, str]
+) -> tuple[Estimate | None, Estimate | None]:
     """Geometric means of eta/G (s) over the intact points (``d >= d_frac``)
     and after the band collapse (``d < d_end``); None, with a note, where
     fewer than 2 points have both."""
@@ -1443,10 +1565,17 @@ def _relaxation_times(dd: FloatArray, GG: FloatArray, ee: FloatArray, d_frac: fl
     return tau_int, tau_post
 
 
-def fit_run(d: ArrayLike, G: ArrayLike, eta: ArrayLike, G_err: ArrayLike | None = None,
-            eta_err: ArrayLike | None = None, *,
-            critical_window: tuple[float, float] = (0.0, 0.15),
-            fit_G_sequence: bool = True, n_boot: int = 0) -> RunFit:
+def fit_run(
+    d: ArrayLike,
+    G: ArrayLike,
+    eta: ArrayLike,
+    G_err: ArrayLike | None = None,
+    eta_err: ArrayLike | None = None,
+    *,
+    critical_window: tuple[float, float] = (0.0, 0.15),
+    fit_G_sequence: bool = True,
+    n_boot: int = 0,
+) -> RunFit:
     """Fit the theory to one run's G(d) (Pa) and eta(d) (Pa s).
 
     Steps: :func:`fit_sequence` on eta (required; gives ``d_frac`` and
@@ -1491,8 +1620,10 @@ def fit_run(d: ArrayLike, G: ArrayLike, eta: ArrayLike, G_err: ArrayLike | None 
     seq = fit_sequence(dd, ee, eta_err, quantity="eta", units=UNITS_ETA, n_boot=n_boot)
     df, d_end = seq.d_frac.value, seq.d_end.value
     if seq.n_in_drop < 2:
-        notes["eta_sequence"] = (f"drop not resolved ({seq.n_in_drop} point(s) inside it): l/L and "
-                                 "d_frac are only bounded, see l_over_L_interval and d_frac_interval")
+        notes["eta_sequence"] = (
+            f"drop not resolved ({seq.n_in_drop} point(s) inside it): l/L and "
+            "d_frac are only bounded, see l_over_L_interval and d_frac_interval"
+        )
 
     def attempt(name: str, fn: Callable[[], Any]) -> Any:
         try:
@@ -1501,17 +1632,30 @@ def fit_run(d: ArrayLike, G: ArrayLike, eta: ArrayLike, G_err: ArrayLike | None 
             notes[name] = f"{type(exc).__name__}: {exc}"
             return None
 
-    G_seq = attempt("G_sequence", lambda: fit_sequence(dd, GG, G_err, quantity="G", units=UNITS_G,
-                                                        n_boot=n_boot)) if fit_G_sequence else None
+    G_seq = (
+        attempt("G_sequence", lambda: fit_sequence(dd, GG, G_err, quantity="G", units=UNITS_G, n_boot=n_boot))
+        if fit_G_sequence
+        else None
+    )
     crit = attempt("eta_critical", lambda: fit_critical(dd, ee, df, eta_err, window=critical_window))
-    e_exp = attempt("eta_exponential", lambda: fit_decay(dd, ee, eta_err, d_max=d_end,
-                                                         units=UNITS_ETA))
+    e_exp = attempt("eta_exponential", lambda: fit_decay(dd, ee, eta_err, d_max=d_end, units=UNITS_ETA))
     g_exp = attempt("G_exponential", lambda: fit_decay(dd, GG, G_err, d_max=d_end, units=UNITS_G))
     e_int = attempt("eta_intact", lambda: fit_intact(dd, ee, eta_err, d_min=df, units=UNITS_ETA))
     g_int = attempt("G_intact", lambda: fit_intact(dd, GG, G_err, d_min=df, units=UNITS_G))
     alpha = attempt("alpha", lambda: fit_maxwell(dd, ee, eta_err))
     a_imp = _implied_alpha(dd, seq, notes)
     tau_int, tau_post = _relaxation_times(dd, GG, ee, df, d_end, notes)
-    return RunFit(eta_sequence=seq, G_sequence=G_seq, eta_critical=crit, eta_exponential=e_exp,
-                  G_exponential=g_exp, eta_intact=e_int, G_intact=g_int, alpha=alpha,
-                  alpha_implied=a_imp, tau_intact=tau_int, tau_post=tau_post, notes=notes)
+    return RunFit(
+        eta_sequence=seq,
+        G_sequence=G_seq,
+        eta_critical=crit,
+        eta_exponential=e_exp,
+        G_exponential=g_exp,
+        eta_intact=e_int,
+        G_intact=g_int,
+        alpha=alpha,
+        alpha_implied=a_imp,
+        tau_intact=tau_int,
+        tau_post=tau_post,
+        notes=notes,
+    )

@@ -8,29 +8,38 @@ see the axial (EA/L) and transverse (12EI/L^3) terms plus the transverse-rotatio
 coupling 6EI/L^2; rotational rows see the bending (4EI/L, 2EI/L), torsion (GJ/L)
 and the same coupling. Inertia of a solid sphere, as ``fix nve/bpm/sphere`` uses.
 """
+
 from __future__ import annotations
 
 import math
 
-__all__ = ["beam_omega_max", "beam_critical_dt", "hertz_omega", "damping_factor",
-           "pick_timestep", "choose_timestep"]
+__all__ = ["beam_omega_max", "beam_critical_dt", "hertz_omega", "damping_factor", "pick_timestep", "choose_timestep"]
 
 
-def beam_omega_max(E: float, nu: float, w: float, L: float, mass: float, radius: float,
-                   n_bonds: int = 12, torsion_J: float | None = None) -> float:
+def beam_omega_max(
+    E: float,
+    nu: float,
+    w: float,
+    L: float,
+    mass: float,
+    radius: float,
+    n_bonds: int = 12,
+    torsion_J: float | None = None,
+) -> float:
     """Upper bound (rad/s) of the highest vibration frequency of a particle
     (``mass`` kg, ``radius`` m) held by ``n_bonds`` beams of length ``L`` m,
     width ``w`` m, Young's modulus ``E`` Pa and Poisson ratio ``nu``."""
     if min(E, w, L, mass, radius) <= 0 or n_bonds < 1:
         raise ValueError("E, w, L, mass, radius must be > 0 and n_bonds >= 1")
     from .bpm import beam_section
+
     sec = beam_section(E, nu, w)
     A, I, G = sec["A"], sec["I"], sec["G"]
     J = sec["J"] if torsion_J is None else torsion_J
     inertia = 0.4 * mass * radius * radius
     ka, kt, kb = E * A / L, G * J / L, E * I / L
     k12, k6 = 12.0 * E * I / L**3, 6.0 * E * I / L**2
-    cross = k6 / math.sqrt(mass * inertia)       # |K_ur| / sqrt(m I)
+    cross = k6 / math.sqrt(mass * inertia)  # |K_ur| / sqrt(m I)
     # row sums (diagonal + the partner's entry), per beam
     row_axial = 2.0 * ka / mass
     row_trans = 2.0 * k12 / mass + 2.0 * cross
@@ -59,8 +68,13 @@ def damping_factor(zeta: float) -> float:
     return math.sqrt(1.0 + zeta * zeta) - zeta
 
 
-def pick_timestep(bounds: dict[str, float], safety: float, given: float | None = None,
-                  what: str = "stability bound 2/omega", note: str = "") -> tuple[float, str]:
+def pick_timestep(
+    bounds: dict[str, float],
+    safety: float,
+    given: float | None = None,
+    what: str = "stability bound 2/omega",
+    note: str = "",
+) -> tuple[float, str]:
     """pyhidem's one time-step policy: ``safety`` times the smallest of
     ``bounds`` (mode -> s), or the ``given`` step with how it compares.
 
@@ -77,8 +91,7 @@ def pick_timestep(bounds: dict[str, float], safety: float, given: float | None =
     limit = bounds[stiffest]
     detail = ", ".join(f"{k} {v:.3g} s" for k, v in bounds.items())
     if given is not None:
-        return given, (f"given; {given / limit:.2f} x the smallest {what} "
-                       f"({stiffest}; {detail}){note}")
+        return given, (f"given; {given / limit:.2f} x the smallest {what} ({stiffest}; {detail}){note}")
     return safety * limit, f"{safety:g} x the smallest {what}, from the {stiffest} ({detail}){note}"
 
 
@@ -105,7 +118,11 @@ def choose_timestep(scene) -> tuple[float, dict, str]:
         "contacts": 2.0 / hertz_omega(scene.contact_modulus, scene.contact_nu, r, m, 0.05 * scene.d0),
         "heave": 2.0 / math.sqrt(scene.rho_w * scene.g * math.pi * r * r / m),
     }
-    damp = (f"; the beams' bound includes their damping (ratio {zeta:.2g} of the stiffest mode: "
-            f"x{damping_factor(zeta):.3f})" if scene.beam_damping > 0 else "")
+    damp = (
+        f"; the beams' bound includes their damping (ratio {zeta:.2g} of the stiffest mode: "
+        f"x{damping_factor(zeta):.3f})"
+        if scene.beam_damping > 0
+        else ""
+    )
     dt, reason = pick_timestep(bounds, scene.safety, scene.dt, note=damp)
     return dt, bounds, reason

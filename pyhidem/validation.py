@@ -3,6 +3,7 @@
 Each scene is a dataclass; ``deck()`` returns a LAMMPS input that a person can
 read and run with ``lmp -in``; ``expected()`` returns the analytic result.
 """
+
 from __future__ import annotations
 
 import math
@@ -63,6 +64,7 @@ class Cantilever:
     @property
     def EI(self) -> float:
         from .bpm import beam_section
+
         return self.E * beam_section(self.E, self.nu, self.w)["I"]
 
     @property
@@ -80,8 +82,7 @@ class Cantilever:
 
     def timestep(self) -> float:
         """``safety`` x the beams' Verlet bound (a chain: 2 beams per particle)."""
-        bound = beam_critical_dt(self.E, self.nu, self.w, self.d0, self.mass, 0.5 * self.d0,
-                                 n_bonds=2)
+        bound = beam_critical_dt(self.E, self.nu, self.w, self.d0, self.mass, 0.5 * self.d0, n_bonds=2)
         return pick_timestep({"beams": bound}, self.safety)[0]
 
     def deck(self) -> str:
@@ -92,14 +93,37 @@ class Cantilever:
         dt = self.timestep()
         steps = int(math.ceil(25.0 / omega1 / dt))
         L, d0 = self.length, self.d0
-        return render("cantilever", n_beams=self.n_beams, load=f"{self.load:.6g}",
-                      expected=f"{self.expected():.9g}", box_xlo=-d0, box_xhi=L + d0,
-                      box_lo=-L, box_hi=L, d0=d0, chain_xlo=-0.1 * d0, chain_xhi=L + 0.1 * d0,
-                      chain_lo=-0.1 * d0, chain_hi=0.1 * d0, rho=self.rho, E=self.E, nu=self.nu,
-                      w=self.w, pair_cut=1.1 * d0, bond_min=0.99 * d0, bond_max=1.01 * d0,
-                      tip_x=L - 0.1 * d0, omega1=f"{omega1:.6g}", gamma=f"{gamma:.6g}",
-                      fz=f"{-self.load:.9g}", dt=f"{dt:.6g}", safety=self.safety,
-                      tip_id=self.n_beams + 1, thermo=max(1, steps // 10), steps=steps)
+        return render(
+            "cantilever",
+            n_beams=self.n_beams,
+            load=f"{self.load:.6g}",
+            expected=f"{self.expected():.9g}",
+            box_xlo=-d0,
+            box_xhi=L + d0,
+            box_lo=-L,
+            box_hi=L,
+            d0=d0,
+            chain_xlo=-0.1 * d0,
+            chain_xhi=L + 0.1 * d0,
+            chain_lo=-0.1 * d0,
+            chain_hi=0.1 * d0,
+            rho=self.rho,
+            E=self.E,
+            nu=self.nu,
+            w=self.w,
+            pair_cut=1.1 * d0,
+            bond_min=0.99 * d0,
+            bond_max=1.01 * d0,
+            tip_x=L - 0.1 * d0,
+            omega1=f"{omega1:.6g}",
+            gamma=f"{gamma:.6g}",
+            fz=f"{-self.load:.9g}",
+            dt=f"{dt:.6g}",
+            safety=self.safety,
+            tip_id=self.n_beams + 1,
+            thermo=max(1, steps // 10),
+            steps=steps,
+        )
 
 
 @dataclass
@@ -117,8 +141,8 @@ class PullTest:
     w: float | None = None
     eps_c: float = 2.0e-4
     alpha: float = 0.35
-    speed: float = 0.013        # m/s
-    dt: float = 1.0e-4          # s
+    speed: float = 0.013  # m/s
+    dt: float = 1.0e-4  # s
     log: str = "breaks.txt"
 
     def __post_init__(self):
@@ -136,12 +160,25 @@ class PullTest:
 
     def deck(self) -> str:
         d0 = self.d0
-        return render("pull", speed=self.speed, strain_per_step=f"{self.strain_per_step:.3g}",
-                      eps_c=self.eps_c, box_xlo=-2 * d0, box_xhi=3 * d0, box_lo=-2 * d0,
-                      box_hi=2 * d0, d0=d0, log=self.log, E=self.E, nu=self.nu, w=self.w,
-                      alpha=self.alpha, dt=self.dt, thermo=max(1, self.steps() // 10),
-                      steps=self.steps())
-
+        return render(
+            "pull",
+            speed=self.speed,
+            strain_per_step=f"{self.strain_per_step:.3g}",
+            eps_c=self.eps_c,
+            box_xlo=-2 * d0,
+            box_xhi=3 * d0,
+            box_lo=-2 * d0,
+            box_hi=2 * d0,
+            d0=d0,
+            log=self.log,
+            E=self.E,
+            nu=self.nu,
+            w=self.w,
+            alpha=self.alpha,
+            dt=self.dt,
+            thermo=max(1, self.steps() // 10),
+            steps=self.steps(),
+        )
 
 
 @dataclass
@@ -187,15 +224,30 @@ class FloatingSlab:
         M = m * body.n_particles
         omega = math.sqrt(self.rho_w * self.g * slab.lx_eff * slab.ly_eff / M)
         dt = _lattice_timestep(self.E, w, self.d0, m, self.safety, heave_omega=omega)
-        gamma = 2.0 * m * omega             # per particle: critical for the slab's heave
+        gamma = 2.0 * m * omega  # per particle: critical for the slab's heave
         steps = int(math.ceil(12.0 / omega / dt))
-        deck = render("floating_slab", n_atoms=body.n_particles, d0=self.d0, thickness=H,
-                      drop=self.drop, expected=f"{expected:.9g}", comm_cutoff=1.4 * self.d0,
-                      data_file="ice.data",
-                      beam_coeff=f"{self.E!r} 0.0 {w!r} 1.0 0.0 damp 0 0 0 0", pair_cut=1.2 * self.d0,
-                      dt=dt, g=self.g, rho_w=self.rho_w, rho_i=self.rho_i,
-                      water_drag=self.water_drag, omega_heave=f"{omega:.6g}", gamma=f"{gamma:.6g}",
-                      half_cell=0.5 * slab.h, thermo=max(1, steps // 10), steps=steps)
+        deck = render(
+            "floating_slab",
+            n_atoms=body.n_particles,
+            d0=self.d0,
+            thickness=H,
+            drop=self.drop,
+            expected=f"{expected:.9g}",
+            comm_cutoff=1.4 * self.d0,
+            data_file="ice.data",
+            beam_coeff=f"{self.E!r} 0.0 {w!r} 1.0 0.0 damp 0 0 0 0",
+            pair_cut=1.2 * self.d0,
+            dt=dt,
+            g=self.g,
+            rho_w=self.rho_w,
+            rho_i=self.rho_i,
+            water_drag=self.water_drag,
+            omega_heave=f"{omega:.6g}",
+            gamma=f"{gamma:.6g}",
+            half_cell=0.5 * slab.h,
+            thermo=max(1, steps // 10),
+            steps=steps,
+        )
         return deck, expected
 
 
@@ -217,7 +269,7 @@ class TensionBar:
     eps_c: float = 2.0e-4
     alpha: float = 0.35
     rho: float = 917.0
-    rate: float = 0.005         # 1/s (quasi-static: rate x transit time << eps_c)
+    rate: float = 0.005  # 1/s (quasi-static: rate x transit time << eps_c)
     safety: float = 0.5
 
     def write(self, folder) -> str:
@@ -240,15 +292,31 @@ class TensionBar:
         dt = _lattice_timestep(self.E, w, self.d0, m, self.safety)
         speed = 0.5 * self.rate * L0
         steps = int(math.ceil(5.0 * self.eps_c / self.rate / dt))
-        return render("tension_bar", lx=slab.lx_eff, ly=slab.ly_eff, lz=slab.thickness_eff, d0=self.d0,
-                      speed=speed, rate=self.rate, comm_cutoff=1.4 * self.d0, data_file="ice.data",
-                      beam_coeff=f"{self.E!r} 0.0 {w!r} {self.eps_c!r} {self.alpha!r}",
-                      pair_cut=1.2 * self.d0, dt=dt, x_lo=x_lo, x_hi=x_hi, L0=L0,
-                      area=slab.ly_eff * slab.thickness_eff, thermo=max(1, steps // 200), steps=steps)
+        return render(
+            "tension_bar",
+            lx=slab.lx_eff,
+            ly=slab.ly_eff,
+            lz=slab.thickness_eff,
+            d0=self.d0,
+            speed=speed,
+            rate=self.rate,
+            comm_cutoff=1.4 * self.d0,
+            data_file="ice.data",
+            beam_coeff=f"{self.E!r} 0.0 {w!r} {self.eps_c!r} {self.alpha!r}",
+            pair_cut=1.2 * self.d0,
+            dt=dt,
+            x_lo=x_lo,
+            x_hi=x_hi,
+            L0=L0,
+            area=slab.ly_eff * slab.thickness_eff,
+            thermo=max(1, steps // 200),
+            steps=steps,
+        )
 
 
-def _lattice_timestep(E: float, w: float, d0: float, mass: float, safety: float,
-                      heave_omega: float | None = None) -> float:
+def _lattice_timestep(
+    E: float, w: float, d0: float, mass: float, safety: float, heave_omega: float | None = None
+) -> float:
     """The validation lattices' step by the one policy: ``safety`` x the
     smallest bound of 12 undamped beams (nu = 0) and, when floating, the heave."""
     bounds = {"beams": beam_critical_dt(E, 0.0, w, d0, mass, 0.5 * d0, n_bonds=12)}

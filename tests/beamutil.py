@@ -1,14 +1,16 @@
 """Helpers for the hidem/beam tests: small scenes, rotations, the analytic beam."""
+
 from __future__ import annotations
 
 import numpy as np
 
-E_ICE = 1.0e9      # Pa
-RHO_ICE = 900.0    # kg/m^3
+E_ICE = 1.0e9  # Pa
+RHO_ICE = 900.0  # kg/m^3
 
 
-def pair_commands(x1, x2, d0=1.0, E=E_ICE, nu=0.3, w=0.6, eps_c=2e-4, alpha=0.35,
-                  extra="", newton="on", box=20.0, style_args=""):
+def pair_commands(
+    x1, x2, d0=1.0, E=E_ICE, nu=0.3, w=0.6, eps_c=2e-4, alpha=0.35, extra="", newton="on", box=20.0, style_args=""
+):
     """Two particles joined by one hidem/beam bond (units si), no integrator."""
     return f"""
 units si
@@ -31,8 +33,21 @@ thermo_style custom step ebond f_hidem_beam[1]
 """
 
 
-def fcc_commands(nx, ny, nz, d0=1.0, E=E_ICE, nu=0.0, w=None, eps_c=2e-4, alpha=0.35,
-                 extra="", newton="on", boundary="f f f", pad=2.0):
+def fcc_commands(
+    nx,
+    ny,
+    nz,
+    d0=1.0,
+    E=E_ICE,
+    nu=0.0,
+    w=None,
+    eps_c=2e-4,
+    alpha=0.35,
+    extra="",
+    newton="on",
+    boundary="f f f",
+    pad=2.0,
+):
     """An FCC block of nx*ny*nz unit cells (nearest-neighbour distance d0), all
     nearest neighbours bonded with hidem/beam."""
     w = 0.6 * d0 if w is None else w
@@ -109,18 +124,26 @@ def quat_from_axis_angle(axis, angle):
 def quat_mul(a, b):
     w1, x1, y1, z1 = a
     w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-                     w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-                     w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+    return np.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )
 
 
 def rotmat(axis, angle):
     q = quat_from_axis_angle(axis, angle)
     w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def random_quat(rng):
@@ -143,11 +166,31 @@ def beam_stiffness_local(E, G, A, I, J, L):
     put([3, 9], [[kt, -kt], [-kt, kt]])
     c = E * I / L**3
     # plane 1-2: deflection u2, rotation th3
-    put([1, 5, 7, 11], c * np.array([[12, 6 * L, -12, 6 * L], [6 * L, 4 * L * L, -6 * L, 2 * L * L],
-                                     [-12, -6 * L, 12, -6 * L], [6 * L, 2 * L * L, -6 * L, 4 * L * L]]))
+    put(
+        [1, 5, 7, 11],
+        c
+        * np.array(
+            [
+                [12, 6 * L, -12, 6 * L],
+                [6 * L, 4 * L * L, -6 * L, 2 * L * L],
+                [-12, -6 * L, 12, -6 * L],
+                [6 * L, 2 * L * L, -6 * L, 4 * L * L],
+            ]
+        ),
+    )
     # plane 1-3: deflection u3, rotation th2 (opposite coupling sign)
-    put([2, 4, 8, 10], c * np.array([[12, -6 * L, -12, -6 * L], [-6 * L, 4 * L * L, 6 * L, 2 * L * L],
-                                     [-12, 6 * L, 12, 6 * L], [-6 * L, 2 * L * L, 6 * L, 4 * L * L]]))
+    put(
+        [2, 4, 8, 10],
+        c
+        * np.array(
+            [
+                [12, -6 * L, -12, -6 * L],
+                [-6 * L, 4 * L * L, 6 * L, 2 * L * L],
+                [-12, 6 * L, 12, 6 * L],
+                [-6 * L, 2 * L * L, 6 * L, 4 * L * L],
+            ]
+        ),
+    )
     return K
 
 
@@ -157,6 +200,6 @@ def beam_stiffness_global(E, G, A, I, J, L, axis):
     e2 = t - t.dot(e1) * e1
     e2 /= np.linalg.norm(e2)
     e3 = np.cross(e1, e2)
-    R = np.vstack([e1, e2, e3])           # rows: local axes in global coordinates
+    R = np.vstack([e1, e2, e3])  # rows: local axes in global coordinates
     T = np.kron(np.eye(4), R)
     return T.T @ beam_stiffness_local(E, G, A, I, J, L) @ T

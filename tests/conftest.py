@@ -11,6 +11,7 @@ Two ways to drive LAMMPS:
 ``HIDEM_PLUGIN_DIR`` (a folder with ``hidemplugin.so``) overrides the installed
 plugin, for working on the C++ without reinstalling.
 """
+
 from __future__ import annotations
 
 import os
@@ -36,15 +37,16 @@ def source_env() -> dict:
     """The environment for a ``python -m pyhidem.cli`` subprocess that imports
     this source tree's pyhidem (the console script imports the installed copy)."""
     import pyhidem
+
     env = _env()
-    env["PYTHONPATH"] = str(Path(pyhidem.__file__).resolve().parent.parent) + os.pathsep + \
-        env.get("PYTHONPATH", "")
+    env["PYTHONPATH"] = str(Path(pyhidem.__file__).resolve().parent.parent) + os.pathsep + env.get("PYTHONPATH", "")
     return env
 
 
 def cli_command(*args: str) -> list[str]:
     """``pyhidem ARGS`` as a command line for :func:`source_env`."""
     import sys
+
     return [sys.executable, "-m", "pyhidem.cli", *args]
 
 
@@ -52,14 +54,14 @@ class LammpsFailed(RuntimeError):
     pass
 
 
-def run_lmp(deck: str, cwd: Path, np_: int = 1, name: str = "in.lammps",
-            timeout: float = 600.0, check: bool = True) -> subprocess.CompletedProcess:
+def run_lmp(
+    deck: str, cwd: Path, np_: int = 1, name: str = "in.lammps", timeout: float = 600.0, check: bool = True
+) -> subprocess.CompletedProcess:
     """Write ``deck`` to ``cwd/name`` and run it with ``lmp`` (``mpiexec -n np_``)."""
     cwd = Path(cwd)
     (cwd / name).write_text(deck)
     cmd = launch_command(np_, "mpiexec") + ["-in", name, "-log", "log.lammps"]
-    proc = subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True,
-                          timeout=timeout)
+    proc = subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True, timeout=timeout)
     if check and proc.returncode != 0:
         raise LammpsFailed(f"lmp failed (rc={proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-2000:]}")
     return proc
@@ -74,12 +76,14 @@ def lammps_error(output: str) -> str | None:
 def read_thermo(log_text: str) -> list[dict[str, np.ndarray]]:
     """Thermo blocks of a LAMMPS log as dicts of column arrays (pyhidem's reader)."""
     from pyhidem.dumps import parse_thermo
+
     return parse_thermo(log_text)
 
 
 def lmp_instance(*cmds: str):
     """A ``lammps.lammps`` object with screen and log off; run ``cmds`` in it."""
     from pyhidem.engine import load_lammps
+
     lammps = load_lammps()
     lmp = lammps(cmdargs=["-screen", "none", "-log", "none", "-nocite"])
     for c in cmds:

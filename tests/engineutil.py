@@ -6,6 +6,7 @@
 named there *fails* when it is missing; without the variable (a plain
 ``pytest``, or ``make test PYHIDEM_ENGINES=wheel``) it is skipped.
 """
+
 from __future__ import annotations
 
 import os
@@ -31,7 +32,9 @@ def need(engine: str, missing: str | None) -> None:
     if missing is None:
         return
     if engine in required_engines():
-        pytest.fail(f"{missing} -- but PYHIDEM_REQUIRE_ENGINES requires {engine} "
-                    f"(`make test` builds it; opt out with make test PYHIDEM_ENGINES=wheel)",
-                    pytrace=False)
+        pytest.fail(
+            f"{missing} -- but PYHIDEM_REQUIRE_ENGINES requires {engine} "
+            f"(`make test` builds it; opt out with make test PYHIDEM_ENGINES=wheel)",
+            pytrace=False,
+        )
     pytest.skip(missing)

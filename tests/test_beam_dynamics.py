@@ -1,13 +1,14 @@
 """bond_style hidem/beam in dynamics: cantilever, energy, newton, MPI, restart."""
+
 from __future__ import annotations
 
 import re
 
 import numpy as np
 import pytest
-
 from beamutil import beam_stiffness_global, fcc_commands, pulled_bar_commands
 from conftest import read_thermo, run_lmp
+
 from pyhidem.validation import Cantilever
 
 
@@ -30,7 +31,7 @@ def _cluster_omega_max(lmp, E, nu, w, d0, rho):
     x = np.array(lmp.numpy.extract_atom("x")[:n])
     index = {t: k for k, t in enumerate(tag)}
     nb, flat = lmp.gather_bonds()
-    bonds = np.array(flat[:3 * nb]).reshape(-1, 3)
+    bonds = np.array(flat[: 3 * nb]).reshape(-1, 3)
     K = np.zeros((6 * n, 6 * n))
     G = E / (2 * (1 + nu))
     for _, a, b in bonds:
@@ -38,7 +39,7 @@ def _cluster_omega_max(lmp, E, nu, w, d0, rho):
         r = x[j] - x[i]
         L = np.linalg.norm(r)
         k = beam_stiffness_global(E, G, w * w, w**4 / 12, w**4 / 6, L, r)
-        dofs = np.r_[6 * i:6 * i + 6, 6 * j:6 * j + 6]
+        dofs = np.r_[6 * i : 6 * i + 6, 6 * j : 6 * j + 6]
         K[np.ix_(dofs, dofs)] += k
     m = rho * np.pi * d0**3 / 6
     inertia = 0.4 * m * (d0 / 2) ** 2
@@ -81,13 +82,19 @@ run 10000 post no
     assert len(e) >= 10000
     drift = abs(e[-2500:].mean() - e[:2500].mean()) / e.mean()
     assert drift < 1e-5, f"relative drift {drift:.2e}"
-    assert (e.max() - e.min()) / e.mean() < 1e-2     # fluctuation bounded, no blow-up
+    assert (e.max() - e.min()) / e.mean() < 1e-2  # fluctuation bounded, no blow-up
 
 
-def _slab_deck(newton, extra="break no", vel="velocity all create 1e24 4928 loop geom",
-               steps=1000, dumpname="final.dump", boundary="p p f", restart_at=None):
-    deck = fcc_commands(6, 4, 2, d0=1.0, E=1e9, nu=0.0, newton=newton, boundary=boundary,
-                        extra=extra)
+def _slab_deck(
+    newton,
+    extra="break no",
+    vel="velocity all create 1e24 4928 loop geom",
+    steps=1000,
+    dumpname="final.dump",
+    boundary="p p f",
+    restart_at=None,
+):
+    deck = fcc_commands(6, 4, 2, d0=1.0, E=1e9, nu=0.0, newton=newton, boundary=boundary, extra=extra)
     deck += f"""
 {vel}
 fix 1 all nve/bpm/sphere
@@ -107,7 +114,7 @@ thermo 100
 def _read_dump(path):
     lines = open(path).read().splitlines()
     k = lines.index(next(ln for ln in lines if ln.startswith("ITEM: ATOMS")))
-    return np.array([[float(v) for v in ln.split()] for ln in lines[k + 1:]])
+    return np.array([[float(v) for v in ln.split()] for ln in lines[k + 1 :]])
 
 
 def _initial_positions(tmp_path):
@@ -131,7 +138,7 @@ def test_same_trajectory_newton_on_off_1_and_2_ranks(tmp_path):
     ref = results[("on", 1)]
     assert np.array_equal(ref[:, 0], x0[:, 0])
     disp = np.abs(ref[:, 1:] - x0[:, 1:]).max()
-    assert disp > 1e-4                                   # it did move
+    assert disp > 1e-4  # it did move
     for key, res in results.items():
         err = np.abs(res[:, 1:] - ref[:, 1:]).max() / disp
         assert err < 1e-10, f"{key}: {err:.2e}"
@@ -178,13 +185,16 @@ def test_restart_continuation_reproduces_uninterrupted_run(tmp_path):
     steps = 600
     deck = fcc_commands(6, 3, 2, d0=1.0, E=1e9, nu=0.0, boundary="f f f")
     deck = deck.replace("bond_style hidem/beam", "bond_style hidem/beam log breaks_full.txt log/every 1")
-    deck += pulled_bar_commands(0.05) + f"""
+    deck += (
+        pulled_bar_commands(0.05)
+        + f"""
 timestep 1e-4
 restart 20 mid.*.restart
 thermo_style custom step ebond f_hidem_beam[1]
 run {steps}
 write_dump all custom full.dump id xu yu zu modify sort id format float %.17g
 """
+    )
     run_lmp(deck, tmp_path, name="in.full")
     rows_full = [ln.split()[:4] for ln in open(tmp_path / "breaks_full.txt") if not ln.startswith("#")]
     bsteps = sorted(int(r[0]) for r in rows_full)

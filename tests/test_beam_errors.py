@@ -1,10 +1,10 @@
 """bond_style hidem/beam: bad input stops with a LAMMPS ERROR naming the argument;
 non-finite forces stop the run naming the bond."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from beamutil import pair_commands
 from conftest import lammps_error, run_lmp
 
@@ -14,25 +14,28 @@ def _coeff_deck(coeff: str, style_args: str = "") -> str:
     return deck.replace("bond_coeff 1 1000000000.0 0.3 0.6 0.0002 0.35 ", f"bond_coeff {coeff}") + "run 0\n"
 
 
-@pytest.mark.parametrize("coeff,needle", [
-    ("1 1e9 0.3 0.6 2e-4", "Incorrect number of args"),
-    ("1 0 0.3 0.6 2e-4 0.35", "Young's modulus E"),
-    ("1 -1e9 0.3 0.6 2e-4 0.35", "Young's modulus E"),
-    ("1 1e9 0.5 0.6 2e-4 0.35", "Poisson ratio nu"),
-    ("1 1e9 -1.0 0.6 2e-4 0.35", "Poisson ratio nu"),
-    ("1 1e9 0.3 0 2e-4 0.35", "beam width w"),
-    ("1 1e9 0.3 0.6 0 0.35", "critical strain eps_c"),
-    ("1 1e9 0.3 0.6 2e-4 -0.1", "rotation coefficient alpha"),
-    ("1 1e9 0.3 0.6 2e-4 0.35 damp 1 2 3", "damp needs 4 values"),
-    ("1 1e9 0.3 0.6 2e-4 0.35 damp 1 -2 3 4", "damp coefficients must be >= 0"),
-    ("1 1e9 0.3 0.6 2e-4 0.35 rotation euler", "rotation must be angle or maxcomp"),
-    ("1 1e9 0.3 0.6 2e-4 0.35 torsion round", "torsion must be hidem or saint-venant"),
-    ("1 1e9 0.3 0.6 2e-4 0.35 tension clipped", "tension must be signed or positive, got clipped"),
-    ("1 1e9 0.3 0.6 2e-4 0.35 tension", "keyword tension needs signed or positive"),
-    ("1 1e9 0.3 0.6 2e-4 0.35 stiff 3", "unknown bond_coeff keyword stiff"),
-    ("1 1e9 0.3 0.6 abc 0.35", "Expected floating point parameter instead of 'abc'"),
-    ("3 1e9 0.3 0.6 2e-4 0.35", "Numeric index 3 is out of bounds"),
-])
+@pytest.mark.parametrize(
+    "coeff,needle",
+    [
+        ("1 1e9 0.3 0.6 2e-4", "Incorrect number of args"),
+        ("1 0 0.3 0.6 2e-4 0.35", "Young's modulus E"),
+        ("1 -1e9 0.3 0.6 2e-4 0.35", "Young's modulus E"),
+        ("1 1e9 0.5 0.6 2e-4 0.35", "Poisson ratio nu"),
+        ("1 1e9 -1.0 0.6 2e-4 0.35", "Poisson ratio nu"),
+        ("1 1e9 0.3 0 2e-4 0.35", "beam width w"),
+        ("1 1e9 0.3 0.6 0 0.35", "critical strain eps_c"),
+        ("1 1e9 0.3 0.6 2e-4 -0.1", "rotation coefficient alpha"),
+        ("1 1e9 0.3 0.6 2e-4 0.35 damp 1 2 3", "damp needs 4 values"),
+        ("1 1e9 0.3 0.6 2e-4 0.35 damp 1 -2 3 4", "damp coefficients must be >= 0"),
+        ("1 1e9 0.3 0.6 2e-4 0.35 rotation euler", "rotation must be angle or maxcomp"),
+        ("1 1e9 0.3 0.6 2e-4 0.35 torsion round", "torsion must be hidem or saint-venant"),
+        ("1 1e9 0.3 0.6 2e-4 0.35 tension clipped", "tension must be signed or positive, got clipped"),
+        ("1 1e9 0.3 0.6 2e-4 0.35 tension", "keyword tension needs signed or positive"),
+        ("1 1e9 0.3 0.6 2e-4 0.35 stiff 3", "unknown bond_coeff keyword stiff"),
+        ("1 1e9 0.3 0.6 abc 0.35", "Expected floating point parameter instead of 'abc'"),
+        ("3 1e9 0.3 0.6 2e-4 0.35", "Numeric index 3 is out of bounds"),
+    ],
+)
 def test_bad_bond_coeff(tmp_path, coeff, needle):
     proc = run_lmp(_coeff_deck(coeff), tmp_path, check=False)
     err = lammps_error(proc.stdout + proc.stderr)
@@ -40,15 +43,18 @@ def test_bad_bond_coeff(tmp_path, coeff, needle):
     assert needle in err
 
 
-@pytest.mark.parametrize("args,needle", [
-    ("log", "keyword log needs a file name"),
-    ("log/every 0", "log/every must be >= 1"),
-    ("colour red", "unknown keyword colour"),
-    ("overshoot", "keyword overshoot needs a value or off"),
-    ("overshoot 0", "overshoot must be > 0 or off, got 0"),
-    ("overshoot -2", "overshoot must be > 0 or off, got -2"),
-    ("overshoot lots", "Expected floating point parameter instead of 'lots'"),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        ("log", "keyword log needs a file name"),
+        ("log/every 0", "log/every must be >= 1"),
+        ("colour red", "unknown keyword colour"),
+        ("overshoot", "keyword overshoot needs a value or off"),
+        ("overshoot 0", "overshoot must be > 0 or off, got 0"),
+        ("overshoot -2", "overshoot must be > 0 or off, got -2"),
+        ("overshoot lots", "Expected floating point parameter instead of 'lots'"),
+    ],
+)
 def test_bad_bond_style_args(tmp_path, args, needle):
     deck = _coeff_deck("1 1e9 0.3 0.6 2e-4 0.35").replace("bond_style hidem/beam ", f"bond_style hidem/beam {args}")
     proc = run_lmp(deck, tmp_path, check=False)

@@ -1,9 +1,9 @@
 """bond_style hidem/beam: fracture criterion, irreversibility, bookkeeping."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from beamutil import pair_commands, quat_from_axis_angle, quat_mul
 from conftest import read_thermo, run_lmp
 
@@ -18,8 +18,11 @@ def _read_breaks(path):
 
 
 def _pull_deck(v, dt, steps, extra=""):
-    return pair_commands((0, 0, 0), (L0, 0, 0), eps_c=EPS_C, alpha=ALPHA, extra=extra,
-                         style_args="log breaks.txt log/every 1") + f"""
+    return (
+        pair_commands(
+            (0, 0, 0), (L0, 0, 0), eps_c=EPS_C, alpha=ALPHA, extra=extra, style_args="log breaks.txt log/every 1"
+        )
+        + f"""
 group tip id 2
 fix mv tip move linear {v} 0 0
 timestep {dt}
@@ -31,16 +34,24 @@ run {steps}
 write_restart broken.restart
 write_data broken.data
 """
+    )
 
 
 def test_pure_tension_breaks_at_eps_c_within_one_step(tmp_path):
     """Pulled at constant speed, the bond breaks in the first step whose strain
     exceeds eps_c: eps_c < strain_break <= eps_c + one step's strain increment."""
-    v, dt = 0.013, 1e-4                 # 1.3e-6 strain per step
+    v, dt = 0.013, 1e-4  # 1.3e-6 strain per step
     run_lmp(_pull_deck(v, dt, 250), tmp_path)
     rows = _read_breaks(tmp_path / "breaks.txt")
     assert len(rows) == 1
-    step, strain, dth, tterm, rterm, dominant = int(rows[0][0]), float(rows[0][7]), float(rows[0][8]), float(rows[0][9]), float(rows[0][10]), rows[0][12]
+    step, strain, dth, tterm, rterm, dominant = (
+        int(rows[0][0]),
+        float(rows[0][7]),
+        float(rows[0][8]),
+        float(rows[0][9]),
+        float(rows[0][10]),
+        rows[0][12],
+    )
     dstrain = v * dt / L0
     assert EPS_C < strain <= EPS_C + dstrain * (1 + 1e-9)
     assert step == int(np.floor(EPS_C / dstrain)) + 1
@@ -87,7 +98,7 @@ def test_write_data_drops_broken_bond_and_it_stays_broken(tmp_path):
     run_lmp(_pull_deck(0.02, 1e-4, 200), tmp_path)
     text = (tmp_path / "broken.data").read_text()
     assert "0 bonds" in text and "\nBonds" not in text
-    assert "break yes rotation angle torsion hidem" in text    # coefficients are kept
+    assert "break yes rotation angle torsion hidem" in text  # coefficients are kept
     deck = """
 units si
 atom_style bpm/sphere
@@ -110,28 +121,30 @@ def test_compression_never_breaks(tmp_path, extra):
     default) lowers the criterion, the positive one is 0, and without rotation
     nothing else adds to it."""
     v, dt = -0.02, 1e-4
-    run_lmp(_pull_deck(v, dt, 500, extra=extra), tmp_path)   # strain -1e-2
+    run_lmp(_pull_deck(v, dt, 500, extra=extra), tmp_path)  # strain -1e-2
     th = read_thermo((tmp_path / "log.lammps").read_text())[0]
     assert th["f_hidem_beam[1]"][-1] == 0 and th["f_hidem_beam[5]"][-1] == 1
     assert not _read_breaks(tmp_path / "breaks.txt")
 
 
 def test_break_no_keyword_keeps_bond(tmp_path):
-    run_lmp(_pull_deck(0.05, 1e-4, 200, extra="break no"), tmp_path)   # strain 1e-3 = 5 eps_c
+    run_lmp(_pull_deck(0.05, 1e-4, 200, extra="break no"), tmp_path)  # strain 1e-3 = 5 eps_c
     th = read_thermo((tmp_path / "log.lammps").read_text())[0]
     assert th["f_hidem_beam[1]"][-1] == 0 and th["E_bond"][-1] > 0
 
 
-@pytest.mark.parametrize("axis,mode", [((1, 0, 0), "angle"), ((0, 0, 1), "angle"),
-                                       ((0, 1, 1), "angle"), ((0, 1, 1), "maxcomp")])
+@pytest.mark.parametrize(
+    "axis,mode", [((1, 0, 0), "angle"), ((0, 0, 1), "angle"), ((0, 1, 1), "angle"), ((0, 1, 1), "maxcomp")]
+)
 def test_pure_rotation_breaks_at_eps_c_L0_over_alpha(lmp_factory, axis, mode):
     """Rotating one end in place (twist about the bond or bending) breaks the bond
     when alpha*|dtheta| first exceeds eps_c*L0, to within one rotation increment.
     With `rotation maxcomp` (HiDEM) |dtheta| is the largest space component of
     the relative rotation vector, so a rotation about (0,1,1) breaks later by sqrt(2)."""
-    lmp = lmp_factory(pair_commands((0, 0, 0), (L0, 0, 0), eps_c=EPS_C, alpha=ALPHA,
-                                    extra=f"rotation {mode}") +
-                      "thermo_style custom step f_hidem_beam[1] f_hidem_beam[3]\nrun 0 post no")
+    lmp = lmp_factory(
+        pair_commands((0, 0, 0), (L0, 0, 0), eps_c=EPS_C, alpha=ALPHA, extra=f"rotation {mode}")
+        + "thermo_style custom step f_hidem_beam[1] f_hidem_beam[3]\nrun 0 post no"
+    )
     th_c = EPS_C * L0 / ALPHA
     if mode == "maxcomp" and np.count_nonzero(axis) == 2:
         th_c *= np.sqrt(2.0)
@@ -145,12 +158,12 @@ def test_pure_rotation_breaks_at_eps_c_L0_over_alpha(lmp_factory, axis, mode):
         Q = lmp.numpy.extract_atom("quat")
         Q[i2, :] = quat_mul(quat_from_axis_angle(axis, k * dth), q0)
         lmp.command("run 1 pre no post no")
-        if lmp.extract_fix("hidem_beam", 0, 1, 0) > 0:     # global vector [1]
+        if lmp.extract_fix("hidem_beam", 0, 1, 0) > 0:  # global vector [1]
             broke_at = k
             break
     assert broke_at is not None
     assert (broke_at - 1) * dth <= th_c * (1 + 1e-9) < broke_at * dth
-    assert lmp.extract_fix("hidem_beam", 0, 1, 2) == 1   # [3]: rotation-dominated
+    assert lmp.extract_fix("hidem_beam", 0, 1, 2) == 1  # [3]: rotation-dominated
 
 
 def _rotate_until_break(lmp, axis, dth, nstep):
@@ -177,8 +190,7 @@ def _set_length(lmp, length):
 
 @pytest.mark.parametrize("delta", [0.5, 1.0])
 @pytest.mark.parametrize("axis", [(1, 0, 0), (0, 0, 1)])
-@pytest.mark.parametrize("extra,signed", [("", True), ("tension signed", True),
-                                          ("tension positive", False)])
+@pytest.mark.parametrize("extra,signed", [("", True), ("tension signed", True), ("tension positive", False)])
 def test_compressed_beam_breaks_at_more_rotation(lmp_factory, tmp_path, delta, axis, extra, signed):
     """A beam shortened by delta (in eps_c L0), then twisted or bent in small
     steps, breaks when alpha |dtheta| first exceeds (1 + delta) eps_c L0 with
@@ -186,20 +198,21 @@ def test_compressed_beam_breaks_at_more_rotation(lmp_factory, tmp_path, delta, a
     `tension positive` (elongation clipped at 0), to within one increment. The
     log holds the signed (or clipped) tension term and the strain."""
     log = tmp_path / "breaks.txt"
-    lmp = lmp_factory(pair_commands((0, 0, 0), (L0, 0, 0), eps_c=EPS_C, alpha=ALPHA, extra=extra,
-                                    style_args=f"log {log} log/every 1") +
-                      "run 0 post no")
+    lmp = lmp_factory(
+        pair_commands((0, 0, 0), (L0, 0, 0), eps_c=EPS_C, alpha=ALPHA, extra=extra, style_args=f"log {log} log/every 1")
+        + "run 0 post no"
+    )
     shorten = delta * EPS_C * L0
     _set_length(lmp, L0 - shorten)
     lmp.command("run 0 post no")
-    assert lmp.extract_fix("hidem_beam", 0, 1, 0) == 0      # compression alone: intact
+    assert lmp.extract_fix("hidem_beam", 0, 1, 0) == 0  # compression alone: intact
     th_c = (EPS_C * L0 + (shorten if signed else 0.0)) / ALPHA
     nstep = 400
     dth = 1.5 * th_c / nstep
     k = _rotate_until_break(lmp, axis, dth, nstep)
     assert k is not None
     assert (k - 1) * dth <= th_c * (1 + 1e-9) < k * dth
-    assert lmp.extract_fix("hidem_beam", 0, 1, 2) == 1      # [3]: rotation-dominated
+    assert lmp.extract_fix("hidem_beam", 0, 1, 2) == 1  # [3]: rotation-dominated
     lmp.close()
     rows = _read_breaks(log)
     assert len(rows) == 1
@@ -213,8 +226,7 @@ def test_compressed_beam_breaks_at_more_rotation(lmp_factory, tmp_path, delta, a
 def test_stretched_beam_breaks_at_less_rotation(lmp_factory, extra):
     """A beam stretched by 0.5 eps_c L0 breaks under rotation at
     alpha |dtheta| = 0.5 eps_c L0, with either tension rule."""
-    lmp = lmp_factory(pair_commands((0, 0, 0), (L0, 0, 0), eps_c=EPS_C, alpha=ALPHA, extra=extra) +
-                      "run 0 post no")
+    lmp = lmp_factory(pair_commands((0, 0, 0), (L0, 0, 0), eps_c=EPS_C, alpha=ALPHA, extra=extra) + "run 0 post no")
     stretch = 0.5 * EPS_C * L0
     _set_length(lmp, L0 + stretch)
     lmp.command("run 0 post no")
@@ -229,12 +241,14 @@ def test_stretched_beam_breaks_at_less_rotation(lmp_factory, extra):
 def test_tension_mode_in_data_file_and_restart(tmp_path):
     """`tension positive` is written by write_data (and read back) and kept by
     restart files: a compressed, bent beam read back breaks at eps_c L0/alpha."""
-    deck = pair_commands((0, 0, 0), (L0, 0, 0), eps_c=EPS_C, alpha=ALPHA,
-                         extra="tension positive") + """
+    deck = (
+        pair_commands((0, 0, 0), (L0, 0, 0), eps_c=EPS_C, alpha=ALPHA, extra="tension positive")
+        + """
 run 0
 write_data pos.data
 write_restart pos.restart
 """
+    )
     run_lmp(deck, tmp_path)
     assert "torsion hidem tension positive" in (tmp_path / "pos.data").read_text()
     deck = f"""
@@ -246,7 +260,7 @@ print "BREAKS $(f_hidem_beam[1])"
 write_data back.data
 """
     proc = run_lmp(deck, tmp_path, name="in.restart")
-    assert "BREAKS 1\n" in proc.stdout             # signed would need 2 eps_c L0 of rotation
+    assert "BREAKS 1\n" in proc.stdout  # signed would need 2 eps_c L0 of rotation
     assert "tension positive" in (tmp_path / "back.data").read_text()
 
 
@@ -293,25 +307,28 @@ def test_break_log_settings_survive_restart(tmp_path, restyle):
     run_lmp(_two_pairs_deck("log breaks.txt log/every 1"), tmp_path)
     rows = _read_breaks(tmp_path / "breaks.txt")
     assert [(r[0], r[2], r[3]) for r in rows] == [("101", "1", "2")]
-    cont = """
+    cont = (
+        """
 read_restart mid.restart
-""" + (f"bond_style hidem/beam log other.txt\nbond_coeff 1 1e9 0.3 0.6 {EPS_C} {ALPHA}\n"
-            if restyle else "") + """
+"""
+        + (f"bond_style hidem/beam log other.txt\nbond_coeff 1 1e9 0.3 0.6 {EPS_C} {ALPHA}\n" if restyle else "")
+        + """
 fix mvb tipb move linear 0.01 0 0
 run 100
 print "BREAKS $(f_hidem_beam[1])"
 """
+    )
     proc = run_lmp(cont, tmp_path, name="in.cont")
     rows = _read_breaks(tmp_path / "breaks.txt")
     text = (tmp_path / "breaks.txt").read_text()
-    assert text.count("# step time") == 1           # one header: appended, not rewritten
+    assert text.count("# step time") == 1  # one header: appended, not rewritten
     if restyle:
         assert [(r[0], r[2], r[3]) for r in rows] == [("101", "1", "2")]
         other = _read_breaks(tmp_path / "other.txt")
         assert [(r[0], r[2], r[3]) for r in other] == [("201", "3", "4")]
     else:
         assert [(r[0], r[2], r[3]) for r in rows] == [("101", "1", "2"), ("201", "3", "4")]
-    assert "BREAKS 2\n" in proc.stdout               # the count came through the restart too
+    assert "BREAKS 2\n" in proc.stdout  # the count came through the restart too
 
 
 def test_break_log_every_flushes_all_records(tmp_path):

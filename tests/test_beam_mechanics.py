@@ -3,13 +3,12 @@
 Tolerances are stated next to each assertion; perturbations are small enough
 (1e-7 relative) that the geometric non-linearity stays below them.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from beamutil import (E_ICE, beam_stiffness_global, pair_commands, quat_from_axis_angle,
-                      quat_mul, random_quat, rotmat)
+from beamutil import E_ICE, beam_stiffness_global, pair_commands, quat_from_axis_angle, quat_mul, random_quat, rotmat
 
 NU = 0.3
 W = 0.6
@@ -20,7 +19,10 @@ def _state(lmp):
     tag = lmp.numpy.extract_atom("id")
     n = lmp.extract_global("nlocal")
     order = np.argsort(tag[:n])
-    get = lambda name: np.array(lmp.numpy.extract_atom(name)[:n][order])
+
+    def get(name):
+        return np.array(lmp.numpy.extract_atom(name)[:n][order])
+
     return order, get
 
 
@@ -51,7 +53,7 @@ def _pair(lmp_factory, axis, rng, L0=1.0, **kw):
     lmp = lmp_factory(pair_commands(x[0], x[1], nu=NU, w=W, **kw))
     q = np.array([random_quat(rng), random_quat(rng)])
     _set(lmp, q=q)
-    lmp.command("run 0 post no")      # the bond takes its reference here
+    lmp.command("run 0 post no")  # the bond takes its reference here
     return lmp, x, q
 
 
@@ -170,10 +172,10 @@ def test_single_matches_compute(lmp_factory):
     rng = np.random.default_rng(5)
     lmp, x, q = _pair(lmp_factory, (0, 1, 0), rng, eps_c=1e-3, alpha=0.5, extra="break no")
     xd = x.copy()
-    xd[1] += np.array([0.0, 2e-4, 0.0])           # stretch 2e-4 m
+    xd[1] += np.array([0.0, 2e-4, 0.0])  # stretch 2e-4 m
     th = 4e-4
     qd = q.copy()
-    qd[1] = quat_mul(quat_from_axis_angle((0, 1, 0), th), q[1])    # twist 4e-4 rad
+    qd[1] = quat_mul(quat_from_axis_angle((0, 1, 0), th), q[1])  # twist 4e-4 rad
     _set(lmp, xd, qd)
     lmp.commands_string("""
 compute bl all bond/local engpot force b1 b2 b3 b4
@@ -181,7 +183,7 @@ compute sb all reduce sum c_bl[1] c_bl[2] c_bl[3] c_bl[4] c_bl[5] c_bl[6] inputs
 thermo_style custom step ebond c_sb[1] c_sb[2] c_sb[3] c_sb[4] c_sb[5] c_sb[6]
 run 0 post no
 """)
-    vec = lmp.extract_compute("sb", 0, 1)      # global vector
+    vec = lmp.extract_compute("sb", 0, 1)  # global vector
     e, fax, strain, dth, crit, fsh = (vec[k] for k in range(6))
     assert e == pytest.approx(lmp.get_thermo("ebond"), rel=1e-12)
     assert strain == pytest.approx(2e-4, rel=1e-9)

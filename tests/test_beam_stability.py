@@ -1,15 +1,16 @@
 """Stress tests of bond_style hidem/beam: a breakage storm, a time step past
 the stability limit, extreme stiffness. Nothing may crash, lose atoms or go
 NaN silently."""
+
 from __future__ import annotations
 
 import re
 
 import numpy as np
 import pytest
-
 from beamutil import fcc_commands, nve_energy_run, pulled_bar_commands
 from conftest import lammps_error, read_thermo, run_lmp
+
 from pyhidem.timestep import beam_critical_dt
 
 RHO = 900.0
@@ -19,7 +20,8 @@ MASS = RHO * np.pi * D0**3 / 6
 
 def _storm_deck(style_args):
     deck = fcc_commands(6, 6, 2, d0=D0, E=1e9, nu=0.0, boundary="s s s").replace(
-        "bond_style hidem/beam", f"bond_style hidem/beam log breaks.txt log/every 1 {style_args}")
+        "bond_style hidem/beam", f"bond_style hidem/beam log breaks.txt log/every 1 {style_args}"
+    )
     dt = 1e-4
     deck += f"""
 velocity all ramp vx -50 50 x 0 8.4853 sum yes
@@ -101,7 +103,8 @@ def test_time_step_past_stability_with_breaking_fails_loudly(tmp_path, factor, n
     dtc = beam_critical_dt(1e9, 0.0, 0.6, D0, MASS, 0.5 * D0, n_bonds=12)
     dt = factor * dtc
     deck = fcc_commands(4, 4, 2, d0=D0, E=1e9, nu=0.0, boundary="s s s").replace(
-        "bond_style hidem/beam", "bond_style hidem/beam log breaks.txt")
+        "bond_style hidem/beam", "bond_style hidem/beam log breaks.txt"
+    )
     deck += f"""
 velocity all create 1e22 1234 loop geom
 fix 1 all nve/bpm/sphere
@@ -118,7 +121,7 @@ run 2000
     step = int(re.search(r"broke in step (\d+)", err).group(1))
     assert step <= 3
     rows = [ln for ln in open(tmp_path / "breaks.txt") if not ln.startswith("#")]
-    assert 0 < len(rows) < 532                   # stopped before every beam broke
+    assert 0 < len(rows) < 532  # stopped before every beam broke
 
 
 @pytest.mark.parametrize("np_", [1, pytest.param(2, marks=pytest.mark.mpi)])
@@ -126,11 +129,15 @@ def test_stable_fracture_passes_the_time_step_check(tmp_path, np_):
     """A bar pulled apart at +-0.05 m/s with a stable step (0.26 of the bound)
     breaks hundreds of beams; the largest mean criterion rise of a step's
     breaks (f_hidem_beam[7]) stays far below the overshoot limit (1)."""
-    deck = fcc_commands(6, 3, 2, d0=D0, E=1e9, nu=0.0, boundary="f f f") + pulled_bar_commands(0.05) + """
+    deck = (
+        fcc_commands(6, 3, 2, d0=D0, E=1e9, nu=0.0, boundary="f f f")
+        + pulled_bar_commands(0.05)
+        + """
 timestep 1e-4
 run 600
 print "BREAKS $(f_hidem_beam[1]) RISE $(f_hidem_beam[7])"
 """
+    )
     proc = run_lmp(deck, tmp_path, np_=np_)
     m = re.search(r"^BREAKS (\S+) RISE (\S+)", proc.stdout, re.M)
     assert float(m.group(1)) > 300
@@ -143,7 +150,7 @@ def test_below_predicted_limit_is_stable_for_extreme_stiffness(tmp_path):
     for E in (1e6, 1e12):
         dt = 0.5 * beam_critical_dt(E, 0.3, 0.6, D0, MASS, 0.5 * D0, n_bonds=12)
         deck = fcc_commands(2, 2, 2, d0=D0, E=E, nu=0.3, boundary="s s s", extra="break no")
-        v = 1e-5 * np.sqrt(E / RHO)          # strain ~ 1e-5
+        v = 1e-5 * np.sqrt(E / RHO)  # strain ~ 1e-5
         deck += nve_energy_run(MASS, v, dt, 2000)
         run_lmp(deck, tmp_path, name=f"in.{E:g}")
         th = read_thermo((tmp_path / "log.lammps").read_text())[-1]

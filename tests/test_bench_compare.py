@@ -2,6 +2,7 @@
 bench/bench_compare.py): the rewrite leaves no hidem/beam command, runs, and
 the intact tiny slab's G from the probe agrees with hidem/beam's (the mapping
 is exact to first order; bpm/spring has no bending, so its G is lower)."""
+
 from __future__ import annotations
 
 import sys
@@ -44,6 +45,7 @@ def test_intact_G_agrees_with_bpm_rotational(tmp_path):
     """Pre-fracture G probe of the tiny scene: bpm/rotational with the mapped
     coefficients within 1 % of hidem/beam; bpm/spring (axial springs only, no
     bending or shear stiffness: another lattice) differs by more than 1 %."""
+
     def rewrite(style):
         return lambda text, scene, info: bpm_deck(text, scene, style, info.n_bonds)
 

@@ -1,4 +1,5 @@
 """The Pareto-front marking of bench/bench_pareto.py (no timing here)."""
+
 from __future__ import annotations
 
 import sys

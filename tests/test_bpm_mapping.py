@@ -6,13 +6,14 @@ is asserted instead (lammps-plugin/doc/bpm_mapping.rst).  Perturbations are
 1e-3 (m or rad): bpm/rotational takes its angles through acos(), which loses
 about 1e-8 rad absolute, so much smaller perturbations measure its round-off.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from beamutil import quat_from_axis_angle, quat_mul
-from pyhidem.bpm import bpm_bond_coeff, rotational_coefficients, spring_coefficients
+
+from pyhidem.bpm import bpm_bond_coeff, rotational_coefficients
 
 E, NU, W, L0 = 1.0e9, 0.3, 0.6, 1.0
 EPS_C, ALPHA = 2e-4, 0.35
@@ -39,15 +40,21 @@ create_bonds single/bond 1 1 2
 """
     if style == "bpm":
         c = rotational_coefficients(E, NU, W, L0, EPS_C, ALPHA, damp=damp, breakable=breakable)
-        return head + f"""special_bonds lj 0 1 1 coul 1 1 1
-bond_style bpm/rotational smooth {smooth} break {'yes' if breakable else 'no'}
+        return (
+            head
+            + f"""special_bonds lj 0 1 1 coul 1 1 1
+bond_style bpm/rotational smooth {smooth} break {"yes" if breakable else "no"}
 {bpm_bond_coeff(1, c)}
 """
+        )
     d = " ".join(str(g) for g in damp)
-    return head + f"""special_bonds lj 1 1 1 coul 1 1 1
+    return (
+        head
+        + f"""special_bonds lj 1 1 1 coul 1 1 1
 bond_style hidem/beam
-bond_coeff 1 {E} {NU} {W} {EPS_C} {ALPHA} damp {d} break {'yes' if breakable else 'no'}
+bond_coeff 1 {E} {NU} {W} {EPS_C} {ALPHA} damp {d} break {"yes" if breakable else "no"}
 """
+    )
 
 
 def _order(lmp):
@@ -78,7 +85,7 @@ def _pair(lmp_factory, style, axis, q0=None, **kw):
     lmp = lmp_factory(_deck(style, x[0], x[1], **kw))
     q = np.array([[1.0, 0, 0, 0], [1.0, 0, 0, 0]]) if q0 is None else q0
     _set(lmp, x=x, q=q)
-    _ft(lmp)                       # both styles take their reference here
+    _ft(lmp)  # both styles take their reference here
     return lmp, x, q
 
 
@@ -118,7 +125,7 @@ def test_full_12x12_stiffness_agrees(lmp_factory, axis):
     assert np.abs(Kb - Kh).max() < 2e-6 * np.abs(Kh).max()
     kt = E / (2 * (1 + NU)) * W**4 / 6 / L0
     e = np.asarray(axis, float) / np.linalg.norm(axis)
-    Pt = np.kron(np.eye(4), np.outer(e, e))     # projection on axial components
+    Pt = np.kron(np.eye(4), np.outer(e, e))  # projection on axial components
     tw = [3, 4, 5, 9, 10, 11]
     assert np.abs((Pt @ (Kb - Kh) @ Pt)[np.ix_(tw, tw)]).max() < 1e-5 * kt
 
@@ -136,8 +143,10 @@ def _mode(lmp, x, q, dx=None, rot=None):
     return _ft(lmp)
 
 
-@pytest.mark.parametrize("mode", ["stretch", "compress", "twist", "bend_symmetric",
-                                  "bend_one_end", "shear_no_rotation", "shear_with_rotation"])
+@pytest.mark.parametrize(
+    "mode",
+    ["stretch", "compress", "twist", "bend_symmetric", "bend_one_end", "shear_no_rotation", "shear_with_rotation"],
+)
 def test_deformation_modes(lmp_factory, mode):
     """Single modes of a bond along (1,2,3): axial stretch/compression (1e-9
     relative, both exact), twist (1e-6: psi vs sin psi is psi^2/6), and the
@@ -220,7 +229,7 @@ def test_reference_orientation_must_be_identity_for_bpm(lmp_factory):
     (lh, x, q), (lb, _, _) = _both(lmp_factory, (1, 0, 0), q0=q0)
     Fh, Fb = _ft(lh), _ft(lb)
     assert np.abs(Fh).max() < 1e-6
-    assert np.abs(Fb).max() > 1e5          # ~ Kb * 0.1 rad and Ks * L0 * 0.1
+    assert np.abs(Fb).max() > 1e5  # ~ Kb * 0.1 rad and Ks * L0 * 0.1
 
 
 def test_smoothing_scales_forces_by_one_minus_b4(lmp_factory):
@@ -250,15 +259,20 @@ def test_damping_mapping(lmp_factory):
     assert np.abs(Fb - Fh).max() < 1e-9 * np.abs(Fh).max()
 
 
-@pytest.mark.parametrize("case,expect_h,expect_b", [
-    ("tension_0.99", 1, 1), ("tension_1.01", 0, 0),
-    ("bend_1.01", 0, 0), ("twist_1.01", 0, 0),
-    # bending+twist, each 0.6 of theta_c: angle 0.85 theta_c (beam holds), B-sum 1.2 (bpm breaks)
-    ("bend_twist_0.6", 1, 0),
-    # compression 1 eps_c plus 1.5 theta_c of bending: bpm's B = -1 + 1.5 < 1 and the beam's
-    # signed criterion -1 + 1.5 < 1 (eps_c L0 units): both hold
-    ("compress_bend", 1, 1),
-])
+@pytest.mark.parametrize(
+    "case,expect_h,expect_b",
+    [
+        ("tension_0.99", 1, 1),
+        ("tension_1.01", 0, 0),
+        ("bend_1.01", 0, 0),
+        ("twist_1.01", 0, 0),
+        # bending+twist, each 0.6 of theta_c: angle 0.85 theta_c (beam holds), B-sum 1.2 (bpm breaks)
+        ("bend_twist_0.6", 1, 0),
+        # compression 1 eps_c plus 1.5 theta_c of bending: bpm's B = -1 + 1.5 < 1 and the beam's
+        # signed criterion -1 + 1.5 < 1 (eps_c L0 units): both hold
+        ("compress_bend", 1, 1),
+    ],
+)
 def test_break_thresholds(lmp_factory, case, expect_h, expect_b):
     """Break mapping Fcr = EA eps_c, Tcb = Kb theta_c, Tct = Kt theta_c,
     theta_c = eps_c L0/alpha: same for tension/bending/twist alone; different
@@ -285,7 +299,7 @@ def test_break_thresholds(lmp_factory, case, expect_h, expect_b):
         _mode(lmp, x, q, dx, rot)
         lmp.command("compute nb all nbond/atom")
         lmp.command("variable nb equal c_nb[1]")
-        lmp.command("run 1 post no")        # BPM breaks only in steps, not in setup
+        lmp.command("run 1 post no")  # BPM breaks only in steps, not in setup
         res.append(int(round(lmp.numpy.extract_compute("nb", 1, 1)[_order(lmp)[0]])))
     assert res == [expect_h, expect_b]
 
@@ -300,7 +314,7 @@ def _fcc_c11(lmp_factory, style, n=3, strain=1e-4):
         c = rotational_coefficients(E, NU, W, L0, EPS_C, ALPHA, breakable=False)
         sw = f"special_bonds lj 0 1 1 coul 1 1 1\nbond_style bpm/rotational smooth no break no\n{bpm_bond_coeff(1, c)}"
     else:
-        sw = f"special_bonds lj 1 1 1 coul 1 1 1\nbond_style hidem/beam\nbond_coeff 1 {E} {NU} {W} {EPS_C} {ALPHA} break no"
+        sw = f"special_bonds lj 1 1 1 coul 1 1 1\nbond_style hidem/beam\nbond_coeff 1 {E} {NU} {W} {EPS_C} {ALPHA} break no"  # noqa: E501
     lmp = lmp_factory(f"""
 units si
 atom_style bpm/sphere
@@ -326,8 +340,8 @@ run 0 post no
     p0 = lmp.get_thermo("pxx")
     lmp.command(f"change_box all x scale {1 + strain!r} remap units box")
     lmp.command("run 0 post no")
-    f = np.array(lmp.numpy.extract_atom("f")[:lmp.extract_global("nlocal")])
-    t = np.array(lmp.numpy.extract_atom("torque")[:lmp.extract_global("nlocal")])
+    f = np.array(lmp.numpy.extract_atom("f")[: lmp.extract_global("nlocal")])
+    t = np.array(lmp.numpy.extract_atom("torque")[: lmp.extract_global("nlocal")])
     return -(lmp.get_thermo("pxx") - p0) / strain, np.abs(f).max(), np.abs(t).max(), lmp.get_natoms()
 
 

@@ -4,6 +4,7 @@ Each test checks an analytic result, a conservation law or the upstream
 ``fix addforce`` + atom-style-variable recipe, with the tolerance of the issue.
 Measured errors are printed (``pytest -s``) so they can be reported.
 """
+
 from __future__ import annotations
 
 import math
@@ -12,9 +13,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq
-
 from conftest import lammps_error, read_thermo, run_lmp
+from scipy.optimize import brentq
 
 RHO_W = 1025.0
 RHO_I = 900.0
@@ -22,6 +22,7 @@ G = 9.81
 
 
 # ---------------------------------------------------------------- analytic model
+
 
 def fraction(s):
     return s * s * (3.0 - 2.0 * s)
@@ -51,7 +52,8 @@ def recipe_commands(zw, rho_w=RHO_W, rho_i=RHO_I, g=G, name="af"):
 variable bh atom {zw!r}-z+radius
 variable bs atom ternary(v_bh<=0.0,0.0,ternary(v_bh>=2.0*radius,1.0,v_bh/(2.0*radius)))
 variable bfz atom {c!r}*mass*(v_bs*v_bs*(3.0-2.0*v_bs))
-variable bu atom ternary(v_bh<=0.0,0.0,ternary(v_bh>=2.0*radius,{c!r}*mass*(v_bh-radius),{c!r}*mass*2.0*radius*(v_bs*v_bs*v_bs*(1.0-0.5*v_bs))))
+variable bu atom ternary(v_bh<=0.0,0.0,ternary(v_bh>=2.0*radius,{c!r}*mass*(v_bh-radius),&
+  {c!r}*mass*2.0*radius*(v_bs*v_bs*v_bs*(1.0-0.5*v_bs))))
 fix {name} all addforce 0.0 0.0 v_bfz energy v_bu
 """
 
@@ -72,7 +74,7 @@ def random_particles(rng, n, zw, half=9.0):
     R = rng.uniform(0.2, 1.5, n)
     rho = rng.uniform(500.0, 1200.0, n)
     z = zw + R * rng.uniform(-3.0, 3.0, n)
-    z[:4] = zw + R[:4] * np.array([1.0, -1.0, 0.0, 1.0 - 1e-9])    # edges of the cap
+    z[:4] = zw + R[:4] * np.array([1.0, -1.0, 0.0, 1.0 - 1e-9])  # edges of the cap
     xy = rng.uniform(-half, half, (n, 2))
     lines = []
     for i in range(n):
@@ -92,11 +94,13 @@ def sorted_by_id(lmp, name):
 
 def fix_vector(lmp, fid, k):
     from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
+
     return lmp.extract_fix(fid, LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, k)
 
 
 def fix_scalar(lmp, fid):
     from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR
+
     return lmp.extract_fix(fid, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)
 
 
@@ -111,15 +115,20 @@ def relerr(a, b):
 
 # ---------------------------------------------------------------- force law
 
+
 def test_force_energy_and_outputs_match_the_formula(lmp_factory):
     rng = np.random.default_rng(1)
     zw = 0.37
     make, z, R, m = random_particles(rng, 300, zw)
-    lmp = lmp_factory(box_commands(), make, f"""
+    lmp = lmp_factory(
+        box_commands(),
+        make,
+        f"""
 fix b all buoyancy {RHO_W} {RHO_I} {zw} {G}
 fix_modify b energy yes
 run 0
-""")
+""",
+    )
     f = sorted_by_id(lmp, "f")
     F, U = buoyancy_ref(z, R, m, zw)
     err_f = relerr(f[:, 2], F)
@@ -144,12 +153,15 @@ run 0
 
 def test_force_is_minus_energy_gradient(lmp_factory):
     """F = -dU/dz across the cap, at both cap edges and fully submerged."""
-    lmp = lmp_factory(box_commands(), """
+    lmp = lmp_factory(
+        box_commands(),
+        """
 create_atoms 1 single 0 0 0 units box
 set atom 1 diameter 1.0 density 900
 fix b all buoyancy 1025 900 0.0 9.81
-""")
-    R, dz = 0.5, 1e-5
+""",
+    )
+    dz = 1e-5
     worst = 0.0
     for z in [0.6, 0.5 - 1e-3, 0.3, 0.0, -0.2, -0.5 + 1e-3, -0.8]:
         e = []
@@ -171,11 +183,15 @@ def test_same_force_as_addforce_recipe(lmp_factory):
     rng = np.random.default_rng(2)
     zw = -0.21
     make, z, R, m = random_particles(rng, 300, zw)
-    lmp = lmp_factory(box_commands(), make, f"""
+    lmp = lmp_factory(
+        box_commands(),
+        make,
+        f"""
 fix b all buoyancy {RHO_W} {RHO_I} {zw} {G}
 fix_modify b energy yes
 run 0
-""")
+""",
+    )
     f1 = sorted_by_id(lmp, "f")
     e1 = fix_scalar(lmp, "b")
     lmp.commands_string("unfix b\n" + recipe_commands(zw) + "fix_modify af energy yes\nrun 0\n")
@@ -191,12 +207,16 @@ def test_level_variable(lmp_factory):
     """An equal-style water level (tide + swell) is evaluated every step."""
     rng = np.random.default_rng(3)
     make, z, R, m = random_particles(rng, 100, 0.0)
-    lmp = lmp_factory(box_commands(), make, """
+    lmp = lmp_factory(
+        box_commands(),
+        make,
+        """
 variable zw equal 0.4*sin(2*PI*time/7.0)+0.1*cos(2*PI*time/1.3)
 fix b all buoyancy 1025 900 0.0 9.81 level v_zw
 timestep 0.01
 run 123
-""")
+""",
+    )
     t = 123 * 0.01
     zw = 0.4 * math.sin(2 * math.pi * t / 7.0) + 0.1 * math.cos(2 * math.pi * t / 1.3)
     F, _ = buoyancy_ref(z, R, m, zw)
@@ -210,8 +230,11 @@ run 123
 
 # ---------------------------------------------------------------- physics
 
+
 def sphere_deck(z0, extra="", R=0.5, rho_set=900.0, dt=1e-3, zlo=-20.0, zhi=20.0):
-    return box_commands(zlo=zlo, zhi=zhi) + f"""
+    return (
+        box_commands(zlo=zlo, zhi=zhi)
+        + f"""
 create_atoms 1 single 0 0 {z0!r} units box
 set atom 1 diameter {2 * R!r} density {rho_set!r}
 fix nve all nve/sphere
@@ -219,6 +242,7 @@ fix g all gravity {G} vector 0 0 -1
 timestep {dt}
 {extra}
 """
+    )
 
 
 def test_free_sphere_settles_at_density_ratio(lmp_factory):
@@ -234,10 +258,17 @@ def test_free_sphere_settles_at_density_ratio(lmp_factory):
     k = RHO_W * G * (V / Vs) * math.pi * a2
     c_crit = 2.0 * math.sqrt(k * m)
     c_lin = c_crit / (ratio * math.pi * R * R)
-    lmp = lmp_factory(sphere_deck(R + 0.2, R=R, rho_set=rho_set, extra=f"""
+    lmp = lmp_factory(
+        sphere_deck(
+            R + 0.2,
+            R=R,
+            rho_set=rho_set,
+            extra=f"""
 fix b all buoyancy {RHO_W} {RHO_I} 0.0 {G} linear {c_lin!r}
 run 12000
-"""))
+""",
+        )
+    )
     frac = fix_vector(lmp, "b", 1) / V
     z = sorted_by_id(lmp, "x")[0, 2]
     z_eq = R - 2 * R * s
@@ -249,7 +280,9 @@ run 12000
 
 def test_minimize_floats_at_density_ratio(lmp_factory):
     """Minimization (no drag in min_post_force) finds the same equilibrium."""
-    lmp = lmp_factory(box_commands(), f"""
+    lmp = lmp_factory(
+        box_commands(),
+        f"""
 create_atoms 1 single 0 0 0.3 units box
 set atom 1 diameter 1.0 density 900
 variable gz atom -mass*{G}
@@ -259,7 +292,8 @@ fix_modify g energy yes
 fix b all buoyancy {RHO_W} {RHO_I} 0.0 {G} linear 100
 fix_modify b energy yes
 minimize 0 1e-10 1000 10000
-""")
+""",
+    )
     frac = fix_vector(lmp, "b", 1) / (math.pi / 6.0)
     assert abs(frac - RHO_I / RHO_W) < 1e-9
 
@@ -304,10 +338,13 @@ def test_bonded_slab_draft(lmp_factory):
     under its own weight and buoyancy, E = 1e8 Pa, is ~1e-4 of it), the heave
     is damped out (velocities < 1e-6 m/s); measured 0.105 %, allowed 0.3 %."""
     d0, nlayers = 1.0, 6
-    lmp = lmp_factory(slab_commands(2, 2, nlayers // 2, d0=d0, z_bottom=-3.3), """
+    lmp = lmp_factory(
+        slab_commands(2, 2, nlayers // 2, d0=d0, z_bottom=-3.3),
+        """
 timestep 5e-4
 run 20000
-""")
+""",
+    )
     x = sorted_by_id(lmp, "x")
     v = sorted_by_id(lmp, "v")
     zs = np.sort(x[:, 2])
@@ -339,11 +376,19 @@ def test_heave_period_small_oscillation(lmp_factory, tmp_path):
     dt = 5e-4
     nsteps = int(6 * T / dt)
     out = tmp_path / "z.txt"
-    lmp_factory(sphere_deck(z_eq + 0.002 * R, R=R, rho_set=rho_set, dt=dt, extra=f"""
+    lmp_factory(
+        sphere_deck(
+            z_eq + 0.002 * R,
+            R=R,
+            rho_set=rho_set,
+            dt=dt,
+            extra=f"""
 fix b all buoyancy {RHO_W} {RHO_I} 0.0 {G}
 fix p all print 1 "$(time:%.10g) $(z[1]:%.17g)" file {out} screen no
 run {nsteps}
-"""))
+""",
+        )
+    )
     t, z = load_print(out).T
     y = z - z_eq
     # upward zero crossings, linearly interpolated
@@ -359,27 +404,34 @@ run {nsteps}
 def test_energy_conserved_bobbing_through_waterline(lmp_factory, tmp_path):
     """No drag: kinetic + gravity + buoyancy energy is conserved over 1e4 steps
     while the sphere drops in, goes fully under, and jumps out again."""
-    R, rho = 0.5, 500.0            # light ice, so that a dive stays short
+    R, rho = 0.5, 500.0  # light ice, so that a dive stays short
     out = tmp_path / "e.txt"
-    lmp_factory(sphere_deck(R + 0.5, R=R, rho_set=rho, dt=2.5e-4, extra=f"""
+    lmp_factory(
+        sphere_deck(
+            R + 0.5,
+            R=R,
+            rho_set=rho,
+            dt=2.5e-4,
+            extra=f"""
 fix b all buoyancy {RHO_W} {rho} 0.0 {G}
 fix_modify g energy yes
 fix_modify b energy yes
 compute ke all ke
 fix p all print 10 "$(step) $(c_ke:%.17g) $(pe:%.17g) $(z[1]:%.17g) $(f_b[3]:%.17g)" file {out} screen no
 run 10000
-"""))
+""",
+        )
+    )
     step, ke, pe, z, nwet = load_print(out).T
     et = ke + pe
-    scale = ke.max()                 # the energy that is exchanged
+    scale = ke.max()  # the energy that is exchanged
     drift = np.max(np.abs(et - et[0])) / scale
     rel_total = np.max(np.abs(et - et[0])) / abs(et[0])
     end = abs(et[-1] - et[0]) / scale
-    assert np.any(z - R > 0.4) and np.any(z + R < 0.0)        # well out, and fully under
-    assert np.count_nonzero(np.diff(nwet) != 0) >= 3           # in, out, in again
+    assert np.any(z - R > 0.4) and np.any(z + R < 0.0)  # well out, and fully under
+    assert np.count_nonzero(np.diff(nwet) != 0) >= 3  # in, out, in again
     assert drift < 1e-6 and rel_total < 1e-6
-    print(f"\nenergy over 1e4 steps: max deviation {drift:.2e} of max KE ({rel_total:.2e} of |E|), "
-          f"end-start {end:.1e}")
+    print(f"\nenergy over 1e4 steps: max deviation {drift:.2e} of max KE ({rel_total:.2e} of |E|), end-start {end:.1e}")
 
 
 def neutral_deck(extra, dt=1e-3, R=0.5):
@@ -394,12 +446,14 @@ def test_linear_drag_decay_rate(lmp_factory, tmp_path):
     gamma = 2.0
     c_lin = gamma * m / A
     out = tmp_path / "v.txt"
-    lmp_factory(neutral_deck(f"""
+    lmp_factory(
+        neutral_deck(f"""
 velocity all set 1.5 -0.5 0.0 units box
 fix b all buoyancy {RHO_W} {RHO_W} 0.0 {G} linear {c_lin!r}
 fix p all print 100 "$(time:%.10g) $(vx[1]:%.17g) $(vy[1]:%.17g) $(vz[1]:%.17g)" file {out} screen no
 run 2000
-"""))
+""")
+    )
     t, vx, vy, vz = load_print(out).T
     sel = t > 0
     rate = -np.log(vx[sel] / 1.5) / t[sel]
@@ -416,12 +470,14 @@ def test_quadratic_drag(lmp_factory, tmp_path):
     A = math.pi * R * R
     beta = 0.5 * RHO_W * Cd * A / m
     out = tmp_path / "v.txt"
-    lmp_factory(neutral_deck(f"""
+    lmp_factory(
+        neutral_deck(f"""
 velocity all set {v0} 0.0 0.0 units box
 fix b all buoyancy {RHO_W} {RHO_W} 0.0 {G} quadratic {Cd}
 fix p all print 100 "$(time:%.10g) $(vx[1]:%.17g)" file {out} screen no
 run 3000
-"""))
+""")
+    )
     t, vx = load_print(out).T
     ref = v0 / (1 + beta * v0 * t)
     err = np.max(np.abs(vx - ref) / ref)
@@ -436,7 +492,8 @@ def test_rotational_drag(lmp_factory, tmp_path):
     A = math.pi * R * R
     c_lin, Cd, w0, fac = 300.0, 0.6, 3.0, 0.7
     out = tmp_path / "w.txt"
-    lmp_factory(neutral_deck(f"""
+    lmp_factory(
+        neutral_deck(f"""
 velocity all set 0 0 0 units box
 set atom 1 omega 0.0 {w0} 0.0
 compute w all property/atom omegay
@@ -450,7 +507,8 @@ set atom 1 omega 0.0 {w0} 0.0
 fix b all buoyancy {RHO_W} {RHO_W} 0.0 {G} quadratic {Cd}
 fix p all print 100 "$(time:%.10g) $(c_wy:%.17g)" append {out} screen no
 run 2000
-"""))
+""")
+    )
     data = load_print(out)
     lin, quad = data[:21], data[21:]
     I = 0.4 * m * R * R
@@ -472,7 +530,9 @@ def test_air_drag_only_above_water(lmp_factory, tmp_path):
     a_lin, Cd, rho_a = 50.0, 1.0, 1.2
     out = tmp_path / "v.txt"
     # no gravity: a sphere 3 m above the water, water drag on (must not act)
-    lmp_factory(box_commands() + f"""
+    lmp_factory(
+        box_commands()
+        + f"""
 create_atoms 1 single 0 0 3.0 units box
 set atom 1 diameter {2 * R} density 900
 fix nve all nve/sphere
@@ -481,12 +541,20 @@ velocity all set 2.0 0 0 units box
 fix b all buoyancy {RHO_W} {RHO_I} 0.0 {G} linear 1e5 air/linear {a_lin} air/quadratic {Cd} {rho_a} wind 0.5 0.0
 fix p all print 100 "$(time:%.10g) $(vx[1]:%.17g) $(f_b[4]:%.17g)" file {out} screen no
 run 2000
-""")
+"""
+    )
     t, vx, fdx = load_print(out).T
     # dv/dt = -(a_lin A + 1/2 rho_a Cd A |u|) u / m, u = v - 0.5: integrate the ODE
     from scipy.integrate import solve_ivp
-    sol = solve_ivp(lambda _, u: -(a_lin * A + 0.5 * rho_a * Cd * A * abs(u)) * u / m,
-                    (0, t[-1]), [1.5], t_eval=t, rtol=1e-12, atol=1e-14)
+
+    sol = solve_ivp(
+        lambda _, u: -(a_lin * A + 0.5 * rho_a * Cd * A * abs(u)) * u / m,
+        (0, t[-1]),
+        [1.5],
+        t_eval=t,
+        rtol=1e-12,
+        atol=1e-14,
+    )
     ref = sol.y[0] + 0.5
     err = np.max(np.abs(vx - ref) / np.abs(ref - 0.5 + 1e-300).max())
     assert err < 0.01
@@ -503,13 +571,19 @@ def test_current_drags_floating_particle(lmp_factory, tmp_path):
     ratio = RHO_I / RHO_W
     s = equilibrium_s(ratio)
     z_eq = R - 2 * R * s
-    c_lin = 1.0 * m / (ratio * A)       # rate 1/s
+    c_lin = 1.0 * m / (ratio * A)  # rate 1/s
     out = tmp_path / "v.txt"
-    lmp_factory(sphere_deck(z_eq, R=R, extra=f"""
+    lmp_factory(
+        sphere_deck(
+            z_eq,
+            R=R,
+            extra=f"""
 fix b all buoyancy {RHO_W} {RHO_I} 0.0 {G} linear {c_lin!r} current 0.3 -0.2
 fix p all print 100 "$(time:%.10g) $(vx[1]:%.17g) $(vy[1]:%.17g) $(z[1]:%.17g)" file {out} screen no
 run 12000
-"""))
+""",
+        )
+    )
     t, vx, vy, z = load_print(out).T
     ref = 1.0 - np.exp(-t)
     err = max(np.max(np.abs(vx / 0.3 - ref)), np.max(np.abs(vy / -0.2 - ref)))
@@ -521,11 +595,15 @@ run 12000
 
 # ---------------------------------------------------------------- parallel, restart
 
+
 def mixed_deck(tail, seed=7, n=400):
     """Many spheres near the waterline with velocities and spins, all keywords on."""
     rng = np.random.default_rng(seed)
     make, _, _, _ = random_particles(rng, n, 0.1)
-    return box_commands() + make + f"""
+    return (
+        box_commands()
+        + make
+        + f"""
 variable vx atom 0.8*sin(12.9898*id+{seed})
 variable vy atom 0.8*cos(78.233*id)
 variable vz atom 0.5*sin(4.1*id*id)
@@ -534,19 +612,22 @@ set group all omega 0.3 -0.2 0.5
 variable zw equal 0.1+0.2*sin(time)
 fix nve all nve/sphere
 fix g all gravity {G} vector 0 0 -1
-fix b all buoyancy {RHO_W} {RHO_I} 0.0 {G} level v_zw linear 200 quadratic 0.5 current 0.2 0.1 air/linear 2 air/quadratic 1.0 1.2 wind -3 1
+fix b all buoyancy {RHO_W} {RHO_I} 0.0 {G} level v_zw linear 200 quadratic 0.5 current 0.2 0.1 &
+  air/linear 2 air/quadratic 1.0 1.2 wind -3 1
 fix_modify b energy yes
 thermo_style custom step pe f_b f_b[1] f_b[2] f_b[3] f_b[4] f_b[5] f_b[6]
 thermo_modify format float %.17g
 thermo 50
 timestep 1e-3
-""" + tail
+"""
+        + tail
+    )
 
 
 def read_dump(path):
     lines = Path(path).read_text().splitlines()
     i = lines.index(next(l for l in lines if l.startswith("ITEM: ATOMS")))
-    a = np.array([[float(v) for v in l.split()] for l in lines[i + 1:]])
+    a = np.array([[float(v) for v in l.split()] for l in lines[i + 1 :]])
     return a[np.argsort(a[:, 0])]
 
 
@@ -580,17 +661,25 @@ def test_restart_continuation_exact(tmp_path):
 dump d all custom 100 {name} id x y z vx vy vz fx fy fz omegax omegay omegaz
 dump_modify d format float %.17g sort id
 """
-    run_lmp(mixed_deck("run 100\nwrite_restart mid.restart\n" + dump.format(name="a.dump") + "run 100\n"),
-            tmp_path, name="in.a")
-    restart = f"""
+    run_lmp(
+        mixed_deck("run 100\nwrite_restart mid.restart\n" + dump.format(name="a.dump") + "run 100\n"),
+        tmp_path,
+        name="in.a",
+    )
+    restart = (
+        f"""
 units si
 read_restart mid.restart
 variable zw equal 0.1+0.2*sin(time)
 fix nve all nve/sphere
 fix g all gravity {G} vector 0 0 -1
-fix b all buoyancy {RHO_W} {RHO_I} 0.0 {G} level v_zw linear 200 quadratic 0.5 current 0.2 0.1 air/linear 2 air/quadratic 1.0 1.2 wind -3 1
+fix b all buoyancy {RHO_W} {RHO_I} 0.0 {G} level v_zw linear 200 quadratic 0.5 current 0.2 0.1 &
+  air/linear 2 air/quadratic 1.0 1.2 wind -3 1
 timestep 1e-3
-""" + dump.format(name="b.dump") + "run 100\n"
+"""
+        + dump.format(name="b.dump")
+        + "run 100\n"
+    )
     run_lmp(restart, tmp_path, name="in.b")
 
     def last(path):
@@ -611,19 +700,22 @@ timestep 1e-3
 GOOD = "fix b all buoyancy 1025 900 0.0 9.81"
 
 
-@pytest.mark.parametrize("fixline, style, expect", [
-    ("fix b all buoyancy 0 900 0.0 9.81", "sphere", "rho_w"),
-    ("fix b all buoyancy 1025 -900 0.0 9.81", "sphere", "rho_i"),
-    ("fix b all buoyancy 1025 900 0.0 0", "sphere", "g (gravity)"),
-    ("fix b all buoyancy 1025 900 0.0 9.81 wobble 1", "sphere", "wobble"),
-    ("fix b all buoyancy 1025 900 0.0 9.81 linear -1", "sphere", "linear"),
-    ("fix b all buoyancy 1025 900 0.0 9.81 air/quadratic 1.0", "sphere", "air/quadratic"),
-    ("fix b all buoyancy 1025 900 0.0 9.81 level 3.0", "sphere", "level"),
-    ("fix b all buoyancy 1025 900 0.0 9.81 level v_nope\nrun 0", "sphere", "nope"),
-    ("variable a atom z\nfix b all buoyancy 1025 900 0.0 9.81 level v_a\nrun 0", "sphere", "equal-style"),
-    ("fix b all buoyancy 1025 900 0.0", "sphere", "rho_w rho_i z_w g"),
-    (GOOD, "atomic", "radius and mass"),
-])
+@pytest.mark.parametrize(
+    "fixline, style, expect",
+    [
+        ("fix b all buoyancy 0 900 0.0 9.81", "sphere", "rho_w"),
+        ("fix b all buoyancy 1025 -900 0.0 9.81", "sphere", "rho_i"),
+        ("fix b all buoyancy 1025 900 0.0 0", "sphere", "g (gravity)"),
+        ("fix b all buoyancy 1025 900 0.0 9.81 wobble 1", "sphere", "wobble"),
+        ("fix b all buoyancy 1025 900 0.0 9.81 linear -1", "sphere", "linear"),
+        ("fix b all buoyancy 1025 900 0.0 9.81 air/quadratic 1.0", "sphere", "air/quadratic"),
+        ("fix b all buoyancy 1025 900 0.0 9.81 level 3.0", "sphere", "level"),
+        ("fix b all buoyancy 1025 900 0.0 9.81 level v_nope\nrun 0", "sphere", "nope"),
+        ("variable a atom z\nfix b all buoyancy 1025 900 0.0 9.81 level v_a\nrun 0", "sphere", "equal-style"),
+        ("fix b all buoyancy 1025 900 0.0", "sphere", "rho_w rho_i z_w g"),
+        (GOOD, "atomic", "radius and mass"),
+    ],
+)
 def test_bad_input_names_the_argument(tmp_path, fixline, style, expect):
     deck = box_commands(style=style) + "create_atoms 1 single 0 0 0 units box\n"
     if style == "atomic":

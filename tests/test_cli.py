@@ -2,6 +2,7 @@
 traceback), Ctrl-C with the resume hint, --quiet is quiet, warnings for too
 many ranks and an unstable dt, --set of the preset/size refused, `presets`
 lists every parameter, a failing 2-rank run keeps its ERROR text."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -11,14 +12,14 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import cli_command as _cli
+from conftest import source_env as _env
+from test_runner import RESUME, RUN_JSON, deck, make_dir
 
 from pyhidem import cli
 from pyhidem.deck import write_scene
 from pyhidem.folder import RunFolder
 from pyhidem.scene import Scene, preset
-
-from conftest import cli_command as _cli, source_env as _env
-from test_runner import RESUME, RUN_JSON, deck, make_dir
 
 
 def main(capsys, *argv):
@@ -36,20 +37,21 @@ def one_line_error(err: str, *words):
     return lines[0]
 
 
-
-
 # --------------------------------------------------------------------------
 # bad input: one line, no traceback
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["run", "{d}", "--np", "0"], ["pyhidem run:", "--np must be an integer >= 1, got 0"]),
-    (["run", "{d}", "--np", "-3"], ["--np must be an integer >= 1"]),
-    (["run", "{d}", "--np", "2", "--launcher", "bogus"], ["pyhidem run:", "unknown launcher 'bogus'"]),
-    (["run", "{d}/nowhere"], ["pyhidem run:", "is not a folder"]),
-    (["probe", "{d}", "--jobs", "0"], ["pyhidem probe:", "--jobs must be an integer >= 1, got 0"]),
-    (["probe", "{d}", "--np", "0"], ["pyhidem probe:", "--np must be an integer >= 1"]),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["run", "{d}", "--np", "0"], ["pyhidem run:", "--np must be an integer >= 1, got 0"]),
+        (["run", "{d}", "--np", "-3"], ["--np must be an integer >= 1"]),
+        (["run", "{d}", "--np", "2", "--launcher", "bogus"], ["pyhidem run:", "unknown launcher 'bogus'"]),
+        (["run", "{d}/nowhere"], ["pyhidem run:", "is not a folder"]),
+        (["probe", "{d}", "--jobs", "0"], ["pyhidem probe:", "--jobs must be an integer >= 1, got 0"]),
+        (["probe", "{d}", "--np", "0"], ["pyhidem probe:", "--np must be an integer >= 1"]),
+    ],
+)
 def test_bad_run_and_probe_arguments_are_one_line(tmp_path, capsys, argv, words):
     d = make_dir(tmp_path)
     rc, out, err = main(capsys, *[a.format(d=d) for a in argv])
@@ -89,18 +91,17 @@ def test_deck_with_results_refuses_then_replaces(tmp_path, capsys):
     assert rc == 2
     one_line_error(err, "holds the results of an earlier run", "--replace")
     assert (out / "breaks.txt").exists()
-    rc, stdout, err = main(capsys, "deck", "sea-ice", "--out", str(out), "--set", "strain_rate=0.01",
-                           "--replace")
+    rc, stdout, err = main(capsys, "deck", "sea-ice", "--out", str(out), "--set", "strain_rate=0.01", "--replace")
     assert rc == 0 and "--replace: deleted" in stdout
     assert not (out / "breaks.txt").exists() and not (out / "restart" / "restart.10.restart").exists()
 
 
 def test_deck_warns_when_dt_exceeds_the_stability_bound(tmp_path, capsys):
     from pyhidem.timestep import choose_timestep
+
     bounds = choose_timestep(preset("sea-ice", "tiny"))[1]
     bound = min(bounds.values())
-    rc, _, err = main(capsys, "deck", "sea-ice", "--out", str(tmp_path / "a"), "--set",
-                      f"dt={1.7 * bound!r}")
+    rc, _, err = main(capsys, "deck", "sea-ice", "--out", str(tmp_path / "a"), "--set", f"dt={1.7 * bound!r}")
     assert rc == 0
     warn = [ln for ln in err.splitlines() if "stability bound" in ln]
     assert len(warn) == 1 and "1.70 x the stability bound" in warn[0] and "unstable" in warn[0]
@@ -146,20 +147,30 @@ def test_run_warns_when_np_exceeds_the_cores(tmp_path, capsys, monkeypatch):
     d = make_dir(tmp_path)
     rc, out, err = main(capsys, "run", str(d), "--np", "2", "--quiet")
     assert rc == 0
-    assert err.strip() == ("pyhidem run: warning: --np 2 is more than the 1 cores here: the ranks "
-                           "share cores and run slower than on fewer")
+    assert err.strip() == (
+        "pyhidem run: warning: --np 2 is more than the 1 cores here: the ranks share cores and run slower than on fewer"
+    )
     # a cluster launcher's ranks are on other machines: no warning
     cli._check_ranks("run", 64, "--np 64", "srun --mpi=pmi2")
     assert capsys.readouterr().err == ""
 
 
 def test_ctrl_c_ends_with_one_line_and_the_resume_hint(tmp_path):
-    d = make_dir(tmp_path, deck(n=8, run="run 400000", restart="restart 100 restart/restart.*.restart"),
-                 resume_deck=RESUME, run_json=dict(RUN_JSON, total_steps=400000))
+    d = make_dir(
+        tmp_path,
+        deck(n=8, run="run 400000", restart="restart 100 restart/restart.*.restart"),
+        resume_deck=RESUME,
+        run_json=dict(RUN_JSON, total_steps=400000),
+    )
     # Python's own SIGINT handler in the child even when this job ignores SIGINT
-    proc = subprocess.Popen(_cli("run", str(d)), env=_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = subprocess.Popen(
+        _cli("run", str(d)),
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     try:
         end = time.monotonic() + 60
         while not list((d / "restart").glob("*.restart")):
@@ -196,7 +207,7 @@ def test_failing_two_rank_run_always_quotes_its_error(tmp_path, capsys):
     text = (d / "in.lammps").read_text()
     lines = [ln + " break no" if ln.startswith("bond_coeff      1 ") else ln for ln in text.splitlines()]
     (d / "in.lammps").write_text("\n".join(lines) + "\n")
-    for _ in range(12):      # (without the log's ERROR line 1 run in 6 to 10 lost it here)
+    for _ in range(12):  # (without the log's ERROR line 1 run in 6 to 10 lost it here)
         rc, out, err = main(capsys, "run", str(d), "--np", "2", "--fresh", "--quiet")
         assert rc == 1
         assert err.startswith("pyhidem run: ERROR"), err[-2000:]
@@ -211,14 +222,26 @@ def test_ctrl_c_of_probe_stops_every_probe_at_once(tmp_path):
     for tag in ("d0.99", "d0.9", "d0.8", "d0.7", "d0.6", "d0.5"):
         (d / "checkpoints" / f"ckpt.{tag}.restart").write_text("x")
     import json
-    (d / "run.json").write_text(json.dumps({
-        "deck": "in.lammps", "thermo_columns": {"step": "Step"},
-        "checkpoint_glob": "checkpoints/ckpt.*.restart",
-        "probes": {"G": {"deck": "probe_G.lammps"}}}))
+
+    (d / "run.json").write_text(
+        json.dumps(
+            {
+                "deck": "in.lammps",
+                "thermo_columns": {"step": "Step"},
+                "checkpoint_glob": "checkpoints/ckpt.*.restart",
+                "probes": {"G": {"deck": "probe_G.lammps"}},
+            }
+        )
+    )
     (d / "probe_G.lammps").write_text(deck(n=8, run="run 2000000", restart=""))
-    proc = subprocess.Popen(_cli("probe", str(d), "--jobs", "2"), env=_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = subprocess.Popen(
+        _cli("probe", str(d), "--jobs", "2"),
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     try:
         end = time.monotonic() + 60
         while len((RunFolder(d).lock_info() or {}).get("groups", [])) < 2:
@@ -236,6 +259,7 @@ def test_ctrl_c_of_probe_stops_every_probe_at_once(tmp_path):
     one_line_error(err, "pyhidem probe: interrupted")
     assert not (d / RunFolder.LOCK).exists()
     from test_runner import wait_gone
+
     assert wait_gone(d) == []
 
 
@@ -245,6 +269,7 @@ def test_python_m_pyhidem_is_the_command():
     import subprocess
     import sys
     from pathlib import Path
+
     bin_ = Path(sys.executable).parent
     a = subprocess.run([sys.executable, "-m", "pyhidem", "presets"], capture_output=True, text=True)
     b = subprocess.run([str(bin_ / "pyhidem"), "presets"], capture_output=True, text=True)

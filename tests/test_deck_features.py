@@ -2,6 +2,7 @@
 energy_tally, beam_damping = 0, dump_every): a part that is off leaves its
 commands out of every deck written, and a minimal deck measures the same
 pre-fracture G as the all-features deck (bench/bench_features.py times them)."""
+
 from __future__ import annotations
 
 import sys
@@ -17,8 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
 from bench_features import FULL, MINIMAL, _has, measure  # noqa: E402
 
 DECKS = ("in.lammps", "in.resume.lammps", "probe_G.lammps", "probe_eta.lammps")
-OFF = dict(contacts=False, floating=False, break_log=False, energy_tally=False, beam_damping=0.0,
-           dump_every=None)
+OFF = dict(contacts=False, floating=False, break_log=False, energy_tally=False, beam_damping=0.0, dump_every=None)
 ON = dict(contacts=True, floating=True, break_log=True, energy_tally=True, beam_damping=0.1, dump_every=50)
 
 

@@ -1,5 +1,6 @@
 """Scenes and decks: presets, validation, the compression protocol end to end,
 the floating slab, resume from restart."""
+
 from __future__ import annotations
 
 import json
@@ -10,12 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import read_thermo, run_lmp
+
 from pyhidem.bpm import beam_section
 from pyhidem.deck import estimate, write_scene
 from pyhidem.launch import run_deck
-from pyhidem.scene import ParameterError, Scene, preset
+from pyhidem.scene import ParameterError, preset
 from pyhidem.timestep import choose_timestep
 from pyhidem.validation import FloatingSlab
 
@@ -23,6 +24,7 @@ from pyhidem.validation import FloatingSlab
 def _loading_block(log_text: str) -> dict:
     """The loading phase's thermo, its runs joined (the repeated rows dropped)."""
     from pyhidem.dumps import merge_thermo
+
     blocks = [b for b in read_thermo(log_text) if "v_sigy" in b]
     return merge_thermo(blocks, list(blocks[0]))
 
@@ -70,6 +72,7 @@ def test_tiny_compression_end_to_end(tmp_path, np_):
     # perturbed lattice relaxes below the affine sum, the contacts add to it;
     # measured +1.8 %, allowed 5 %
     from test_probes import _beam_springs, affine_bond_sum
+
     pre = np.nonzero(th["f_hidem_beam[1]"] > 0)[0][0]
     k = pre // 2
     modulus = th["v_sigy"][k] / th["v_epsy"][k]
@@ -82,17 +85,25 @@ def test_resume_deck_continues_from_a_restart(tmp_path):
     run's DONE line (step, time, damage, breaks) and break log, to the last
     digit (more in test_folder_resume.py)."""
     from pyhidem.folder import cut_back
+
     info = write_scene(preset("sea-ice", "tiny"), tmp_path)
     first = run_lmp(info.deck.read_text(), tmp_path).stdout
     done = re.findall(r"^DONE step .*$", first, re.M)[-1]
     breaks = (tmp_path / "breaks.txt").read_text()
-    restarts = sorted((tmp_path / "restart").glob("restart.*.restart"),
-                      key=lambda p: int(p.name.split(".")[1]))
+    restarts = sorted((tmp_path / "restart").glob("restart.*.restart"), key=lambda p: int(p.name.split(".")[1]))
     mid = restarts[len(restarts) // 2]
     # what pyhidem run does before a resume: the break log (and the rest) back to its step
     cut_back(tmp_path, int(mid.name.split(".")[1]), "restart/restart.*.restart")
-    cmd = [str(Path(sys.executable).parent / "lmp"), "-in", "in.resume.lammps", "-var",
-           "restart_file", str(mid.relative_to(tmp_path)), "-log", "log.resume"]
+    cmd = [
+        str(Path(sys.executable).parent / "lmp"),
+        "-in",
+        "in.resume.lammps",
+        "-var",
+        "restart_file",
+        str(mid.relative_to(tmp_path)),
+        "-log",
+        "log.resume",
+    ]
     out = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, check=True).stdout
     total = json.loads((tmp_path / "run.json").read_text())["total_steps"]
     assert f"DONE step {total} " in done
@@ -122,13 +133,13 @@ def test_time_step_far_above_hidem():
         dt, bounds, reason = choose_timestep(s)
         assert dt == pytest.approx(0.7 * min(bounds.values()))
         assert min(bounds, key=bounds.get) == "beams" and "beams" in reason
-        assert dt > 3e-4            # > 3x HiDEM (beams damped at ratio 0.1 lower the bound by 0.71)
+        assert dt > 3e-4  # > 3x HiDEM (beams damped at ratio 0.1 lower the bound by 0.71)
 
 
 def test_deck_holds_only_what_the_scene_needs(tmp_path):
     info = write_scene(preset("sea-ice", "tiny"), tmp_path)
     text = info.deck.read_text()
-    assert "dump " not in text                      # no dumps unless asked for
+    assert "dump " not in text  # no dumps unless asked for
     assert "fix             float all buoyancy" in text and "pair_style      granular" in text
     info2 = write_scene(preset("sea-ice", "tiny", dump_every=100), tmp_path / "dumps")
     assert "dump            atoms all custom 100" in info2.deck.read_text()
@@ -137,23 +148,37 @@ def test_deck_holds_only_what_the_scene_needs(tmp_path):
 def test_paper_size_is_estimated_not_built(tmp_path):
     est = estimate(preset("sea-ice", "paper"))
     assert est["particles"] > 1e8 and est["core_hours"] > 1e4
-    out = subprocess.run([str(Path(sys.executable).parent / "pyhidem"), "deck", "sea-ice", "--size",
-                          "paper", "--out", str(tmp_path / "paper")], capture_output=True, text=True,
-                         check=True).stdout
+    out = subprocess.run(
+        [
+            str(Path(sys.executable).parent / "pyhidem"),
+            "deck",
+            "sea-ice",
+            "--size",
+            "paper",
+            "--out",
+            str(tmp_path / "paper"),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     assert "core-hours" in out and "add --yes" in out and not (tmp_path / "paper" / "ice.data").exists()
 
 
-@pytest.mark.parametrize("changes,needle", [
-    (dict(thickness=-1.0), "thickness must be a finite number > 0"),
-    (dict(d0=12.0), "d0 = 12.0 m must not exceed thickness"),
-    (dict(strain_rate=10.0), "is not quasi-static"),
-    (dict(porosity=1.2), "porosity must be in [0, 1)"),
-    (dict(perturbation=0.3), "perturbation must be in [0, 0.1036)"),
-    (dict(rho_i=1100.0), "must be < rho_w"),
-    (dict(nu=0.5), "nu must be in (-1, 0.5)"),
-    (dict(lx=4.0), "lx = 4.0 m must be >= 4 d0"),
-    (dict(checkpoints=(0.9, 1.5)), "checkpoints must be damage levels in (0, 1)"),
-])
+@pytest.mark.parametrize(
+    "changes,needle",
+    [
+        (dict(thickness=-1.0), "thickness must be a finite number > 0"),
+        (dict(d0=12.0), "d0 = 12.0 m must not exceed thickness"),
+        (dict(strain_rate=10.0), "is not quasi-static"),
+        (dict(porosity=1.2), "porosity must be in [0, 1)"),
+        (dict(perturbation=0.3), "perturbation must be in [0, 0.1036)"),
+        (dict(rho_i=1100.0), "must be < rho_w"),
+        (dict(nu=0.5), "nu must be in (-1, 0.5)"),
+        (dict(lx=4.0), "lx = 4.0 m must be >= 4 d0"),
+        (dict(checkpoints=(0.9, 1.5)), "checkpoints must be damage levels in (0, 1)"),
+    ],
+)
 def test_scene_validation_names_the_parameter(changes, needle):
     with pytest.raises(ParameterError) as info:
         preset("sea-ice", "tiny", **changes)
@@ -167,8 +192,19 @@ def test_set_overrides_by_name_and_rejects_unknown():
         preset("sea-ice", "tiny").with_settings(["colour=red"])
     with pytest.raises(ParameterError, match="is not a valid"):
         preset("sea-ice", "tiny").with_settings(["strain_rate=fast"])
-    proc = subprocess.run([str(Path(sys.executable).parent / "pyhidem"), "deck", "sea-ice", "--out",
-                           "/nonexistent/x", "--set", "thickness=-3"], capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            str(Path(sys.executable).parent / "pyhidem"),
+            "deck",
+            "sea-ice",
+            "--out",
+            "/nonexistent/x",
+            "--set",
+            "thickness=-3",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2 and "thickness must be a finite number > 0" in proc.stderr
 
 
@@ -180,13 +216,19 @@ def test_second_run_keeps_beam_energy_on_two_ranks(tmp_path):
     info = write_scene(preset("sea-ice", "tiny"), tmp_path)
     text = info.deck.read_text()
     cut = text.index("# --- loading")
-    deck = text[:cut].replace("bond_coeff      *", "thermo_style custom step ebond\n"
-                              "thermo_modify format float %.12g\nbond_coeff      *", 1) + "run 0\nrun 0\n"
+    deck = (
+        text[:cut].replace(
+            "bond_coeff      *",
+            "thermo_style custom step ebond\nthermo_modify format float %.12g\nbond_coeff      *",
+            1,
+        )
+        + "run 0\nrun 0\n"
+    )
     run_lmp(deck, tmp_path, np_=2, name="in.two")
     blocks = [b for b in read_thermo((tmp_path / "log.lammps").read_text()) if "E_bond" in b]
     e1, e2, e3 = blocks[-3]["E_bond"][-1], blocks[-2]["E_bond"][0], blocks[-1]["E_bond"][0]
     assert e2 == pytest.approx(e1, rel=1e-9) and e3 == pytest.approx(e1, rel=1e-9)
-    assert 0 < e1 < 1e4        # gravity and buoyancy load the beams a little
+    assert 0 < e1 < 1e4  # gravity and buoyancy load the beams a little
 
 
 def test_pyhidem_run_equals_running_by_hand(tmp_path):
@@ -195,11 +237,15 @@ def test_pyhidem_run_equals_running_by_hand(tmp_path):
     bin_ = Path(sys.executable).parent
     a, b = tmp_path / "a", tmp_path / "b"
     for d in (a, b):
-        subprocess.run([str(bin_ / "pyhidem"), "deck", "sea-ice", "--size", "tiny", "--out", str(d)],
-                       check=True, capture_output=True)
+        subprocess.run(
+            [str(bin_ / "pyhidem"), "deck", "sea-ice", "--size", "tiny", "--out", str(d)],
+            check=True,
+            capture_output=True,
+        )
     subprocess.run([str(bin_ / "pyhidem"), "run", str(a), "--quiet"], check=True, capture_output=True)
-    out = subprocess.run([str(bin_ / "lmp"), "-in", "in.lammps"], cwd=b, check=True,
-                         capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [str(bin_ / "lmp"), "-in", "in.lammps"], cwd=b, check=True, capture_output=True, text=True
+    ).stdout
     done_b = re.search(r"DONE .*", out).group(0)
     done_a = re.findall(r"^DONE step \d.*", (a / "log.lammps").read_text(), re.M)[-1]
     assert done_a == done_b
@@ -216,6 +262,7 @@ def test_tension_bar_validation_scene(tmp_path):
     at 0.005 1/s); no stress left once the bar has come apart, every break
     logged."""
     from pyhidem.validation import TensionBar
+
     bar = TensionBar()
     run_lmp(bar.write(tmp_path), tmp_path)
     th = read_thermo((tmp_path / "log.lammps").read_text())[-1]
@@ -224,6 +271,7 @@ def test_tension_bar_validation_scene(tmp_path):
     slope, icpt = np.polyfit(eps[:first], sig[:first], 1)
     resid = sig[:first] - (slope * eps[:first] + icpt)
     from test_probes import lattice_constants
+
     sec = beam_section(bar.E, 0.0, 0.6 * bar.d0)
     C = lattice_constants(bar.E * sec["A"] / bar.d0, 12.0 * bar.E * sec["I"] / bar.d0**3, bar.d0)
     E100 = 1.0 / np.linalg.inv(C)[0, 0]
@@ -243,10 +291,11 @@ def test_ice_shelf_preset_is_a_raster_body_of_varying_thickness(tmp_path):
     assert preset("ice-shelf", "demo").thickness_max > preset("ice-shelf", "demo").thickness
     info = write_scene(s, tmp_path)
     from pyhidem.datafile import read_data
+
     data = read_data(info.data_file)
     x, z = data.positions[:, 0], data.positions[:, 2]
     thin, thick = x < x.min() + 0.25 * np.ptp(x), x > x.max() - 0.25 * np.ptp(x)
-    assert np.ptp(z[thick]) > np.ptp(z[thin]) + s.d0     # thicker where x is larger
+    assert np.ptp(z[thick]) > np.ptp(z[thin]) + s.d0  # thicker where x is larger
     # hydrostatic: the base sits deeper where the ice is thicker, about rho_i/rho_w of the gain
     assert z[thick].min() < z[thin].min() - 0.5 * s.rho_i / s.rho_w * (s.thickness_max - s.thickness) * 0.5
     proc = run_lmp(info.deck.read_text(), tmp_path)
@@ -261,7 +310,7 @@ def test_damage_counts_the_beams_left_out_by_porosity(tmp_path):
     data file count as broken), to within the rounding of p times the count."""
     s = preset("sea-ice", "tiny", porosity=0.2, strain_max=0.0005)
     info = write_scene(s, tmp_path)
-    proc = run_lmp(info.deck.read_text(), tmp_path)
+    run_lmp(info.deck.read_text(), tmp_path)
     th = _loading_block((tmp_path / "log.lammps").read_text())
     full = info.n_bonds + info.n_bonds_left_out
     assert th["v_damage"][0] == pytest.approx(info.n_bonds / full, rel=1e-9)
@@ -299,10 +348,12 @@ def test_strength_classes_weibull_levels_and_validation():
     wide = np.array(preset("sea-ice", "tiny", strength_weibull=1.5).strength_levels())
     assert wide.std() > lv.std()
     assert preset("sea-ice", "tiny").strength_levels() == [2e-4]
-    for bad, msg in ((dict(strength_weibull=0.0), "strength_weibull"),
-                     (dict(strength_weibull=2.0, strength_types=0), "strength_types"),
-                     # weakest of 10 classes at m = 0.3: (-ln 0.95)^(1/0.3) / mean = 1.1e-4 x eps_c
-                     (dict(strength_weibull=0.3, strength_types=10), "weakest class")):
+    for bad, msg in (
+        (dict(strength_weibull=0.0), "strength_weibull"),
+        (dict(strength_weibull=2.0, strength_types=0), "strength_types"),
+        # weakest of 10 classes at m = 0.3: (-ln 0.95)^(1/0.3) / mean = 1.1e-4 x eps_c
+        (dict(strength_weibull=0.3, strength_types=10), "weakest class"),
+    ):
         with pytest.raises(ParameterError, match=msg):
             preset("sea-ice", "tiny", **bad)
     # the limit is the weakest class against 1e-3 of the mean, not the modulus alone:
@@ -318,6 +369,7 @@ def test_strength_classes_in_the_data_file_and_the_run(tmp_path):
     of breaks is below that of all breaks."""
     from pyhidem.datafile import read_data
     from pyhidem.dumps import read_break_log
+
     scene = preset("sea-ice", "tiny", strength_weibull=2.0)
     info = write_scene(scene, tmp_path)
     data = read_data(info.data_file)
@@ -337,6 +389,7 @@ def test_strength_classes_in_the_data_file_and_the_run(tmp_path):
 def test_write_data_refuses_bond_types_of_the_wrong_length(tmp_path):
     from pyhidem.datafile import write_data
     from pyhidem.lattice import Slab
+
     body = Slab(lx=8.0, ly=8.0, thickness=2.0, d0=2.0).build()
     with pytest.raises(ValueError, match="bond_type must be one integer >= 1 or one per bond"):
         write_data(tmp_path / "x.data", body, bond_type=np.ones(len(body.bonds) - 1, dtype=np.int64))
@@ -349,7 +402,9 @@ def test_dynamic_loading_warning():
     min(L, 5 H) warns (the tiny preset, 0.02 1/s: 4.6e-4 per 0.023 s); the demo
     preset (2e-4 1/s: 9.6e-6 per 0.048 s) does not."""
     import warnings
+
     from pyhidem.scene import DynamicLoadingWarning
+
     with pytest.warns(DynamicLoadingWarning, match="strain_rate <= 0.00087 1/s"):
         preset("sea-ice", "tiny")
     with warnings.catch_warnings():
@@ -368,22 +423,35 @@ def test_edges_confinement_acts_from_the_start_of_the_loading(tmp_path):
     as the step load rings). With ``outside`` the same
     slab feels no pressure (sigma_x = 0: the ice never leaves the footprint)."""
     from pyhidem.dumps import merge_thermo
+
     P = 2.0e4
-    scene = preset("sea-ice", "tiny", eps_c=1.0, alpha=0.0, strain_max=1e-3, confining_pressure=P,
-                   floating=False, contacts=False, checkpoint_strain_every=None)
+    scene = preset(
+        "sea-ice",
+        "tiny",
+        eps_c=1.0,
+        alpha=0.0,
+        strain_max=1e-3,
+        confining_pressure=P,
+        floating=False,
+        contacts=False,
+        checkpoint_strain_every=None,
+    )
     info = write_scene(scene, tmp_path / "edges")
     deck = info.deck.read_text()
-    deck = deck.replace("thermo_style    custom step v_simt", "compute         vir all stress/atom NULL virial\n"
-                        "compute         virsum all reduce sum c_vir[1]\n"
-                        "variable        sxx_int equal -c_virsum/(v_area_x*v_Wx0)\n"
-                        "thermo_style    custom step v_simt v_sxx_int")
+    deck = deck.replace(
+        "thermo_style    custom step v_simt",
+        "compute         vir all stress/atom NULL virial\n"
+        "compute         virsum all reduce sum c_vir[1]\n"
+        "variable        sxx_int equal -c_virsum/(v_area_x*v_Wx0)\n"
+        "thermo_style    custom step v_simt v_sxx_int",
+    )
     info.deck.write_text(deck)
     run_deck(None, info.folder)
     blocks = [b for b in read_thermo((info.folder / "log.lammps").read_text()) if "v_sigy" in b]
     th = merge_thermo(blocks, list(blocks[0]))
     assert np.all(th["v_sigx"] == pytest.approx(P, rel=1e-12))
     n = len(th["v_sxx_int"])
-    mean = float(np.mean(th["v_sxx_int"][n // 10:]))
+    mean = float(np.mean(th["v_sxx_int"][n // 10 :]))
     assert mean == pytest.approx(P, rel=0.10), mean
     out = write_scene(scene.replace(confinement="outside"), tmp_path / "outside")
     run_deck(None, out.folder)

@@ -3,6 +3,7 @@ interrupted run's outputs back to its restart, and is locked while in use.
 
 Most checks need no LAMMPS run (fake restart headers, fake results); the
 ones that run LAMMPS use the tiny LJ decks of test_runner."""
+
 from __future__ import annotations
 
 import json
@@ -14,15 +15,15 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import cli_command as _cli
+from conftest import source_env as _env
+from test_runner import RESUME, RUN_JSON, deck, make_dir
 
 from pyhidem import folder as F
 from pyhidem.deck import write_scene
 from pyhidem.folder import FolderBusy, FolderError, RunFolder
 from pyhidem.runner import run
 from pyhidem.scene import preset
-
-from conftest import cli_command as _cli, source_env as _env
-from test_runner import RESUME, RUN_JSON, deck, make_dir
 
 
 def fake_restart(path: Path, step: int) -> Path:
@@ -51,9 +52,18 @@ def decked(tmp_path, tiny_scene):
 
 
 def add_results(d: Path) -> list[str]:
-    names = ["restart/restart.100.restart", "checkpoints/ckpt.d0.9.restart", "probes/G.d0.9.log",
-             "breaks.txt", "log.lammps", "log.lammps.1", "rheology.csv", "rheology.json",
-             "dumps/atoms.100.txt", "energy.txt"]
+    names = [
+        "restart/restart.100.restart",
+        "checkpoints/ckpt.d0.9.restart",
+        "probes/G.d0.9.log",
+        "breaks.txt",
+        "log.lammps",
+        "log.lammps.1",
+        "rheology.csv",
+        "rheology.json",
+        "dumps/atoms.100.txt",
+        "energy.txt",
+    ]
     for n in names:
         (d / n).parent.mkdir(parents=True, exist_ok=True)
         (d / n).write_text("old run\n")
@@ -83,13 +93,13 @@ def test_deck_refuses_a_folder_with_results_unless_replace(decked, tiny_scene):
     assert "\n" not in msg and "--replace" in msg
     for part in ("restart/", "checkpoints/", "probes/", "breaks.txt", "log.lammps", "rheology.csv"):
         assert part in msg
-    assert all((decked / n).exists() for n in names)          # nothing touched
+    assert all((decked / n).exists() for n in names)  # nothing touched
     new = tiny_scene.replace(strain_rate=0.01)
     write_scene(new, decked, replace=True)
     assert not any((decked / n).exists() for n in names)
     rf = RunFolder(decked)
     assert rf.stored_hash() == F.scene_hash(new) == rf.tag("restart") == rf.tag("probes")
-    write_scene(new, decked)                                  # no results: no question
+    write_scene(new, decked)  # no results: no question
 
 
 @pytest.mark.parametrize("replace", [False, True])
@@ -150,19 +160,27 @@ def test_fresh_run_starts_without_the_old_results(decked):
     res = run(decked, progress=None, resume=False, log=notes.append)
     assert res.resumed_from is None and res.returncode == 0
     assert any("--fresh: deleted" in n for n in notes)
-    for n in ("probes/G.d0.9.log", "rheology.csv", "rheology.json", "log.lammps.1",
-              "dumps/atoms.100.txt", "energy.txt"):
+    for n in (
+        "probes/G.d0.9.log",
+        "rheology.csv",
+        "rheology.json",
+        "log.lammps.1",
+        "dumps/atoms.100.txt",
+        "energy.txt",
+    ):
         assert not (decked / n).exists(), n
     assert RunFolder(decked).tag("restart") == RunFolder(decked).stored_hash()
-    assert res.warnings == []                     # the break log matches the run's count
+    assert res.warnings == []  # the break log matches the run's count
 
 
 # --------------------------------------------------------------------------
 # item 2: cutting an interrupted run back to its restart
 
 
-BREAK_HEAD = ("# hidem/beam break log (SI when units si)\n"
-              "# step time tag_lo tag_hi x y z strain dtheta_rad tension_term rotation_term type dominant\n")
+BREAK_HEAD = (
+    "# hidem/beam break log (SI when units si)\n"
+    "# step time tag_lo tag_hi x y z strain dtheta_rad tension_term rotation_term type dominant\n"
+)
 
 
 def _break_row(step, a, b):
@@ -175,8 +193,7 @@ def test_restart_step_reads_the_header(tmp_path):
     assert F.restart_step(tmp_path / "b.restart") is None
     assert F.restart_step(tmp_path / "missing") is None
     # a real one: LAMMPS writes it at step 37
-    d = make_dir(tmp_path, deck(run="run 37", restart="", extra="") + "write_restart x.restart\n",
-                 run_json=None)
+    d = make_dir(tmp_path, deck(run="run 37", restart="", extra="") + "write_restart x.restart\n", run_json=None)
     run(d, progress=None)
     assert F.restart_step(d / "x.restart") == 37
 
@@ -185,9 +202,11 @@ def test_cut_back_trims_every_output_to_the_restart_step(tmp_path):
     d = tmp_path / "f"
     d.mkdir()
     rows = [_break_row(s, s, s + 1) for s in (10, 20, 30, 40, 50)]
-    (d / "breaks.txt").write_text(BREAK_HEAD + "".join(rows) + "60 0.06 7")   # torn last line
-    (d / "energy.txt").write_text("# Time-averaged data for fix etally\n# TimeStep c_etally_pe c_etally_ke\n"
-                                  + "".join(f"{s} 1.0 2.0\n" for s in (10, 20, 30, 40)))
+    (d / "breaks.txt").write_text(BREAK_HEAD + "".join(rows) + "60 0.06 7")  # torn last line
+    (d / "energy.txt").write_text(
+        "# Time-averaged data for fix etally\n# TimeStep c_etally_pe c_etally_ke\n"
+        + "".join(f"{s} 1.0 2.0\n" for s in (10, 20, 30, 40))
+    )
     for s in (0, 25, 30, 45):
         (d / "dumps").mkdir(exist_ok=True)
         (d / "dumps" / f"atoms.{s}.txt").write_text("x")
@@ -198,17 +217,16 @@ def test_cut_back_trims_every_output_to_the_restart_step(tmp_path):
     fake_restart(d / "checkpoints" / "final.restart", 50)
     notes = F.cut_back(d, 30, "restart/restart.*.restart")
     assert (d / "breaks.txt").read_text() == BREAK_HEAD + "".join(rows[:3])
-    assert sorted(p.name for p in (d / "dumps").iterdir()) == ["atoms.0.txt", "atoms.25.txt",
-                                                               "atoms.30.txt"]
+    assert sorted(p.name for p in (d / "dumps").iterdir()) == ["atoms.0.txt", "atoms.25.txt", "atoms.30.txt"]
     assert sorted(p.name for p in (d / "checkpoints").iterdir()) == ["ckpt.d0.9.restart"]
-    assert sorted(p.name for p in (d / "restart").iterdir()) == ["restart.20.restart",
-                                                                 "restart.30.restart"]
+    assert sorted(p.name for p in (d / "restart").iterdir()) == ["restart.20.restart", "restart.30.restart"]
     assert len(notes) == 4 and all("\n" not in n for n in notes)
     # the energy tally is set aside (the resumed deck writes energy.txt anew),
     # then joined with what the resumed run wrote after step 30
     assert not (d / "energy.txt").exists() and (d / ".energy.txt.before").exists()
-    (d / "energy.txt").write_text("# Time-averaged data for fix etally\n# TimeStep c_etally_pe c_etally_ke\n"
-                                  "30 1.0 2.0\n40 1.5 2.5\n50 1.6 2.6\n")
+    (d / "energy.txt").write_text(
+        "# Time-averaged data for fix etally\n# TimeStep c_etally_pe c_etally_ke\n30 1.0 2.0\n40 1.5 2.5\n50 1.6 2.6\n"
+    )
     assert F.merge_energy(d)
     lines = (d / "energy.txt").read_text().splitlines()
     assert [ln.split()[0] for ln in lines if not ln.startswith("#")] == ["10", "20", "30", "40", "50"]
@@ -254,9 +272,14 @@ def _sleeper() -> subprocess.Popen:
 
 
 def _lock_file(d: Path, pid: int, groups=()) -> None:
-    info = {"pid": pid, "start": None, "what": "run", "command": "pyhidem run x",
-            "since": "2025-01-01T00:00:00", "groups": [{"pgid": g, "start": None, "what": "lmp"}
-                                                       for g in groups]}
+    info = {
+        "pid": pid,
+        "start": None,
+        "what": "run",
+        "command": "pyhidem run x",
+        "since": "2025-01-01T00:00:00",
+        "groups": [{"pgid": g, "start": None, "what": "lmp"} for g in groups],
+    }
     (d / RunFolder.LOCK).write_text(json.dumps(info))
 
 
@@ -268,7 +291,7 @@ def _dead_pid() -> int:
 
 def test_a_live_lock_refuses_a_second_run_naming_the_processes(tmp_path):
     d = make_dir(tmp_path, resume_deck=RESUME)
-    lmp = _sleeper()                          # stands for the ranks a kill -9 left behind
+    lmp = _sleeper()  # stands for the ranks a kill -9 left behind
     try:
         _lock_file(d, _dead_pid(), groups=[lmp.pid])
         with pytest.raises(FolderBusy) as ei:
@@ -277,7 +300,7 @@ def test_a_live_lock_refuses_a_second_run_naming_the_processes(tmp_path):
         assert f"sleep (pid {lmp.pid})" in msg and f"kill {lmp.pid}" in msg and "\n" not in msg
         assert not (d / "log.lammps").exists()
         with pytest.raises(FolderBusy):
-            RunFolder(d).prepare()            # nor may a deck --replace delete under it
+            RunFolder(d).prepare()  # nor may a deck --replace delete under it
     finally:
         lmp.kill()
         lmp.wait()
@@ -305,6 +328,7 @@ def test_the_lock_names_the_launched_group_while_running(tmp_path):
             time.sleep(0.02)
 
     import threading
+
     t = threading.Thread(target=watch)
     t.start()
     run(d, progress=None)
@@ -314,8 +338,6 @@ def test_the_lock_names_the_launched_group_while_running(tmp_path):
     # this process's own lock is not "another live run"; the lmp group is named
     assert [name for _, name in seen["live"]] == ["lmp"]
     assert not (d / RunFolder.LOCK).exists()
-
-
 
 
 def _wait_for(pred, timeout=60.0):
@@ -336,15 +358,22 @@ def test_kill_9_of_pyhidem_leaves_lmp_and_the_lock_names_it(tmp_path, np_):
     would die of SIGPIPE at its next row.)"""
     quiet = deck(n=8, run="run 400000", restart="restart 200 restart/restart.*.restart")
     quiet = quiet.replace("thermo 10\n", "thermo 10000000\n")
-    d = make_dir(tmp_path, quiet,
-                 resume_deck=RESUME.replace("run 100 upto", "run 10"),
-                 run_json=dict(RUN_JSON, total_steps=400000))
-    first = subprocess.Popen(_cli("run", str(d), "--np", str(np_), "--quiet"), env=_env(),
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    d = make_dir(
+        tmp_path,
+        quiet,
+        resume_deck=RESUME.replace("run 100 upto", "run 10"),
+        run_json=dict(RUN_JSON, total_steps=400000),
+    )
+    first = subprocess.Popen(
+        _cli("run", str(d), "--np", str(np_), "--quiet"),
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
     groups = []
     try:
-        info = _wait_for(lambda: (RunFolder(d).lock_info() or {}).get("groups") and
-                         RunFolder(d).lock_info())
+        info = _wait_for(lambda: (RunFolder(d).lock_info() or {}).get("groups") and RunFolder(d).lock_info())
         groups = [g["pgid"] for g in info["groups"]]
         _wait_for(lambda: list((d / "restart").glob("*.restart")))
         os.kill(first.pid, signal.SIGKILL)
@@ -352,8 +381,7 @@ def test_kill_9_of_pyhidem_leaves_lmp_and_the_lock_names_it(tmp_path, np_):
         live = RunFolder(d).live_lock()
         names = {n for _, n in live}
         assert "lmp" in names and (np_ == 1 or "mpiexec" in names), live
-        second = subprocess.run(_cli("run", str(d)), env=_env(), capture_output=True, text=True,
-                                timeout=60)
+        second = subprocess.run(_cli("run", str(d)), env=_env(), capture_output=True, text=True, timeout=60)
         assert second.returncode == 2
         err = second.stderr.strip()
         assert len(err.splitlines()) == 1 and "in use by a live run" in err and "lmp (pid" in err
@@ -368,8 +396,9 @@ def test_kill_9_of_pyhidem_leaves_lmp_and_the_lock_names_it(tmp_path, np_):
             first.kill()
     _wait_for(lambda: not RunFolder(d).live_lock(), timeout=10)
     # the dead run's lock is stale now: the next run takes it over and resumes
-    third = subprocess.run(_cli("run", str(d), "--np", str(np_)), env=_env(), capture_output=True,
-                           text=True, timeout=120)
+    third = subprocess.run(
+        _cli("run", str(d), "--np", str(np_)), env=_env(), capture_output=True, text=True, timeout=120
+    )
     assert third.returncode == 0, third.stderr
     assert "taking over the lock" in third.stderr
     assert not (d / RunFolder.LOCK).exists()
@@ -377,7 +406,7 @@ def test_kill_9_of_pyhidem_leaves_lmp_and_the_lock_names_it(tmp_path, np_):
 
 def test_check_scene_of_the_probes(decked):
     rf = RunFolder(decked)
-    rf.check_scene()                              # the deck tagged probes/ with its scene
+    rf.check_scene()  # the deck tagged probes/ with its scene
     (decked / "probes" / "SCENE").write_text("0123456789abcdef\n")
     with pytest.raises(FolderError, match="another scene"):
         rf.check_scene()

@@ -12,6 +12,7 @@ on 1 and 2 ranks. Both must end with the reference's DONE line (step, time,
 damage, breaks) and the very same outputs, byte for byte: break log (each
 beam once), energy tally, dumps, checkpoints; every thermo row of every log
 equals the reference's row of that step."""
+
 from __future__ import annotations
 
 import os
@@ -24,15 +25,14 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import cli_command
+from conftest import source_env as _env
 
 from pyhidem import cli
 from pyhidem.folder import RunFolder
 from pyhidem.runner import run
 
-from conftest import cli_command, source_env as _env
-
 SETTINGS = ["energy_tally=true", "dump_every=250", "strain_max=0.0016"]
-
 
 
 def make_deck(d: Path) -> Path:
@@ -107,8 +107,8 @@ def test_resume_in_the_middle_is_the_uninterrupted_run(reference, tmp_path):
     shutil.copytree(ref, d)
     restarts = sorted((d / "restart").glob("restart.*.restart"), key=lambda p: int(p.name.split(".")[1]))
     mid = restarts[len(restarts) // 2]
-    for p in restarts[len(restarts) // 2 + 1:]:
-        p.unlink()                   # killed right after writing `mid`, everything else still there
+    for p in restarts[len(restarts) // 2 + 1 :]:
+        p.unlink()  # killed right after writing `mid`, everything else still there
     notes = []
     res = run(d, np=np_, progress=None, log=notes.append)
     assert res.resumed_from == mid.resolve()
@@ -148,8 +148,9 @@ def test_killed_twice_at_random_points_then_resumed(reference, tmp_path, seed):
     cmd = cli_command("run", str(d), "--np", str(np_), "--quiet")
     killed_at = []
     for k in ks:
-        proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.DEVNULL,
-                                stderr=subprocess.PIPE, start_new_session=True)
+        proc = subprocess.Popen(
+            cmd, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True
+        )
         end = time.monotonic() + 120
         while len(list((d / "restart").glob("restart.*.restart"))) < k:
             assert proc.poll() is None, proc.stderr.read().decode()
@@ -159,7 +160,7 @@ def test_killed_twice_at_random_points_then_resumed(reference, tmp_path, seed):
         assert proc.poll() is None, "the run ended before it could be killed"
         killed_at.append(len(list((d / "restart").glob("restart.*.restart"))))
         _kill_all(proc, d)
-        assert (d / RunFolder.LOCK).exists()        # a dead run's lock stays behind
+        assert (d / RunFolder.LOCK).exists()  # a dead run's lock stays behind
     done = subprocess.run(cmd[:-1], env=_env(), capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "taking over the lock" in done.stderr and "pyhidem run: resuming from restart/" in done.stderr

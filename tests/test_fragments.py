@@ -6,6 +6,7 @@ field, hand-made bond graphs, affine displacement fields, known damage
 patterns); figure3 and the maps as PNGs. One end-to-end test runs the tiny
 sea-ice deck (about 2 s) and checks the readers on the real files.
 """
+
 from __future__ import annotations
 
 import math
@@ -15,7 +16,8 @@ import numpy as np
 import pytest
 import scipy.stats as st
 
-from pyhidem import dumps, fragments as F
+from pyhidem import dumps
+from pyhidem import fragments as F
 from pyhidem.runstats import run_statistics
 
 # --------------------------------------------------------------------------- files
@@ -25,13 +27,17 @@ def _dump_text(step, ids, pos, vel, nb, mol=None, box=None, names="id mol x y z 
     n = len(ids)
     mol = np.ones(n, int) if mol is None else mol
     box = np.array([[-1.0, 11.0], [-2.0, 12.0], [-15.0, 3.0]]) if box is None else box
-    out = ["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ATOMS", str(n),
-           "ITEM: BOX BOUNDS mm mm mm"]
+    out = ["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ATOMS", str(n), "ITEM: BOX BOUNDS mm mm mm"]
     out += [f"{lo:.16e} {hi:.16e}" for lo, hi in box]
     out.append("ITEM: ATOMS " + names)
     for i in range(n):
-        out.append(f"{ids[i]} {mol[i]} " + " ".join(f"{v:.9g}" for v in pos[i]) + " "
-                   + " ".join(f"{v:.9g}" for v in vel[i]) + f" {nb[i]}")
+        out.append(
+            f"{ids[i]} {mol[i]} "
+            + " ".join(f"{v:.9g}" for v in pos[i])
+            + " "
+            + " ".join(f"{v:.9g}" for v in vel[i])
+            + f" {nb[i]}"
+        )
     return "\n".join(out) + "\n"
 
 
@@ -48,8 +54,7 @@ def dump_dir(tmp_path):
         vel = rng.normal(0, 0.1, (n, 3))
         nb = rng.integers(0, 13, n)
         perm = rng.permutation(n) if step == 200 else np.arange(n)  # one file unsorted
-        (d / f"atoms.{step}.txt").write_text(_dump_text(step, ids[perm], pos[perm], vel[perm],
-                                                        nb[perm]))
+        (d / f"atoms.{step}.txt").write_text(_dump_text(step, ids[perm], pos[perm], vel[perm], nb[perm]))
         frames[step] = (ids, pos, vel, nb)
     return d, frames
 
@@ -83,10 +88,11 @@ def test_dump_reader_multi_snapshot_triclinic_scaled(tmp_path):
     p = tmp_path / "traj.dump"
     txt = ""
     for step, shift in ((5, 0.0), (10, 1.0)):
-        txt += ("ITEM: TIMESTEP\n{0}\nITEM: TIME\n{1}\nITEM: NUMBER OF ATOMS\n2\n"
-                "ITEM: BOX BOUNDS xy xz yz pp pp ff\n0 12 2\n0 10 0\n0 5 0\n"
-                "ITEM: ATOMS id type xs ys zs\n2 1 0.5 0.5 0.5\n1 1 0 {2} 0\n").format(
-                    step, step * 0.1, 0.1 * shift)
+        txt += (
+            "ITEM: TIMESTEP\n{0}\nITEM: TIME\n{1}\nITEM: NUMBER OF ATOMS\n2\n"
+            "ITEM: BOX BOUNDS xy xz yz pp pp ff\n0 12 2\n0 10 0\n0 5 0\n"
+            "ITEM: ATOMS id type xs ys zs\n2 1 0.5 0.5 0.5\n1 1 0 {2} 0\n"
+        ).format(step, step * 0.1, 0.1 * shift)
     p.write_text(txt)
     frames = list(dumps.iter_dump_file(p))
     assert [f.step for f in frames] == [5, 10]
@@ -133,18 +139,21 @@ def test_mdanalysis_reader_agrees_with_numpy_reader(dump_dir):
     assert [int(ts.data["step"]) for ts in u.trajectory] == [0, 200, 1000]
 
 
-BREAK_HEADER = ("# hidem/beam break log (SI when units si)\n"
-                "# step time tag_lo tag_hi x y z strain dtheta_rad tension_term rotation_term "
-                "type dominant\n")
+BREAK_HEADER = (
+    "# hidem/beam break log (SI when units si)\n"
+    "# step time tag_lo tag_hi x y z strain dtheta_rad tension_term rotation_term "
+    "type dominant\n"
+)
 
 
 def test_break_log_reader(tmp_path):
     p = tmp_path / "breaks.txt"
-    p.write_text(BREAK_HEADER
-                 + "609 0.2752806286 1 146 1.4002 0.7135 -7.4468 1.411161e-04 3.472956e-04 "
-                   "7.055804e-01 2.989717e-01 1 t\n"
-                 + "# a comment in the middle\n"
-                 + "623 0.2816089189 9 17 22.61 1.43 -8.16 -1.3e-04 1.15e-03 0 1.009 1 r\n")
+    p.write_text(
+        BREAK_HEADER + "609 0.2752806286 1 146 1.4002 0.7135 -7.4468 1.411161e-04 3.472956e-04 "
+        "7.055804e-01 2.989717e-01 1 t\n"
+        + "# a comment in the middle\n"
+        + "623 0.2816089189 9 17 22.61 1.43 -8.16 -1.3e-04 1.15e-03 0 1.009 1 r\n"
+    )
     br = dumps.read_break_log(p)
     assert br.dtype == dumps.BREAK_DTYPE and br.shape == (2,)
     assert br["step"].tolist() == [609, 623] and br["tag_hi"].tolist() == [146, 17]
@@ -207,14 +216,13 @@ def test_intact_bonds_from_break_log():
     br = np.zeros(3, dtype=dumps.BREAK_DTYPE)
     br["step"] = [10, 20, 30]
     br["time"] = [0.1, 0.2, 0.3]
-    br["tag_lo"], br["tag_hi"] = [2, 3, 1], [3, 4, 5]   # also in the other order below
+    br["tag_lo"], br["tag_hi"] = [2, 3, 1], [3, 4, 5]  # also in the other order below
     br["tag_lo"][1], br["tag_hi"][1] = 4, 3
     assert dumps.intact_mask(bonds, br, step=9).tolist() == [True] * 5
     assert dumps.intact_mask(bonds, br, step=20).tolist() == [True, False, False, True, True]
     assert dumps.intact_mask(bonds, br, time=0.25).tolist() == [True, False, False, True, True]
     np.testing.assert_array_equal(dumps.intact_bonds(bonds, br), [[1, 2], [4, 5]])
-    np.testing.assert_array_equal(dumps.intact_bonds(bonds, [[5, 4]]), bonds[:3].tolist()
-                                  + [[1, 5]])
+    np.testing.assert_array_equal(dumps.intact_bonds(bonds, [[5, 4]]), bonds[:3].tolist() + [[1, 5]])
     with pytest.raises(ValueError, match="not both"):
         dumps.intact_mask(bonds, br, step=1, time=1.0)
     with pytest.raises(ValueError, match="bonds must be an"):
@@ -230,6 +238,7 @@ def test_bonds_at_with_a_data_file(tmp_path):
     body = Slab(lx=6.0, ly=6.0, thickness=2.9, d0=1.0).build()
     write_data(tmp_path / "ice.data", body)
     from pyhidem.datafile import read_data
+
     d = read_data(tmp_path / "ice.data")
     br = np.zeros(4, dtype=dumps.BREAK_DTYPE)
     br["step"] = [1, 2, 3, 4]
@@ -244,10 +253,19 @@ def test_bonds_at_with_a_data_file(tmp_path):
 
 # --------------------------------------------------------------------------- fragments
 def test_connected_components_of_a_hand_made_graph():
-    ids = np.array([20, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10])     # 20 and 10 have no bond
-    bonds = np.array([[1, 2], [2, 3], [3, 1],                # triangle: 3
-                      [4, 5], [6, 5], [6, 7], [7, 4],        # ring: 4
-                      [8, 9]])                               # pair: 2
+    ids = np.array([20, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10])  # 20 and 10 have no bond
+    bonds = np.array(
+        [
+            [1, 2],
+            [2, 3],
+            [3, 1],  # triangle: 3
+            [4, 5],
+            [6, 5],
+            [6, 7],
+            [7, 4],  # ring: 4
+            [8, 9],
+        ]
+    )  # pair: 2
     sizes = F.fragment_sizes(bonds, ids)
     assert sizes.tolist() == [4, 3, 2, 1, 1]
     labels, n = F.fragment_labels(bonds, ids)
@@ -259,8 +277,7 @@ def test_connected_components_of_a_hand_made_graph():
     with pytest.raises(ValueError, match="atom id 99 is not in ids"):
         F.fragment_sizes([[1, 99]], ids)
     # area: count x FCC volume per particle / thickness
-    assert F.fragment_area([2], d0=2.0, thickness=10.0)[0] == pytest.approx(2 * 8 / math.sqrt(2)
-                                                                           / 10)
+    assert F.fragment_area([2], d0=2.0, thickness=10.0)[0] == pytest.approx(2 * 8 / math.sqrt(2) / 10)
     with pytest.raises(ValueError, match="thickness"):
         F.fragment_area([2], d0=2.0, thickness=0)
 
@@ -282,19 +299,19 @@ def test_cut_lattice_falls_into_two_fragments():
 # --------------------------------------------------------------------------- fits
 def test_power_law_exponent_recovered_continuous_and_discrete():
     rng = np.random.default_rng(2024)
-    x = (1.0 - rng.random(5000)) ** (-1.0 / 1.2)            # pdf ~ x^-2.2, x >= 1
+    x = (1.0 - rng.random(5000)) ** (-1.0 / 1.2)  # pdf ~ x^-2.2, x >= 1
     f = F.fit_power_law(x)
     assert abs(f.alpha - 2.2) < 0.1 and f.sigma < 0.05
     assert f.xmin < 3 and f.n_tail > 2000
     # a steep tail is not capped at 3 (powerlaw 2.0's default bound)
-    y = 2.0 * (1.0 - rng.random(5000)) ** (-1.0 / 2.5)      # alpha = 3.5
+    y = 2.0 * (1.0 - rng.random(5000)) ** (-1.0 / 2.5)  # alpha = 3.5
     assert abs(F.fit_power_law(y).alpha - 3.5) < 0.1
     # discrete sizes (Zipf, p(s) ~ s^-2.2)
     s = st.zipf.rvs(2.2, size=5000, random_state=rng)
     fd = F.fit_power_law(s, discrete=True, unit="particles")
     assert abs(fd.alpha - 2.2) < 0.1 and fd.discrete and fd.unit == "particles"
     # large continuous sample: quantile scan for x_min
-    z = 0.01 * (1.0 - rng.random(60000)) ** (-1.0 / 1.4)    # alpha = 2.4
+    z = 0.01 * (1.0 - rng.random(60000)) ** (-1.0 / 1.4)  # alpha = 2.4
     fz = F.fit_power_law(z)
     assert abs(fz.alpha - 2.4) < 0.05 and fz.xmin < 0.03
     # fixed x_min
@@ -304,7 +321,7 @@ def test_power_law_exponent_recovered_continuous_and_discrete():
 def test_power_law_tail_above_a_lognormal_body_and_the_lognormal_comparison():
     rng = np.random.default_rng(5)
     body = rng.lognormal(0.0, 0.4, 4000)
-    tail = 4.0 * (1.0 - rng.random(4000)) ** (-1.0 / 1.2)   # alpha 2.2 above x = 4
+    tail = 4.0 * (1.0 - rng.random(4000)) ** (-1.0 / 1.2)  # alpha 2.2 above x = 4
     f = F.fit_power_law(np.concatenate([body, tail]))
     assert abs(f.alpha - 2.2) < 0.1 and 2.5 < f.xmin < 8
     # pure lognormal over a wide range: the comparison prefers the lognormal
@@ -323,7 +340,7 @@ def test_power_law_pdf_overlays_the_histogram():
     h = F.log_binned_pdf(x, n_bins=25)
     assert np.sum(h.pdf * np.diff(h.edges)) == pytest.approx(1.0)
     f = F.fit_power_law(x, xmin=1.0)
-    mid = (h.counts > 200)
+    mid = h.counts > 200
     np.testing.assert_allclose(f.pdf(h.centres[mid]), h.pdf[mid], rtol=0.15)
     s = st.zipf.rvs(2.2, size=20000, random_state=rng)
     hd = F.log_binned_pdf(s, discrete=True)
@@ -356,9 +373,8 @@ def _level_ice_with_keels(rng, keels):
     xs = np.arange(0.5, 40, 2.0)
     ys = np.arange(0.5, 20, 2.0)
     X, Y = np.meshgrid(xs, ys)
-    cols = [np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, z)])
-            for z in (-8.0, -6.0, -4.0, -2.0, 0.0)]
-    pos = np.vstack(cols)          # bottom layer z = -8, r = 1 -> draft 9 m
+    cols = [np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, z)]) for z in (-8.0, -6.0, -4.0, -2.0, 0.0)]
+    pos = np.vstack(cols)  # bottom layer z = -8, r = 1 -> draft 9 m
     extra = []
     for (ix, iy), h in keels.items():
         extra.append([xs[ix], ys[iy], -8.0 - h])
@@ -375,7 +391,7 @@ def test_keel_depths_from_particle_bottoms():
     draft = F.ice_draft_map(pos, d0 / 2, grid)
     assert draft.shape == (10, 20)
     assert np.nanmedian(draft) == pytest.approx(9.0)
-    h = F.keel_depths(draft)                          # level draft = median = 9 m
+    h = F.keel_depths(draft)  # level draft = median = 9 m
     np.testing.assert_allclose(np.sort(h), sorted(keels.values()))
     # along x-profiles: the 1.5-3.0-1.0 ridge is one keel (3 m); 4 m and 0.7 m stand alone
     hp = F.keel_depths(draft, level_draft=9.0, method="peaks", axis="x")
@@ -396,8 +412,7 @@ def test_keel_pipeline_recovers_an_exponential_keel_population():
     hs = rng.exponential(2.25, n)
     # one particle per cell at the level bottom, keels as deeper particles in other cells
     grid = F.Grid2D(0.0, 0.0, 1.0, 1.0, 100, 60)
-    xy = np.column_stack([grid.x_centres[np.arange(grid.size) % 100],
-                          grid.y_centres[np.arange(grid.size) // 100]])
+    xy = np.column_stack([grid.x_centres[np.arange(grid.size) % 100], grid.y_centres[np.arange(grid.size) // 100]])
     z = np.full(grid.size, -4.0)
     z[:n] -= hs
     draft = F.ice_draft_map(np.column_stack([xy, z]), 0.5, grid)
@@ -437,8 +452,7 @@ def test_green_strain_ignores_rigid_rotation():
     np.testing.assert_allclose(s.exx, E[0, 0], atol=1e-12)
     np.testing.assert_allclose(s.eyy, E[1, 1], atol=1e-12)
     np.testing.assert_allclose(s.exy, E[0, 1], atol=1e-12)
-    np.testing.assert_allclose(s.rotation, math.atan2(Fm[1, 0] - Fm[0, 1], Fm[0, 0] + Fm[1, 1]),
-                               atol=1e-12)
+    np.testing.assert_allclose(s.rotation, math.atan2(Fm[1, 0] - Fm[0, 1], Fm[0, 0] + Fm[1, 1]), atol=1e-12)
     # pure rotation: zero Green strain, not zero small strain
     r = F.cell_strain(X, X @ R.T, 100.0)
     assert np.nanmax(np.abs(r.shear)) < 1e-12 and np.nanmax(np.abs(r.dilatation)) < 1e-12
@@ -447,9 +461,7 @@ def test_green_strain_ignores_rigid_rotation():
 
 def test_strain_cells_without_a_fit_are_nan():
     # cell 0: 2 particles; cell 1: collinear particles; cell 2: fine
-    X = np.array([[0.2, 0.2], [0.8, 0.7],
-                  [1.1, 0.5], [1.5, 0.5], [1.9, 0.5],
-                  [2.1, 0.1], [2.9, 0.2], [2.5, 0.9]])
+    X = np.array([[0.2, 0.2], [0.8, 0.7], [1.1, 0.5], [1.5, 0.5], [1.9, 0.5], [2.1, 0.1], [2.9, 0.2], [2.5, 0.9]])
     s = F.cell_strain(X, X * 1.01, F.Grid2D(0, 0, 1, 1, 3, 1))
     assert np.isnan(s.exx[0, 0]) and np.isnan(s.exx[0, 1])
     assert s.exx[0, 2] == pytest.approx(0.01 + 0.5 * 0.01**2)
@@ -465,8 +477,9 @@ def test_strain_change_power_law_tail():
     # cells with power-law distributed shear-strain increments (alpha 2.4)
     g = F.Grid2D(0, 0, 10, 10, 70, 70)
     amp = 1e-4 * (1.0 - rng.random(g.size)) ** (-1.0 / 1.4)
-    X = np.column_stack([np.repeat(g.x_centres[None, :], 70, 0).ravel(),
-                         np.repeat(g.y_centres[:, None], 70, 1).ravel()])
+    X = np.column_stack(
+        [np.repeat(g.x_centres[None, :], 70, 0).ravel(), np.repeat(g.y_centres[:, None], 70, 1).ravel()]
+    )
     pts, moved = [], []
     for dx, dy in ((-3, -3), (3, -3), (0, 3), (-2, 1)):
         p = X + [dx, dy]
@@ -484,7 +497,7 @@ def _one_over_k_field(n, dx, rng):
     k = 2 * np.pi * np.fft.fftfreq(n, dx)
     K = np.hypot(k[:, None], k[None, :])
     K[0, 0] = np.inf
-    return np.real(np.fft.ifft2(np.fft.fft2(w) * K ** -0.5))
+    return np.real(np.fft.ifft2(np.fft.fft2(w) * K**-0.5))
 
 
 def test_spectrum_of_a_one_over_k_field():
@@ -537,9 +550,13 @@ def test_damage_map_of_a_checkerboard():
     ids = np.arange(1, nx * ny + 1)
     xy = np.column_stack([np.tile(np.arange(nx), ny), np.repeat(np.arange(ny), nx)]).astype(float)
     grid_ids = ids.reshape(ny, nx)
-    bonds = np.vstack([np.column_stack([grid_ids[:, :-1].ravel(), grid_ids[:, 1:].ravel()]),
-                       np.column_stack([grid_ids[:-1, :].ravel(), grid_ids[1:, :].ravel()])])
-    grid = F.Grid2D(-0.25, -0.25, 4.0, 4.0, 5, 4)      # last column beyond the ice
+    bonds = np.vstack(
+        [
+            np.column_stack([grid_ids[:, :-1].ravel(), grid_ids[:, 1:].ravel()]),
+            np.column_stack([grid_ids[:-1, :].ravel(), grid_ids[1:, :].ravel()]),
+        ]
+    )
+    grid = F.Grid2D(-0.25, -0.25, 4.0, 4.0, 5, 4)  # last column beyond the ice
     mid = F.bond_midpoints(xy, ids, bonds)
     c = grid.cell_index(mid)
     ix, iy = c % grid.nx, c // grid.nx
@@ -560,8 +577,7 @@ def test_damage_map_of_a_checkerboard():
 def test_grid_validation_and_indexing():
     g = F.Grid2D.covering(np.array([[0.0, 0.0], [10.0, 5.0]]), 2.5)
     assert g.shape == (3, 5)
-    assert g.cell_index(np.array([[0.0, 0.0], [10.0, 5.0], [-1, 0], [np.nan, 1]])).tolist() == \
-        [0, 14, -1, -1]
+    assert g.cell_index(np.array([[0.0, 0.0], [10.0, 5.0], [-1, 0], [np.nan, 1]])).tolist() == [0, 14, -1, -1]
     with pytest.raises(ValueError, match="dx"):
         F.Grid2D(0, 0, 0.0, 1.0, 2, 2)
     with pytest.raises(ValueError, match="cell"):
@@ -579,18 +595,18 @@ def _synthetic_statistics(rng):
 
 def test_figure3_writes_a_png_with_the_fits(tmp_path):
     import matplotlib.image as mpimg
+
     from pyhidem.figures import figure3
 
     rng = np.random.default_rng(31)
     sizes, keels, dstrain, spec = _synthetic_statistics(rng)
     out = tmp_path / "fig3.png"
-    fig = figure3(out, sizes=sizes, keels=keels, dstrain=dstrain, spectrum=spec, window_s=30.0,
-                  dpi=80)
+    fig = figure3(out, sizes=sizes, keels=keels, dstrain=dstrain, spectrum=spec, window_s=30.0, dpi=80)
     assert out.stat().st_size > 10_000
     img = mpimg.imread(out)
     w, h = fig.get_size_inches() * 80
     assert img.shape[:2] == (round(h), round(w)) and img.shape[2] in (3, 4)
-    assert img[..., :3].std() > 0.05              # not a blank canvas
+    assert img[..., :3].std() > 0.05  # not a blank canvas
     # the panels' fits are the library's fits of the same data
     assert fig.fits["size"].alpha == pytest.approx(F.fit_power_law(sizes, discrete=True).alpha)
     assert abs(fig.fits["size"].alpha - 2.2) < 0.1
@@ -610,6 +626,7 @@ def test_figure3_writes_a_png_with_the_fits(tmp_path):
 
 def test_map_figures(tmp_path):
     import matplotlib.image as mpimg
+
     from pyhidem.figures import damage_map_figure, strain_map_figure
 
     rng = np.random.default_rng(32)
@@ -632,19 +649,20 @@ def _pyhidem(*args: str, timeout: float) -> None:
     """The ``pyhidem`` command of this source tree (``python -m pyhidem.cli``);
     a failure fails the test with the command's output, it is never a skip."""
     from conftest import cli_command, source_env
-    proc = subprocess.run(cli_command(*args), capture_output=True, text=True, timeout=timeout,
-                          env=source_env())
+
+    proc = subprocess.run(cli_command(*args), capture_output=True, text=True, timeout=timeout, env=source_env())
     if proc.returncode != 0:
-        pytest.fail(f"pyhidem {' '.join(args)} failed (exit status {proc.returncode}):\n"
-                    f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+        pytest.fail(
+            f"pyhidem {' '.join(args)} failed (exit status {proc.returncode}):\n"
+            f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
+        )
 
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     d = tmp_path_factory.mktemp("tiny")
     run = d / "run"
-    _pyhidem("deck", "sea-ice", "--size", "tiny", "--out", str(run), "--set", "dump_every=200",
-             timeout=120)
+    _pyhidem("deck", "sea-ice", "--size", "tiny", "--out", str(run), "--set", "dump_every=200", timeout=120)
     _pyhidem("run", str(run), "--quiet", timeout=300)
     return run
 
@@ -662,8 +680,7 @@ def test_readers_on_a_real_tiny_run(tiny_run, tmp_path):
         np.testing.assert_array_equal(fr.ids, data.ids)
     br = dumps.read_break_log(tiny_run / "breaks.txt")
     assert len(br) > 0 and np.all(np.diff(br["step"]) >= 0)
-    merged = dumps.merge_thermo(dumps.read_thermo(tiny_run / "log.lammps"),
-                                ["v_simt", "v_damage", "f_hidem_beam[1]"])
+    merged = dumps.merge_thermo(dumps.read_thermo(tiny_run / "log.lammps"), ["v_simt", "v_damage", "f_hidem_beam[1]"])
     # the damage the thermo reports equals bonds minus the logged breaks at that step
     for i in np.linspace(0, len(merged["Step"]) - 1, 6).astype(int):
         ok = dumps.intact_mask(data.bonds, br, step=int(merged["Step"][i]))
@@ -681,6 +698,7 @@ def test_readers_on_a_real_tiny_run(tiny_run, tmp_path):
     row = np.flatnonzero(merged["Step"] <= fr.step)[-1]
     if merged["Step"][row] == fr.step:
         assert st_.damage == pytest.approx(merged["v_damage"][row], abs=1e-9)
-    fig = figure3(tmp_path / "fig3.png", sizes=st_.sizes, keels=st_.keels, dstrain=st_.dstrain,
-                  spectrum=(st_.k, st_.P), dpi=50)
+    fig = figure3(
+        tmp_path / "fig3.png", sizes=st_.sizes, keels=st_.keels, dstrain=st_.dstrain, spectrum=(st_.k, st_.P), dpi=50
+    )
     assert (tmp_path / "fig3.png").stat().st_size > 10_000 and len(fig.axes) == 4

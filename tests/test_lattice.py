@@ -3,6 +3,7 @@
 Round trips go through LAMMPS ``read_data`` (counts, bonds per atom, masses),
 through :func:`pyhidem.datafile.read_data` and through MDAnalysis.
 """
+
 from __future__ import annotations
 
 import math
@@ -11,11 +12,20 @@ import warnings
 
 import numpy as np
 import pytest
-
 from conftest import lammps_error, run_lmp
+
 from pyhidem.datafile import box_bounds, read_data, write_data
-from pyhidem.lattice import (BOND_CUTOFF, MAX_PERTURBATION, SQRT2, IceBody, RasterBody, Slab,
-                             effective_density, fcc_bonds, particle_volume)
+from pyhidem.lattice import (
+    BOND_CUTOFF,
+    MAX_PERTURBATION,
+    SQRT2,
+    IceBody,
+    RasterBody,
+    Slab,
+    effective_density,
+    fcc_bonds,
+    particle_volume,
+)
 
 RHO = 917.0
 
@@ -67,7 +77,7 @@ def test_effective_density_gives_the_fcc_cell_mass():
 
 def test_slab_offsets_and_layers():
     b = Slab(lx=5.0, ly=5.0, thickness=1.0, d0=1.0, z_offset=-3.0, x0=10.0, y0=-2.0).build()
-    assert b.info["cells"][2] == 2                      # thickness = d0: two layers
+    assert b.info["cells"][2] == 2  # thickness = d0: two layers
     assert b.bounds[2, 0] == -3.0 and b.bounds[0, 0] == 10.0 and b.bounds[1, 0] == -2.0
     assert np.all(b.bonds_per_particle() > 0)
 
@@ -110,7 +120,7 @@ def test_porosity_breaks_the_requested_fraction(porosity):
 def _raster(nan_corner=False):
     x = np.arange(9) * 5.0
     y = np.arange(7) * 5.0
-    X, Y = np.meshgrid(x, y)                     # [j, i]
+    X, Y = np.meshgrid(x, y)  # [j, i]
     surface = 6.0 + 0.05 * X + 0.5 * np.sin(Y / 7.0)
     base = -20.0 - 0.3 * X + 0.2 * Y
     if nan_corner:
@@ -155,7 +165,7 @@ def test_raster_nan_means_no_ice_and_z_offset():
 def test_raster_drops_unbonded_particles():
     x = np.arange(5) * 4.0
     X, _ = np.meshgrid(x, np.arange(5) * 4.0)
-    surface = np.where(X > 8.0, 0.05, 6.0)   # a thin sliver beside a thick block
+    surface = np.where(X > 8.0, 0.05, 6.0)  # a thin sliver beside a thick block
     base = np.zeros_like(surface)
     b = RasterBody(surface, base, dx=4.0, d0=1.0).build()
     assert np.all(b.bonds_per_particle() > 0)
@@ -173,23 +183,26 @@ def test_fcc_bonds_small_inputs():
 # validation
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(thickness=-1.0), r"thickness must be >= d0"),
-    (dict(thickness=0.5), r"thickness must be >= d0"),
-    (dict(lx=0.9), r"lx must be >= d0"),
-    (dict(ly=float("nan")), r"ly must be finite"),
-    (dict(d0=0.0), r"d0 must be a finite number > 0"),
-    (dict(d0=-1.0), r"d0 must be a finite number > 0"),
-    (dict(rho=0.0), r"rho must be a finite number > 0"),
-    (dict(porosity=1.0), r"porosity must be in \[0, 1\)"),
-    (dict(porosity=-0.1), r"porosity must be in \[0, 1\)"),
-    (dict(perturbation=0.11), r"perturbation must be in \[0, 0.1035"),
-    (dict(perturbation=-0.01), r"perturbation must be in \[0, 0.1035"),
-    (dict(seed=-1), r"seed must be an integer >= 0"),
-    (dict(seed=1.5), r"seed must be an integer >= 0"),
-    (dict(z_offset=float("inf")), r"z_offset must be finite"),
-    (dict(lx="wide"), r"lx must be a number"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(thickness=-1.0), r"thickness must be >= d0"),
+        (dict(thickness=0.5), r"thickness must be >= d0"),
+        (dict(lx=0.9), r"lx must be >= d0"),
+        (dict(ly=float("nan")), r"ly must be finite"),
+        (dict(d0=0.0), r"d0 must be a finite number > 0"),
+        (dict(d0=-1.0), r"d0 must be a finite number > 0"),
+        (dict(rho=0.0), r"rho must be a finite number > 0"),
+        (dict(porosity=1.0), r"porosity must be in \[0, 1\)"),
+        (dict(porosity=-0.1), r"porosity must be in \[0, 1\)"),
+        (dict(perturbation=0.11), r"perturbation must be in \[0, 0.1035"),
+        (dict(perturbation=-0.01), r"perturbation must be in \[0, 0.1035"),
+        (dict(seed=-1), r"seed must be an integer >= 0"),
+        (dict(seed=1.5), r"seed must be an integer >= 0"),
+        (dict(z_offset=float("inf")), r"z_offset must be finite"),
+        (dict(lx="wide"), r"lx must be a number"),
+    ],
+)
 def test_slab_validation(kwargs, match):
     args = dict(lx=5.0, ly=5.0, thickness=2.0, d0=1.0)
     args.update(kwargs)
@@ -197,15 +210,18 @@ def test_slab_validation(kwargs, match):
         Slab(**args)
 
 
-@pytest.mark.parametrize("change, match", [
-    (lambda s, b: (s, b[:, :-1]), r"surface and base must have the same shape"),
-    (lambda s, b: (s[0], b[0]), r"surface must be a 2-D array"),
-    (lambda s, b: (b - 1.0, b), r"surface must be >= base"),
-    (lambda s, b: (b + 0.5, b), r"thickest ice .* must be >= d0"),
-    (lambda s, b: (np.full_like(s, np.nan), b), r"thickest ice"),
-    (lambda s, b: (np.where(s > 8, np.inf, s), b), r"surface must not contain infinities"),
-    (lambda s, b: (s[:1], b[:1]), r"shape \(ny, nx\) with ny, nx >= 2"),
-])
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        (lambda s, b: (s, b[:, :-1]), r"surface and base must have the same shape"),
+        (lambda s, b: (s[0], b[0]), r"surface must be a 2-D array"),
+        (lambda s, b: (b - 1.0, b), r"surface must be >= base"),
+        (lambda s, b: (b + 0.5, b), r"thickest ice .* must be >= d0"),
+        (lambda s, b: (np.full_like(s, np.nan), b), r"thickest ice"),
+        (lambda s, b: (np.where(s > 8, np.inf, s), b), r"surface must not contain infinities"),
+        (lambda s, b: (s[:1], b[:1]), r"shape \(ny, nx\) with ny, nx >= 2"),
+    ],
+)
 def test_raster_validation(change, match):
     s, b = change(*_raster())
     with pytest.raises(ValueError, match=match):
@@ -258,11 +274,18 @@ def test_box_margin():
 
 
 def test_python_round_trip(tmp_path):
-    b = Slab(lx=5.0, ly=4.0, thickness=3.0, d0=1.5, perturbation=0.05, porosity=0.2,
-             seed=7).build()
+    b = Slab(lx=5.0, ly=4.0, thickness=3.0, d0=1.5, perturbation=0.05, porosity=0.2, seed=7).build()
     mol = np.arange(b.n_particles) % 3 + 1
-    info = write_data(tmp_path / "s.data", b, margin=2.0, mol=mol, n_atom_types=2,
-                      extra_bond_per_atom=2, extra_special_per_atom=4, title="test slab")
+    info = write_data(
+        tmp_path / "s.data",
+        b,
+        margin=2.0,
+        mol=mol,
+        n_atom_types=2,
+        extra_bond_per_atom=2,
+        extra_special_per_atom=4,
+        title="test slab",
+    )
     assert (info.n_atoms, info.n_bonds) == (b.n_particles, b.n_bonds)
     assert info.n_bonds_left_out == b.n_bonds_broken > 0
     assert info.n_bonds_full == b.n_bonds_full
@@ -272,14 +295,19 @@ def test_python_round_trip(tmp_path):
     assert d.meta["bonds_left_out"] == b.n_bonds_broken == d.n_bonds_left_out
     assert d.meta["bonds_full"] == b.n_bonds_full
     assert d.meta["d0"] == 1.5 and d.meta["rho"] == RHO and d.meta["kind"] == "slab"
-    assert d.header == {"atoms": b.n_particles, "atom types": 2, "bonds": b.n_bonds,
-                        "bond types": 1, "extra bond per atom": 2,
-                        "extra special per atom": 4}
+    assert d.header == {
+        "atoms": b.n_particles,
+        "atom types": 2,
+        "bonds": b.n_bonds,
+        "bond types": 1,
+        "extra bond per atom": 2,
+        "extra special per atom": 4,
+    }
     np.testing.assert_array_equal(d.box, info.box)
     np.testing.assert_array_equal(d.ids, np.arange(1, b.n_particles + 1))
     np.testing.assert_array_equal(d.mol, mol)
     assert np.all(d.types == 1)
-    np.testing.assert_array_equal(d.positions, b.positions)          # repr: exact
+    np.testing.assert_array_equal(d.positions, b.positions)  # repr: exact
     assert np.all(d.diameter == 1.5)
     np.testing.assert_allclose(d.mass, b.particle_mass, rtol=1e-14)
     np.testing.assert_array_equal(d.bonds, b.bonds + 1)
@@ -319,20 +347,17 @@ def _read_dump(path):
 @pytest.mark.parametrize("newton", ["off", "on"])
 def test_lammps_read_data_round_trip(tmp_path, newton):
     intact = Slab(lx=6.0, ly=5.0, thickness=4.0, d0=1.0, perturbation=0.03, seed=2).build()
-    porous = Slab(lx=6.0, ly=5.0, thickness=4.0, d0=1.0, perturbation=0.03, seed=2,
-                  porosity=0.25).build()
+    porous = Slab(lx=6.0, ly=5.0, thickness=4.0, d0=1.0, perturbation=0.03, seed=2, porosity=0.25).build()
     for name, b in (("intact", intact), ("porous", porous)):
         write_data(tmp_path / f"{name}.data", b)
-        proc = run_lmp(_lammps_deck(f"{name}.data", newton, f"{name}.dump"), tmp_path,
-                       name=f"in.{name}")
+        proc = run_lmp(_lammps_deck(f"{name}.data", newton, f"{name}.dump"), tmp_path, name=f"in.{name}")
         out = proc.stdout
         assert lammps_error(out) is None
         assert re.search(rf"^\s+{b.n_particles} atoms$", out, re.M)
         assert re.search(rf"^\s+{b.n_bonds} bonds$", out, re.M)
         # read_data stores a bond on both atoms with newton_bond off, on its first
         # atom (atom1 of the Bonds row) with newton_bond on
-        per_atom = (b.bonds_per_particle().max() if newton == "off"
-                    else np.bincount(b.bonds[:, 0]).max())
+        per_atom = b.bonds_per_particle().max() if newton == "off" else np.bincount(b.bonds[:, 0]).max()
         assert per_atom == (12 if newton == "off" else 6)
         assert re.search(rf"^\s+{per_atom} = max bonds/atom$", out, re.M), newton
         # special_bonds lj 0 1 1 coul 1 1 1: only the 1-2 list is built
@@ -372,13 +397,12 @@ def test_mdanalysis_reads_the_data_file(tmp_path):
     info = write_data(tmp_path / "s.data", b)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        u = mda.Universe(str(tmp_path / "s.data"), format="DATA",
-                         atom_style="id resid type diameter density x y z")
+        u = mda.Universe(str(tmp_path / "s.data"), format="DATA", atom_style="id resid type diameter density x y z")
     assert u.atoms.n_atoms == b.n_particles
     assert len(u.bonds) == b.n_bonds
     order = np.argsort(u.atoms.ids)
     np.testing.assert_allclose(u.atoms.positions[order], b.positions, rtol=1e-6, atol=1e-6)
-    ids = u.atoms.ids                     # MDAnalysis indices -> LAMMPS ids - 1
+    ids = u.atoms.ids  # MDAnalysis indices -> LAMMPS ids - 1
     pairs = np.sort(ids[u.bonds.indices] - 1, axis=1)
     pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
     np.testing.assert_array_equal(pairs, b.bonds)

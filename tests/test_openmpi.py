@@ -9,6 +9,7 @@ PYHIDEM_ENGINES=wheel``) they are skipped when absent. Each check runs that ``lm
 plugin folder: the other engine the plugin has to work with, besides the
 PyPI wheel (22Jul2025, MPICH) that the rest of the suite uses.
 """
+
 from __future__ import annotations
 
 import os
@@ -19,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from beamutil import fcc_commands
 from engineutil import need
+
 from pyhidem.dumps import read_break_log
 from pyhidem.launch import launch_command
 from pyhidem.validation import Cantilever, PullTest
@@ -44,8 +45,10 @@ def _mpirun() -> str | None:
 MPIRUN = _mpirun()
 
 if not (LMP.exists() and PLUGIN.exists()):
-    MISSING = (f"no Open MPI LAMMPS: {LMP.relative_to(ROOT)} or {PLUGIN.relative_to(ROOT)} is absent "
-               "(build them with `make lammps-openmpi`)")
+    MISSING = (
+        f"no Open MPI LAMMPS: {LMP.relative_to(ROOT)} or {PLUGIN.relative_to(ROOT)} is absent "
+        "(build them with `make lammps-openmpi`)"
+    )
 elif MPIRUN is None:
     MISSING = "Open MPI's mpirun (/usr/bin/mpirun.openmpi) not found (apt-get install openmpi-bin)"
 else:
@@ -61,8 +64,11 @@ pytestmark = pytest.mark.mpi
 
 
 def _env() -> dict:
-    env = {k: v for k, v in os.environ.items()
-           if not k.startswith(("OMPI_", "PMIX_", "PMI_", "HYDRA_", "MPICH_", "I_MPI_"))}
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if not k.startswith(("OMPI_", "PMIX_", "PMI_", "HYDRA_", "MPICH_", "I_MPI_"))
+    }
     env["LAMMPS_PLUGIN_PATH"] = str(PLUGINS)
     env["OMP_NUM_THREADS"] = "1"
     # containers: no CMA single-copy between ranks (ptrace is usually denied)
@@ -72,17 +78,22 @@ def _env() -> dict:
     return env
 
 
-def run_ompi(deck: str, cwd: Path, np_: int = 2, name: str = "in.lammps",
-             timeout: float = 120.0) -> str:
+def run_ompi(deck: str, cwd: Path, np_: int = 2, name: str = "in.lammps", timeout: float = 120.0) -> str:
     """Run ``deck`` with the Open MPI ``lmp`` on ``np_`` ranks; return stdout."""
     cwd = Path(cwd)
     (cwd / name).write_text(deck)
-    cmd = launch_command(np_, f"{MPIRUN} --allow-run-as-root", lmp=[str(LMP)], env=_env()) + \
-        ["-in", name, "-log", f"log.{name}", "-nocite"]
+    cmd = launch_command(np_, f"{MPIRUN} --allow-run-as-root", lmp=[str(LMP)], env=_env()) + [
+        "-in",
+        name,
+        "-log",
+        f"log.{name}",
+        "-nocite",
+    ]
     proc = subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True, timeout=timeout)
     if proc.returncode != 0:
-        raise AssertionError(f"{' '.join(cmd)} failed (rc={proc.returncode}):\n"
-                             f"{proc.stdout[-4000:]}\n{proc.stderr[-2000:]}")
+        raise AssertionError(
+            f"{' '.join(cmd)} failed (rc={proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-2000:]}"
+        )
     return proc.stdout
 
 
@@ -114,8 +125,7 @@ def test_pull_breaks_at_eps_c_within_one_step(tmp_path):
     brk = read_break_log(tmp_path / p.log)
     assert len(brk) == 1, brk
     strain = brk[0]["strain"]
-    print(f"\n[openmpi -np 2] pull: break strain {strain:.9g} vs eps_c {p.eps_c} "
-          f"(+ one step {p.strain_per_step:.3g})")
+    print(f"\n[openmpi -np 2] pull: break strain {strain:.9g} vs eps_c {p.eps_c} (+ one step {p.strain_per_step:.3g})")
     assert p.eps_c < strain <= p.eps_c + p.strain_per_step * (1 + 1e-9)
 
 
@@ -125,15 +135,14 @@ def test_cantilever_tip_deflection(tmp_path):
     assert _n_ranks(out) == 2
     got = float(re.search(r"TIP_DEFLECTION_M (\S+)", out).group(1))
     err = got / c.expected() - 1.0
-    print(f"\n[openmpi -np 2] cantilever: tip {got:.9g} m vs F L^3/3EI {c.expected():.9g} m, "
-          f"rel err {err:.2e}")
-    assert abs(err) < 1e-5          # as on the wheel engine (measured -1.75e-6 there)
+    print(f"\n[openmpi -np 2] cantilever: tip {got:.9g} m vs F L^3/3EI {c.expected():.9g} m, rel err {err:.2e}")
+    assert abs(err) < 1e-5  # as on the wheel engine (measured -1.75e-6 there)
 
 
 def _read_dump(path: Path) -> np.ndarray:
     lines = path.read_text().splitlines()
     i = next(k for k, ln in enumerate(lines) if ln.startswith("ITEM: ATOMS"))
-    return np.array([[float(v) for v in ln.split()] for ln in lines[i + 1:]])
+    return np.array([[float(v) for v in ln.split()] for ln in lines[i + 1 :]])
 
 
 def test_two_ranks_follow_the_one_rank_trajectory(tmp_path):
@@ -174,7 +183,7 @@ def test_rubble_deck_on_two_ranks_matches_the_wheel(tmp_path):
     """The beam-free rubble scene (decks/rubble.lammps, pair_style granular and
     moving granular walls) on LAMMPS 4Feb2025 under Open MPI, 2 ranks, against
     the wheel's LAMMPS on 1 rank: the same effective stress over the strain window."""
-    from pyhidem.rubble import window_stress, read_rubble_log, rubble_preset, run_rubble, write_rubble
+    from pyhidem.rubble import read_rubble_log, rubble_preset, run_rubble, window_stress, write_rubble
 
     r = rubble_preset("tiny")
     info = write_rubble(r, tmp_path / "wheel", engine="lammps")
@@ -185,6 +194,8 @@ def test_rubble_deck_on_two_ranks_matches_the_wheel(tmp_path):
     out = run_ompi((ompi_dir / "in.lammps").read_text(), ompi_dir, name="in.lammps", timeout=300)
     assert _n_ranks(out) == 2 and "RUBBLE DONE" in out
     ompi = window_stress(read_rubble_log(ompi_dir / "log.in.lammps"), r.window)[0]
-    print(f"\n[openmpi -np 2] rubble tiny: sigma {ompi:.6g} Pa vs the wheel's (1 rank) {wheel:.6g} Pa, "
-          f"rel diff {ompi / wheel - 1:.2e}")
+    print(
+        f"\n[openmpi -np 2] rubble tiny: sigma {ompi:.6g} Pa vs the wheel's (1 rank) {wheel:.6g} Pa, "
+        f"rel diff {ompi / wheel - 1:.2e}"
+    )
     assert ompi == pytest.approx(wheel, rel=0.02)

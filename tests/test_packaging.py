@@ -2,6 +2,7 @@
 standalone with CMake against a LAMMPS source/header tree, and the deck
 templates are filled strictly; the version, the deck templates and the
 requirements each come from one place, and builds are portable unless asked."""
+
 from __future__ import annotations
 
 import os
@@ -22,12 +23,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_entry_point_gives_the_plugin_folder():
     from importlib import metadata
+
     eps = [ep for ep in metadata.entry_points(group="lammps.plugins") if ep.name == "hidem"]
     assert eps, "pyhidem registers no lammps.plugins entry point"
     folder = eps[0].load()()
     assert (Path(folder) / "hidemplugin.so").exists()
-    out = subprocess.run([str(Path(sys.executable).parent / "pyhidem"), "plugin"],
-                         capture_output=True, text=True, check=True).stdout.strip()
+    out = subprocess.run(
+        [str(Path(sys.executable).parent / "pyhidem"), "plugin"], capture_output=True, text=True, check=True
+    ).stdout.strip()
     assert Path(out) == Path(folder)
 
 
@@ -35,8 +38,7 @@ def test_plain_lmp_knows_the_styles(tmp_path):
     """No `plugin load` line: `plugin list` in a plain lmp shows both styles."""
     lmp = Path(sys.executable).parent / "lmp"
     (tmp_path / "in.list").write_text("plugin list\n")
-    out = subprocess.run([str(lmp), "-in", "in.list"], capture_output=True, text=True,
-                         cwd=tmp_path).stdout
+    out = subprocess.run([str(lmp), "-in", "in.list"], capture_output=True, text=True, cwd=tmp_path).stdout
     assert "bond style plugin hidem/beam" in out and "fix style plugin buoyancy" in out
 
 
@@ -46,31 +48,64 @@ def test_standalone_cmake_build_against_a_header_tree(tmp_path):
     header folder stands in for a LAMMPS src/ tree) and the result, handed to lmp
     through HIDEM_PLUGIN_DIR, breaks a pulled bond at eps_c."""
     import lammps
+
     headers = Path(lammps.__file__).parent / "include" / "lammps"
     build = tmp_path / "build"
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ['PATH']}")
     cmake = shutil.which("cmake")
     assert cmake
-    subprocess.run([cmake, "-S", str(ROOT / "lammps-plugin"), "-B", str(build),
-                    f"-DLAMMPS_SOURCE_DIR={headers}", "-DHIDEM_NATIVE=OFF",
-                    f"-DMPI_CXX_HEADER_DIR={Path(sys.prefix) / 'include'}"],
-                   check=True, capture_output=True, env=env)
+    subprocess.run(
+        [
+            cmake,
+            "-S",
+            str(ROOT / "lammps-plugin"),
+            "-B",
+            str(build),
+            f"-DLAMMPS_SOURCE_DIR={headers}",
+            "-DHIDEM_NATIVE=OFF",
+            f"-DMPI_CXX_HEADER_DIR={Path(sys.prefix) / 'include'}",
+        ],
+        check=True,
+        capture_output=True,
+        env=env,
+    )
     subprocess.run([cmake, "--build", str(build), "-j", "2"], check=True, capture_output=True, env=env)
     assert (build / "hidemplugin.so").exists()
     p = PullTest()
     (tmp_path / "in.pull").write_text(p.deck())
     env["HIDEM_PLUGIN_DIR"] = str(build)
-    out = subprocess.run([str(Path(sys.executable).parent / "lmp"), "-in", "in.pull"], cwd=tmp_path,
-                         capture_output=True, text=True, env=env, check=True).stdout
+    out = subprocess.run(
+        [str(Path(sys.executable).parent / "lmp"), "-in", "in.pull"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    ).stdout
     assert f"Loaded 1 plugins from {build}" in out
     brk = read_break_log(tmp_path / p.log)
     assert len(brk) == 1 and p.eps_c < brk[0]["strain"] <= p.eps_c + p.strain_per_step * (1 + 1e-9)
 
 
 def test_render_is_strict():
-    values = dict(speed=0.01, strain_per_step=1e-6, eps_c=2e-4, box_xlo=-2, box_xhi=3, box_lo=-2,
-                  box_hi=2, d0=1.0, log="b.txt", E=1e9, nu=0.0, w=0.6, alpha=0.35, dt=1e-4,
-                  thermo=10, steps=100)
+    values = dict(
+        speed=0.01,
+        strain_per_step=1e-6,
+        eps_c=2e-4,
+        box_xlo=-2,
+        box_xhi=3,
+        box_lo=-2,
+        box_hi=2,
+        d0=1.0,
+        log="b.txt",
+        E=1e9,
+        nu=0.0,
+        w=0.6,
+        alpha=0.35,
+        dt=1e-4,
+        thermo=10,
+        steps=100,
+    )
     text = render("pull", **values)
     assert "@" not in text and "bond_coeff      1 1000000000.0 0.0 0.6 0.0002 0.35" in text
     with pytest.raises(KeyError, match="needs values for \\['dt'\\]"):
@@ -88,11 +123,13 @@ def test_package_names_are_unambiguous():
     import types
 
     import pyhidem
+
     for name in pyhidem.__all__:
         assert getattr(pyhidem, name) is not None, name
     assert isinstance(pyhidem.figures, types.ModuleType)
     assert callable(pyhidem.figures.figure4) and callable(pyhidem.figures.figure3)
     from pyhidem.rheology import figures
+
     assert callable(figures) and not isinstance(figures, types.ModuleType)
 
 
@@ -118,6 +155,7 @@ def test_the_version_is_written_once(monkeypatch):
     from importlib import metadata
 
     import pyhidem
+
     p = _pyproject()
     assert "version" not in p["project"] and "version" in p["project"]["dynamic"]
     conf = dict(p["tool"]["scikit-build"]["metadata"]["version"])
@@ -126,8 +164,9 @@ def test_the_version_is_written_once(monkeypatch):
     regex = pytest.importorskip("scikit_build_core.metadata.regex")
     monkeypatch.chdir(ROOT)
     assert regex.dynamic_metadata("version", conf) == pyhidem.__version__
-    assert metadata.version("pyhidem") == pyhidem.__version__, \
+    assert metadata.version("pyhidem") == pyhidem.__version__, (
         "the installed pyhidem is another version than this tree's: make install"
+    )
     # nor does the plugin's CMake project carry a copy
     cmake = (ROOT / "lammps-plugin" / "CMakeLists.txt").read_text()
     assert not re.search(r"^\s*project\([^)]*\bVERSION\b", cmake, re.M)
@@ -154,6 +193,7 @@ def test_deck_templates_come_from_one_lookup():
     from importlib.resources import files
 
     from pyhidem import deck
+
     names = _template_names_in_code()
     assert {"pull.lammps", "compression.lammps", "loading.lammps", "rubble.liggghts"} <= names
     packaged = Path(str(files("pyhidem") / "decks"))
@@ -169,14 +209,22 @@ def test_the_installed_package_finds_its_own_decks(tmp_path):
     """The installed copy (no source tree on sys.path) reads its package data."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     out = subprocess.run(
-        [sys.executable, "-c",
-         "import pyhidem, pyhidem.deck as d; print(pyhidem.__file__); print(d.DECKS_DIR); "
-         "print(' '.join(d.template_names()))"],
-        cwd=tmp_path, env=env, capture_output=True, text=True, check=True).stdout.splitlines()
+        [
+            sys.executable,
+            "-c",
+            "import pyhidem, pyhidem.deck as d; print(pyhidem.__file__); print(d.DECKS_DIR); "
+            "print(' '.join(d.template_names()))",
+        ],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.splitlines()
     init, decks, names = Path(out[0]), Path(out[1]), set(out[2].split())
     assert init.parent != ROOT / "pyhidem", f"imported the source tree, not the installed copy: {init}"
     assert decks == init.parent / "decks"
-    assert {n[:-len(".lammps")] for n in _template_names_in_code() if n.endswith(".lammps")} <= names
+    assert {n[: -len(".lammps")] for n in _template_names_in_code() if n.endswith(".lammps")} <= names
 
 
 def test_the_makefile_takes_the_requirements_from_pyproject():
@@ -192,8 +240,12 @@ def test_the_makefile_takes_the_requirements_from_pyproject():
         assert not pin.search(text), f"{req} typed out in the Makefile: {pin.search(text).group(0)}"
     make = shutil.which("make")
     assert make
-    out = subprocess.run([make, "-s", "-C", str(ROOT), "print-requirements", f"PY={sys.executable}"],
-                         capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [make, "-s", "-C", str(ROOT), "print-requirements", f"PY={sys.executable}"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     assert out.splitlines() == reqs
 
 

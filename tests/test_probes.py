@@ -10,6 +10,7 @@
 * the classification of eta, G and tau on synthetic logs (flow, a solid, a
   transient, a probe that broke on or stopped early).
 """
+
 from __future__ import annotations
 
 import json
@@ -22,15 +23,17 @@ import pytest
 from pyhidem.bpm import beam_section
 from pyhidem.deck import write_scene
 from pyhidem.lattice import particle_volume
-from pyhidem.probes import (LOWER_BOUND, RESOLVED, UNRESOLVED, UPPER_BOUND, measure_eta_rate, measure_G,
-                             measure_G_tail)
-from pyhidem.rheology import analyze, run_probes
 from pyhidem.launch import run_deck
+from pyhidem.probes import LOWER_BOUND, RESOLVED, UNRESOLVED, UPPER_BOUND, measure_eta_rate, measure_G, measure_G_tail
+from pyhidem.rheology import analyze, run_probes
 from pyhidem.scene import preset
 
-FCC_NEIGHBOURS = np.array([(a, b, 0) for a in (1, -1) for b in (1, -1)]
-                          + [(a, 0, b) for a in (1, -1) for b in (1, -1)]
-                          + [(0, a, b) for a in (1, -1) for b in (1, -1)], dtype=float) / np.sqrt(2.0)
+FCC_NEIGHBOURS = np.array(
+    [(a, b, 0) for a in (1, -1) for b in (1, -1)]
+    + [(a, 0, b) for a in (1, -1) for b in (1, -1)]
+    + [(0, a, b) for a in (1, -1) for b in (1, -1)],
+    dtype=float,
+) / np.sqrt(2.0)
 
 
 def lattice_constants(k_axial: float, k_transverse: float, d0: float) -> np.ndarray:
@@ -49,7 +52,7 @@ def lattice_constants(k_axial: float, k_transverse: float, d0: float) -> np.ndar
             u = eps @ r
             un = (u @ n) * n
             f = k_axial * un + k_transverse * (u - un)
-            sig += 0.5 * np.outer(f, r)          # each bond is shared by two sites
+            sig += 0.5 * np.outer(f, r)  # each bond is shared by two sites
         sig /= particle_volume(d0)
         C[:, j] = [sig[p, q] for p, q in voigt]
     return C
@@ -82,6 +85,7 @@ def affine_bond_sum(folder, k_axial: float, k_transverse: float, strain: float =
     use (the loaded area times the plates' distance, from the deck): the
     finite body's affine modulus, surfaces included, computed without LAMMPS."""
     from pyhidem.datafile import read_data
+
     data = read_data(folder / "ice.data")
     index = {int(i): k for k, i in enumerate(data.ids)}
     pos = data.positions
@@ -93,7 +97,7 @@ def affine_bond_sum(folder, k_axial: float, k_transverse: float, strain: float =
     L = np.linalg.norm(r, axis=1)
     n = r / L[:, None]
     u = np.zeros_like(r)
-    u[:, 1] = -strain * r[:, 1]                      # compression along y
+    u[:, 1] = -strain * r[:, 1]  # compression along y
     un = (u * n).sum(axis=1)[:, None] * n
     f = k_axial * un + k_transverse * (u - un)
     sxx, syy = -(f[:, 0] * r[:, 0]).sum(), -(f[:, 1] * r[:, 1]).sum()
@@ -119,9 +123,19 @@ def _probe_one_state(folder, scene, np_=1):
     return row
 
 
-ELASTIC = dict(eps_c=1.0, alpha=0.0, strain_rate=2e-3, strain_max=1e-3, perturbation=0.0, contacts=False,
-               floating=False, confining_pressure=0.0, checkpoints=(0.5,), checkpoint_strain_every=None,
-               porosity=0.0)
+ELASTIC = dict(
+    eps_c=1.0,
+    alpha=0.0,
+    strain_rate=2e-3,
+    strain_max=1e-3,
+    perturbation=0.0,
+    contacts=False,
+    floating=False,
+    confining_pressure=0.0,
+    checkpoints=(0.5,),
+    checkpoint_strain_every=None,
+    porosity=0.0,
+)
 
 
 @pytest.mark.parametrize("probe_x", ["held", "pressure"])
@@ -149,21 +163,22 @@ def test_G_and_G_affine_of_the_intact_lattice_against_its_elastic_constants(tmp_
     S = np.linalg.inv(C)
     row = _probe_one_state(tmp_path, scene)
     G_body = affine_bond_sum(tmp_path, k_a, k_t)
-    assert G_body < G_bulk                               # surfaces miss bonds
+    assert G_body < G_bulk  # surfaces miss bonds
     assert row.G_affine.value == pytest.approx(G_body, rel=5e-3)
     assert row.G.status == RESOLVED, row.G.reason
     assert row.G.value == pytest.approx(G_body, rel=0.03)
-    assert row.G.value <= row.G_affine.value + 2 * row.G.uncertainty    # the affine bound is above
+    assert row.G.value <= row.G_affine.value + 2 * row.G.uncertainty  # the affine bound is above
     assert row.G.uncertainty < 0.03 * row.G.value
     # the eta probe's tail unloads the state its slow loading reached: the same G
-    tail = measure_G_tail(tmp_path / "probes" / "eta.d1.log", json.loads((tmp_path / "run.json").read_text())
-                          ["probes"]["eta"])
+    tail = measure_G_tail(
+        tmp_path / "probes" / "eta.d1.log", json.loads((tmp_path / "run.json").read_text())["probes"]["eta"]
+    )
     assert tail.status == RESOLVED, tail.reason
     assert tail.value == pytest.approx(G_body, rel=0.03)
     if probe_x == "pressure":
         assert row.G.info["lateral_ratio"] == pytest.approx(-S[0, 1] / S[1, 1], rel=0.05)
     else:
-        assert row.G.info["lateral_ratio"] < 1e-9                # the edges did not move
+        assert row.G.info["lateral_ratio"] < 1e-9  # the edges did not move
         assert row.G.info["sigma_x_ratio"] == pytest.approx(-S[0, 1] / S[1, 1], rel=0.10)
     # an elastic solid under slow loading: eta is a lower bound, never a value
     assert row.eta.status == LOWER_BOUND and row.eta2.status == LOWER_BOUND
@@ -173,10 +188,12 @@ def _dashpot_coeffs(deck_text: str, gn: float, gs: float) -> str:
     """The decks' beams turned into dashpots: a stiffness E of 1e3 Pa (1e-6 of
     ice) and normal/shear damping gn, gs (N s/m; no rolling or twisting
     damping: an affine flow does not rotate the sites)."""
-    return re.sub(r"^(bond_coeff\s+\S+)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+).*$",
-                  lambda m: f"{m.group(1)} 1000.0 {m.group(3)} {m.group(4)} {m.group(5)} {m.group(6)} "
-                            f"damp {gn!r} {gs!r} 0.0 0.0",
-                  deck_text, flags=re.M)
+    return re.sub(
+        r"^(bond_coeff\s+\S+)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+).*$",
+        lambda m: f"{m.group(1)} 1000.0 {m.group(3)} {m.group(4)} {m.group(5)} {m.group(6)} damp {gn!r} {gs!r} 0.0 0.0",
+        deck_text,
+        flags=re.M,
+    )
 
 
 def test_eta_of_a_lattice_of_dashpots(tmp_path):
@@ -191,8 +208,18 @@ def test_eta_of_a_lattice_of_dashpots(tmp_path):
     eta = 0.05 s of its 0.115 s window); measured -0.5 % (1.085e7 against
     1.090e7 Pa s), allowed 3 %."""
     gn, gs = 2.0e7, 5.0e6
-    scene = preset("sea-ice", "tiny", **{**ELASTIC, "strain_rate": 1e-3, "strain_max": 2e-4, "dt": 2e-5,
-                                         "settle_time": 0.0, "probe_eta_strain": 2e-5})
+    scene = preset(
+        "sea-ice",
+        "tiny",
+        **{
+            **ELASTIC,
+            "strain_rate": 1e-3,
+            "strain_max": 2e-4,
+            "dt": 2e-5,
+            "settle_time": 0.0,
+            "probe_eta_strain": 2e-5,
+        },
+    )
     write_scene(scene, tmp_path)
     for deck in ["in.lammps"] + [p.name for p in tmp_path.glob("probe_*.lammps")]:
         path = tmp_path / deck
@@ -260,15 +287,19 @@ def test_eta_unresolved_cases(tmp_path, case):
     G_ref = 4e8
     if case == "broke":
         sig = np.full_like(t, 5e3)
-        damage = np.linspace(0.5, 0.475, t.size)       # d falls by 0.025
+        damage = np.linspace(0.5, 0.475, t.size)  # d falls by 0.025
     if case == "stopped":
         t, eps, sig = t[:100], eps[:100], np.full(100, 5e3)
     if case == "no_G":
         sig, G_ref = 5e3 * (1 + 0.6 * t), float("nan")
     m = measure_eta_rate(_log(tmp_path / "u.log", t, eps, sig, damage), SPEC, G_ref=G_ref)
     assert m.status == UNRESOLVED
-    assert {"transient": "transient", "broke": "d fell by 0.0250", "stopped": "stopped after",
-            "no_G": "no measured stiffness"}[case] in m.reason
+    assert {
+        "transient": "transient",
+        "broke": "d fell by 0.0250",
+        "stopped": "stopped after",
+        "no_G": "no measured stiffness",
+    }[case] in m.reason
 
 
 def _with_marks(path, marks):
@@ -283,8 +314,12 @@ def _with_marks(path, marks):
         if pending and len(parts) == 7 and parts[0].isdigit() and float(parts[1]) >= pending[0][1] - 1e-12:
             name, tm = pending.pop(0)
             # as LAMMPS writes it: the run ends, the mark, the next run's header and first row
-            out += ["Loop time of 0.1 on 1 procs for 10 steps", f"PROBE eta {name} step 0 t {tm!r} s damage 1",
-                    header, ln]
+            out += [
+                "Loop time of 0.1 on 1 procs for 10 steps",
+                f"PROBE eta {name} step 0 t {tm!r} s damage 1",
+                header,
+                ln,
+            ]
     path.write_text("\n".join(out) + "\n")
     return path
 
@@ -300,7 +335,7 @@ def test_eta_of_rubble_over_the_flow_extension(tmp_path, rubble):
     t = np.linspace(0.0, 1.0, 801)
     eps = 1e-3 * t
     G_ref = 1e7
-    build = 0.3 * G_ref * eps                          # 30 % of G_ref: a transient
+    build = 0.3 * G_ref * eps  # 30 % of G_ref: a transient
     sig = np.minimum(build, 1e3) if rubble == "flows_later" else 1e2 + build
     path = _with_marks(_log(tmp_path / "r.log", t, eps, sig), {"window end": 0.2, "flow end": 1.0})
     m = measure_eta_rate(path, spec, G_ref=G_ref)
@@ -368,7 +403,7 @@ def test_G_of_an_elastic_unloading_and_of_rubble_that_rearranges(tmp_path):
     sig3 = 2e3 - 3e6 * (1e-3 - eps) + noise
     m3 = measure_G(_log(tmp_path / "g3.log", t, eps, sig3, kind="G"), spec)
     assert m3.status == UPPER_BOUND and "within its fluctuations" in m3.reason
-    assert m3.value > 3e6                  # a bound above the G the log was made with
+    assert m3.value > 3e6  # a bound above the G the log was made with
     # the same unloading with 10 Pa rms is resolved, within its uncertainty
     sig4 = 2e3 - 3e6 * (1e-3 - eps) + noise / 40
     m4 = measure_G(_log(tmp_path / "g4.log", t, eps, sig4, kind="G"), spec)
@@ -385,7 +420,7 @@ def test_run_json_names_every_probe(tmp_path):
     assert set(probes) == {"G", "eta", "eta2"}
     eta, eta2 = probes["eta"], probes["eta2"]
     assert eta2["rate_1_per_s"] == pytest.approx(4.0 * eta["rate_1_per_s"])
-    assert eta["flow_s"] == pytest.approx(eta2["flow_s"])       # as long as the slower one needs
+    assert eta["flow_s"] == pytest.approx(eta2["flow_s"])  # as long as the slower one needs
     assert eta["flow_s"] * eta["rate_1_per_s"] == pytest.approx(1e-3)
     assert "tail_transits" in eta and "tail_transits" not in eta2
     assert "tail start" in (info.folder / "probe_eta.lammps").read_text()

@@ -1,5 +1,6 @@
 """The rheology of a run folder: statuses, the transition, the theory fit and
 the files of `pyhidem analyze` on a tiny run end to end."""
+
 from __future__ import annotations
 
 import json
@@ -13,18 +14,27 @@ import numpy as np
 import pytest
 
 from pyhidem.deck import write_scene
-from pyhidem.probes import LOWER_BOUND, RESOLVED, UNRESOLVED, UPPER_BOUND, Measurement, measure_G_affine
-from pyhidem.rheology import (ProbeResult, analyze, fit_theory, format_table, read_rheology, run_probes,
-                              transition, transition_summary)
 from pyhidem.launch import run_deck
+from pyhidem.probes import LOWER_BOUND, RESOLVED, UNRESOLVED, UPPER_BOUND, Measurement, measure_G_affine
+from pyhidem.rheology import (
+    ProbeResult,
+    analyze,
+    fit_theory,
+    format_table,
+    read_rheology,
+    run_probes,
+    transition,
+    transition_summary,
+)
 from pyhidem.scene import preset
 
 BIN = Path(sys.executable).parent
 
 
 def _m(value, status=RESOLVED, unc=None, **info):
-    return Measurement(value, status, (0.05 * value if unc is None else unc) if status == RESOLVED else math.nan,
-                       "test", info)
+    return Measurement(
+        value, status, (0.05 * value if unc is None else unc) if status == RESOLVED else math.nan, "test", info
+    )
 
 
 def _row(level, d, G, eta, G_status=RESOLVED, eta_status=RESOLVED):
@@ -35,11 +45,13 @@ def test_transition_needs_a_resolved_lower_side():
     """The largest fall of eta between neighbouring levels whose lower side is
     resolved: a drop from a lower bound is 'at least'; a larger drop onto an
     unresolved value does not count; G on both sides is given when resolved."""
-    rows = [_row("d0.9", 0.90, 9e8, 1e12, eta_status=LOWER_BOUND),
-            _row("d0.7", 0.70, 7e8, 1e11, eta_status=LOWER_BOUND),
-            _row("d0.68", 0.68, 6e8, 1e7),
-            _row("d0.5", 0.50, 5e8, 1e3, eta_status=UNRESOLVED),
-            _row("d0.3", 0.30, 1e8, 1e6)]
+    rows = [
+        _row("d0.9", 0.90, 9e8, 1e12, eta_status=LOWER_BOUND),
+        _row("d0.7", 0.70, 7e8, 1e11, eta_status=LOWER_BOUND),
+        _row("d0.68", 0.68, 6e8, 1e7),
+        _row("d0.5", 0.50, 5e8, 1e3, eta_status=UNRESOLVED),
+        _row("d0.3", 0.30, 1e8, 1e6),
+    ]
     tr = transition(rows)
     assert tr["found"] and tr["d_before"] == 0.70 and tr["d_after"] == 0.68
     assert tr["orders"] == pytest.approx(4.0) and tr["orders_is_lower_bound"]
@@ -56,8 +68,12 @@ def test_transition_skips_bounds_below_the_lower_side():
     >= 8e6) below the resolved eta further down (1.5e7): they allow any drop
     and do not hide the fall from the resolved 6e9 above them; a bound above
     the lower side (>= 2e7 over 1.5e7) is the nearest upper side."""
-    rows = [_row("d0.59", 0.59, 3.5e8, 6e9), _row("e1", 0.0155, 1e7, 1e3, eta_status=UNRESOLVED),
-            _row("e2", 0.0107, 1e7, 8e6, eta_status=LOWER_BOUND), _row("e3", 0.0086, 1e7, 1.5e7, G_status=UNRESOLVED)]
+    rows = [
+        _row("d0.59", 0.59, 3.5e8, 6e9),
+        _row("e1", 0.0155, 1e7, 1e3, eta_status=UNRESOLVED),
+        _row("e2", 0.0107, 1e7, 8e6, eta_status=LOWER_BOUND),
+        _row("e3", 0.0086, 1e7, 1.5e7, G_status=UNRESOLVED),
+    ]
     tr = transition(rows)
     assert tr["d_before"] == 0.59 and tr["d_after"] == 0.0086 and not tr["orders_is_lower_bound"]
     assert tr["orders"] == pytest.approx(math.log10(6e9 / 1.5e7)) and tr["levels_between_unresolved"] == 2
@@ -84,7 +100,10 @@ def test_transition_bounds_the_fall_of_G_by_G_affine():
     # G's own upper bound (an unloading within the stress's fluctuations), tighter than G_affine, wins
     rows[1] = _row("e0.004", 0.01, 1e6, 1e7, G_status=UPPER_BOUND)
     tr = transition(rows)
-    assert tr["G_orders_at_least"] == pytest.approx(math.log10(6e8 / 1e6)) and tr["G_after_upper_bound"] == "G's upper bound"
+    assert (
+        tr["G_orders_at_least"] == pytest.approx(math.log10(6e8 / 1e6))
+        and tr["G_after_upper_bound"] == "G's upper bound"
+    )
     assert rows[1].tau.status == LOWER_BOUND and rows[1].tau.value == pytest.approx(1e7 / 1e6)
 
 
@@ -111,10 +130,12 @@ def test_a_crash_in_the_fit_is_not_hidden(monkeypatch):
     """Only the theory's own 'cannot fit these points' errors become a
     reason; anything else (a bug) raises."""
     from pyhidem import theory
+
     rows = [_row(f"d{d}", d, 3e8 * d, 1e7 * math.exp(5 * d)) for d in (0.7, 0.6, 0.5, 0.4, 0.3)]
 
     def boom(*a, **k):
         raise ZeroDivisionError("a bug")
+
     monkeypatch.setattr(theory, "fit_run", boom)
     with pytest.raises(ZeroDivisionError):
         fit_theory(rows)
@@ -169,9 +190,12 @@ def test_ice_shelf_tiny_end_to_end_on_two_ranks(tmp_path):
     unresolved level without a reason, and no LAMMPS warning but the known
     ones (a restart read on another rank count; a new thermo_style after
     thermo_modify): the comm-cutoff warning of the keeled body is gone."""
-    for cmd in (["deck", "ice-shelf", "--size", "tiny", "--out", str(tmp_path)],
-                ["run", str(tmp_path), "--np", "2", "--quiet"], ["probe", str(tmp_path), "--quiet"],
-                ["analyze", str(tmp_path), "--no-figures"]):
+    for cmd in (
+        ["deck", "ice-shelf", "--size", "tiny", "--out", str(tmp_path)],
+        ["run", str(tmp_path), "--np", "2", "--quiet"],
+        ["probe", str(tmp_path), "--quiet"],
+        ["analyze", str(tmp_path), "--no-figures"],
+    ):
         proc = subprocess.run([str(BIN / "pyhidem")] + cmd, capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr
     table = read_rheology(tmp_path)
@@ -180,8 +204,12 @@ def test_ice_shelf_tiny_end_to_end_on_two_ranks(tmp_path):
     assert np.all(table["G_Pa"][res_G] <= 1.1 * table["G_affine_Pa"][res_G])
     known = ("Restart file used different # of processors", "New thermo_style command")
     logs = [tmp_path / "log.lammps"] + sorted((tmp_path / "probes").glob("*.log"))
-    warnings = {ln.strip() for f in logs for ln in f.read_text().splitlines()
-                if ln.startswith("WARNING") and not any(k in ln for k in known)}
+    warnings = {
+        ln.strip()
+        for f in logs
+        for ln in f.read_text().splitlines()
+        if ln.startswith("WARNING") and not any(k in ln for k in known)
+    }
     assert warnings == set()
 
 
@@ -192,9 +220,12 @@ def test_analyze_a_tiny_run_end_to_end(tmp_path):
     affine bound or below it; eta of the intact ice is a lower bound (a
     solid: its stress over the loading rate, > 1e8 Pa s), never a value; the fit says
     whether it was made and why; the files agree."""
-    for cmd in (["deck", "sea-ice", "--size", "tiny", "--out", str(tmp_path)],
-                ["run", str(tmp_path), "--quiet"], ["probe", str(tmp_path), "--quiet"],
-                ["analyze", str(tmp_path), "--no-figures"]):
+    for cmd in (
+        ["deck", "sea-ice", "--size", "tiny", "--out", str(tmp_path)],
+        ["run", str(tmp_path), "--quiet"],
+        ["probe", str(tmp_path), "--quiet"],
+        ["analyze", str(tmp_path), "--no-figures"],
+    ):
         proc = subprocess.run([str(BIN / "pyhidem")] + cmd, capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr
     table = read_rheology(tmp_path)
@@ -209,7 +240,7 @@ def test_analyze_a_tiny_run_end_to_end(tmp_path):
     assert np.all(table["G_Pa"][res_G] > 0)
     assert np.all(table["G_Pa"][res_G] <= 1.1 * table["G_affine_Pa"][res_G])
     assert np.all(np.isnan(table["G_Pa"][table["G_status"] == UNRESOLVED]))
-    upper = table["G_status"] == UPPER_BOUND                 # an unloading within the fluctuations
+    upper = table["G_status"] == UPPER_BOUND  # an unloading within the fluctuations
     assert np.all(table["G_Pa"][upper] > 0)
     intact = table["d"] > 0.999
     assert intact.any() and set(table["eta_status"][intact]) <= {LOWER_BOUND, UNRESOLVED}
@@ -262,7 +293,14 @@ def test_figure4_without_any_resolved_G(tmp_path):
     """A run whose G probes were all unresolved still gets its Figure 4 (eta
     and its lower bounds drawn, the G panel says so)."""
     from pyhidem.figures import figure4
+
     d = np.array([0.9, 0.8, 0.7, 0.6])
-    path = figure4(d, np.full(4, np.nan), np.array([1e11, 1e10, 1e7, 1e6]), None, tmp_path / "f4.png",
-                   eta_lower=np.array([True, True, False, False]))
+    path = figure4(
+        d,
+        np.full(4, np.nan),
+        np.array([1e11, 1e10, 1e7, 1e6]),
+        None,
+        tmp_path / "f4.png",
+        eta_lower=np.array([True, True, False, False]),
+    )
     assert path.stat().st_size > 10_000

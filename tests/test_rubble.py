@@ -6,26 +6,39 @@ The engine checks run the scene with the wheel's ``lmp`` and Debian's
 (``PYHIDEM_REQUIRE_ENGINES=liggghts``: missing, those tests fail; otherwise they
 are skipped when it is absent).
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 import pytest
-
 from engineutil import need
+
 from pyhidem.cli import main as cli_main
 from pyhidem.deck import DECKS_DIR, _fmt
 from pyhidem.dumps import parse_thermo, read_dump
-from pyhidem.rubble import (Rubble, analyze_rubble, choose_rubble_timestep, fragment_diameters, pack,
-                            rayleigh_time, read_rubble_log, rubble_preset, rubble_width_strain,
-                            run_rubble, tangential_damping_ratio, write_rubble)
+from pyhidem.rubble import (
+    Rubble,
+    analyze_rubble,
+    choose_rubble_timestep,
+    fragment_diameters,
+    pack,
+    rayleigh_time,
+    read_rubble_log,
+    rubble_preset,
+    rubble_width_strain,
+    run_rubble,
+    tangential_damping_ratio,
+    write_rubble,
+)
 from pyhidem.scene import ParameterError
 
 
 def _liggghts_missing():
     try:
         from pyhidem.rubble import liggghts_executable
+
         liggghts_executable()
         return None
     except FileNotFoundError as exc:
@@ -61,6 +74,7 @@ def test_pack_is_overlap_free_inside_the_box_at_the_packing_fraction():
     L = np.array([r.lx, r.ly, r.lz])
     assert np.all(pos - rad[:, None] >= -1e-12) and np.all(pos + rad[:, None] <= L + 1e-12)
     from scipy.spatial import cKDTree
+
     pairs = cKDTree(pos).query_pairs(d.max(), output_type="ndarray")
     gap = np.linalg.norm(pos[pairs[:, 0]] - pos[pairs[:, 1]], axis=1) - rad[pairs[:, 0]] - rad[pairs[:, 1]]
     phi = (math.pi / 6 * d**3).sum() / np.prod(L)
@@ -77,11 +91,20 @@ def test_pack_says_when_the_packing_is_too_dense():
         pack(rubble_preset("tiny", packing=0.59), max_iter=50)
 
 
-@pytest.mark.parametrize("changes, name", [
-    (dict(d_max=0.4), "d_max"), (dict(rate_ratio=1.0), "rate_ratio"), (dict(window=(0.1, 0.5)), "window"),
-    (dict(packing=0.7), "packing"), (dict(lz=1.0), "lz"), (dict(friction=-0.1), "friction"),
-    (dict(nu=0.5), "nu"), (dict(dt=0.0), "dt"), (dict(restitution=0.0), "restitution"),
-])
+@pytest.mark.parametrize(
+    "changes, name",
+    [
+        (dict(d_max=0.4), "d_max"),
+        (dict(rate_ratio=1.0), "rate_ratio"),
+        (dict(window=(0.1, 0.5)), "window"),
+        (dict(packing=0.7), "packing"),
+        (dict(lz=1.0), "lz"),
+        (dict(friction=-0.1), "friction"),
+        (dict(nu=0.5), "nu"),
+        (dict(dt=0.0), "dt"),
+        (dict(restitution=0.0), "restitution"),
+    ],
+)
 def test_bad_parameters_are_named(changes, name):
     with pytest.raises(ParameterError, match=name):
         rubble_preset("tiny", **changes)
@@ -134,13 +157,15 @@ def test_decks_for_both_engines_describe_the_same_scene(tmp_path):
     lmp = a.decks["fast"].read_text()
     lg = b.decks["fast"].read_text()
     for text in (lmp, lg):
-        assert "@" not in text.replace("@ m", "")      # every placeholder filled
+        assert "@" not in text.replace("@ m", "")  # every placeholder filled
         assert f"timestep        {_fmt(a.dt)}" in text
         assert "(x<0.0)" in text and f"(x>{r.lx!r})" in text
         assert f"run             {a.steps['fast']}" in text
     xt = tangential_damping_ratio(r.nu)
-    assert (f"hertz/material {r.E!r} {r.restitution!r} {r.nu!r} tangential mindlin NULL {xt!r} "
-            f"{r.friction!r} damping coeff_restitution") in lmp
+    assert (
+        f"hertz/material {r.E!r} {r.restitution!r} {r.nu!r} tangential mindlin NULL {xt!r} "
+        f"{r.friction!r} damping coeff_restitution"
+    ) in lmp
     assert "pair_style      gran model hertz tangential history" in lg
     assert f"coefficientFriction peratomtypepair 1 {r.friction!r}" in lg
     assert f"move/mesh mesh top linear 0.0 -{r.strain_rate * r.ly!r} 0.0" in lg
@@ -156,12 +181,12 @@ def test_the_installed_package_has_both_templates():
 
 
 def test_cli_deck_rubble(tmp_path, capsys):
-    assert cli_main(["deck", "rubble", "--engine", "liggghts", "--size", "tiny", "--out",
-                     str(tmp_path / "lg")]) == 0
+    assert cli_main(["deck", "rubble", "--engine", "liggghts", "--size", "tiny", "--out", str(tmp_path / "lg")]) == 0
     assert (tmp_path / "lg" / "in.liggghts").is_file() and (tmp_path / "lg" / "in.slow.liggghts").is_file()
     assert "liggghts -in in.liggghts" in capsys.readouterr().out
-    assert cli_main(["deck", "rubble", "--size", "tiny", "--out", str(tmp_path / "lmp"),
-                     "--set", "strain_rate=0.4"]) == 0
+    assert (
+        cli_main(["deck", "rubble", "--size", "tiny", "--out", str(tmp_path / "lmp"), "--set", "strain_rate=0.4"]) == 0
+    )
     assert "strain rate 0.4 1/s" in capsys.readouterr().out
     assert (tmp_path / "lmp" / "in.lammps").is_file()
     assert cli_main(["deck", "rubble", "--size", "paper", "--out", str(tmp_path / "x")]) == 2
@@ -173,10 +198,11 @@ def test_cli_deck_rubble(tmp_path, capsys):
 
 
 def test_read_rubble_log_takes_either_engines_headers(tmp_path):
-    lmp = ("Step v_simt v_eps v_sigtop v_sigbot v_sigx KinEng\n"
-           "0 0 0 0 0 0 0\n10 0.01 0.001 5 4 1 2\nLoop time of 1\n")
-    lg = ("    Step          simt            eps         sigtop         sigbot           sigx         KinEng \n"
-          "       0 0 0 0 0 0 0 \n      10 0.01 0.001 5 4 1 2 \nLoop time of 1 on 1 procs\n")
+    lmp = "Step v_simt v_eps v_sigtop v_sigbot v_sigx KinEng\n0 0 0 0 0 0 0\n10 0.01 0.001 5 4 1 2\nLoop time of 1\n"
+    lg = (
+        "    Step          simt            eps         sigtop         sigbot           sigx         KinEng \n"
+        "       0 0 0 0 0 0 0 \n      10 0.01 0.001 5 4 1 2 \nLoop time of 1 on 1 procs\n"
+    )
     for name, text in (("log.lammps", lmp), ("log.liggghts", lg)):
         (tmp_path / name).write_text(text)
         t = read_rubble_log(tmp_path / name)
@@ -218,8 +244,10 @@ def test_liggghts_dumps_and_log_are_read_like_lammps_ones(tmp_path, liggghts):
     assert np.abs(a0.positions - b0.positions).max() < 1e-8
     dx = np.linalg.norm(a3.positions - b3.positions, axis=1)
     moved = np.abs(a3.positions - a0.positions).max()
-    print(f"\nstep {a3.step}: fragments moved up to {moved:.3g} m; LAMMPS vs LIGGGHTS positions differ by "
-          f"{np.median(dx):.3g} m (median), {dx.max():.3g} m (max)")
+    print(
+        f"\nstep {a3.step}: fragments moved up to {moved:.3g} m; LAMMPS vs LIGGGHTS positions differ by "
+        f"{np.median(dx):.3g} m (median), {dx.max():.3g} m (max)"
+    )
     assert a3.step == b3.step == 300 and moved > 0.1
     assert np.median(dx) < 0.01 * moved
     assert abs(rubble_width_strain(a3, r.lx) - rubble_width_strain(b3, r.lx)) < 2e-3
@@ -236,15 +264,19 @@ def test_without_friction_both_engines_follow_the_same_trajectory(tmp_path, ligg
     for engine in ("lammps", "liggghts"):
         info = write_rubble(r, tmp_path / engine, engine=engine)
         run_rubble(info.folder, tags=("fast",))
-        frames[engine] = (read_dump(tmp_path / engine / "dumps" / "fast.0.txt"),
-                          read_dump(tmp_path / engine / "dumps" / "fast.300.txt"))
+        frames[engine] = (
+            read_dump(tmp_path / engine / "dumps" / "fast.0.txt"),
+            read_dump(tmp_path / engine / "dumps" / "fast.300.txt"),
+        )
     a0, a = frames["lammps"]
     b = frames["liggghts"][1]
     moved = np.abs(a.positions - a0.positions).max()
     dx = np.abs(a.positions - b.positions).max()
     dv = np.abs(a.velocities - b.velocities).max()
-    print(f"\nfriction 0, step 300: fragments moved up to {moved:.3g} m; LAMMPS vs LIGGGHTS: "
-          f"max |dx| {dx:.3g} m, max |dv| {dv:.3g} m/s")
+    print(
+        f"\nfriction 0, step 300: fragments moved up to {moved:.3g} m; LAMMPS vs LIGGGHTS: "
+        f"max |dx| {dx:.3g} m, max |dv| {dv:.3g} m/s"
+    )
     assert moved > 0.1
     assert dx < 1e-7
     assert dv < 1e-5
@@ -272,9 +304,11 @@ def test_same_rubble_same_stress_and_eta_on_lammps_and_liggghts(tmp_path, ligggh
     d_eta = b.eta_Pa_s / a.eta_Pa_s - 1
     print(f"\nrubble tiny, {info.n_fragments} fragments, strain window {r.window}:")
     for e, x in res.items():
-        print(f"  {e:8s}: sigma {x.sigma['fast']:.5g} Pa at {x.rates['fast']:g} 1/s, {x.sigma['slow']:.5g} Pa "
-              f"at {x.rates['slow']:g} 1/s, eta {x.eta_Pa_s:.5g} Pa s "
-              f"(runs {walls[e]['fast']:.1f} + {walls[e]['slow']:.1f} s)")
+        print(
+            f"  {e:8s}: sigma {x.sigma['fast']:.5g} Pa at {x.rates['fast']:g} 1/s, {x.sigma['slow']:.5g} Pa "
+            f"at {x.rates['slow']:g} 1/s, eta {x.eta_Pa_s:.5g} Pa s "
+            f"(runs {walls[e]['fast']:.1f} + {walls[e]['slow']:.1f} s)"
+        )
     print(f"  LIGGGHTS vs LAMMPS: sigma {d_sig:+.2%}, slow sigma {d_slow:+.2%}, eta {d_eta:+.2%}")
     # the stress is the compaction's, well above the confinement, and grows with the rate
     assert a.sigma_Pa > 2 * r.confining_pressure and a.eta_Pa_s > 0 and b.eta_Pa_s > 0
@@ -286,8 +320,11 @@ def test_same_rubble_same_stress_and_eta_on_lammps_and_liggghts(tmp_path, ligggh
 def test_liggghts_error_is_quoted(tmp_path, liggghts):
     info = write_rubble(_short(rubble_preset("tiny")), tmp_path, engine="liggghts")
     deck = info.decks["fast"]
-    deck.write_text(deck.read_text().replace("pair_style      gran model hertz", "pair_style      gran model nosuchmodel"))
+    deck.write_text(
+        deck.read_text().replace("pair_style      gran model hertz", "pair_style      gran model nosuchmodel")
+    )
     from pyhidem.rubble import LiggghtsError
+
     with pytest.raises(LiggghtsError, match="ERROR"):
         run_rubble(tmp_path, tags=("fast",), timeout=60)
 

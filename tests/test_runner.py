@@ -2,6 +2,7 @@
 
 Tiny plain-LAMMPS decks (LJ fcc, no plugin needed), written by the tests.
 """
+
 from __future__ import annotations
 
 import _thread
@@ -60,9 +61,13 @@ restart 50 restart/restart.*.restart
 run 100 upto
 """
 
-RUN_JSON = {"total_steps": 100, "dt_s": 0.005,
-            "thermo_columns": {"step": "Step", "time": "Time", "damage": "v_damage"},
-            "restart_glob": "restart/*.restart", "resume_deck": "in.resume.lammps"}
+RUN_JSON = {
+    "total_steps": 100,
+    "dt_s": 0.005,
+    "thermo_columns": {"step": "Step", "time": "Time", "damage": "v_damage"},
+    "restart_glob": "restart/*.restart",
+    "resume_deck": "in.resume.lammps",
+}
 
 
 def make_dir(tmp_path, text=None, run_json=RUN_JSON, resume_deck=None, name="case"):
@@ -166,8 +171,7 @@ def test_progress_counts_steps_over_several_run_commands(tmp_path, capsys, monke
 
 def test_progress_without_run_json(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(progress, "LINE_INTERVAL_S", 0.0)
-    text = deck().replace("thermo_style custom step time temp v_damage",
-                          "thermo_style custom step temp")
+    text = deck().replace("thermo_style custom step time temp v_damage", "thermo_style custom step temp")
     d = make_dir(tmp_path, text, run_json=None)
     res = run(d, progress=False)
     assert res.steps_done == 100
@@ -177,8 +181,7 @@ def test_progress_without_run_json(tmp_path, capsys, monkeypatch):
 
 
 def test_progress_time_from_dt_when_no_time_column(tmp_path, capsys):
-    text = deck().replace("thermo_style custom step time temp v_damage",
-                          "thermo_style custom step temp")
+    text = deck().replace("thermo_style custom step time temp v_damage", "thermo_style custom step temp")
     d = make_dir(tmp_path, text, run_json={"total_steps": 100, "dt_s": 0.25})
     run(d, progress=False)
     last = progress_lines(capsys.readouterr().err)[-1]
@@ -204,12 +207,17 @@ def test_progress_none_is_silent(tmp_path, capsys):
 
 def test_thermo_parser_skips_warnings_and_ends_at_loop_time():
     p = ThermoParser()
-    lines = ["Per MPI rank memory 3.1 | 3.1 | 3.1 Mbytes", "   Step   Time   Temp",
-             "  0   0   1.0", "WARNING: something odd (src/x.cpp:1)", " 10 0.05 0.8",
-             "Loop time of 0.01 on 1 procs for 10 steps with 256 atoms", "1 2 3"]
+    lines = [
+        "Per MPI rank memory 3.1 | 3.1 | 3.1 Mbytes",
+        "   Step   Time   Temp",
+        "  0   0   1.0",
+        "WARNING: something odd (src/x.cpp:1)",
+        " 10 0.05 0.8",
+        "Loop time of 0.01 on 1 procs for 10 steps with 256 atoms",
+        "1 2 3",
+    ]
     rows = [r for r in map(p.feed, lines) if r is not None]
-    assert rows == [{"Step": 0.0, "Time": 0.0, "Temp": 1.0},
-                    {"Step": 10.0, "Time": 0.05, "Temp": 0.8}]
+    assert rows == [{"Step": 0.0, "Time": 0.0, "Temp": 1.0}, {"Step": 10.0, "Time": 0.05, "Temp": 0.8}]
 
 
 # --------------------------------------------------------------------------
@@ -241,10 +249,13 @@ def test_mpi_error_on_proc_becomes_lammps_error(tmp_path):
 
 
 def test_find_error_matches_on_proc_and_last_input_line():
-    out = ("Step Temp\n0 1\nERROR on proc 3: Bond atoms 1 2 missing (src/x.cpp:9)\n"
-           "Last input line: run 10\nAbort(1) on node 3\n")
-    assert LammpsError.find_error(out) == ("ERROR on proc 3: Bond atoms 1 2 missing "
-                                           "(src/x.cpp:9)\nLast input line: run 10")
+    out = (
+        "Step Temp\n0 1\nERROR on proc 3: Bond atoms 1 2 missing (src/x.cpp:9)\n"
+        "Last input line: run 10\nAbort(1) on node 3\n"
+    )
+    assert LammpsError.find_error(out) == (
+        "ERROR on proc 3: Bond atoms 1 2 missing (src/x.cpp:9)\nLast input line: run 10"
+    )
     assert LammpsError.find_error("all fine\n") is None
 
 
@@ -265,8 +276,7 @@ def test_nonzero_exit_without_error_line_quotes_tail(tmp_path):
 
 def interrupted_dir(tmp_path):
     """A folder whose run stopped at step 60 (restart files at 20, 40, 60) of 100."""
-    d = make_dir(tmp_path, deck(run="run 60", restart="restart 20 restart/restart.*.restart"),
-                 resume_deck=RESUME)
+    d = make_dir(tmp_path, deck(run="run 60", restart="restart 20 restart/restart.*.restart"), resume_deck=RESUME)
     res = run(d, progress=None)
     assert res.steps_done == 60
     names = sorted(p.name for p in (d / "restart").iterdir())
@@ -286,7 +296,7 @@ def test_resume_picks_newest_restart(tmp_path, capsys, monkeypatch):
     newest = d.resolve() / "restart" / "restart.60.restart"
     assert res.resumed_from == newest
     i = res.command.index("-var")
-    assert res.command[i:i + 3] == ["-var", "restart_file", "restart/restart.60.restart"]
+    assert res.command[i : i + 3] == ["-var", "restart_file", "restart/restart.60.restart"]
     assert res.command[res.command.index("-in") + 1] == "in.resume.lammps"
     assert res.steps_done == 100
     log = (d / "log.lammps").read_text()
@@ -323,7 +333,10 @@ def test_resume_false_starts_fresh(tmp_path):
     # the old trajectory's restarts are gone, the fresh run wrote its own
     assert res.steps_done == 60
     assert {p.name for p in (d / "restart").iterdir()} == {
-        "restart.20.restart", "restart.40.restart", "restart.60.restart"}
+        "restart.20.restart",
+        "restart.40.restart",
+        "restart.60.restart",
+    }
     # (restart.20 was rewritten: its mtime is no longer 100 s in the future)
     assert (d / "restart" / "restart.20.restart").stat().st_mtime < time.time() + 50
 
@@ -352,6 +365,7 @@ def test_find_restart_by_number_then_mtime(tmp_path):
 def _interrupt_when_restart_appears(d: Path, limit=20.0):
     """A thread that interrupts the main thread once a restart file exists;
     ``thread.fired`` says whether it did (within ``limit`` s)."""
+
     def watch():
         end = time.monotonic() + limit
         while time.monotonic() < end:
@@ -361,6 +375,7 @@ def _interrupt_when_restart_appears(d: Path, limit=20.0):
                 _thread.interrupt_main()
                 return
             time.sleep(0.02)
+
     t = threading.Thread(target=watch, daemon=True)
     t.fired = False
     t.start()
@@ -381,8 +396,7 @@ def python_sigint():
 def test_ctrl_c_stops_lammps_and_next_run_resumes(tmp_path, np_, python_sigint):
     long = deck(n=8, run="run 200000", restart="restart 100 restart/restart.*.restart")
     resume = RESUME.replace("run 100 upto", "run 10")
-    d = make_dir(tmp_path, long, resume_deck=resume,
-                 run_json=dict(RUN_JSON, total_steps=200000))
+    d = make_dir(tmp_path, long, resume_deck=resume, run_json=dict(RUN_JSON, total_steps=200000))
     watcher = _interrupt_when_restart_appears(d)
     t0 = time.monotonic()
     # the timeout ends the run if the watcher never fires (a TimeoutExpired, not
@@ -440,24 +454,39 @@ def test_launch_command_shapes():
 
 def test_write_slurm(tmp_path, capsys):
     d = make_dir(tmp_path, resume_deck=RESUME)
-    path = write_slurm(d, 64, time="2-00:00:00", partition="compute", account="glac01",
-                       job_name="calving", modules=["lammps/2025"], lmp="lmp_mpi -sf omp",
-                       extra_sbatch=["--mem=8G", "#SBATCH --exclusive"])
+    path = write_slurm(
+        d,
+        64,
+        time="2-00:00:00",
+        partition="compute",
+        account="glac01",
+        job_name="calving",
+        modules=["lammps/2025"],
+        lmp="lmp_mpi -sf omp",
+        extra_sbatch=["--mem=8G", "#SBATCH --exclusive"],
+    )
     assert path == d.resolve() / "job.slurm"
     text = path.read_text()
     cap = capsys.readouterr()
     assert cap.out == "" and cap.err == ""
     assert subprocess.run(["bash", "-n", str(path)], capture_output=True).returncode == 0
     assert text.startswith("#!/bin/bash\n")
-    for want in ("#SBATCH --ntasks=64", "#SBATCH --time=2-00:00:00", "#SBATCH --partition=compute",
-                 "#SBATCH --account=glac01", "#SBATCH --job-name=calving", "#SBATCH --mem=8G",
-                 "#SBATCH --exclusive", "module load lammps/2025",
-                 "srun lmp_mpi -sf omp -in in.lammps -log log.lammps",
-                 'srun lmp_mpi -sf omp -in in.resume.lammps -log log.lammps -var restart_file "$restart"'):
+    for want in (
+        "#SBATCH --ntasks=64",
+        "#SBATCH --time=2-00:00:00",
+        "#SBATCH --partition=compute",
+        "#SBATCH --account=glac01",
+        "#SBATCH --job-name=calving",
+        "#SBATCH --mem=8G",
+        "#SBATCH --exclusive",
+        "module load lammps/2025",
+        "srun lmp_mpi -sf omp -in in.lammps -log log.lammps",
+        'srun lmp_mpi -sf omp -in in.resume.lammps -log log.lammps -var restart_file "$restart"',
+    ):
         assert want in text, want
     # all #SBATCH lines come before the first command
     first_cmd = next(i for i, l in enumerate(text.splitlines()[1:]) if l and not l.startswith("#"))
-    assert all(not l.startswith("#SBATCH") for l in text.splitlines()[1 + first_cmd:])
+    assert all(not l.startswith("#SBATCH") for l in text.splitlines()[1 + first_cmd :])
 
 
 def test_write_slurm_script_picks_branch(tmp_path):
@@ -468,7 +497,7 @@ def test_write_slurm_script_picks_branch(tmp_path):
     assert "#SBATCH --job-name=case" in path.read_text()
     bindir = tmp_path / "bin"
     bindir.mkdir()
-    executable(bindir / "srun", "#!/bin/sh\necho \"srun $*\"\n")
+    executable(bindir / "srun", '#!/bin/sh\necho "srun $*"\n')
     env = dict(os.environ, PATH=f"{bindir}{os.pathsep}{os.environ.get('PATH', '')}")
     out = subprocess.run(["bash", str(path)], cwd=d, env=env, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
@@ -478,8 +507,7 @@ def test_write_slurm_script_picks_branch(tmp_path):
     (d / "log.lammps").write_text("old log")
     out = subprocess.run(["bash", str(path)], cwd=d, env=env, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
-    assert ("srun lmp -in in.resume.lammps -log log.lammps -var restart_file "
-            "restart/restart.100.restart") in out.stdout
+    assert ("srun lmp -in in.resume.lammps -log log.lammps -var restart_file restart/restart.100.restart") in out.stdout
     assert (d / "log.lammps.1").read_text() == "old log"
     # submitted from elsewhere: refuses
     out = subprocess.run(["bash", str(path)], cwd=tmp_path, env=env, capture_output=True, text=True)
@@ -490,20 +518,23 @@ def test_write_slurm_script_picks_branch(tmp_path):
 # bad arguments
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(np=0), "np"),
-    (dict(np=-2), "np"),
-    (dict(np=2.0), "np"),
-    (dict(np=True), "np"),
-    (dict(launcher="qsub"), "launcher"),
-    (dict(np=2, launcher="bogus -x"), "launcher"),
-    (dict(np=2, launcher=None), "launcher"),
-    (dict(progress="fancy"), "progress"),
-    (dict(timeout=0), "timeout"),
-    (dict(timeout=-1.0), "timeout"),
-    (dict(resume="yes"), "resume"),
-    (dict(lmp=""), "lmp"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(np=0), "np"),
+        (dict(np=-2), "np"),
+        (dict(np=2.0), "np"),
+        (dict(np=True), "np"),
+        (dict(launcher="qsub"), "launcher"),
+        (dict(np=2, launcher="bogus -x"), "launcher"),
+        (dict(np=2, launcher=None), "launcher"),
+        (dict(progress="fancy"), "progress"),
+        (dict(timeout=0), "timeout"),
+        (dict(timeout=-1.0), "timeout"),
+        (dict(resume="yes"), "resume"),
+        (dict(lmp=""), "lmp"),
+    ],
+)
 def test_run_bad_arguments(tmp_path, kwargs, name):
     d = make_dir(tmp_path)
     with pytest.raises(ValueError, match=name):
@@ -540,14 +571,17 @@ def test_run_missing_executables(tmp_path):
         run(d, np=2, launcher="srun", env={"PATH": str(tmp_path)})
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(ntasks=0), "ntasks"),
-    (dict(ntasks="8"), "ntasks"),
-    (dict(ntasks=4, time="tomorrow"), "time"),
-    (dict(ntasks=4, partition="a\nb"), "partition"),
-    (dict(ntasks=4, extra_sbatch=["mem=8G"]), "extra_sbatch"),
-    (dict(ntasks=4, lmp=""), "lmp"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(ntasks=0), "ntasks"),
+        (dict(ntasks="8"), "ntasks"),
+        (dict(ntasks=4, time="tomorrow"), "time"),
+        (dict(ntasks=4, partition="a\nb"), "partition"),
+        (dict(ntasks=4, extra_sbatch=["mem=8G"]), "extra_sbatch"),
+        (dict(ntasks=4, lmp=""), "lmp"),
+    ],
+)
 def test_write_slurm_bad_arguments(tmp_path, kwargs, name):
     d = make_dir(tmp_path)
     with pytest.raises(ValueError, match=name):
@@ -564,8 +598,7 @@ def test_write_slurm_resume_cuts_back_and_checks_the_scene(tmp_path):
     writes anew is joined to the part before."""
     if shutil.which("bash") is None or shutil.which("awk") is None:
         pytest.fail("job.slurm needs bash and awk")
-    rj = dict(RUN_JSON, restart_glob="restart/restart.*.restart", break_log="breaks.txt",
-              scene_hash="0123456789abcdef")
+    rj = dict(RUN_JSON, restart_glob="restart/restart.*.restart", break_log="breaks.txt", scene_hash="0123456789abcdef")
     d = make_dir(tmp_path, resume_deck=RESUME, run_json=rj)
     (d / "restart").mkdir()
     (d / "restart" / "SCENE").write_text("0123456789abcdef\n")
@@ -588,14 +621,18 @@ def test_write_slurm_resume_cuts_back_and_checks_the_scene(tmp_path):
     bindir = tmp_path / "bin"
     bindir.mkdir()
     # a resumed deck: writes its energy tally anew from the restart's step on
-    executable(bindir / "srun", "#!/bin/sh\necho \"srun $*\"\nprintf '# TimeStep pe ke\\n30 1 2\\n"
-                                "40 3 4\\n50 5 6\\n' > energy.txt\n")
+    executable(
+        bindir / "srun",
+        "#!/bin/sh\necho \"srun $*\"\nprintf '# TimeStep pe ke\\n30 1 2\\n40 3 4\\n50 5 6\\n' > energy.txt\n",
+    )
     env = dict(os.environ, PATH=f"{bindir}{os.pathsep}{os.environ.get('PATH', '')}")
     out = subprocess.run(["bash", str(path)], cwd=d, env=env, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert "-var restart_file restart/restart.30.restart" in out.stdout
-    assert [ln.split()[0] for ln in (d / "breaks.txt").read_text().splitlines()
-            if not ln.startswith("#")] == ["10", "30"]
+    assert [ln.split()[0] for ln in (d / "breaks.txt").read_text().splitlines() if not ln.startswith("#")] == [
+        "10",
+        "30",
+    ]
     assert (d / "energy.txt").read_text() == "# TimeStep pe ke\n10 1 2\n20 1 2\n30 1 2\n40 3 4\n50 5 6\n"
     assert sorted(p.name for p in (d / "dumps").iterdir()) == ["atoms.10.txt", "atoms.30.txt"]
     assert sorted(p.name for p in (d / "checkpoints").iterdir()) == ["ckpt.d0.9.restart"]
@@ -613,9 +650,10 @@ def test_write_slurm_resume_cuts_back_and_checks_the_scene(tmp_path):
 @pytest.mark.parametrize("np_", [1, pytest.param(2, marks=pytest.mark.mpi)])
 def test_run_deck_returns_output_or_raises_the_error(tmp_path, np_):
     from pyhidem.launch import run_deck
+
     out = run_deck(deck(run="run 20", restart=""), tmp_path, np=np_)
     assert "Loop time" in out
-    assert not list(tmp_path.glob("log.rank*.txt"))        # rank files go after success
+    assert not list(tmp_path.glob("log.rank*.txt"))  # rank files go after success
     with pytest.raises(LammpsError) as ei:
         run_deck(deck(run="run 20", restart="", extra="bogus_command 1\n"), tmp_path, np=np_)
     assert ei.value.message.startswith("ERROR") and "bogus_command" in ei.value.message

@@ -3,6 +3,7 @@ extreme stiffness ratios, particles crossing the waterline fast, a short
 version of the long floating run, and errors that say what went wrong and
 where. Each test is a few seconds; the long run (1e6 steps) is in
 bench/bench_longrun.py."""
+
 from __future__ import annotations
 
 import sys
@@ -10,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from beamutil import fcc_commands, nve_energy_run
 from conftest import lammps_error, read_thermo, run_lmp
+
 from pyhidem.deck import write_scene
 from pyhidem.launch import LammpsError, run_deck
 from pyhidem.scene import preset
@@ -28,6 +29,7 @@ MASS = RHO * np.pi * D0**3 / 6
 
 def _loading_rows(folder: Path) -> dict:
     from pyhidem.dumps import merge_thermo
+
     cols = ("v_simt", "v_sigy", "v_epsy", "v_damage", "KinEng")
     blocks = [b for b in read_thermo((folder / "log.lammps").read_text()) if all(c in b for c in cols)]
     return {k: np.asarray(v, float) for k, v in merge_thermo(blocks, cols).items()}
@@ -42,17 +44,18 @@ def test_compressed_pile_up(tmp_path, contact_ratio):
     default), every thermo value finite, the damage falls below 0.8 (it did
     break up), and the kinetic energy never exceeds the work the plates did
     (max sigma_y x strain x volume)."""
-    scene = preset("sea-ice", "tiny", strain_rate=0.04, strain_max=0.04,
-                   contact_E=contact_ratio * 1e9, checkpoints=(0.5,))
+    scene = preset(
+        "sea-ice", "tiny", strain_rate=0.04, strain_max=0.04, contact_E=contact_ratio * 1e9, checkpoints=(0.5,)
+    )
     info = write_scene(scene, tmp_path)
     run_deck(None, tmp_path)
     th = _loading_rows(tmp_path)
     for k, v in th.items():
         assert np.all(np.isfinite(v)), k
     assert th["v_epsy"][-1] > 0.035
-    assert th["v_damage"][-1] < 0.8          # signed criterion: 0.67 (the slab splits)
+    assert th["v_damage"][-1] < 0.8  # signed criterion: 0.67 (the slab splits)
     volume = scene.lx * scene.ly * scene.thickness
-    work = np.max(np.abs(th["v_sigy"])) * th["v_epsy"][-1] * volume      # J, an upper bound
+    work = np.max(np.abs(th["v_sigy"])) * th["v_epsy"][-1] * volume  # J, an upper bound
     assert np.max(th["KinEng"]) < work
     assert "DONE" in (tmp_path / "log.lammps").read_text()
     if contact_ratio > 1:
@@ -71,12 +74,15 @@ def test_two_beam_stiffnesses_1e4_apart(tmp_path):
     a = D0 * np.sqrt(2.0)
     create = f"create_bonds many all all 1 {0.99 * D0} {1.01 * D0}"
     assert create in deck
-    deck = deck.replace(create, f"""region left block INF {1.5 * a} INF INF INF INF units box
+    deck = deck.replace(
+        create,
+        f"""region left block INF {1.5 * a} INF INF INF INF units box
 group left region left
 group right subtract all left
 bond_coeff 2 {E_stiff} 0.3 0.6 2e-4 0.35 break no
 create_bonds many left left 2 {0.99 * D0} {1.01 * D0}
-create_bonds many right all 1 {0.99 * D0} {1.01 * D0}""")
+create_bonds many right all 1 {0.99 * D0} {1.01 * D0}""",
+    )
     dt = 0.5 * beam_critical_dt(E_stiff, 0.3, 0.6, D0, MASS, 0.5 * D0, n_bonds=12)
     v = 1e-5 * np.sqrt(E_soft / RHO)
     deck += nve_energy_run(MASS, v, dt, 3000, thermo="v_etot c_pb bonds")
@@ -85,7 +91,7 @@ create_bonds many right all 1 {0.99 * D0} {1.01 * D0}""")
     e = th["v_etot"]
     assert np.all(np.isfinite(e)) and np.all(np.isfinite(th["c_pb"]))
     assert np.abs(e / e[0] - 1).max() < 0.02
-    assert th["c_pb"].max() > 0            # the beams do carry energy
+    assert th["c_pb"].max() > 0  # the beams do carry energy
 
 
 def test_slab_crossing_the_waterline_fast(tmp_path):
@@ -122,10 +128,10 @@ run 6000
     for col in ("v_zmin", "c_kin", "v_etot"):
         assert np.all(np.isfinite(th[col])), col
     assert np.all(th["Atoms"] == th["Atoms"][0])
-    assert th["v_zmin"].min() < -3.0              # it did go through the waterline
+    assert th["v_zmin"].min() < -3.0  # it did go through the waterline
     ke0 = th["c_kin"][0]
     assert np.max(th["v_etot"]) <= th["v_etot"][0] + 5e-3 * ke0
-    assert th["c_kin"][-1] < ke0                  # buoyancy and drag slowed it
+    assert th["c_kin"][-1] < ke0  # buoyancy and drag slowed it
 
 
 def test_floating_level_does_not_drift_short(tmp_path):

@@ -4,6 +4,7 @@ Recovery tests build curves with known parameters, multiply them by lognormal
 noise of 5 % (fixed seeds) and check the fitted values against stated
 tolerances and against their own standard errors.
 """
+
 from __future__ import annotations
 
 import json
@@ -15,7 +16,7 @@ import pytest
 
 from pyhidem import theory as T
 from pyhidem.figures import figure4
-from pyhidem.theory import (DomainError, FitError, InsufficientDataError, TheoryError)
+from pyhidem.theory import DomainError, FitError, InsufficientDataError, TheoryError
 
 ETA0, G0, D_FRAC, X_SEA = 1e15, 1e9, 0.74, 0.02
 NOISE = 0.05
@@ -31,8 +32,7 @@ def run_damage(d_frac, x, d_b_min, n_intact=15, n_drop=10, n_post=15, d_low=0.4)
     the distance to its bottom d_end, and the post-fragmentation tail."""
     d_end = T.sequence_end(d_frac, x, d_b_min)
     drop = d_end + np.geomspace(max(1e-7, 10 * x * d_b_min), 0.8 * (d_frac - d_end), n_drop)
-    return np.concatenate([np.linspace(1.0, d_frac + 0.005, n_intact), drop,
-                           np.linspace(d_end - 0.005, d_low, n_post)])
+    return np.concatenate([np.linspace(1.0, d_frac + 0.005, n_intact), drop, np.linspace(d_end - 0.005, d_low, n_post)])
 
 
 # ----------------------------------------------------------------------------- eqs 1-3
@@ -84,8 +84,9 @@ class TestSeriesCoupling:
         assert isinstance(S, float)
         assert 2.0 * 0.3 < S < 2.0 * 0.8
 
-    @pytest.mark.parametrize("args", [(0.5, 0.5, 1.2), (0.5, 0.5, -0.1), (1.1, 0.5, 0.1),
-                                      (0.5, -0.2, 0.1), (np.nan, 0.5, 0.1)])
+    @pytest.mark.parametrize(
+        "args", [(0.5, 0.5, 1.2), (0.5, 0.5, -0.1), (1.1, 0.5, 0.1), (0.5, -0.2, 0.1), (np.nan, 0.5, 0.1)]
+    )
     def test_domain_errors(self, args):
         with pytest.raises(DomainError):
             T.series_coupling(*args)
@@ -115,7 +116,7 @@ class TestMeanDamage:
         with pytest.raises(DomainError, match="l_over_L > 0"):
             T.band_damage(0.5, 0.5, 0.0)
         with pytest.raises(DomainError, match="not reachable"):
-            T.band_damage(0.3, 0.74, 0.02)   # would need d_b < 0
+            T.band_damage(0.3, 0.74, 0.02)  # would need d_b < 0
         with pytest.raises(DomainError):
             T.mean_damage(0.5, 0.5, 2.0)
 
@@ -133,7 +134,7 @@ class TestSequence:
             assert np.all(br[d < d_end] == T.BRANCH_POST)
             band = br == T.BRANCH_BAND
             if x > 0:
-                assert np.all(d_d[band] == D_FRAC)   # the diffuse damage stops
+                assert np.all(d_d[band] == D_FRAC)  # the diffuse damage stops
 
     def test_curve_branches_and_continuity(self):
         x, dbm, c = 0.02, 1e-5, 8.0
@@ -141,8 +142,8 @@ class TestSequence:
         d = np.linspace(0.3, 1.0, 5001)
         S = T.sequence_curve(d, ETA0, D_FRAC, x, dbm, c)
         np.testing.assert_allclose(S[d >= D_FRAC], ETA0 * d[d >= D_FRAC], rtol=1e-14)
-        assert np.all(np.diff(S) >= 0)           # S falls as d falls, everywhere
-        eps = 1e-14      # the band branch is steep: dS/dd ~ S0/(l/L)^2 at d_end
+        assert np.all(np.diff(S) >= 0)  # S falls as d falls, everywhere
+        eps = 1e-14  # the band branch is steep: dS/dd ~ S0/(l/L)^2 at d_end
         for dj in (D_FRAC, d_end):
             lo, hi = T.sequence_curve(np.array([dj - eps, dj + eps]), ETA0, D_FRAC, x, dbm, c)
             assert lo == pytest.approx(hi, rel=1e-6)
@@ -183,7 +184,7 @@ class TestPaperNumbers:
     def test_band_damage_for_five_decades(self):
         db = T.band_damage_for_drop(5.0, D_FRAC, X_SEA)
         assert db == pytest.approx(X_SEA * D_FRAC / (1e5 - 1 + X_SEA), rel=1e-12)
-        assert 1.4e-7 < db < 1.6e-7          # the band is all but completely broken
+        assert 1.4e-7 < db < 1.6e-7  # the band is all but completely broken
         assert T.drop_orders(db, D_FRAC, X_SEA) == pytest.approx(5.0, abs=1e-9)
         d_end = T.sequence_end(D_FRAC, X_SEA, db)
         assert d_end == pytest.approx(0.7252, abs=1e-4)
@@ -196,7 +197,7 @@ class TestPaperNumbers:
     def test_model_can_reach_and_exceed(self):
         db = np.geomspace(1e-12, D_FRAC, 200)
         orders = T.drop_orders(db, D_FRAC, X_SEA)
-        assert np.all(np.diff(orders) < 0)                  # deeper for a more broken band
+        assert np.all(np.diff(orders) < 0)  # deeper for a more broken band
         assert orders[0] > 5.0 and orders[-1] == pytest.approx(0.0, abs=1e-12)
         assert T.drop_orders(0.0, D_FRAC, X_SEA) == math.inf
         # the thin band bounds the drop for a given band damage: l/L = 0 gives none
@@ -219,8 +220,9 @@ def test_laws():
 # ----------------------------------------------------------------------------- fits
 SEQ_CASES = {
     # sea ice: thin band, five-decade drop
-    "sea-ice": dict(S0=ETA0, d_frac=D_FRAC, l_over_L=X_SEA,
-                    d_b_min=float(T.band_damage_for_drop(5.0, D_FRAC, X_SEA)), c=8.0),
+    "sea-ice": dict(
+        S0=ETA0, d_frac=D_FRAC, l_over_L=X_SEA, d_b_min=float(T.band_damage_for_drop(5.0, D_FRAC, X_SEA)), c=8.0
+    ),
     # shelf-like: wider band, shallower drop, later transition
     "wide-band": dict(S0=ETA0, d_frac=0.6, l_over_L=0.1, d_b_min=1e-4, c=5.0),
 }
@@ -236,8 +238,13 @@ def test_fit_sequence_recovers(case, seed):
     eta = noisy(T.sequence_curve(d, **true), seed)
     fit = T.fit_sequence(d, eta)
     true_drop = T.drop_orders(true["d_b_min"], true["d_frac"], true["l_over_L"])
-    for name, truth in [("S0", true["S0"]), ("l_over_L", true["l_over_L"]), ("c", true["c"]),
-                        ("d_frac", true["d_frac"]), ("drop_orders", true_drop)]:
+    for name, truth in [
+        ("S0", true["S0"]),
+        ("l_over_L", true["l_over_L"]),
+        ("c", true["c"]),
+        ("d_frac", true["d_frac"]),
+        ("drop_orders", true_drop),
+    ]:
         est = getattr(fit, name)
         err = abs(est.value - truth) / (abs(truth) if name in ("S0", "l_over_L", "c") else 1.0)
         assert err < SEQ_TOL[name], f"{name}: {est} vs {truth}"
@@ -263,10 +270,10 @@ def test_fit_sequence_unresolved_drop_is_flagged(step):
     fit = T.fit_sequence(d, eta)
     assert fit.n_in_drop < 2
     lo, hi = fit.l_over_L_interval
-    assert lo <= X_SEA <= hi and hi / lo > 10          # only bounded, and it says so
+    assert lo <= X_SEA <= hi and hi / lo > 10  # only bounded, and it says so
     lo, hi = fit.d_frac_interval
     assert lo <= D_FRAC <= hi
-    assert fit.drop_orders.value == pytest.approx(5.0, abs=0.1)   # the depth is measured
+    assert fit.drop_orders.value == pytest.approx(5.0, abs=0.1)  # the depth is measured
     assert fit.c.value == pytest.approx(8.0, rel=0.05)
 
 
@@ -276,7 +283,7 @@ def test_fit_sequence_with_sigma_and_bootstrap():
     eta = noisy(T.sequence_curve(d, **true), 7)
     cov = T.fit_sequence(d, eta, sigma=NOISE * eta, n_profile=0)
     boot = T.fit_sequence(d, eta, n_boot=40, seed=3, n_profile=0)
-    assert math.isnan(boot.l_over_L_interval[0])             # scan skipped
+    assert math.isnan(boot.l_over_L_interval[0])  # scan skipped
     assert cov.stderr_method == "covariance" and boot.stderr_method.startswith("bootstrap(")
     assert abs(cov.l_over_L.value - 0.1) < 4 * cov.l_over_L.stderr
     # the two error estimates agree within a factor of a few
@@ -307,9 +314,10 @@ def test_fit_critical_recovers_gamma(fit_d_frac, tol):
     d = D_FRAC - np.geomspace(2e-3, 0.15, 25)
     eta = noisy(T.critical_power_law(d, A, D_FRAC, gamma), 11)
     start = D_FRAC + 0.003 if fit_d_frac else D_FRAC
-    fit = T.fit_critical(np.append(d, [0.8, 0.9]), np.append(eta, [8e14, 9e14]), start,
-                         window=(0.0, 0.2), fit_d_frac=fit_d_frac)
-    assert fit.n_points == 25 and fit.n_excluded == 2       # the intact side is not used
+    fit = T.fit_critical(
+        np.append(d, [0.8, 0.9]), np.append(eta, [8e14, 9e14]), start, window=(0.0, 0.2), fit_d_frac=fit_d_frac
+    )
+    assert fit.n_points == 25 and fit.n_excluded == 2  # the intact side is not used
     assert abs(fit.gamma.value - gamma) < tol
     assert abs(fit.gamma.value - gamma) < 4 * fit.gamma.stderr
     if fit_d_frac:
@@ -363,15 +371,15 @@ class TestAlphaFromSequence:
 
     def test_falls_with_band_width_at_fixed_drop(self):
         x = np.array([0.02, 0.1, 0.2])
-        a = [T.alpha_from_sequence(xi, D_FRAC, T.band_damage_for_drop(5.0, D_FRAC, xi), d_min=0.5)
-             for xi in x]
+        a = [T.alpha_from_sequence(xi, D_FRAC, T.band_damage_for_drop(5.0, D_FRAC, xi), d_min=0.5) for xi in x]
         assert np.all(np.diff(a) < 0)
 
     def test_matches_fit_maxwell_on_the_curve(self):
         d = np.linspace(0.5, 1.0, 400)
         eta = T.sequence_curve(d, ETA0, D_FRAC, 0.05, 1e-4)
         assert T.fit_maxwell(d, eta).alpha.value == pytest.approx(
-            T.alpha_from_sequence(0.05, D_FRAC, 1e-4, d_min=0.5), rel=1e-6)
+            T.alpha_from_sequence(0.05, D_FRAC, 1e-4, d_min=0.5), rel=1e-6
+        )
 
     def test_errors(self):
         with pytest.raises(DomainError):
@@ -399,8 +407,9 @@ def test_fit_run(sea_ice_run, tmp_path):
     assert fit.eta_sequence.d_frac.value == pytest.approx(D_FRAC, abs=0.008)
     assert fit.G_sequence.drop_orders.value == pytest.approx(0.3, abs=0.05)
     for part in (fit.eta_sequence, fit.G_sequence):
-        assert all(math.isfinite(getattr(part, k).stderr)
-                   for k in ("S0", "d_frac", "l_over_L", "d_b_min", "c", "drop_orders"))
+        assert all(
+            math.isfinite(getattr(part, k).stderr) for k in ("S0", "d_frac", "l_over_L", "d_b_min", "c", "drop_orders")
+        )
     assert fit.eta_exponential.c.value == pytest.approx(8.0, rel=0.1)
     assert fit.G_exponential.c.value == pytest.approx(8.0, rel=0.1)
     assert fit.G_intact.S0.value == pytest.approx(G0, rel=0.03)
@@ -408,7 +417,7 @@ def test_fit_run(sea_ice_run, tmp_path):
     tau_post = 10 ** (-5 + 0.3) * ETA0 / G0
     assert fit.tau_post.value == pytest.approx(tau_post, rel=0.05) and fit.tau_post.units == "s"
     assert fit.tau_intact.value == pytest.approx(ETA0 / G0, rel=0.05)
-    assert fit.alpha.alpha.value > 7      # a 5-decade drop is far steeper than MEB's alpha
+    assert fit.alpha.alpha.value > 7  # a 5-decade drop is far steeper than MEB's alpha
     assert fit.alpha_implied.value == pytest.approx(fit.alpha.alpha.value, rel=0.1)
     # JSON: valid (no NaN), round trip of the numbers
     text = fit.to_json(tmp_path / "fit.json")
@@ -421,7 +430,7 @@ def test_fit_run(sea_ice_run, tmp_path):
 
 
 def test_fit_run_notes_missing_parts():
-    d = np.linspace(1.0, 0.8, 10)               # intact only: no tail, no tau_post
+    d = np.linspace(1.0, 0.8, 10)  # intact only: no tail, no tau_post
     fit = T.fit_run(d, G0 * d, ETA0 * d, fit_G_sequence=False)
     assert fit.G_exponential is None and "G_exponential" in fit.notes
     assert fit.tau_post is None and "tau_post" in fit.notes
@@ -434,8 +443,9 @@ def test_figure4_png(sea_ice_run, tmp_path):
     raw = path.read_bytes()
     assert raw[:8] == b"\x89PNG\r\n\x1a\n" and len(raw) > 20_000
     import matplotlib.image as mpimg
+
     img = mpimg.imread(path)
-    assert img.shape[0] > img.shape[1] > 500             # three stacked panels
+    assert img.shape[0] > img.shape[1] > 500  # three stacked panels
     two = figure4(d, G, eta, fit, tmp_path / "two.png", relaxation_panel=False, dpi=100)
     assert mpimg.imread(two).shape[0] < img.shape[0]
 
@@ -444,6 +454,7 @@ def test_figure4_draws_points_alone_when_too_few_to_fit(tmp_path):
     """Four probed levels are too few for the sequence fit: figure4 still draws
     the points (no curves) instead of failing."""
     import numpy as np
+
     d = np.array([0.88, 0.70, 0.52, 0.29])
     path = figure4(d, 1e9 * d, 1e15 * d, None, tmp_path / "f4.png")
     assert path.stat().st_size > 10_000

@@ -4,6 +4,7 @@ The PyPI ``lammps`` wheel calls :func:`plugin_dir` through the ``lammps.plugins`
 entry point and adds the directory to ``LAMMPS_PLUGIN_PATH``, so plain ``lmp``
 loads ``bond_style hidem/beam`` and ``fix buoyancy`` with no ``plugin load`` line.
 """
+
 import os
 
 __all__ = ["plugin_dir", "plugin_path"]

@@ -73,8 +73,10 @@ static inline void quat_rowmajor(const double *q, double *R)
 BondHidemBeam::BondHidemBeam(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), width(nullptr), eps_crit(nullptr),
     alpha(nullptr), gamma_n(nullptr), gamma_s(nullptr), gamma_r(nullptr), gamma_t(nullptr),
-    breakable(nullptr), rotmode(nullptr), torsion(nullptr), tensmode(nullptr), ea(nullptr), ei(nullptr), gj(nullptr),
-    store(nullptr), liststore(nullptr), listtype(nullptr), listowner(nullptr), listpartner(nullptr), maxlist(0), last_nbondlist(-1), last_bondlist(nullptr), rotcache(nullptr), maxrot(0), logevery(100),
+    breakable(nullptr), rotmode(nullptr), torsion(nullptr), tensmode(nullptr), ea(nullptr),
+    ei(nullptr), gj(nullptr), store(nullptr), liststore(nullptr), listtype(nullptr),
+    listowner(nullptr), listpartner(nullptr), maxlist(0), last_nbondlist(-1),
+    last_bondlist(nullptr), rotcache(nullptr), maxrot(0), logevery(100),
     overshoot(OVERSHOOT_DEFAULT), r0max(0.0)
 {
   partial_flag = 1;    // broken bonds are kept with type 0
@@ -205,7 +207,8 @@ void BondHidemBeam::init_reference(double *s, int ilo, int ihi)
   }
   s[FixHidemBeamStore::R0] = L;
   if (L > r0max) r0max = L;
-  const double diameter = atom->radius[ilo] + atom->radius[ihi];    // the two radii: a mean diameter
+  const double diameter =
+      atom->radius[ilo] + atom->radius[ihi];    // the two radii: a mean diameter
   if (diameter > 0.0) store->note_close_bond(L / diameter);
 }
 
@@ -273,20 +276,32 @@ void BondHidemBeam::kernel_t(int nb, int base, const double *HIDEM_RESTRICT xb,
     // nodal triads (a = material bond axis, b, c = a x b) of both ends
     const int ri = 9 * i, rj = 9 * j;
     const int al0 = LALO * st + so_k, ah0 = LAHI * st + so_k;
-    const double alx = rot[ri + 0] * sb[al0] + rot[ri + 1] * sb[al0 + 1 * st] + rot[ri + 2] * sb[al0 + 2 * st];
-    const double aly = rot[ri + 3] * sb[al0] + rot[ri + 4] * sb[al0 + 1 * st] + rot[ri + 5] * sb[al0 + 2 * st];
-    const double alz = rot[ri + 6] * sb[al0] + rot[ri + 7] * sb[al0 + 1 * st] + rot[ri + 8] * sb[al0 + 2 * st];
-    const double blx = rot[ri + 0] * sb[al0 + 3 * st] + rot[ri + 1] * sb[al0 + 4 * st] + rot[ri + 2] * sb[al0 + 5 * st];
-    const double bly = rot[ri + 3] * sb[al0 + 3 * st] + rot[ri + 4] * sb[al0 + 4 * st] + rot[ri + 5] * sb[al0 + 5 * st];
-    const double blz = rot[ri + 6] * sb[al0 + 3 * st] + rot[ri + 7] * sb[al0 + 4 * st] + rot[ri + 8] * sb[al0 + 5 * st];
+    const double alx =
+        rot[ri + 0] * sb[al0] + rot[ri + 1] * sb[al0 + 1 * st] + rot[ri + 2] * sb[al0 + 2 * st];
+    const double aly =
+        rot[ri + 3] * sb[al0] + rot[ri + 4] * sb[al0 + 1 * st] + rot[ri + 5] * sb[al0 + 2 * st];
+    const double alz =
+        rot[ri + 6] * sb[al0] + rot[ri + 7] * sb[al0 + 1 * st] + rot[ri + 8] * sb[al0 + 2 * st];
+    const double blx = rot[ri + 0] * sb[al0 + 3 * st] + rot[ri + 1] * sb[al0 + 4 * st] +
+        rot[ri + 2] * sb[al0 + 5 * st];
+    const double bly = rot[ri + 3] * sb[al0 + 3 * st] + rot[ri + 4] * sb[al0 + 4 * st] +
+        rot[ri + 5] * sb[al0 + 5 * st];
+    const double blz = rot[ri + 6] * sb[al0 + 3 * st] + rot[ri + 7] * sb[al0 + 4 * st] +
+        rot[ri + 8] * sb[al0 + 5 * st];
     const double clx = aly * blz - alz * bly, cly = alz * blx - alx * blz,
                  clz = alx * bly - aly * blx;
-    const double ahx = rot[rj + 0] * sb[ah0] + rot[rj + 1] * sb[ah0 + 1 * st] + rot[rj + 2] * sb[ah0 + 2 * st];
-    const double ahy = rot[rj + 3] * sb[ah0] + rot[rj + 4] * sb[ah0 + 1 * st] + rot[rj + 5] * sb[ah0 + 2 * st];
-    const double ahz = rot[rj + 6] * sb[ah0] + rot[rj + 7] * sb[ah0 + 1 * st] + rot[rj + 8] * sb[ah0 + 2 * st];
-    const double bhx = rot[rj + 0] * sb[ah0 + 3 * st] + rot[rj + 1] * sb[ah0 + 4 * st] + rot[rj + 2] * sb[ah0 + 5 * st];
-    const double bhy = rot[rj + 3] * sb[ah0 + 3 * st] + rot[rj + 4] * sb[ah0 + 4 * st] + rot[rj + 5] * sb[ah0 + 5 * st];
-    const double bhz = rot[rj + 6] * sb[ah0 + 3 * st] + rot[rj + 7] * sb[ah0 + 4 * st] + rot[rj + 8] * sb[ah0 + 5 * st];
+    const double ahx =
+        rot[rj + 0] * sb[ah0] + rot[rj + 1] * sb[ah0 + 1 * st] + rot[rj + 2] * sb[ah0 + 2 * st];
+    const double ahy =
+        rot[rj + 3] * sb[ah0] + rot[rj + 4] * sb[ah0 + 1 * st] + rot[rj + 5] * sb[ah0 + 2 * st];
+    const double ahz =
+        rot[rj + 6] * sb[ah0] + rot[rj + 7] * sb[ah0 + 1 * st] + rot[rj + 8] * sb[ah0 + 2 * st];
+    const double bhx = rot[rj + 0] * sb[ah0 + 3 * st] + rot[rj + 1] * sb[ah0 + 4 * st] +
+        rot[rj + 2] * sb[ah0 + 5 * st];
+    const double bhy = rot[rj + 3] * sb[ah0 + 3 * st] + rot[rj + 4] * sb[ah0 + 4 * st] +
+        rot[rj + 5] * sb[ah0 + 5 * st];
+    const double bhz = rot[rj + 6] * sb[ah0 + 3 * st] + rot[rj + 7] * sb[ah0 + 4 * st] +
+        rot[rj + 8] * sb[ah0 + 5 * st];
     const double chx = ahy * bhz - ahz * bhy, chy = ahz * bhx - ahx * bhz,
                  chz = ahx * bhy - ahy * bhx;
 
@@ -332,8 +347,18 @@ void BondHidemBeam::kernel_t(int nb, int base, const double *HIDEM_RESTRICT xb,
     const double x2 = sn * sn;
     // asin series, used while cos(theta) > 0.99 (theta < 8.1 deg): error < 1e-12 rad
     const double ths = sn *
-        (1.0 + x2 * (1.0 / 6.0 + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0 + x2 * (35.0 / 1152.0 +
-         x2 * (63.0 / 2816.0 + x2 * (231.0 / 13312.0 + x2 * (143.0 / 10240.0))))))));
+        (1.0 +
+         x2 *
+             (1.0 / 6.0 +
+              x2 *
+                  (3.0 / 40.0 +
+                   x2 *
+                       (5.0 / 112.0 +
+                        x2 *
+                            (35.0 / 1152.0 +
+                             x2 *
+                                 (63.0 / 2816.0 +
+                                  x2 * (231.0 / 13312.0 + x2 * (143.0 / 10240.0))))))));
 
     // twist: s = (c_lo.b_hi - b_lo.c_hi)/2 = s1, ds = (dw_lo - dw_hi).tw
     const double ct = kt * s1;
@@ -502,8 +527,8 @@ void BondHidemBeam::fill_list_entry(int n)
   listpartner[n] = -1;
   if (type <= 0) {
     // not evaluated, but the kernel runs over it: a harmless reference
-    static const double unit[FixHidemBeamStore::NDATA] = {1.0, -1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0,
-                                                         1.0, 0.0, 0.0, 0.0, 1.0, 0.0};
+    static const double unit[FixHidemBeamStore::NDATA] = {1.0, -1.0, 1.0, 0.0, 0.0, 0.0, 1.0,
+                                                          0.0, 1.0,  0.0, 0.0, 0.0, 1.0, 0.0};
     pack_list_entry(unit, liststore + n, maxlist);
     return;
   }
@@ -579,16 +604,17 @@ void BondHidemBeam::compute(int eflag, int vflag)
     maxlist = nbondlist + nbondlist / 4 + 16;
     // the kernel indexes the reference with an int (vectorises): c * maxlist + n
     if (static_cast<bigint>(maxlist) * LDATA > MAXSMALLINT)
-      error->one(FLERR, "Bond hidem/beam: {} bonds on one MPI rank are more than it can index; use more ranks",
-                 nbondlist);
+      error->one(
+          FLERR,
+          "Bond hidem/beam: {} bonds on one MPI rank are more than it can index; use more ranks",
+          nbondlist);
     memory->destroy(liststore);
     memory->destroy(listtype);
     memory->destroy(listowner);
     memory->destroy(listpartner);
     memory->create(listowner, maxlist, "hidem/beam:listowner");
     memory->create(listpartner, maxlist, "hidem/beam:listpartner");
-    memory->create(liststore, static_cast<bigint>(maxlist) * LDATA,
-                   "hidem/beam:liststore");
+    memory->create(liststore, static_cast<bigint>(maxlist) * LDATA, "hidem/beam:liststore");
     memory->create(listtype, maxlist, "hidem/beam:listtype");
     last_nbondlist = -1;
   }
@@ -610,7 +636,8 @@ void BondHidemBeam::compute(int eflag, int vflag)
 
   int damping = 0;
   for (int t = 1; t <= atom->nbondtypes; t++)
-    if (setflag[t] && (gamma_n[t] != 0.0 || gamma_s[t] != 0.0 || gamma_r[t] != 0.0 || gamma_t[t] != 0.0))
+    if (setflag[t] &&
+        (gamma_n[t] != 0.0 || gamma_s[t] != 0.0 || gamma_r[t] != 0.0 || gamma_t[t] != 0.0))
       damping = 1;
   slotbase = liststore;
   slotstride = maxlist;
@@ -661,8 +688,8 @@ void BondHidemBeam::compute(int eflag, int vflag)
       // with tension positive), in the step it happens
       if (can_break && out.brk[k]) {
         const double dtheta = block_dtheta(k, n0, type, rotcache);
-        const double tension =
-            (tensmode[type] == TENSION_POSITIVE && out.dl[k] < 0.0) ? 0.0 : out.dl[k];
+        const double tension = (tensmode[type] == TENSION_POSITIVE && out.dl[k] < 0.0) ? 0.0
+                                                                                       : out.dl[k];
         const double limit = eps_crit[type] * L0;
         const double rot_term = alpha[type] * dtheta;
         if (tension + rot_term > limit) {
@@ -675,18 +702,17 @@ void BondHidemBeam::compute(int eflag, int vflag)
           }
           // count once: the owner with newton_bond on, the lower tag without
           if (newton_bond || i2 < nlocal || tag[i1] < tag[i2]) {
-            const double rec[FixHidemBeamStore::NRECORD] = {
-                static_cast<double>(update->ntimestep),
-                static_cast<double>(tag[ilo]),
-                static_cast<double>(tag[ihi]),
-                x[ilo][0] + 0.5 * out.r[0][k],
-                x[ilo][1] + 0.5 * out.r[1][k],
-                x[ilo][2] + 0.5 * out.r[2][k],
-                out.dl[k] / L0,
-                dtheta,
-                tension / limit,
-                rot_term / limit,
-                static_cast<double>(type)};
+            const double rec[FixHidemBeamStore::NRECORD] = {static_cast<double>(update->ntimestep),
+                                                            static_cast<double>(tag[ilo]),
+                                                            static_cast<double>(tag[ihi]),
+                                                            x[ilo][0] + 0.5 * out.r[0][k],
+                                                            x[ilo][1] + 0.5 * out.r[1][k],
+                                                            x[ilo][2] + 0.5 * out.r[2][k],
+                                                            out.dl[k] / L0,
+                                                            dtheta,
+                                                            tension / limit,
+                                                            rot_term / limit,
+                                                            static_cast<double>(type)};
             store->record_break(rec, tension >= rot_term);
             // how far the criterion rose in this one step: the time-step check
             const double info[FixHidemBeamStore::NRISE - 1] = {
@@ -734,9 +760,8 @@ void BondHidemBeam::compute(int eflag, int vflag)
       if (evflag) {
         // force on i1 and del = x_i1 - x_i2, as ev_tally_xyz expects
         const double sgn = (i1 == ilo) ? -1.0 : 1.0;
-        ev_tally_xyz(i1, i2, nlocal, newton_bond, out.en[k], sgn * out.fh[0][k],
-                     sgn * out.fh[1][k], sgn * out.fh[2][k], sgn * out.r[0][k], sgn * out.r[1][k],
-                     sgn * out.r[2][k]);
+        ev_tally_xyz(i1, i2, nlocal, newton_bond, out.en[k], sgn * out.fh[0][k], sgn * out.fh[1][k],
+                     sgn * out.fh[2][k], sgn * out.r[0][k], sgn * out.r[1][k], sgn * out.r[2][k]);
       }
     }
   }
@@ -752,12 +777,14 @@ void BondHidemBeam::settings(int narg, char **arg)
   int iarg = 0;
   while (iarg < narg) {
     if (strcmp(arg[iarg], "log") == 0 || strcmp(arg[iarg], "log/append") == 0) {
-      if (iarg + 2 > narg) error->all(FLERR, "Bond style hidem/beam: keyword {} needs a file name", arg[iarg]);
+      if (iarg + 2 > narg)
+        error->all(FLERR, "Bond style hidem/beam: keyword {} needs a file name", arg[iarg]);
       logfile = arg[iarg + 1];
       if (strcmp(arg[iarg], "log/append") == 0) logfile = "+" + logfile;
       iarg += 2;
     } else if (strcmp(arg[iarg], "log/every") == 0) {
-      if (iarg + 2 > narg) error->all(FLERR, "Bond style hidem/beam: keyword log/every needs a value");
+      if (iarg + 2 > narg)
+        error->all(FLERR, "Bond style hidem/beam: keyword log/every needs a value");
       logevery = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
       if (logevery < 1)
         error->all(FLERR, "Bond style hidem/beam: log/every must be >= 1, got {}", logevery);
@@ -810,8 +837,10 @@ void BondHidemBeam::coeff(int narg, char **arg)
   if (!(nu > -1.0 && nu < 0.5))
     error->all(FLERR, "Bond hidem/beam: Poisson ratio nu must be in (-1, 0.5), got {}", nu);
   if (!(w > 0.0)) error->all(FLERR, "Bond hidem/beam: beam width w must be > 0, got {}", w);
-  if (!(ec > 0.0)) error->all(FLERR, "Bond hidem/beam: critical strain eps_c must be > 0, got {}", ec);
-  if (!(al >= 0.0)) error->all(FLERR, "Bond hidem/beam: rotation coefficient alpha must be >= 0, got {}", al);
+  if (!(ec > 0.0))
+    error->all(FLERR, "Bond hidem/beam: critical strain eps_c must be > 0, got {}", ec);
+  if (!(al >= 0.0))
+    error->all(FLERR, "Bond hidem/beam: rotation coefficient alpha must be >= 0, got {}", al);
 
   double gn = 0.0, gs = 0.0, gr = 0.0, gt = 0.0;
   int brk = 1, rot = ROT_ANGLE, tor = TORSION_HIDEM, ten = TENSION_SIGNED;
@@ -825,21 +854,23 @@ void BondHidemBeam::coeff(int narg, char **arg)
       gr = utils::numeric(FLERR, arg[iarg + 3], false, lmp);
       gt = utils::numeric(FLERR, arg[iarg + 4], false, lmp);
       if (gn < 0.0 || gs < 0.0 || gr < 0.0 || gt < 0.0)
-        error->all(FLERR, "Bond hidem/beam: damp coefficients must be >= 0, got {} {} {} {}", gn, gs,
-                   gr, gt);
+        error->all(FLERR, "Bond hidem/beam: damp coefficients must be >= 0, got {} {} {} {}", gn,
+                   gs, gr, gt);
       iarg += 5;
     } else if (strcmp(arg[iarg], "break") == 0) {
       if (iarg + 2 > narg) error->all(FLERR, "Bond hidem/beam: keyword break needs yes or no");
       brk = utils::logical(FLERR, arg[iarg + 1], false, lmp);
       iarg += 2;
     } else if (strcmp(arg[iarg], "rotation") == 0) {
-      if (iarg + 2 > narg) error->all(FLERR, "Bond hidem/beam: keyword rotation needs angle or maxcomp");
+      if (iarg + 2 > narg)
+        error->all(FLERR, "Bond hidem/beam: keyword rotation needs angle or maxcomp");
       if (strcmp(arg[iarg + 1], "angle") == 0)
         rot = ROT_ANGLE;
       else if (strcmp(arg[iarg + 1], "maxcomp") == 0)
         rot = ROT_MAXCOMP;
       else
-        error->all(FLERR, "Bond hidem/beam: rotation must be angle or maxcomp, got {}", arg[iarg + 1]);
+        error->all(FLERR, "Bond hidem/beam: rotation must be angle or maxcomp, got {}",
+                   arg[iarg + 1]);
       iarg += 2;
     } else if (strcmp(arg[iarg], "torsion") == 0) {
       if (iarg + 2 > narg)
@@ -897,7 +928,8 @@ void BondHidemBeam::coeff(int narg, char **arg)
     setflag[i] = 1;
     count++;
   }
-  if (count == 0) error->all(FLERR, "Incorrect args for bond coefficients: no bond type in {}", arg[0]);
+  if (count == 0)
+    error->all(FLERR, "Incorrect args for bond coefficients: no bond type in {}", arg[0]);
   if (domain->box_exist && atom->molecular) make_store();
 }
 
@@ -1154,8 +1186,7 @@ double BondHidemBeam::single(int type, double /*rsq*/, int i, int j, double &ffo
   fforce = dot3(fh, r) / (L * L);
   double fsh[3];
   for (int d = 0; d < 3; d++) fsh[d] = fh[d] - fforce * r[d];
-  const double tension =
-      (tensmode[type] == TENSION_POSITIVE && out.dl[0] < 0.0) ? 0.0 : out.dl[0];
+  const double tension = (tensmode[type] == TENSION_POSITIVE && out.dl[0] < 0.0) ? 0.0 : out.dl[0];
   svector[0] = out.dl[0] / out.l0[0];
   svector[1] = dtheta;
   svector[2] = (tension + alpha[type] * dtheta) / (eps_crit[type] * out.l0[0]);
@@ -1181,7 +1212,8 @@ void *BondHidemBeam::extract(const char *str, int &dim)
 double BondHidemBeam::memory_usage()
 {
   double bytes = Bond::memory_usage();
-  bytes += static_cast<double>(maxlist) * (LDATA * sizeof(double) + sizeof(int) + 2 * sizeof(tagint));
+  bytes +=
+      static_cast<double>(maxlist) * (LDATA * sizeof(double) + sizeof(int) + 2 * sizeof(tagint));
   bytes += static_cast<double>(maxrot) * 9 * sizeof(double);
   return bytes;
 }

@@ -76,7 +76,8 @@ class BondHidemBeam : public Bond {
   // kernel into per-bond arrays, then scattered
   static constexpr int BLOCK = 128;
   int blo[BLOCK], bhi[BLOCK], btype[BLOCK];
-  const double *slotbase;    // reference component c of list entry n at slotbase[c * slotstride + n]
+  const double
+      *slotbase;    // reference component c of list entry n at slotbase[c * slotstride + n]
   int slotstride;
   struct Block {
     double fh[3][BLOCK], tl[3][BLOCK], th[3][BLOCK], r[3][BLOCK];

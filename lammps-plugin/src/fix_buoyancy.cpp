@@ -39,8 +39,8 @@ namespace {
 constexpr double PI = 3.14159265358979323846;
 
 // positive real argument, or an error naming it
-double positive_arg(const char *file, int line, const char *value, const char *what,
-                    LAMMPS *lmp, Error *error, bool allow_zero)
+double positive_arg(const char *file, int line, const char *value, const char *what, LAMMPS *lmp,
+                    Error *error, bool allow_zero)
 {
   const double v = utils::numeric(file, line, value, false, lmp);
   if (allow_zero ? (v < 0.0) : (v <= 0.0))
@@ -53,17 +53,19 @@ double positive_arg(const char *file, int line, const char *value, const char *w
 /* ---------------------------------------------------------------------- */
 
 FixBuoyancy::FixBuoyancy(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), rho_w(0.0), rho_i(0.0), zlevel(0.0), grav(0.0), levelvar(-1),
-    c_lin(0.0), c_quad(0.0), a_lin(0.0), a_quad(0.0), rho_a(0.0), rotfac(1.0), drag_water(0),
-    drag_air(0), reduced(0)
+    Fix(lmp, narg, arg), rho_w(0.0), rho_i(0.0), zlevel(0.0), grav(0.0), levelvar(-1), c_lin(0.0),
+    c_quad(0.0), a_lin(0.0), a_quad(0.0), rho_a(0.0), rotfac(1.0), drag_water(0), drag_air(0),
+    reduced(0)
 {
   if (narg < 7)
-    error->all(FLERR, "Illegal fix buoyancy command: expected fix ID group buoyancy "
-                      "rho_w rho_i z_w g [keyword value ...]");
+    error->all(FLERR,
+               "Illegal fix buoyancy command: expected fix ID group buoyancy "
+               "rho_w rho_i z_w g [keyword value ...]");
 
   if (!atom->radius_flag || !atom->rmass_flag)
-    error->all(FLERR, "Fix buoyancy requires an atom style with per-atom radius and mass "
-                      "(e.g. atom_style sphere or bpm/sphere)");
+    error->all(FLERR,
+               "Fix buoyancy requires an atom style with per-atom radius and mass "
+               "(e.g. atom_style sphere or bpm/sphere)");
   if (domain->dimension != 3) error->all(FLERR, "Fix buoyancy requires a 3d simulation");
 
   rho_w = positive_arg(FLERR, arg[3], "rho_w (water density)", lmp, error, false);
@@ -81,11 +83,13 @@ FixBuoyancy::FixBuoyancy(LAMMPS *lmp, int narg, char **arg) :
   while (iarg < narg) {
     const char *key = arg[iarg];
     auto need = [&](int n) {
-      if (iarg + n >= narg) utils::missing_cmd_args(FLERR, std::string("fix buoyancy ") + key, error);
+      if (iarg + n >= narg)
+        utils::missing_cmd_args(FLERR, std::string("fix buoyancy ") + key, error);
     };
     if (strcmp(key, "linear") == 0) {
       need(1);
-      c_lin = positive_arg(FLERR, arg[iarg + 1], "linear (water drag coefficient)", lmp, error, true);
+      c_lin =
+          positive_arg(FLERR, arg[iarg + 1], "linear (water drag coefficient)", lmp, error, true);
       iarg += 2;
     } else if (strcmp(key, "quadratic") == 0) {
       need(1);
@@ -98,12 +102,14 @@ FixBuoyancy::FixBuoyancy(LAMMPS *lmp, int narg, char **arg) :
       iarg += 3;
     } else if (strcmp(key, "air/linear") == 0) {
       need(1);
-      a_lin = positive_arg(FLERR, arg[iarg + 1], "air/linear (air drag coefficient)", lmp, error, true);
+      a_lin =
+          positive_arg(FLERR, arg[iarg + 1], "air/linear (air drag coefficient)", lmp, error, true);
       iarg += 2;
     } else if (strcmp(key, "air/quadratic") == 0) {
       need(2);
       a_quad = positive_arg(FLERR, arg[iarg + 1], "air/quadratic C_d", lmp, error, true);
-      rho_a = positive_arg(FLERR, arg[iarg + 2], "air/quadratic rho_a (air density)", lmp, error, true);
+      rho_a =
+          positive_arg(FLERR, arg[iarg + 2], "air/quadratic rho_a (air density)", lmp, error, true);
       iarg += 3;
     } else if (strcmp(key, "wind") == 0) {
       need(2);
@@ -112,7 +118,8 @@ FixBuoyancy::FixBuoyancy(LAMMPS *lmp, int narg, char **arg) :
       iarg += 3;
     } else if (strcmp(key, "rotation") == 0) {
       need(1);
-      rotfac = positive_arg(FLERR, arg[iarg + 1], "rotation (rotational drag factor)", lmp, error, true);
+      rotfac =
+          positive_arg(FLERR, arg[iarg + 1], "rotation (rotational drag factor)", lmp, error, true);
       iarg += 2;
     } else if (strcmp(key, "level") == 0) {
       need(1);

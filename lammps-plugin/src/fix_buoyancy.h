@@ -47,11 +47,11 @@ class FixBuoyancy : public Fix {
   std::string levelstr;    // equal-style variable name for the water level, "" = constant
   int levelvar;
 
-  double c_lin, c_quad;          // water drag: linear (Pa s/m), quadratic (C_d)
-  double cur[2];                 // water current (vx, vy)
-  double a_lin, a_quad, rho_a;   // air drag: linear (Pa s/m), quadratic (C_d), air density
-  double wind[2];                // wind (vx, vy)
-  double rotfac;                 // scale of the rotational drag torque (0 = none)
+  double c_lin, c_quad;           // water drag: linear (Pa s/m), quadratic (C_d)
+  double cur[2];                  // water current (vx, vy)
+  double a_lin, a_quad, rho_a;    // air drag: linear (Pa s/m), quadratic (C_d), air density
+  double wind[2];                 // wind (vx, vy)
+  double rotfac;                  // scale of the rotational drag torque (0 = none)
   int drag_water, drag_air;
 
   double acc[1 + NVECTOR];    // [0] energy, [1..] vector entries, this proc

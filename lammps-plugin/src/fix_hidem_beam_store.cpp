@@ -64,7 +64,6 @@ FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
   grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
   atom->add_callback(Atom::RESTART);
-
 }
 
 /* ---------------------------------------------------------------------- */
@@ -128,11 +127,12 @@ void FixHidemBeamStore::warn_close_bonds()
   nclose = 0;
   close_min = BIG_RATIO;
   if (all > 0 && comm->me == 0)
-    error->warning(FLERR,
-                   "Bond hidem/beam: {} beam(s) formed between particles closer than half their "
-                   "mean diameter (closest {:.3g} x the diameter): overlapping particles in the data "
-                   "file? Their contact force and the beam's rest length are not those of the lattice",
-                   all, cmin);
+    error->warning(
+        FLERR,
+        "Bond hidem/beam: {} beam(s) formed between particles closer than half their "
+        "mean diameter (closest {:.3g} x the diameter): overlapping particles in the data "
+        "file? Their contact force and the beam's rest length are not those of the lattice",
+        all, cmin);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -161,8 +161,7 @@ void FixHidemBeamStore::record_break(const double *rec, int tension_dominated)
 {
   nlocal_new[0]++;
   nlocal_new[tension_dominated ? 1 : 2]++;
-  if (!logfile.empty())
-    records.insert(records.end(), rec, rec + NRECORD);
+  if (!logfile.empty()) records.insert(records.end(), rec, rec + NRECORD);
 }
 
 /* ----------------------------------------------------------------------
@@ -239,9 +238,9 @@ void FixHidemBeamStore::stop_overshoot(bigint nbreaks)
              "overshoot limit {}; most: bond {}-{} of type {}, {:.3g} x, criterion {:.3g} x the "
              "threshold): the time step {} is too large for the beams or for the loading; {}. "
              "Use a smaller timestep, or bond_style hidem/beam overshoot off to allow it",
-             nbreaks, update->ntimestep, rise_step, RISE_MINCOUNT, overshoot, static_cast<bigint>(rise_info[0]),
-             static_cast<bigint>(rise_info[1]), static_cast<int>(rise_info[2]), rise_info[5],
-             rise_info[3], dt, bound_text);
+             nbreaks, update->ntimestep, rise_step, RISE_MINCOUNT, overshoot,
+             static_cast<bigint>(rise_info[0]), static_cast<bigint>(rise_info[1]),
+             static_cast<int>(rise_info[2]), rise_info[5], rise_info[3], dt, bound_text);
 }
 
 /* ---------------------------------------------------------------------- */

@@ -68,12 +68,12 @@ class FixHidemBeamStore : public Fix {
   void note_close_bond(double ratio);
 
  private:
-  int nslot;            // bond slots per atom (atom->bond_per_atom)
-  int nmax_alloc;       // rows allocated in ref
-  double **ref;         // per-atom reference data, nslot * NDATA per atom
-  bigint nbreak[3];     // global: all, tension-dominated, rotation-dominated
-  bigint nlocal_new[3]; // local breaks not yet summed into nbreak
-  bigint nstep_breaks;  // global breaks in the last completed step
+  int nslot;                      // bond slots per atom (atom->bond_per_atom)
+  int nmax_alloc;                 // rows allocated in ref
+  double **ref;                   // per-atom reference data, nslot * NDATA per atom
+  bigint nbreak[3];               // global: all, tension-dominated, rotation-dominated
+  bigint nlocal_new[3];           // local breaks not yet summed into nbreak
+  bigint nstep_breaks;            // global breaks in the last completed step
   std::vector<double> records;    // local break records not yet written
   FILE *logfp;
   std::string logfile;
@@ -83,14 +83,14 @@ class FixHidemBeamStore : public Fix {
   // criterion over eps_c L0 in the step a beam broke, averaged over the
   // breaks of a step (at least 4 counted), may not exceed overshoot (0 = off)
   double overshoot;
-  double rise_sum;             // sum of the rises of this rank's breaks since the last sync
-  double rise_info[NRISE];     // this rank's break with the largest rise since then
-  double rise_step;            // global mean rise of the breaks of the last completed step
-  double rise_max;             // largest rise_step of this run
+  double rise_sum;            // sum of the rises of this rank's breaks since the last sync
+  double rise_info[NRISE];    // this rank's break with the largest rise since then
+  double rise_step;           // global mean rise of the breaks of the last completed step
+  double rise_max;            // largest rise_step of this run
   // beams formed between particles closer than half their mean diameter
   // (overlapping particles in a data file): counted here, warned at setup
   bigint nclose;
-  double close_min;            // smallest rest length / mean diameter among them
+  double close_min;    // smallest rest length / mean diameter among them
 
   void warn_close_bonds();
 

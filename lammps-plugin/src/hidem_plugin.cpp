@@ -29,7 +29,8 @@ static Fix *fix_hidem_beam_store_creator(LAMMPS *lmp, int narg, char **arg)
   return new FixHidemBeamStore(lmp, narg, arg);
 }
 
-extern "C" __attribute__((visibility("default"))) void lammpsplugin_init(void *lmpptr, void *handle, void *regfunc)
+extern "C" __attribute__((visibility("default"))) void lammpsplugin_init(void *lmpptr, void *handle,
+                                                                         void *regfunc)
 {
   auto lmp = static_cast<LAMMPS *>(lmpptr);
   auto reg = reinterpret_cast<hidem_regfunc>(regfunc);

@@ -11,8 +11,8 @@
 #define HIDEM_PLUGIN_API_H
 
 extern "C" {
-typedef void *(hidem_factory1)(void *);
-typedef void *(hidem_factory2)(void *, int, char **);
+typedef void *(hidem_factory1) (void *);
+typedef void *(hidem_factory2) (void *, int, char **);
 
 struct hidem_plugin_t {
   const char *version;    // LAMMPS version the plugin was made for
@@ -30,7 +30,7 @@ struct hidem_plugin_t {
 typedef void (*hidem_regfunc)(hidem_plugin_t *, void *);
 
 __attribute__((visibility("default"))) void lammpsplugin_init(void *lmp, void *handle,
-                                                            void *regfunc);
+                                                              void *regfunc);
 }
 
 #endif
