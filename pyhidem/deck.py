@@ -340,6 +340,37 @@ def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False)
         + _energy_block(scene, sch.thermo, rf.ENERGY)
     ).rstrip()
     deck_vals = _deck_values(scene, ice, sch, info, comm_cutoff)
+    deck = _write_run_decks(rf, deck_name, scene, fp, sch, physics, coeffs, loading, deck_vals)
+    # the probes, each continuing a checkpoint (pyhidem/probes.py)
+    probes = write_probes(
+        rf.path,
+        ProbeContext(
+            scene=scene, load_vals=load_vals, coeffs=coeffs, physics=physics + "\n", comm_cutoff=comm_cutoff, dt=sch.dt
+        ),
+    )
+    rf.run_json.write_text(json.dumps(_run_json(scene, deck_name, sch, info, probes), indent=1) + "\n")
+    rf.scene_json.write_text(scene_json(scene))
+    return DeckInfo(
+        folder=rf.path,
+        deck=deck,
+        resume_deck=rf.resume_deck,
+        data_file=rf.data_file,
+        n_atoms=info.n_atoms,
+        n_bonds=info.n_bonds,
+        n_bonds_left_out=info.n_bonds_left_out,
+        dt=sch.dt,
+        dt_reason=sch.dt_reason,
+        settle_steps=sch.settle,
+        load_steps=sch.load,
+        total_steps=sch.total,
+    )
+
+
+def _write_run_decks(
+    rf, deck_name: str, scene, fp: _Footprint, sch: _Schedule, physics: str, coeffs: str, loading: str, deck_vals: dict
+) -> Path:
+    """The main deck (``compression`` around ``compression_begin``) and the
+    resume deck (around ``compression_resume``); returns the main deck's path."""
     begin = render(
         "compression_begin",
         beam_style_args=_beam_style_args(scene, rf.BREAKS, sch.thermo, False),
@@ -370,29 +401,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False)
             **deck_vals,
         )
     )
-    # the probes, each continuing a checkpoint (pyhidem/probes.py)
-    probes = write_probes(
-        rf.path,
-        ProbeContext(
-            scene=scene, load_vals=load_vals, coeffs=coeffs, physics=physics + "\n", comm_cutoff=comm_cutoff, dt=sch.dt
-        ),
-    )
-    rf.run_json.write_text(json.dumps(_run_json(scene, deck_name, sch, info, probes), indent=1) + "\n")
-    rf.scene_json.write_text(scene_json(scene))
-    return DeckInfo(
-        folder=rf.path,
-        deck=deck,
-        resume_deck=rf.resume_deck,
-        data_file=rf.data_file,
-        n_atoms=info.n_atoms,
-        n_bonds=info.n_bonds,
-        n_bonds_left_out=info.n_bonds_left_out,
-        dt=sch.dt,
-        dt_reason=sch.dt_reason,
-        settle_steps=sch.settle,
-        load_steps=sch.load,
-        total_steps=sch.total,
-    )
+    return deck
 
 
 def _build_body(scene) -> _Body:

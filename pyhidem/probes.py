@@ -919,20 +919,9 @@ def _eta_of_table(
         **_damage(t),
         "G_ref_Pa": G_ref,
     }
-    span = float(time[-1] - time[0])
-    if info["d_change"] > d_tolerance:
-        return unresolved(
-            f"d fell by {info['d_change']:.4f} during the probe (tolerance "
-            f"{d_tolerance:g}): the ice broke on, it was not measured at one damage",
-            **info,
-        )
-    if span < 0.95 * window_s:
-        return unresolved(
-            f"the probe stopped after {span:.3g} s of its {window_s:.3g} s window (the strain ran away to its stop)",
-            **info,
-        )
-    if n < 20:
-        return unresolved(f"{n} thermo rows (need 20)", **info)
+    bad = _eta_precheck(float(time[-1] - time[0]), n, window_s, d_tolerance, info)
+    if bad is not None:
+        return bad
     half = slice(n // 2, n)
     th = time[half] - time[half][0]
     rate, u_rate = _rate_fit(th, eps[half])
@@ -961,12 +950,53 @@ def _eta_of_table(
             "loading",
             **info,
         )
+    return _eta_verdict(sig[half], th, rate, u_rate, s0, s_slope, window_s, G_ref, steady, elastic, info)
+
+
+def _eta_precheck(span: float, n: int, window_s: float, d_tolerance: float, info: dict) -> Measurement | None:
+    """Why a rate probe's log cannot give eta (d changed, the window cut short,
+    too few rows), or None."""
+    if info["d_change"] > d_tolerance:
+        return unresolved(
+            f"d fell by {info['d_change']:.4f} during the probe (tolerance "
+            f"{d_tolerance:g}): the ice broke on, it was not measured at one damage",
+            **info,
+        )
+    if span < 0.95 * window_s:
+        return unresolved(
+            f"the probe stopped after {span:.3g} s of its {window_s:.3g} s window (the strain ran away to its stop)",
+            **info,
+        )
+    if n < 20:
+        return unresolved(f"{n} thermo rows (need 20)", **info)
+    return None
+
+
+def _eta_verdict(
+    sig: np.ndarray,
+    th: np.ndarray,
+    rate: float,
+    u_rate: float,
+    s0: float,
+    s_slope: float,
+    window_s: float,
+    G_ref: float,
+    steady: float,
+    elastic: float,
+    info: dict,
+) -> Measurement:
+    """Flow (eta resolved), a solid (a lower bound) or a transient
+    (unresolved), from the second half's stress ``sig`` against time ``th``."""
+    mean = info["stress_Pa"]
+    change = info["stress_change_Pa"]
+    M = info["loading_modulus_Pa"]
+    end = info["stress_end_Pa"]
     stiff = math.isfinite(G_ref) and G_ref > 0
     # flow: the stress no longer follows the strain (against the stiffness), or,
     # in a body with no elastic stiffness at all, the stress is steady
     flows = (M <= steady * G_ref and abs(change) <= 0.5 * mean) if stiff else abs(change) <= steady * mean
     if flows:
-        resid = sig[half] - (s0 + s_slope * th)
+        resid = sig - (s0 + s_slope * th)
         s_unc = float(np.std(resid)) / math.sqrt(resid.size) * _ar1_factor(resid)
         eta = mean / rate
         rel = math.sqrt((u_rate / rate) ** 2 + (s_unc / mean) ** 2 + (0.5 * change / mean) ** 2)

@@ -459,56 +459,14 @@ def write_rubble(rubble: Rubble, out, engine: str = "lammps") -> RubbleDeck:
     template = DECKS_DIR / f"rubble.{ext}"
     if not template.exists():
         raise FileNotFoundError(f"no deck template {template.name} in {DECKS_DIR}")
-    common = dict(
-        size=r.size,
-        n=len(d),
-        d_min=r.d_min,
-        d_max=r.d_max,
-        ly=r.ly,
-        lx=r.lx,
-        lz=r.lz,
-        P=r.confining_pressure,
-        g=r.g,
-        dt=dt,
-        dt_reason=reason,
-        data_file="rubble.data",
-        skin=0.1 * r.d_min,
-        E=r.E,
-        nu=r.nu,
-        restitution=r.restitution,
-        friction=r.friction,
-        rho_i=r.rho_i,
-        area_y=r.lx * r.lz,
-        area_x=r.ly * r.lz,
-        strain_max=r.strain_max,
-    )
-    if engine == "lammps":
-        common["x_gamma_t"] = tangential_damping_ratio(r.nu)
-    else:
-        # flat meshes a little inside the box (LIGGGHTS wants its meshes in the domain)
-        x0, x1 = box[0, 0] + 0.01 * r.d_min, box[0, 1] - 0.01 * r.d_min
-        z0, z1 = box[2, 0] + 0.01 * r.d_min, box[2, 1] - 0.01 * r.d_min
-        _write_stl(out / "wall_top.stl", r.ly, x0, x1, z0, z1, -1.0)
-        _write_stl(out / "wall_bottom.stl", 0.0, x0, x1, z0, z1, 1.0)
-        common.update(stl_top="wall_top.stl", stl_bot="wall_bottom.stl")
+    common = _rubble_values(r, len(d), box, dt, reason, engine, out)
     gravity = f"fix             gravity all gravity {r.g!r} vector 0 0 -1" if r.g > 0 else "# (no gravity)"
     decks, steps = {}, {}
     for tag, rate in r.rates().items():
         name = f"in.{ext}" if tag == "fast" else f"in.{tag}.{ext}"
         n_steps = int(math.ceil(r.strain_max / rate / dt))
         thermo = r.thermo_every or max(1, n_steps // 400)
-        if r.dump_every:
-            (out / "dumps").mkdir(exist_ok=True)
-            dumps = f"dump            frags all custom {r.dump_every} dumps/{tag}.*.txt id type radius x y z vx vy vz\n"
-            # LIGGGHTS (an older LAMMPS) takes one format for the whole line and
-            # writes 6 digits without it
-            dumps += (
-                'dump_modify     frags sort id format "%d %d' + " %.10g" * 7 + '"'
-                if engine == "liggghts"
-                else "dump_modify     frags sort id format float %.10g"
-            )
-        else:
-            dumps = "# (no dumps: dump_every)"
+        dumps = _rubble_dumps(r, tag, engine, out)
         text = render_file(
             template,
             template.name,
@@ -550,6 +508,60 @@ def write_rubble(rubble: Rubble, out, engine: str = "lammps") -> RubbleDeck:
         steps=steps,
         rates=r.rates(),
     )
+
+
+def _rubble_values(r: Rubble, n: int, box: np.ndarray, dt: float, reason: str, engine: str, out: Path) -> dict:
+    """The template values both rates share; for LIGGGHTS also the wall meshes (written)."""
+    common = dict(
+        size=r.size,
+        n=n,
+        d_min=r.d_min,
+        d_max=r.d_max,
+        ly=r.ly,
+        lx=r.lx,
+        lz=r.lz,
+        P=r.confining_pressure,
+        g=r.g,
+        dt=dt,
+        dt_reason=reason,
+        data_file="rubble.data",
+        skin=0.1 * r.d_min,
+        E=r.E,
+        nu=r.nu,
+        restitution=r.restitution,
+        friction=r.friction,
+        rho_i=r.rho_i,
+        area_y=r.lx * r.lz,
+        area_x=r.ly * r.lz,
+        strain_max=r.strain_max,
+    )
+    if engine == "lammps":
+        common["x_gamma_t"] = tangential_damping_ratio(r.nu)
+    else:
+        # flat meshes a little inside the box (LIGGGHTS wants its meshes in the domain)
+        x0, x1 = box[0, 0] + 0.01 * r.d_min, box[0, 1] - 0.01 * r.d_min
+        z0, z1 = box[2, 0] + 0.01 * r.d_min, box[2, 1] - 0.01 * r.d_min
+        _write_stl(out / "wall_top.stl", r.ly, x0, x1, z0, z1, -1.0)
+        _write_stl(out / "wall_bottom.stl", 0.0, x0, x1, z0, z1, 1.0)
+        common.update(stl_top="wall_top.stl", stl_bot="wall_bottom.stl")
+    return common
+
+
+def _rubble_dumps(r: Rubble, tag: str, engine: str, out: Path) -> str:
+    """The dump lines of the deck at rate ``tag`` (the engines differ in their format)."""
+    if r.dump_every:
+        (out / "dumps").mkdir(exist_ok=True)
+        dumps = f"dump            frags all custom {r.dump_every} dumps/{tag}.*.txt id type radius x y z vx vy vz\n"
+        # LIGGGHTS (an older LAMMPS) takes one format for the whole line and
+        # writes 6 digits without it
+        dumps += (
+            'dump_modify     frags sort id format "%d %d' + " %.10g" * 7 + '"'
+            if engine == "liggghts"
+            else "dump_modify     frags sort id format float %.10g"
+        )
+    else:
+        dumps = "# (no dumps: dump_every)"
+    return dumps
 
 
 def _log_name(engine: str, tag: str) -> str:

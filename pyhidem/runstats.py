@@ -131,30 +131,10 @@ def run_statistics(
     data = read_data(rd / data_file)
     breaks = read_break_log(rd / break_log)
     d0 = float(data.meta.get("d0", float(np.median(data.diameter))))
-    dt = None
-    run = RunFolder(rd).read_run()
-    if run is not None:
-        dt = run.get("dt_s")
-    if dt is None and len(breaks) and breaks["step"][-1] > 0:
-        dt = float(breaks["time"][-1] / breaks["step"][-1])
-    if dt is None:
-        raise ValueError("run_dir: cannot tell the time step (no run.json dt_s, no breaks)")
-    thickness = None
-    sj = RunFolder(rd).scene_json
-    if sj.is_file():
-        thickness = json.loads(sj.read_text()).get("thickness")
-    if thickness is None:
-        z = data.positions[:, 2]
-        thickness = float(z.max() - z.min() + d0 / math.sqrt(2.0))
+    dt = _time_step(rd, breaks)
+    thickness = _thickness(rd, data, d0)
     files = dump_files(rd)
-    steps = np.array([dump_step(f) for f in files])
-    i1 = len(files) - 1 if step is None else int(np.flatnonzero(steps == step)[0]) if np.any(steps == step) else None
-    if i1 is None:
-        raise ValueError(f"step: no dump at step {step} (dumps at {steps.tolist()})")
-    t1 = steps[i1] * dt
-    i0 = int(np.argmin(np.abs(steps[: i1 + 1] * dt - (t1 - window))))
-    if i0 == i1 and i1 > 0:
-        i0 = i1 - 1
+    i0, i1, t1 = _window(np.array([dump_step(f) for f in files]), dt, step, window)
     f1 = read_dump(files[i1])
     f0 = read_dump(files[i0])
     cell = 2.0 * d0 if cell is None else _finite_scalar("cell", cell, positive=True)
@@ -208,3 +188,40 @@ def run_statistics(
             "dump_start": str(files[i0]),
         },
     )
+
+
+def _time_step(rd: Path, breaks: np.ndarray) -> float:
+    """dt (s): run.json's, else the break log's time over step."""
+    run = RunFolder(rd).read_run()
+    dt = run.get("dt_s") if run is not None else None
+    if dt is None and len(breaks) and breaks["step"][-1] > 0:
+        dt = float(breaks["time"][-1] / breaks["step"][-1])
+    if dt is None:
+        raise ValueError("run_dir: cannot tell the time step (no run.json dt_s, no breaks)")
+    return dt
+
+
+def _thickness(rd: Path, data, d0: float) -> float:
+    """The ice thickness (m): scene.json's, else the body's height plus a layer."""
+    sj = RunFolder(rd).scene_json
+    thickness = json.loads(sj.read_text()).get("thickness") if sj.is_file() else None
+    if thickness is None:
+        z = data.positions[:, 2]
+        thickness = float(z.max() - z.min() + d0 / math.sqrt(2.0))
+    return thickness
+
+
+def _window(steps: np.ndarray, dt: float, step: int | None, window: float) -> tuple[int, int, float]:
+    """(start dump, end dump, end time in s) of the strain window: the end at
+    ``step`` (default the last dump), the start nearest ``window`` s before."""
+    if step is None:
+        i1 = len(steps) - 1
+    elif np.any(steps == step):
+        i1 = int(np.flatnonzero(steps == step)[0])
+    else:
+        raise ValueError(f"step: no dump at step {step} (dumps at {steps.tolist()})")
+    t1 = steps[i1] * dt
+    i0 = int(np.argmin(np.abs(steps[: i1 + 1] * dt - (t1 - window))))
+    if i0 == i1 and i1 > 0:
+        i0 = i1 - 1
+    return i0, i1, t1
