@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from pyhidem.figures import damage_map_figure, figure3, strain_map_figure  # noqa: E402
+from pyhidem.figures import statistics_figures  # noqa: E402
 from pyhidem.runstats import run_statistics  # noqa: E402
 
 
@@ -29,17 +29,7 @@ def main(argv=None) -> int:
     out = Path(args.out or args.run)
     out.mkdir(parents=True, exist_ok=True)
     st = run_statistics(args.run, step=args.step, window=args.window)
-    fig = figure3(
-        out / "figure3.png",
-        sizes=st.sizes,
-        keels=st.keels,
-        dstrain=st.dstrain,
-        spectrum=(st.k, st.P),
-        window_s=st.time - st.time0,
-        title=f"{Path(args.run).name}: step {st.step}, d = {st.damage:.3f}",
-    )
-    damage_map_figure(st.damage_map, st.grid, out / "damage_map.png")
-    strain_map_figure(st.strain, out / "strain_map.png", window_s=st.time - st.time0)
+    fig = statistics_figures(st, out, title=f"{Path(args.run).name}: step {st.step}, d = {st.damage:.3f}")
     for name, f in getattr(fig, "fits", {}).items():
         print(f"{name}: {f}")
     print(f"wrote {out / 'figure3.png'}, damage_map.png, strain_map.png")

@@ -39,7 +39,7 @@ from .fragments import (
 )
 from .theory import RunFit, TheoryError, fit_run
 
-__all__ = ["figure3", "figure4", "NoFit", "damage_map_figure", "strain_map_figure"]
+__all__ = ["statistics_figures", "figure3", "figure4", "NoFit", "damage_map_figure", "strain_map_figure"]
 
 _FIT_STYLE = dict(color="C3", lw=2.0)
 _OBS_STYLE = dict(color="k", lw=1.5, ls="--")
@@ -337,6 +337,29 @@ def _map_axes(
     if title:
         ax.set_title(title, fontsize=10)
     return ax
+
+
+def statistics_figures(st, out, title: str | None = None) -> Figure:
+    """Figure 3, the damage map and the strain map of a run's statistics
+    (:func:`pyhidem.runstats.run_statistics`) as ``figure3.png``,
+    ``damage_map.png`` and ``strain_map.png`` in folder ``out``; returns
+    Figure 3 (its ``fits``)."""
+    out = Path(out)
+    window = st.time - st.time0
+    fig = figure3(
+        out / "figure3.png",
+        sizes=st.sizes,
+        keels=st.keels,
+        dstrain=st.dstrain,
+        spectrum=(st.k, st.P),
+        window_s=window,
+        title=title or f"step {st.step}, d = {st.damage:.3f}",
+    )
+    damage_map_figure(
+        st.damage_map, st.grid, out / "damage_map.png", title=f"intact beams per cell, t = {st.time:.3g} s"
+    )
+    strain_map_figure(st.strain, out / "strain_map.png", window_s=window)
+    return fig
 
 
 def damage_map_figure(

@@ -20,7 +20,16 @@ from typing import Mapping, Sequence
 
 from .engine import lmp_executable, mpiexec_executable
 
-__all__ = ["LammpsError", "launch_command", "run_deck", "terminate", "RANK_FILES", "rank_wrapper", "rank_error"]
+__all__ = [
+    "LammpsError",
+    "launch_command",
+    "run_deck",
+    "start",
+    "terminate",
+    "RANK_FILES",
+    "rank_wrapper",
+    "rank_error",
+]
 
 #: Files the ranks other than 0 write their screen output to (see :func:`rank_wrapper`).
 RANK_FILES = "log.rank*.txt"
@@ -283,17 +292,7 @@ def run_deck(
         cmd += ["-var", str(key), str(value)]
     if np > 1:
         rank_error(workdir, remove=True)
-    proc = subprocess.Popen(
-        cmd,
-        cwd=workdir,
-        env=env,
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        errors="replace",
-        start_new_session=True,
-    )
+    proc = start(cmd, workdir, env)
     try:
         register_child(workdir, proc.pid, os.path.basename(cmd[0]))
         stdout, stderr = proc.communicate(timeout=timeout)
@@ -318,6 +317,24 @@ def run_deck(
     if np > 1:
         rank_error(workdir, remove=True)
     return out
+
+
+def start(cmd: list[str], cwd, env: Mapping[str, str], merge_stderr: bool = False) -> subprocess.Popen:
+    """Start ``cmd`` in ``cwd`` in a process group of its own (so that
+    :func:`terminate` stops it with its ranks), stdin closed, text output piped
+    (stderr into stdout with ``merge_stderr``, line-buffered for a reader)."""
+    return subprocess.Popen(
+        cmd,
+        cwd=cwd,
+        env=dict(env),
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT if merge_stderr else subprocess.PIPE,
+        text=True,
+        errors="replace",
+        bufsize=1 if merge_stderr else -1,
+        start_new_session=True,
+    )
 
 
 def terminate(proc: subprocess.Popen, grace: float = 10.0) -> None:

@@ -560,7 +560,7 @@ def figures(folder, results=None, log=print) -> list[Path]:
     if n_bad and log:
         log(f"figure4: {n_bad} probed level(s) without a resolved G (not drawn there)")
     if list((folder / "dumps").glob("atoms.*.txt")):
-        from .figures import damage_map_figure, figure3, strain_map_figure
+        from .figures import statistics_figures
         from .runstats import run_statistics
 
         try:
@@ -569,19 +569,7 @@ def figures(folder, results=None, log=print) -> list[Path]:
             if log:
                 log(f"figure3: not made ({exc})")
             return made
-        figure3(
-            folder / "figure3.png",
-            sizes=st.sizes,
-            keels=st.keels,
-            dstrain=st.dstrain,
-            spectrum=(st.k, st.P),
-            window_s=st.time - st.time0,
-            title=f"{folder.name}: step {st.step}, d = {st.damage:.3f}",
-        )
-        damage_map_figure(
-            st.damage_map, st.grid, folder / "damage_map.png", title=f"intact beams per cell, t = {st.time:.3g} s"
-        )
-        strain_map_figure(st.strain, folder / "strain_map.png", window_s=st.time - st.time0)
+        statistics_figures(st, folder, title=f"{folder.name}: step {st.step}, d = {st.damage:.3f}")
         made += [folder / "figure3.png", folder / "damage_map.png", folder / "strain_map.png"]
     elif log:
         log("figure3: the run wrote no per-atom dumps (deck option dump_every)")

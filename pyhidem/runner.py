@@ -35,7 +35,7 @@ from typing import Mapping, Sequence
 
 from .dumps import ThermoParser
 from .folder import RunFolder, cut_back, merge_energy, register_child, restart_step, unregister_child
-from .launch import LammpsError, launch_command, rank_error, terminate
+from .launch import LammpsError, launch_command, rank_error, start, terminate
 from .progress import Progress, make_progress
 
 __all__ = ["RunResult", "LammpsError", "run", "read_run_json", "find_restart"]
@@ -520,18 +520,7 @@ def _stream(
     deadline = _time.monotonic() + timeout if timeout is not None else None
     rank_error(d, remove=True)  # an earlier run's rank files
     try:
-        proc = subprocess.Popen(
-            cmd,
-            cwd=d,
-            env=full_env,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-            errors="replace",
-            bufsize=1,
-            start_new_session=True,
-        )
+        proc = start(cmd, d, full_env, merge_stderr=True)
     except BaseException:
         _close_quietly(bar)
         raise
