@@ -27,7 +27,7 @@ _space := $(_empty) $(_empty)
 ENGINE_TARGETS := $(if $(filter openmpi,$(PYHIDEM_ENGINES)),lammps-openmpi) $(if $(filter liggghts,$(PYHIDEM_ENGINES)),liggghts)
 REQUIRED_ENGINES := $(subst $(_space),$(_comma),$(strip $(filter openmpi liggghts,$(PYHIDEM_ENGINES))))
 
-.PHONY: install test demo bench clean plugin help print-requirements lint format
+.PHONY: install test demo bench clean plugin help print-requirements lint format reproduce
 
 help:
 	@echo "make install  - .venv with LAMMPS (PyPI wheel + MPICH), the plugin and pyhidem"
@@ -40,6 +40,7 @@ help:
 	@echo "make format   - apply ruff format and clang-format"
 	@echo "make demo     - install if needed, then run the demo scene"
 	@echo "make bench    - benchmarks, results in bench/RESULTS.md"
+	@echo "make reproduce - the sea-ice-rate study (about 40 min on 2 cores), report in runs/sea-ice-rate/"
 	@echo "make clean    - remove builds and the venv"
 
 $(PY):
@@ -94,6 +95,10 @@ test: $(STAMP) lint $(ENGINE_TARGETS)
 
 demo: $(STAMP)
 	$(PY) -m pyhidem.demo
+
+# the default study: pyhidem study NAME runs the others (pyhidem/study.py)
+reproduce: $(STAMP)
+	$(VENV)/bin/pyhidem study sea-ice-rate --out runs/sea-ice-rate --np 2 --jobs 2 --yes
 
 bench: $(STAMP)
 	$(PY) bench/run_all.py

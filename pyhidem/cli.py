@@ -327,6 +327,20 @@ def _cmd_analyze(args) -> int:
     return 0
 
 
+def _cmd_study(args) -> int:
+    from .study import run_study
+
+    out = args.out or f"runs/{args.name}"
+    try:
+        run_study(args.name, out, np_=args.np, jobs=args.jobs, yes=args.yes, members=args.member, cost_only=args.cost)
+    except PermissionError as exc:
+        _err("study", exc)
+        return 2
+    if not args.cost:
+        print(f"wrote {out}/summary.json and {out}/reproduction.md")
+    return 0
+
+
 def _cmd_slurm(args) -> int:
     from .slurm import write_slurm
 
@@ -449,6 +463,16 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("dir")
     a.add_argument("--no-figures", action="store_true", help="only the table")
     a.set_defaults(func=_cmd_analyze)
+
+    s = sub.add_parser("study", help="run a named series of scenes end to end and report it against the paper")
+    s.add_argument("name", help="sea-ice-rate, sea-ice-size (pyhidem.study.STUDIES)")
+    s.add_argument("--out", help="folder of the study (default runs/NAME); a member per subfolder")
+    s.add_argument("--np", type=int, default=2, help="MPI ranks of a run, and cores the cost is counted on")
+    s.add_argument("--jobs", type=int, default=2, help="probes run at the same time (one rank each)")
+    s.add_argument("--member", action="append", help="only this member, e.g. L050 (repeatable)")
+    s.add_argument("--yes", action="store_true", help="run even when it takes more than an hour")
+    s.add_argument("--cost", action="store_true", help="print the cost and stop")
+    s.set_defaults(func=_cmd_study)
 
     b = sub.add_parser("slurm", help="write a SLURM batch script (DIR/job.slurm) for a run")
     b.add_argument("dir")

@@ -1,0 +1,643 @@
+"""Studies: named series of scenes run end to end, and their report against the paper.
+
+``pyhidem study NAME --out DIR`` writes, runs, probes and analyses every member
+of a study in ``DIR/<member>/`` (resumable: a member's finished stages are kept,
+an interrupted run resumes from its restart), then writes ``DIR/summary.json``
+(what each member measured, with statuses) and ``DIR/reproduction.md`` (a
+table per member against the paper, SPEC.md section 5, and the trend with
+size). The cost is printed before anything runs; above an hour of wall time the
+command needs ``--yes``.
+
+Every number of the report comes from the members' own files (``rheology.json``,
+the thermo log, the dumps); the paper's values are :data:`PAPER`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Member", "Study", "STUDIES", "PAPER", "study_cost", "run_study", "summarize", "write_report"]
+
+#: the study's loading rate: 10 % strain in one hour (SPEC section 4), 1/s
+STUDY_RATE = 0.1 / 3600.0
+#: whole-scene throughput measured by ``make bench`` (bench/RESULTS.md: hidem/beam,
+#: sea-ice scene, 1 rank), atom-steps per core-second; the cost model's default
+#: until a member has run (then its own measured throughput is used)
+ATOM_STEPS_PER_CORE_S = 3.75e6
+#: a study above this wall time (s) needs --yes
+CONFIRM_ABOVE_S = 3600.0
+
+#: the paper's numbers (SPEC.md section 5, sea ice), with the unit of each
+PAPER = {
+    "d_frac": (0.74, "1 (relative to the intact beams)"),
+    "G_intact_over_d": (1e9, "Pa"),
+    "eta_drop_orders": (5.0, "orders of magnitude"),
+    "tau_after_s": (10.0, "s"),
+    "critical_exponent": (3.0, "1"),
+    "l_over_L": (0.02, "1"),
+    "size_exponent": (2.2, "1"),
+    "keel_h0_m": (2.25, "m"),
+    "strain_exponent": (2.4, "1"),
+    "spectrum_slope": (-1.0, "1"),
+}
+
+
+@dataclass(frozen=True)
+class Member:
+    """One scene of a study: a preset and size with overrides (SI units)."""
+
+    name: str
+    preset: str
+    size: str
+    overrides: dict = field(default_factory=dict)
+
+    def scene(self):
+        from .scene import preset
+
+        return preset(self.preset, self.size, **self.overrides)
+
+
+@dataclass(frozen=True)
+class Study:
+    """A named series of members and what it is for."""
+
+    name: str
+    purpose: str
+    members: tuple
+
+
+def _sea_ice(L: float) -> Member:
+    # the demo scene (50 m, 10 m thick, d0 = 2 m) at the study's rate, to 2 % strain,
+    # strain checkpoints every 0.1 % as the demo has
+    return Member(
+        f"L{int(L):03d}",
+        "sea-ice",
+        "demo",
+        {"lx": float(L), "ly": float(L), "strain_rate": STUDY_RATE, "strain_max": 0.02},
+    )
+
+
+STUDIES = {
+    "tiny": Study(
+        "tiny",
+        "the tiny sea-ice scene (24 m, loaded fast): a quick check of the study pipeline, not a reproduction",
+        (Member("tiny", "sea-ice", "tiny", {}),),
+    ),
+    "sea-ice-rate": Study(
+        "sea-ice-rate",
+        "sea ice 50 m x 50 m x 10 m, d0 = 2 m, at the study's rate (2.8e-5 1/s) to 2 % strain",
+        (_sea_ice(50),),
+    ),
+    "sea-ice-size": Study(
+        "sea-ice-size",
+        "the sea-ice-rate scene at L = 50, 100 and 200 m: the finite-size trend",
+        (_sea_ice(50), _sea_ice(100), _sea_ice(200)),
+    ),
+}
+
+
+# ---------------------------------------------------------------------------- cost
+def _probe_steps(run: dict) -> int:
+    """Steps of all probes of one checkpoint (run.json's ``probes``)."""
+    return int(sum(p.get("steps", 0) for p in run.get("probes", {}).values()))
+
+
+def _n_checkpoints(scene) -> int:
+    """Checkpoints a run can write at most: its damage levels and strain levels."""
+    from .deck import strain_levels
+
+    return len(scene.checkpoints) + len(strain_levels(scene))
+
+
+def study_cost(study: Study, root, np_: int = 2, throughput: float = ATOM_STEPS_PER_CORE_S) -> list[dict]:
+    """The cost of each member still to run, from its decks (written when
+    missing): run steps plus the probes of every checkpoint it may write, times
+    its particles, at ``throughput`` atom-steps per core-second (a member's own
+    measured throughput once it has run), on ``np_`` cores. Returns one dict per
+    member (``core_hours``, ``wall_s``, ``done``)."""
+    from .folder import RunFolder
+
+    out = []
+    for m in study.members:
+        rf = RunFolder(Path(root) / m.name)
+        _write_member(m, rf.path)
+        run = rf.require_run()
+        scene = m.scene()
+        steps = run["total_steps"] + _n_checkpoints(scene) * _probe_steps(run)
+        rate = _member_record(rf.path).get("throughput_atom_steps_per_core_s") or throughput
+        core_s = run["n_atoms"] * steps / rate
+        out.append(
+            {
+                "member": m.name,
+                "particles": run["n_atoms"],
+                "steps": steps,
+                "simulated_s": run["total_steps"] * run["dt_s"],
+                "core_hours": core_s / 3600.0,
+                "wall_s": core_s / max(1, np_),
+                "throughput": rate,
+                "done": _stage_done(rf.path, "analyze"),
+            }
+        )
+    return out
+
+
+# ---------------------------------------------------------------------------- running
+def _write_member(m: Member, folder: Path) -> None:
+    """The member's decks, unless the folder already holds this member's scene."""
+    from .deck import write_scene
+    from .folder import RunFolder, scene_hash
+
+    rf = RunFolder(folder)
+    if rf.run_json.is_file() and rf.stored_hash() == scene_hash(m.scene()):
+        return
+    write_scene(m.scene(), folder)
+
+
+def _member_record(folder: Path) -> dict:
+    p = Path(folder) / "study.json"
+    return json.loads(p.read_text()) if p.is_file() else {}
+
+
+def _record(folder: Path, **items) -> None:
+    rec = _member_record(folder)
+    rec.update(items)
+    (Path(folder) / "study.json").write_text(json.dumps(rec, indent=1) + "\n")
+
+
+def _stage_done(folder: Path, stage: str) -> bool:
+    return bool(_member_record(folder).get(f"{stage}_done"))
+
+
+def _run_member(m: Member, folder: Path, np_: int, jobs: int, log) -> None:
+    """Run, probe and analyse one member, skipping the stages it has finished."""
+    from .folder import RunFolder
+    from .probes import checkpoints, is_complete, log_path, run_probes
+    from .rheology import analyze, figures
+    from .runner import run
+
+    rf = RunFolder(folder)
+    if not _stage_done(folder, "run"):
+        log(f"{m.name}: run on {np_} rank(s)")
+        t0 = time.perf_counter()
+        res = run(folder, np=np_, progress="lines", log=log)
+        wall = time.perf_counter() - t0
+        info = rf.require_run()
+        steps = info["total_steps"] - (_restart_step(res.resumed_from) or 0)
+        _record(
+            folder,
+            run_done=True,
+            run_wall_s=wall,
+            run_np=np_,
+            throughput_atom_steps_per_core_s=info["n_atoms"] * steps / (wall * np_),
+        )
+    if not _stage_done(folder, "probe"):
+        kinds = list(rf.require_run()["probes"])
+        todo = [t for t, _ in checkpoints(folder) if not all(is_complete(log_path(folder, k, t), k) for k in kinds)]
+        log(f"{m.name}: {len(todo)} checkpoint(s) to probe, {jobs} at a time")
+        t0 = time.perf_counter()
+        if todo:
+            run_probes(folder, np=1, levels=todo, progress=None, jobs=jobs)
+        _record(
+            folder,
+            probe_done=True,
+            probe_wall_s=time.perf_counter() - t0 + _member_record(folder).get("probe_wall_s", 0.0),
+        )
+    if not _stage_done(folder, "analyze"):
+        rows = analyze(folder)
+        figures(folder, rows, log=lambda msg: log(f"{m.name}: {msg}"))
+        _record(folder, analyze_done=True)
+
+
+def _restart_step(path) -> int | None:
+    from .folder import restart_step
+
+    return restart_step(path) if path is not None else None
+
+
+def run_study(
+    name: str, root, np_: int = 2, jobs: int = 2, yes: bool = False, members=None, log=print, cost_only: bool = False
+) -> dict | None:
+    """Run the study ``name`` in ``root`` (see the module) and return its summary.
+
+    Raises ``ValueError`` for an unknown study or member, and ``PermissionError``
+    when the remaining cost is above :data:`CONFIRM_ABOVE_S` of wall time and
+    ``yes`` is not given."""
+    if name not in STUDIES:
+        raise ValueError(f"unknown study {name!r}; known: {sorted(STUDIES)}")
+    study = STUDIES[name]
+    chosen = [m for m in study.members if members is None or m.name in members]
+    if members is not None and len(chosen) != len(set(members)):
+        raise ValueError(
+            f"members {sorted(set(members) - {m.name for m in chosen})} are not in {name} "
+            f"(have {[m.name for m in study.members]})"
+        )
+    root = Path(root)
+    root.mkdir(parents=True, exist_ok=True)
+    sub = Study(study.name, study.purpose, tuple(chosen))
+    costs = study_cost(sub, root, np_)
+    todo = [c for c in costs if not c["done"]]
+    wall = sum(c["wall_s"] for c in todo)
+    for c in costs:
+        log(
+            f"{c['member']}: {c['particles']:,} particles, {c['simulated_s']:.4g} s simulated, "
+            f"{c['core_hours']:.3g} core-hours at {c['throughput']:.3g} atom-steps per core-second"
+            + (" (done)" if c["done"] else "")
+        )
+    log(f"{name}: {len(todo)} member(s) to run, about {wall / 3600.0:.2g} h on {np_} core(s)")
+    if cost_only:
+        return None
+    if wall > CONFIRM_ABOVE_S and not yes:
+        raise PermissionError(f"{name} would take about {wall / 3600.0:.2g} h here: run it with --yes")
+    for m in chosen:
+        _run_member(m, root / m.name, np_, jobs, log)
+    summary = summarize(study, root)
+    (root / "summary.json").write_text(json.dumps(summary, indent=1, default=_jsonable) + "\n")
+    write_report(summary, root / "reproduction.md")
+    return summary
+
+
+def _jsonable(v):
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    raise TypeError(f"not JSON: {type(v).__name__}")
+
+
+# ---------------------------------------------------------------------------- what a member measured
+def _val(v) -> float:
+    return float(v) if v is not None and v == v else float("nan")
+
+
+def _thermo_summary(folder: Path) -> dict:
+    """Peak sigma_y, the strain at it and the final damage, from the run's thermo."""
+    from .dumps import merge_thermo, read_thermo
+    from .folder import RunFolder
+
+    cols = ["v_sigy", "v_epsy", "v_damage"]
+    t = merge_thermo([b for b in read_thermo(RunFolder(folder).log) if all(c in b for c in cols)], cols)
+    k = int(np.argmax(t["v_sigy"]))
+    return {
+        "peak_sigma_y_Pa": float(t["v_sigy"][k]),
+        "eps_y_at_peak": float(t["v_epsy"][k]),
+        "d_at_peak": float(t["v_damage"][k]),
+        "d_final": float(t["v_damage"][-1]),
+        "eps_y_final": float(t["v_epsy"][-1]),
+    }
+
+
+def _intact_G_over_d(rows: list[dict], d_min: float) -> dict:
+    """G/d over the resolved levels at d >= d_min (before the transition)."""
+    r = [x["G"]["value"] / x["d"] for x in rows if x["G"]["status"] == "resolved" and x["d"] >= d_min]
+    if not r:
+        return {"status": "unresolved", "reason": "no resolved G before the transition", "n": 0}
+    a = np.array(r)
+    err = float(a.std(ddof=1) / math.sqrt(a.size)) if a.size > 1 else float("nan")
+    return {
+        "status": "resolved",
+        "value": float(a.mean()),
+        "uncertainty": err,
+        "n": int(a.size),
+        "spread": [float(a.min()), float(a.max())],
+    }
+
+
+def _after(rows: list[dict], d_after: float) -> dict:
+    """G and tau at the levels at or after the transition (d <= d_after)."""
+    post = [x for x in rows if x["d"] <= d_after * (1 + 1e-9)]
+    G_res = [x["G"]["value"] for x in post if x["G"]["status"] == "resolved"]
+    G_ub = [x["G"]["value"] for x in post if x["G"]["status"] == "upper_bound"]
+    taus = [(x["tau"]["value"], x["tau"]["status"]) for x in post if x["tau"]["status"] in ("resolved", "lower_bound")]
+    res = [v for v, s in taus if s == "resolved"]
+    lb = [v for v, s in taus if s == "lower_bound"]
+    if res:
+        tau = {"status": "resolved", "value": float(np.median(res)), "n": len(res)}
+    elif lb:
+        tau = {
+            "status": "lower_bound",
+            "value": float(min(lb)),
+            "range": [float(min(lb)), float(max(lb))],
+            "n": len(lb),
+            "reason": "G after the transition only bounded above: tau = eta/G is bounded below",
+        }
+    else:
+        tau = {"status": "unresolved", "reason": "no level after the transition with eta and a G (or its bound)"}
+    return {
+        "n_levels": len(post),
+        "G_resolved_levels": len(G_res),
+        "G_upper_bound_levels": len(G_ub),
+        "G_resolved": G_res,
+        "G_upper_bounds": G_ub,
+        "tau": tau,
+    }
+
+
+def _fragments(folder: Path, d_frac: float) -> dict:
+    """The fragment statistics of the last dump over the study's 30 s window."""
+    from .fragments import fit_exponential, fit_power_law, fit_spectrum_slope
+    from .runstats import run_statistics
+
+    try:
+        st = run_statistics(folder, window=30.0)
+    except (ValueError, FileNotFoundError, IndexError) as exc:
+        return {"status": "unresolved", "reason": str(exc)}
+    out = {
+        "step": st.step,
+        "window_s": st.time - st.time0,
+        "d": st.damage,
+        "fragmented_phase": bool(st.damage < d_frac) if d_frac == d_frac else None,
+    }
+
+    def attempt(name, f):
+        try:
+            out[name] = f()
+        except (ValueError, RuntimeError) as exc:
+            out[name] = {"status": "unresolved", "reason": str(exc)}
+
+    attempt("size", lambda: _fit_dict(fit_power_law(st.sizes[st.sizes > 0], discrete=True), "alpha", "sigma"))
+    attempt("keel", lambda: _fit_dict(fit_exponential(st.keels[st.keels > 0]), "h0", "sigma"))
+    attempt(
+        "strain",
+        lambda: _fit_dict(fit_power_law(st.dstrain[np.isfinite(st.dstrain) & (st.dstrain > 0)]), "alpha", "sigma"),
+    )
+    attempt("spectrum", lambda: _fit_dict(fit_spectrum_slope(st.k, st.P), "slope", "stderr"))
+    return out
+
+
+def _fit_dict(fit, value: str, err: str) -> dict:
+    d = fit.to_dict()
+    return {
+        "status": "resolved",
+        "value": float(d[value]),
+        "uncertainty": float(d[err]),
+        "n": int(d.get("n_tail", d.get("n", 0))),
+    }
+
+
+def _member_summary(m: Member, folder: Path) -> dict:
+    """What one analysed member measured (every value with its status)."""
+    from .folder import RunFolder
+
+    rf = RunFolder(folder)
+    run = rf.require_run()
+    rj = json.loads((folder / "rheology.json").read_text())
+    rows = rj["rows"]
+    d_init = run["n_bonds"] / max(1, run["n_bonds"] + run["n_bonds_left_out"])
+    tr = rj.get("transition") or {}
+    rec = _member_record(folder)
+    s = {
+        "member": m.name,
+        "L_m": m.scene().lx,
+        "particles": run["n_atoms"],
+        "d_init": d_init,
+        "run_wall_s": rec.get("run_wall_s"),
+        "probe_wall_s": rec.get("probe_wall_s"),
+        "run_np": rec.get("run_np"),
+        "throughput_atom_steps_per_core_s": rec.get("throughput_atom_steps_per_core_s"),
+        "simulated_s": run["total_steps"] * run["dt_s"],
+        "levels": len(rows),
+        **_thermo_summary(folder),
+    }
+    if tr.get("found"):
+        s["transition"] = {
+            k: tr.get(k)
+            for k in (
+                "d_before",
+                "d_after",
+                "eta_before",
+                "eta_after",
+                "eta_before_status",
+                "eta_after_status",
+                "orders",
+                "orders_is_lower_bound",
+                "G_orders",
+                "G_orders_at_least",
+            )
+        }
+        s["d_frac_rel"] = tr["d_before"] / d_init
+        s["G_intact_over_d"] = _intact_G_over_d(rows, tr["d_before"])
+        s["after"] = _after(rows, tr["d_after"])
+    else:
+        s["transition"] = {"found": False, "reason": tr.get("reason", "no transition in rheology.json")}
+        s["G_intact_over_d"] = _intact_G_over_d(rows, 0.0)
+    fit = rj.get("fit") or {}
+    s["fit"] = {"status": fit.get("status", "not fitted"), "reason": fit.get("reason")}
+    s["fragments"] = _fragments(folder, s.get("d_frac_rel", float("nan")) * d_init)
+    return s
+
+
+def summarize(study: Study, root) -> dict:
+    """The summary of every member of ``study`` under ``root`` (analysed ones;
+    the others are listed as not run)."""
+    root = Path(root)
+    out = {"study": study.name, "purpose": study.purpose, "paper": PAPER, "members": []}
+    for m in study.members:
+        folder = root / m.name
+        if _stage_done(folder, "analyze"):
+            out["members"].append(_member_summary(m, folder))
+        else:
+            out["members"].append({"member": m.name, "L_m": m.scene().lx, "status": "not run"})
+    return out
+
+
+# ---------------------------------------------------------------------------- the report
+def _fmt(v, unit: str = "") -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    s = f"{v:.3g}"
+    return f"{s} {unit}".strip()
+
+
+def _verdict_close(value, paper, tol_abs=None, factor=None) -> str:
+    if value is None or not math.isfinite(value):
+        return "not measured"
+    ok = abs(value - paper) <= tol_abs if tol_abs is not None else paper / factor <= value <= paper * factor
+    return "agrees" if ok else "differs"
+
+
+def _rows_of(m: dict) -> list[tuple[str, str, str, str, str]]:
+    """(quantity, paper, this run, ratio, verdict) of one member."""
+    P = {k: v[0] for k, v in PAPER.items()}
+    rows = []
+    tr = m.get("transition", {})
+    d = m.get("d_frac_rel")
+    rows.append(
+        (
+            "d_frac (relative to the intact beams)",
+            f"{P['d_frac']:g}",
+            _fmt(d) + (f" (d = {tr['d_before']:.3g} of all beams)" if d is not None else ""),
+            _fmt(d / P["d_frac"]) if d is not None else "-",
+            _verdict_close(d, P["d_frac"], tol_abs=0.1),
+        )
+    )
+    g = m.get("G_intact_over_d", {})
+    gv = g.get("value") if g.get("status") == "resolved" else None
+    rows.append(
+        (
+            "intact G/d (Pa)",
+            f"{P['G_intact_over_d']:.3g}",
+            (f"{gv:.3g} +- {g['uncertainty']:.2g} ({g['n']} levels)" if gv else g.get("reason", "-")),
+            _fmt(gv / P["G_intact_over_d"]) if gv else "-",
+            _verdict_close(gv, P["G_intact_over_d"], factor=3),
+        )
+    )
+    if tr.get("orders") is not None:
+        o, lb = tr["orders"], tr["orders_is_lower_bound"]
+        after = tr["eta_after_status"]
+        txt = f"{'>= ' if lb else ''}{o:.2f} (eta before {tr['eta_before_status']}, after {after})"
+        verdict = "at least 3 orders" if o >= 3 else ("a bound below 3 orders" if lb else "below 3 orders")
+        rows.append(
+            (
+                "eta drop at the transition (orders)",
+                f"~{P['eta_drop_orders']:g}",
+                txt,
+                _fmt(o / P["eta_drop_orders"]),
+                verdict,
+            )
+        )
+        go = tr.get("G_orders")
+        gl = tr.get("G_orders_at_least")
+        rows.append(
+            (
+                "G drop at the transition (orders)",
+                "no large drop",
+                f"{go:.2f}" if go is not None else (f">= {gl:.2f} (G after only bounded above)" if gl else "-"),
+                "-",
+                "agrees" if go is not None and go < 1 else ("differs" if (go or gl or 0) >= 1 else "-"),
+            )
+        )
+    else:
+        rows.append(
+            (
+                "eta drop at the transition (orders)",
+                f"~{P['eta_drop_orders']:g}",
+                tr.get("reason", "no transition"),
+                "-",
+                "not measured",
+            )
+        )
+    a = m.get("after", {})
+    tau = a.get("tau", {})
+    tv = tau.get("value")
+    ttxt = {
+        "resolved": f"{_fmt(tv)} ({tau.get('n')} levels)",
+        "lower_bound": f">= {_fmt(tv)} (bound, {tau.get('n')} levels)",
+    }.get(tau.get("status"), tau.get("reason", "-"))
+    tverd = "not measured"
+    if tau.get("status") == "resolved":
+        tverd = _verdict_close(tv, P["tau_after_s"], factor=3)
+    elif tau.get("status") == "lower_bound":
+        tverd = "bound consistent" if tv <= 3 * P["tau_after_s"] else "bound above 3 x the paper"
+    rows.append(
+        (
+            "eta/G after fragmentation (s)",
+            f"{P['tau_after_s']:g}",
+            ttxt,
+            _fmt(tv / P["tau_after_s"]) if tv else "-",
+            tverd,
+        )
+    )
+    rows.append(
+        (
+            "G after fragmentation, resolved levels",
+            ">= 3 (exponential decay)",
+            f"{a.get('G_resolved_levels', 0)} resolved, {a.get('G_upper_bound_levels', 0)} upper bounds",
+            "-",
+            "measured"
+            if a.get("G_resolved_levels", 0) >= 3
+            else ("not measured (bounds only)" if a.get("G_upper_bound_levels") else "not measured"),
+        )
+    )
+    fit = m.get("fit", {})
+    for key, name in (("critical_exponent", "critical exponent of eta"), ("l_over_L", "l/L (eq. 2)")):
+        rows.append(
+            (name, f"{P[key]:g}", f"{fit.get('status')}: {fit.get('reason') or ''}".strip(), "-", "not measured")
+        )
+    fr = m.get("fragments", {})
+    for key, name, pk in (
+        ("size", "n(s) exponent", "size_exponent"),
+        ("keel", "keel depth scale h0 (m)", "keel_h0_m"),
+        ("strain", "n(delta eps) exponent", "strain_exponent"),
+        ("spectrum", "P(k) slope", "spectrum_slope"),
+    ):
+        f = fr.get(key, {})
+        if f.get("status") == "resolved":
+            rows.append(
+                (
+                    name,
+                    f"{P[pk]:g}",
+                    f"{f['value']:.3g} +- {f['uncertainty']:.2g}",
+                    _fmt(f["value"] / P[pk]),
+                    _verdict_close(f["value"], P[pk], tol_abs=max(2 * f["uncertainty"], 0.15 * abs(P[pk]))),
+                )
+            )
+        else:
+            rows.append((name, f"{P[pk]:g}", f.get("reason", fr.get("reason", "-")), "-", "not measured"))
+    return rows
+
+
+def _member_section(m: dict) -> list[str]:
+    if m.get("status") == "not run":
+        return [f"### {m['member']} (L = {m['L_m']:g} m): not run", ""]
+    lines = [
+        f"### {m['member']}: L = {m['L_m']:g} m, {m['particles']:,} particles",
+        "",
+        f"Run {_fmt(m['simulated_s'], 's')} simulated in {_fmt(m['run_wall_s'], 's')} wall on {m['run_np']} rank(s) "
+        f"({_fmt(m['throughput_atom_steps_per_core_s'])} atom-steps per core-second); probes "
+        f"{_fmt(m['probe_wall_s'], 's')} wall; {m['levels']} probed levels. Peak sigma_y "
+        f"{_fmt(m['peak_sigma_y_Pa'], 'Pa')} at eps_y {m['eps_y_at_peak']:.3g} (d {m['d_at_peak']:.3f}); "
+        f"at the end d = {m['d_final']:.4f} (eps_y {m['eps_y_final']:.3g}).",
+        "",
+        "| quantity | paper | this run | ratio | verdict |",
+        "|---|---|---|---|---|",
+    ]
+    lines += [f"| {q} | {p} | {r} | {x} | {v} |" for q, p, r, x, v in _rows_of(m)]
+    fr = m.get("fragments", {})
+    if "window_s" in fr:
+        lines += [
+            "",
+            f"Fragment statistics: the last dump (step {fr['step']}, d = {fr['d']:.3g}) over a "
+            f"{fr['window_s']:.3g} s window; {'in' if fr.get('fragmented_phase') else 'not in'} the "
+            "fragmented phase.",
+        ]
+    return lines + [""]
+
+
+def _size_trend(members: list[dict]) -> list[str]:
+    done = [m for m in members if m.get("status") != "not run" and m.get("d_frac_rel") is not None]
+    lines = ["## Finite-size trend", ""]
+    if len(done) < 2:
+        return lines + [f"{len(done)} member(s) analysed with a transition: no trend (needs two sizes or more).", ""]
+    lines += ["| L (m) | d_frac | eta drop (orders) | d at the end | peak sigma_y (Pa) |", "|---|---|---|---|---|"]
+    for m in done:
+        tr = m["transition"]
+        lines.append(
+            f"| {m['L_m']:g} | {m['d_frac_rel']:.3g} | {'>= ' if tr['orders_is_lower_bound'] else ''}"
+            f"{tr['orders']:.2f} | {m['d_final']:.3g} | {m['peak_sigma_y_Pa']:.3g} |"
+        )
+    return lines + [""]
+
+
+def write_report(summary: dict, path) -> Path:
+    """``reproduction.md`` from a study's summary: a table per member against
+    the paper and the trend with size; every number from the summary."""
+    lines = [
+        f"# {summary['study']}: this run against the paper",
+        "",
+        f"{summary['purpose']}. Written by `pyhidem study {summary['study']}` from the members' own files "
+        "(rheology.json, the thermo log, the last dump); the paper's values are SPEC.md section 5. Statuses: "
+        "a value is resolved, a bound (>= or <=) or not measured, with the reason.",
+        "",
+    ]
+    for m in summary["members"]:
+        lines += _member_section(m)
+    lines += _size_trend(summary["members"])
+    path = Path(path)
+    path.write_text("\n".join(lines))
+    return path
