@@ -405,6 +405,19 @@ def _cmd_presets(args) -> int:
     return 0
 
 
+def _add_study_parser(sub) -> None:
+    """``pyhidem study NAME``: a named series of scenes (pyhidem.study)."""
+    s = sub.add_parser("study", help="run a named series of scenes end to end and report it against the paper")
+    s.add_argument("name", help="sea-ice-rate, sea-ice-size (pyhidem.study.STUDIES)")
+    s.add_argument("--out", help="folder of the study (default runs/NAME); a member per subfolder")
+    s.add_argument("--np", type=int, default=2, help="MPI ranks of a run, and cores the cost is counted on")
+    s.add_argument("--jobs", type=int, default=2, help="probes run at the same time (one rank each)")
+    s.add_argument("--member", action="append", help="only this member, e.g. L050 (repeatable)")
+    s.add_argument("--yes", action="store_true", help="run even when it takes more than an hour")
+    s.add_argument("--cost", action="store_true", help="print the cost and stop")
+    s.set_defaults(func=_cmd_study)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``pyhidem`` command line: one subcommand per step (deck, run,
     probe, analyze) and the helpers around them."""
@@ -464,15 +477,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--no-figures", action="store_true", help="only the table")
     a.set_defaults(func=_cmd_analyze)
 
-    s = sub.add_parser("study", help="run a named series of scenes end to end and report it against the paper")
-    s.add_argument("name", help="sea-ice-rate, sea-ice-size (pyhidem.study.STUDIES)")
-    s.add_argument("--out", help="folder of the study (default runs/NAME); a member per subfolder")
-    s.add_argument("--np", type=int, default=2, help="MPI ranks of a run, and cores the cost is counted on")
-    s.add_argument("--jobs", type=int, default=2, help="probes run at the same time (one rank each)")
-    s.add_argument("--member", action="append", help="only this member, e.g. L050 (repeatable)")
-    s.add_argument("--yes", action="store_true", help="run even when it takes more than an hour")
-    s.add_argument("--cost", action="store_true", help="print the cost and stop")
-    s.set_defaults(func=_cmd_study)
+    _add_study_parser(sub)
 
     b = sub.add_parser("slurm", help="write a SLURM batch script (DIR/job.slurm) for a run")
     b.add_argument("dir")

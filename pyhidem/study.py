@@ -427,7 +427,7 @@ def _member_summary(m: Member, folder: Path) -> dict:
         s["transition"] = {"found": False, "reason": tr.get("reason", "no transition in rheology.json")}
         s["G_intact_over_d"] = _intact_G_over_d(rows, 0.0)
     fit = rj.get("fit") or {}
-    s["fit"] = {"status": fit.get("status", "not fitted"), "reason": fit.get("reason")}
+    s["fit"] = {**fit, "status": fit.get("status", "not fitted"), "reason": fit.get("reason")}
     s["fragments"] = _fragments(folder, s.get("d_frac_rel", float("nan")) * d_init)
     return s
 
@@ -457,63 +457,47 @@ def _fmt(v, unit: str = "") -> str:
 def _verdict_close(value, paper, tol_abs=None, factor=None) -> str:
     if value is None or not math.isfinite(value):
         return "not measured"
-    ok = abs(value - paper) <= tol_abs if tol_abs is not None else paper / factor <= value <= paper * factor
-    return "agrees" if ok else "differs"
+    if tol_abs is not None:
+        ok, how = abs(value - paper) <= tol_abs, f"within {tol_abs:.2g}"
+    else:
+        ok, how = paper / factor <= value <= paper * factor, f"within a factor {factor:g}"
+    return f"agrees ({how})" if ok else f"differs (not {how})"
 
 
-def _rows_of(m: dict) -> list[tuple[str, str, str, str, str]]:
-    """(quantity, paper, this run, ratio, verdict) of one member."""
-    P = {k: v[0] for k, v in PAPER.items()}
-    rows = []
+def _est(fit: dict, *keys) -> tuple[float, float] | None:
+    """(value, stderr) of an Estimate inside the fit's dict, or None."""
+    d = fit
+    for k in keys:
+        if not isinstance(d, dict) or k not in d:
+            return None
+        d = d[k]
+    return (d.get("value"), d.get("stderr")) if isinstance(d, dict) and "value" in d else None
+
+
+def _transition_rows(m: dict, P: dict) -> list[tuple]:
+    """d_frac, intact G/d, the drop of eta and of G."""
     tr = m.get("transition", {})
     d = m.get("d_frac_rel")
-    rows.append(
+    g = m.get("G_intact_over_d", {})
+    gv = g.get("value") if g.get("status") == "resolved" else None
+    rows = [
         (
             "d_frac (relative to the intact beams)",
             f"{P['d_frac']:g}",
             _fmt(d) + (f" (d = {tr['d_before']:.3g} of all beams)" if d is not None else ""),
             _fmt(d / P["d_frac"]) if d is not None else "-",
             _verdict_close(d, P["d_frac"], tol_abs=0.1),
-        )
-    )
-    g = m.get("G_intact_over_d", {})
-    gv = g.get("value") if g.get("status") == "resolved" else None
-    rows.append(
+        ),
         (
             "intact G/d (Pa)",
             f"{P['G_intact_over_d']:.3g}",
-            (f"{gv:.3g} +- {g['uncertainty']:.2g} ({g['n']} levels)" if gv else g.get("reason", "-")),
+            f"{gv:.3g} +- {g['uncertainty']:.2g} ({g['n']} levels)" if gv else g.get("reason", "-"),
             _fmt(gv / P["G_intact_over_d"]) if gv else "-",
             _verdict_close(gv, P["G_intact_over_d"], factor=3),
-        )
-    )
-    if tr.get("orders") is not None:
-        o, lb = tr["orders"], tr["orders_is_lower_bound"]
-        after = tr["eta_after_status"]
-        txt = f"{'>= ' if lb else ''}{o:.2f} (eta before {tr['eta_before_status']}, after {after})"
-        verdict = "at least 3 orders" if o >= 3 else ("a bound below 3 orders" if lb else "below 3 orders")
-        rows.append(
-            (
-                "eta drop at the transition (orders)",
-                f"~{P['eta_drop_orders']:g}",
-                txt,
-                _fmt(o / P["eta_drop_orders"]),
-                verdict,
-            )
-        )
-        go = tr.get("G_orders")
-        gl = tr.get("G_orders_at_least")
-        rows.append(
-            (
-                "G drop at the transition (orders)",
-                "no large drop",
-                f"{go:.2f}" if go is not None else (f">= {gl:.2f} (G after only bounded above)" if gl else "-"),
-                "-",
-                "agrees" if go is not None and go < 1 else ("differs" if (go or gl or 0) >= 1 else "-"),
-            )
-        )
-    else:
-        rows.append(
+        ),
+    ]
+    if tr.get("orders") is None:
+        return rows + [
             (
                 "eta drop at the transition (orders)",
                 f"~{P['eta_drop_orders']:g}",
@@ -521,7 +505,33 @@ def _rows_of(m: dict) -> list[tuple[str, str, str, str, str]]:
                 "-",
                 "not measured",
             )
+        ]
+    o, lb = tr["orders"], tr["orders_is_lower_bound"]
+    verdict = "at least 3 orders" if o >= 3 else ("a bound below 3 orders" if lb else "below 3 orders")
+    rows.append(
+        (
+            "eta drop at the transition (orders)",
+            f"~{P['eta_drop_orders']:g}",
+            f"{'>= ' if lb else ''}{o:.2f} (eta before {tr['eta_before_status']}, after {tr['eta_after_status']})",
+            _fmt(o / P["eta_drop_orders"]),
+            verdict,
         )
+    )
+    go, gl = tr.get("G_orders"), tr.get("G_orders_at_least")
+    rows.append(
+        (
+            "G drop at the transition (orders)",
+            "no large drop",
+            f"{go:.2f}" if go is not None else (f">= {gl:.2f} (G after only bounded above)" if gl else "-"),
+            "-",
+            "agrees" if go is not None and go < 1 else ("differs" if (go or gl or 0) >= 1 else "-"),
+        )
+    )
+    return rows
+
+
+def _after_rows(m: dict, P: dict) -> list[tuple]:
+    """eta/G and G after fragmentation."""
     a = m.get("after", {})
     tau = a.get("tau", {})
     tv = tau.get("value")
@@ -534,32 +544,50 @@ def _rows_of(m: dict) -> list[tuple[str, str, str, str, str]]:
         tverd = _verdict_close(tv, P["tau_after_s"], factor=3)
     elif tau.get("status") == "lower_bound":
         tverd = "bound consistent" if tv <= 3 * P["tau_after_s"] else "bound above 3 x the paper"
-    rows.append(
+    n_res, n_ub = a.get("G_resolved_levels", 0), a.get("G_upper_bound_levels", 0)
+    return [
         (
             "eta/G after fragmentation (s)",
             f"{P['tau_after_s']:g}",
             ttxt,
             _fmt(tv / P["tau_after_s"]) if tv else "-",
             tverd,
-        )
-    )
-    rows.append(
+        ),
         (
             "G after fragmentation, resolved levels",
             ">= 3 (exponential decay)",
-            f"{a.get('G_resolved_levels', 0)} resolved, {a.get('G_upper_bound_levels', 0)} upper bounds",
+            f"{n_res} resolved, {n_ub} upper bounds",
             "-",
-            "measured"
-            if a.get("G_resolved_levels", 0) >= 3
-            else ("not measured (bounds only)" if a.get("G_upper_bound_levels") else "not measured"),
-        )
-    )
+            "measured" if n_res >= 3 else ("not measured (bounds only)" if n_ub else "not measured"),
+        ),
+    ]
+
+
+def _fit_rows(m: dict, P: dict) -> list[tuple]:
+    """The critical exponent and l/L, from the theory fit when it was made."""
     fit = m.get("fit", {})
-    for key, name in (("critical_exponent", "critical exponent of eta"), ("l_over_L", "l/L (eq. 2)")):
-        rows.append(
-            (name, f"{P[key]:g}", f"{fit.get('status')}: {fit.get('reason') or ''}".strip(), "-", "not measured")
-        )
+    rows = []
+    for key, name, path in (
+        ("critical_exponent", "critical exponent of eta", ("eta_critical", "gamma")),
+        ("l_over_L", "l/L (eq. 2)", ("eta_sequence", "l_over_L")),
+    ):
+        e = _est(fit, *path) if fit.get("status") == "fitted" else None
+        if e is None or e[0] is None:
+            rows.append(
+                (name, f"{P[key]:g}", f"{fit.get('status')}: {fit.get('reason') or 'no value'}", "-", "not measured")
+            )
+        else:
+            v, err = e
+            rows.append(
+                (name, f"{P[key]:g}", f"{v:.3g} +- {_fmt(err)}", _fmt(v / P[key]), _verdict_close(v, P[key], factor=2))
+            )
+    return rows
+
+
+def _fragment_rows(m: dict, P: dict) -> list[tuple]:
+    """n(s), n(h), n(delta eps), P(k) of the last dump's window."""
     fr = m.get("fragments", {})
+    rows = []
     for key, name, pk in (
         ("size", "n(s) exponent", "size_exponent"),
         ("keel", "keel depth scale h0 (m)", "keel_h0_m"),
@@ -567,19 +595,26 @@ def _rows_of(m: dict) -> list[tuple[str, str, str, str, str]]:
         ("spectrum", "P(k) slope", "spectrum_slope"),
     ):
         f = fr.get(key, {})
-        if f.get("status") == "resolved":
-            rows.append(
-                (
-                    name,
-                    f"{P[pk]:g}",
-                    f"{f['value']:.3g} +- {f['uncertainty']:.2g}",
-                    _fmt(f["value"] / P[pk]),
-                    _verdict_close(f["value"], P[pk], tol_abs=max(2 * f["uncertainty"], 0.15 * abs(P[pk]))),
-                )
-            )
-        else:
+        if f.get("status") != "resolved":
             rows.append((name, f"{P[pk]:g}", f.get("reason", fr.get("reason", "-")), "-", "not measured"))
+            continue
+        tol = max(2 * f["uncertainty"], 0.15 * abs(P[pk]))
+        rows.append(
+            (
+                name,
+                f"{P[pk]:g}",
+                f"{f['value']:.3g} +- {f['uncertainty']:.2g}",
+                _fmt(f["value"] / P[pk]),
+                _verdict_close(f["value"], P[pk], tol_abs=tol),
+            )
+        )
     return rows
+
+
+def _rows_of(m: dict) -> list[tuple[str, str, str, str, str]]:
+    """(quantity, paper, this run, ratio, verdict) of one member."""
+    P = {k: v[0] for k, v in PAPER.items()}
+    return _transition_rows(m, P) + _after_rows(m, P) + _fit_rows(m, P) + _fragment_rows(m, P)
 
 
 def _member_section(m: dict) -> list[str]:
