@@ -27,6 +27,7 @@ BENCHES = [
     ("bench_pareto.py", [], "pareto.md"),
     ("bench_features.py", [], "features.md"),
     ("bench_longrun.py", [], "longrun.md"),
+    ("bench_scaling.py", [], "scaling.md"),
 ]
 
 

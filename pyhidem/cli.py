@@ -134,8 +134,9 @@ def _cmd_deck(args) -> int:
                 f"(beams break by themselves); leave dt out for {scene.safety:g} x the bound",
             )
     print(
-        f"  estimated cost: {est['core_hours']:.3g} core-hours at 1e6 atom-steps per core-second; "
-        f"data file about {est['data_file_GB']:.3g} GB"
+        f"  estimated cost: {est['core_hours']:.3g} core-hours at {est['atom_steps_per_core_s']:.3g} atom-steps "
+        f"per core-second ({est['cost_source']}); memory about {est['memory_GB']:.3g} GB, data file about "
+        f"{est['data_file_GB']:.3g} GB"
     )
     if est["particles"] > 5_000_000 and not args.yes:
         print(

@@ -605,11 +605,14 @@ def _run_json(scene, deck_name: str, sch: _Schedule, info, probes: dict) -> dict
     }
 
 
-def estimate(scene, atom_steps_per_core_s: float = 1.0e6) -> dict:
+def estimate(scene, atom_steps_per_core_s: float | None = None, ranks: int = 1) -> dict:
     """Particle count, steps and cost of ``scene`` without building it.
 
-    The cost assumes ``atom_steps_per_core_s`` atom-steps per core-second for
-    the whole scene (beams, contacts, integration; see bench/RESULTS.md)."""
+    The cost is at ``atom_steps_per_core_s`` atom-steps per core-second for
+    the whole scene (beams, contacts, integration), by default the measured
+    cost model at this particle count on ``ranks`` ranks
+    (:mod:`pyhidem.costmodel`, from ``make bench``); so is the memory."""
+    from . import costmodel
     from .lattice import particle_volume
     from .timestep import choose_timestep
 
@@ -617,7 +620,8 @@ def estimate(scene, atom_steps_per_core_s: float = 1.0e6) -> dict:
     n = scene.lx * scene.ly * mean_h / particle_volume(scene.d0)
     dt, _, reason = choose_timestep(scene)
     steps = math.ceil(scene.settle_seconds() / dt) + math.ceil(scene.strain_max / scene.strain_rate / dt)
-    core_hours = n * steps / atom_steps_per_core_s / 3600.0
+    rate = costmodel.throughput(n, ranks) if atom_steps_per_core_s is None else atom_steps_per_core_s
+    core_hours = n * steps / rate / 3600.0
     return {
         "particles": int(round(n)),
         "bonds": int(round(6 * n)),
@@ -626,6 +630,10 @@ def estimate(scene, atom_steps_per_core_s: float = 1.0e6) -> dict:
         "dt_reason": reason,
         "simulated_s": steps * dt,
         "core_hours": core_hours,
+        "atom_steps_per_core_s": rate,
+        "cost_source": "given"
+        if atom_steps_per_core_s is not None
+        else "; ".join(filter(None, [costmodel.describe(), costmodel.outside(n)])),
         "data_file_GB": n * 250e-9,
-        "memory_GB": n * 2.5e-6,
+        "memory_GB": n * costmodel.memory_per_particle(n, ranks) / 1e9,
     }

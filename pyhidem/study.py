@@ -26,10 +26,6 @@ __all__ = ["Member", "Study", "STUDIES", "PAPER", "study_cost", "run_study", "su
 
 #: the study's loading rate: 10 % strain in one hour (SPEC section 4), 1/s
 STUDY_RATE = 0.1 / 3600.0
-#: whole-scene throughput measured by ``make bench`` (bench/RESULTS.md: hidem/beam,
-#: sea-ice scene, 1 rank), atom-steps per core-second; the cost model's default
-#: until a member has run (then its own measured throughput is used)
-ATOM_STEPS_PER_CORE_S = 3.75e6
 #: a study above this wall time (s) needs --yes
 CONFIRM_ABOVE_S = 3600.0
 
@@ -115,11 +111,12 @@ def _n_checkpoints(scene) -> int:
     return len(scene.checkpoints) + len(strain_levels(scene))
 
 
-def study_cost(study: Study, root, np_: int = 2, throughput: float = ATOM_STEPS_PER_CORE_S) -> list[dict]:
+def study_cost(study: Study, root, np_: int = 2, throughput: float | None = None) -> list[dict]:
     """The cost of each member still to run, from its decks (written when
     missing): run steps plus the probes of every checkpoint it may write, times
     its particles, at ``throughput`` atom-steps per core-second (a member's own
-    measured throughput once it has run), on ``np_`` cores. Returns one dict per
+    measured throughput once it has run; else the measured cost model,
+    :mod:`pyhidem.costmodel`), on ``np_`` cores. Returns one dict per
     member (``core_hours``, ``wall_s``, ``done``)."""
     from .folder import RunFolder
 
@@ -131,6 +128,10 @@ def study_cost(study: Study, root, np_: int = 2, throughput: float = ATOM_STEPS_
         scene = m.scene()
         steps = run["total_steps"] + _n_checkpoints(scene) * _probe_steps(run)
         rate = _member_record(rf.path).get("throughput_atom_steps_per_core_s") or throughput
+        if rate is None:
+            from .costmodel import throughput as model
+
+            rate = model(run["n_atoms"], np_)
         core_s = run["n_atoms"] * steps / rate
         out.append(
             {

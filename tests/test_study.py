@@ -10,6 +10,7 @@ import warnings
 import pytest
 
 from pyhidem import study as S
+from pyhidem.costmodel import throughput
 from pyhidem.folder import RunFolder
 
 
@@ -24,7 +25,10 @@ def test_cost_counts_the_run_and_the_probes_of_every_checkpoint(tmp_path):
     n_ckpt = S._n_checkpoints(scene)
     steps = run["total_steps"] + n_ckpt * sum(p["steps"] for p in run["probes"].values())
     assert c["particles"] == run["n_atoms"] and c["steps"] == steps
-    assert c["core_hours"] == pytest.approx(run["n_atoms"] * steps / S.ATOM_STEPS_PER_CORE_S / 3600.0, rel=1e-12)
+    rate = throughput(run["n_atoms"], 2)
+    assert c["throughput"] == rate and c["core_hours"] == pytest.approx(
+        run["n_atoms"] * steps / rate / 3600.0, rel=1e-12
+    )
     assert c["wall_s"] == pytest.approx(c["core_hours"] * 3600.0 / 2, rel=1e-12)
     assert not c["done"]
 
