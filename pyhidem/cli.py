@@ -342,6 +342,18 @@ def _cmd_study(args) -> int:
     return 0
 
 
+def _cmd_export(args) -> int:
+    from .export import export, write_fields
+
+    if not args.to and not args.fields:
+        raise _Usage("say what to write: --to json|nextsim|nextsimdg|table and/or --fields netcdf")
+    for to in args.to or []:
+        print(f"wrote {export(args.dir, to)}")
+    if args.fields:
+        print(f"wrote {write_fields(args.dir)}")
+    return 0
+
+
 def _cmd_slurm(args) -> int:
     from .slurm import write_slurm
 
@@ -479,6 +491,17 @@ def build_parser() -> argparse.ArgumentParser:
     a.set_defaults(func=_cmd_analyze)
 
     _add_study_parser(sub)
+
+    x = sub.add_parser("export", help="the rheology as continuum models take it: DIR/export/")
+    x.add_argument("dir")
+    x.add_argument(
+        "--to",
+        action="append",
+        choices=["json", "nextsim", "nextsimdg", "table"],
+        help="parameters file to write (repeatable)",
+    )
+    x.add_argument("--fields", choices=["netcdf"], help="damage, strain and broken-beam maps of every dump")
+    x.set_defaults(func=_cmd_export)
 
     b = sub.add_parser("slurm", help="write a SLURM batch script (DIR/job.slurm) for a run")
     b.add_argument("dir")
