@@ -98,7 +98,8 @@ demo: $(STAMP)
 
 # the default study: pyhidem study NAME runs the others (pyhidem/study.py)
 reproduce: $(STAMP)
-	$(VENV)/bin/pyhidem study sea-ice-rate --out runs/sea-ice-rate --np 2 --jobs 2 --yes
+	$(VENV)/bin/pyhidem study sea-ice-rate --out runs/sea-ice-rate --np 2 --jobs 2 --yes \
+	  --results docs/reproduction/sea-ice-rate
 
 bench: $(STAMP)
 	$(PY) bench/run_all.py

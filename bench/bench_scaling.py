@@ -61,14 +61,17 @@ def _cpu_run(folder: Path, ranks: int) -> tuple[float, float]:
     return cpu, mem
 
 
-def measure(L: float, ranks: int, tmp: Path) -> dict:
+def measure(L: float, ranks: int, tmp: Path, strains: tuple[float, float] = (1e-5, 3e-5)) -> dict:
+    short, long = strains
     info = {}
-    for strain in (1e-5, 3e-5):
+    for strain in strains:
         info[strain] = write_scene(_scene(L, strain), tmp / f"L{L:g}_{ranks}_{strain:g}")
     cpu = {s: _cpu_run(i.folder, ranks) for s, i in info.items()}
-    n = info[1e-5].n_atoms
-    steps = info[3e-5].total_steps - info[1e-5].total_steps
-    d_cpu = cpu[3e-5][0] - cpu[1e-5][0]
+    for i in info.values():  # the data files of 1e6 particles are 200 MB each
+        (i.folder / "ice.data").unlink()
+    n = info[short].n_atoms
+    steps = info[long].total_steps - info[short].total_steps
+    d_cpu = cpu[long][0] - cpu[short][0]
     return {
         "L_m": L,
         "particles": n,
@@ -84,15 +87,29 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=float, nargs="+", default=[100.0, 300.0], help="L (m) of the scenes")
     ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
+    ap.add_argument(
+        "--strains",
+        type=float,
+        nargs=2,
+        default=[1e-5, 3e-5],
+        help="the two loading lengths (strain) whose difference is timed",
+    )
+    ap.add_argument(
+        "--merge", action="store_true", help="add the rows to pyhidem/cost_model.json's (same sizes replaced)"
+    )
     ap.add_argument("--no-model", action="store_true", help="do not write pyhidem/cost_model.json")
     args = ap.parse_args(argv)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for L in args.sizes:
             for r in args.ranks:
-                rows.append(measure(L, r, Path(tmp)))
+                rows.append(measure(L, r, Path(tmp), tuple(args.strains)))
                 print(rows[-1], flush=True)
     when = datetime.date.today().isoformat()
+    if args.merge and COST_MODEL.is_file():
+        new = {(r["particles"], r["ranks"]) for r in rows}
+        old = [r for r in json.loads(COST_MODEL.read_text())["rows"] if (r["particles"], r["ranks"]) not in new]
+        rows = sorted(old + rows, key=lambda r: (r["particles"], r["ranks"]))
     lines = [
         "## Cost model: throughput and memory against size",
         "",

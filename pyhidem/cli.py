@@ -333,7 +333,16 @@ def _cmd_study(args) -> int:
 
     out = args.out or f"runs/{args.name}"
     try:
-        run_study(args.name, out, np_=args.np, jobs=args.jobs, yes=args.yes, members=args.member, cost_only=args.cost)
+        run_study(
+            args.name,
+            out,
+            np_=args.np,
+            jobs=args.jobs,
+            yes=args.yes,
+            members=args.member,
+            cost_only=args.cost,
+            results=args.results,
+        )
     except PermissionError as exc:
         _err("study", exc)
         return 2
@@ -428,6 +437,11 @@ def _add_study_parser(sub) -> None:
     s.add_argument("--member", action="append", help="only this member, e.g. L050 (repeatable)")
     s.add_argument("--yes", action="store_true", help="run even when it takes more than an hour")
     s.add_argument("--cost", action="store_true", help="print the cost and stop")
+    s.add_argument(
+        "--results",
+        help="also copy the summary and result files here (e.g. docs/reproduction/NAME) "
+        "and write the report beside it (NAME.md)",
+    )
     s.set_defaults(func=_cmd_study)
 
 

@@ -222,13 +222,24 @@ def _restart_step(path) -> int | None:
 
 
 def run_study(
-    name: str, root, np_: int = 2, jobs: int = 2, yes: bool = False, members=None, log=print, cost_only: bool = False
+    name: str,
+    root,
+    np_: int = 2,
+    jobs: int = 2,
+    yes: bool = False,
+    members=None,
+    log=print,
+    cost_only: bool = False,
+    results=None,
 ) -> dict | None:
     """Run the study ``name`` in ``root`` (see the module) and return its summary.
 
     Raises ``ValueError`` for an unknown study or member, and ``PermissionError``
     when the remaining cost is above :data:`CONFIRM_ABOVE_S` of wall time and
-    ``yes`` is not given."""
+    ``yes`` is not given. With ``results`` (a folder, e.g.
+    ``docs/reproduction/sea-ice-rate``) the summary and the members' result
+    files are copied there and the report is also written beside it
+    (``docs/reproduction/sea-ice-rate.md``)."""
     if name not in STUDIES:
         raise ValueError(f"unknown study {name!r}; known: {sorted(STUDIES)}")
     study = STUDIES[name]
@@ -260,7 +271,42 @@ def run_study(
     summary = summarize(study, root)
     (root / "summary.json").write_text(json.dumps(summary, indent=1, default=_jsonable) + "\n")
     write_report(summary, root / "reproduction.md")
+    if results is not None:
+        keep_results(study, root, results)
+        write_report(summary, Path(results).parent / f"{Path(results).name}.md")
     return summary
+
+
+#: the files of a member kept with the report (not dumps, restarts or logs)
+RESULT_FILES = (
+    "rheology.csv",
+    "rheology.json",
+    "figure3.png",
+    "figure4.png",
+    "damage_map.png",
+    "strain_map.png",
+    "scene.json",
+    "run.json",
+    "study.json",
+)
+
+
+def keep_results(study: Study, root, dest) -> Path:
+    """Copy the study's summary and each member's result files (:data:`RESULT_FILES`)
+    to ``dest`` (e.g. ``docs/reproduction/sea-ice-rate``), so that the report
+    can be checked against them."""
+    import shutil
+
+    root, dest = Path(root), Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(root / "summary.json", dest / "summary.json")
+    for m in study.members:
+        for name in RESULT_FILES:
+            src = root / m.name / name
+            if src.is_file():
+                (dest / m.name).mkdir(exist_ok=True)
+                shutil.copy2(src, dest / m.name / name)
+    return dest
 
 
 def _jsonable(v):

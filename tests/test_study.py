@@ -87,8 +87,11 @@ def test_tiny_study_end_to_end_resumes_and_reports_its_own_numbers(tmp_path):
         assert f"| {name}" in report, name
     assert f"{m['particles']:,} particles" in report
     assert json.loads((tmp_path / "summary.json").read_text())["members"][0]["levels"] == m["levels"]
-    # resumable: a second call finds every stage done and runs nothing
+    # resumable: a second call finds every stage done and runs nothing; results kept on request
     again: list[str] = []
-    S.run_study("tiny", tmp_path, np_=1, jobs=2, log=again.append)
+    S.run_study("tiny", tmp_path, np_=1, jobs=2, log=again.append, results=tmp_path / "kept" / "tiny")
+    assert (tmp_path / "kept" / "tiny.md").read_text() == report
+    kept = json.loads((tmp_path / "kept" / "tiny" / "tiny" / "rheology.json").read_text())
+    assert kept == rj
     assert not any("run on" in ln or "to probe" in ln for ln in again)
     assert any("(done)" in ln for ln in again)
