@@ -36,6 +36,12 @@ class DynamicLoadingWarning(UserWarning):
     """The loading is fast against the elastic transit for brittle fracture."""
 
 
+#: strain added per elastic crossing of a fracture's reach, in eps_c, at the study's
+#: rate (2.8e-5 1/s) in the demo scene: the fastest loading not measured to change
+#: the fracture (7x it raised the peak stress 3.4x; see Scene._validate_run)
+QUASI_STATIC_STRAIN_PER_CROSSING = 0.0067
+
+
 class Settable:
     """``replace`` and ``with_settings`` for a dataclass of parameters whose
     ``__post_init__`` validates them; ``_kind`` names it in errors."""
@@ -454,17 +460,24 @@ class Scene(Settable):
             )
         # brittle fracture is only quasi-static when the strain added while a
         # wave crosses a fracture's reach (the scene, at most 5 thicknesses) is
-        # small against the beams' critical strain; faster loading shatters the
-        # ice dynamically (a warning: tests and smoke runs load fast on purpose)
+        # small against the beams' critical strain. Measured (the demo scene,
+        # reach 50 m): at 2e-4 1/s (0.048 eps_c per crossing) the peak stress was
+        # 1.38 MPa and the rubble pulverised (d 0.008); at the study's 2.8e-5 1/s
+        # (0.0067 eps_c) 0.41 MPa and d 0.22 after the avalanche. So the bound is
+        # at most the study's rate, and not shown to be converged even there (a
+        # warning: tests and smoke runs load fast on purpose)
         reach = min(max(self.lx, self.ly), 5.0 * self.thickness)
         t_reach = reach / self.wave_speed
-        if self.strain_rate * t_reach > 0.1 * self.eps_c:
+        per_crossing = self.strain_rate * t_reach / self.eps_c
+        if per_crossing > QUASI_STATIC_STRAIN_PER_CROSSING * (1 + 1e-9):
+            bound = QUASI_STATIC_STRAIN_PER_CROSSING * self.eps_c / t_reach
             warnings.warn(
-                f"strain_rate = {self.strain_rate} 1/s adds {self.strain_rate * t_reach:.2g} of strain "
-                f"while an elastic wave crosses {reach:.3g} m ({t_reach:.3g} s), more than 0.1 eps_c = "
-                f"{0.1 * self.eps_c:.2g}: fracture will be dynamic (more shattering, fewer states near "
-                f"the transition); strain_rate <= {0.1 * self.eps_c / t_reach:.3g} 1/s is quasi-static "
-                "for fracture",
+                f"strain_rate = {self.strain_rate:g} 1/s adds {per_crossing:.2g} eps_c of strain while an elastic "
+                f"wave crosses {reach:.3g} m ({t_reach:.3g} s), more than the {QUASI_STATIC_STRAIN_PER_CROSSING:g} "
+                "eps_c of the study's rate in the demo scene: fracture is rate-dependent here (the demo scene at 7x "
+                "that rate peaked 3.4x higher and pulverised), so its peak stress, the damage after the avalanche "
+                f"and the rubble's eta and G are not rate-converged; strain_rate <= {bound:.3g} 1/s is no faster "
+                "than the slowest rate measured (itself not shown to be quasi-static)",
                 DynamicLoadingWarning,
                 stacklevel=4,
             )

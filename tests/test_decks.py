@@ -398,18 +398,25 @@ def test_write_data_refuses_bond_types_of_the_wrong_length(tmp_path):
 
 
 def test_dynamic_loading_warning():
-    """Loading that adds more than 0.1 eps_c of strain while a wave crosses
-    min(L, 5 H) warns (the tiny preset, 0.02 1/s: 4.6e-4 per 0.023 s); the demo
-    preset (2e-4 1/s: 9.6e-6 per 0.048 s) does not."""
+    """Loading that adds more strain per elastic crossing of min(L, 5 H) than the
+    study's rate does in the demo scene (0.0067 eps_c) warns: the tiny preset
+    (0.02 1/s) and the demo preset (2e-4 1/s, where the peak stress was measured
+    3.4x above the study rate's); the demo scene at the study's rate does not."""
     import warnings
 
-    from pyhidem.scene import DynamicLoadingWarning
+    from pyhidem.scene import QUASI_STATIC_STRAIN_PER_CROSSING, DynamicLoadingWarning
+    from pyhidem.study import STUDY_RATE
 
-    with pytest.warns(DynamicLoadingWarning, match="strain_rate <= 0.00087 1/s"):
-        preset("sea-ice", "tiny")
+    for size in ("tiny", "demo"):
+        with pytest.warns(DynamicLoadingWarning, match="not rate-converged") as w:
+            s = preset("sea-ice", size)
+        t_reach = min(max(s.lx, s.ly), 5 * s.thickness) / s.wave_speed
+        assert f"strain_rate <= {QUASI_STATIC_STRAIN_PER_CROSSING * s.eps_c / t_reach:.3g} 1/s" in str(w[0].message)
     with warnings.catch_warnings():
         warnings.simplefilter("error", DynamicLoadingWarning)
-        preset("sea-ice", "demo")
+        s = preset("sea-ice", "demo", strain_rate=STUDY_RATE)
+    t_reach = min(max(s.lx, s.ly), 5 * s.thickness) / s.wave_speed
+    assert STUDY_RATE * t_reach / s.eps_c == pytest.approx(QUASI_STATIC_STRAIN_PER_CROSSING, rel=0.01)
 
 
 def test_edges_confinement_acts_from_the_start_of_the_loading(tmp_path):
