@@ -706,6 +706,45 @@ def _size_trend(members: list[dict]) -> list[str]:
     return lines + [""]
 
 
+def _differences(members: list[dict]) -> list[str]:
+    """What differs from the paper and why, each sentence from a member's numbers."""
+    out = ["## What differs, and why", ""]
+    for m in members:
+        if m.get("status") == "not run":
+            continue
+        tr, a = m.get("transition", {}), m.get("after", {})
+        bits = [
+            f"**{m['member']}**: the scene is {m['L_m']:g} m wide, {10000.0 / m['L_m']:.0f}x smaller than the "
+            "paper's 10 km, so d_frac, the drop and the band width are finite-size values."
+        ]
+        if tr.get("orders_is_lower_bound"):
+            bits.append(
+                f"The drop of eta is a lower bound ({tr['orders']:.2f} orders): eta before the transition is "
+                "itself a lower bound (the ice loads elastically through the probe's window: an "
+                "elastic-brittle model has no creep)."
+            )
+        tau = a.get("tau", {})
+        if tau.get("status") == "lower_bound":
+            bits.append(
+                f"eta/G after fragmentation is only bounded below (>= {tau['value']:.3g} s) because G of the "
+                f"rubble is bounded above at {a.get('G_upper_bound_levels', 0)} level(s) and resolved at "
+                f"{a.get('G_resolved_levels', 0)}."
+            )
+        elif tau.get("status") == "resolved":
+            bits.append(
+                f"eta/G after fragmentation is {tau['value']:.3g} s (median of {tau['n']} levels); for a "
+                "rate-independent flow stress it scales as 1/rate (tau ~ sigma_flow / (G rate))."
+            )
+        fr = m.get("fragments", {})
+        if "window_s" in fr:
+            bits.append(
+                f"The fragment statistics are one {fr['window_s']:.3g} s window at the end of the run "
+                f"(d = {fr['d']:.3g}), not an average over the fragmented phase."
+            )
+        out += [" ".join(bits), ""]
+    return out
+
+
 def write_report(summary: dict, path) -> Path:
     """``reproduction.md`` from a study's summary: a table per member against
     the paper and the trend with size; every number from the summary."""
@@ -720,6 +759,7 @@ def write_report(summary: dict, path) -> Path:
     for m in summary["members"]:
         lines += _member_section(m)
     lines += _size_trend(summary["members"])
+    lines += _differences(summary["members"])
     path = Path(path)
     path.write_text("\n".join(lines))
     return path
