@@ -74,6 +74,7 @@ def main() -> int:
         f"{' (failed: ' + ', '.join(failed) + ')' if failed else ''}.",
     )
     parts.insert(5, "")
+    parts += study_section()
     (HERE / "RESULTS.md").write_text("\n".join(parts) + "\n")
     import shutil
 
@@ -82,6 +83,39 @@ def main() -> int:
             shutil.copy(out / png, HERE / png)
     print(f"wrote {HERE / 'RESULTS.md'}")
     return 1 if failed else 0
+
+
+def study_section() -> list[str]:
+    """The cost and wall time of the studies whose results are kept under
+    docs/reproduction/ (``pyhidem study NAME --results ...``), from their summaries."""
+    import json
+
+    rows = []
+    for path in sorted((HERE.parent / "docs" / "reproduction").glob("*/summary.json")):
+        s = json.loads(path.read_text())
+        for m in s["members"]:
+            if m.get("status") == "not run":
+                continue
+            run, probe = m.get("run_wall_s") or 0.0, m.get("probe_wall_s") or 0.0
+            rows.append(
+                f"| {s['study']} | {m['member']} | {m['particles']:,} | {m['simulated_s']:.4g} | {run:.0f} "
+                f"({m['run_np']} ranks) | {probe:.0f} | {(run * m['run_np'] + 2 * probe) / 3600:.2f} | "
+                f"{m['throughput_atom_steps_per_core_s']:.3g} |"
+            )
+    if not rows:
+        return []
+    return [
+        "## Studies: cost and wall time (pyhidem study, docs/reproduction/)",
+        "",
+        "From each study's summary.json; core-hours = run wall x ranks + probe wall x 2 (two probes at a time, "
+        "one rank each); the throughput is the run's own (atom-steps over wall x ranks).",
+        "",
+        "| study | member | particles | simulated (s) | run wall (s) | probes wall (s) | core-hours | "
+        "atom-steps per core-second |",
+        "|---|---|---|---|---|---|---|---|",
+        *rows,
+        "",
+    ]
 
 
 if __name__ == "__main__":

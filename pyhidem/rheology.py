@@ -432,6 +432,10 @@ def transition_summary(rows: list[ProbeResult]) -> str:
 
 
 # ---------------------------------------------------------------------------- the theory fit
+#: the resolved eta a theory fit uses must span at least this factor in d
+MIN_FIT_D_SPAN = 1.5
+
+
 def _fit_resolved(rows: list[ProbeResult]):
     """(RunFit or None, why not): :func:`pyhidem.theory.fit_run` on resolved
     values only, with their uncertainties where every resolved eta has one."""
@@ -444,6 +448,13 @@ def _fit_resolved(rows: list[ProbeResult]):
         return None, (
             f"{n} resolved eta value(s), need at least {MIN_FIT_POINTS} "
             f"({int(sum(r.eta.status == LOWER_BOUND for r in rows))} lower bounds are censored, not values)"
+        )
+    d_res = d[eta_res]
+    if d_res.max() < MIN_FIT_D_SPAN * d_res.min():
+        return None, (
+            f"the {n} resolved eta all lie at d = {d_res.min():.4g}-{d_res.max():.4g} (a span of "
+            f"{d_res.max() / d_res.min():.3g}x, need {MIN_FIT_D_SPAN:g}x): they give eta at one damage, not its "
+            "dependence on d"
         )
     eta = np.array([r.eta.value if ok else np.nan for r, ok in zip(rows, eta_res)])
     eta_err = np.array([r.eta.uncertainty if ok else np.nan for r, ok in zip(rows, eta_res)])

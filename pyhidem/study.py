@@ -619,6 +619,10 @@ def _fit_rows(m: dict, P: dict) -> list[tuple]:
         ("l_over_L", "l/L (eq. 2)", ("eta_sequence", "l_over_L")),
     ):
         e = _est(fit, *path) if fit.get("status") == "fitted" else None
+        note = (fit.get("notes") or {}).get(path[0], "")
+        if e is not None and "only bounded" in note:
+            rows.append((name, f"{P[key]:g}", f"only bounded: {note}", "-", "not measured"))
+            continue
         if e is None or e[0] is None:
             rows.append(
                 (name, f"{P[key]:g}", f"{fit.get('status')}: {fit.get('reason') or 'no value'}", "-", "not measured")

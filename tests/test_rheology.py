@@ -126,6 +126,16 @@ def test_fit_uses_resolved_values_only_and_needs_four():
     assert fit["status"] == "not fitted" and "3 resolved eta" in fit["reason"]
 
 
+def test_resolved_eta_at_one_damage_are_not_fitted_as_a_d_dependence():
+    """The sea-ice-rate study's rubble: 17 resolved eta all at d = 0.2172-0.2182
+    gave a 'fitted' Maxwell exponent of -58 and l/L at its bound; resolved values
+    spanning less than 1.5x in d are eta at one damage, and the fit says so."""
+    rows = [_row(f"d{d}", d, 5e8 * d, 1e12, eta_status=LOWER_BOUND) for d in (0.9, 0.8, 0.7)]
+    rows += [_row(f"e{k}", 0.2172 + 1e-4 * k, 1.2e7, 2e8 * (1 + 0.01 * k)) for k in range(8)]
+    fit = fit_theory(rows)
+    assert fit["status"] == "not fitted" and "at one damage" in fit["reason"]
+
+
 def test_a_crash_in_the_fit_is_not_hidden(monkeypatch):
     """Only the theory's own 'cannot fit these points' errors become a
     reason; anything else (a bug) raises."""
