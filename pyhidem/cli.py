@@ -445,6 +445,20 @@ def _add_study_parser(sub) -> None:
     s.set_defaults(func=_cmd_study)
 
 
+def _add_export_parser(sub) -> None:
+    """``pyhidem export DIR``: parameters for continuum models, netCDF fields (pyhidem.export)."""
+    x = sub.add_parser("export", help="the rheology as continuum models take it: DIR/export/")
+    x.add_argument("dir")
+    x.add_argument(
+        "--to",
+        action="append",
+        choices=["json", "nextsim", "nextsimdg", "table"],
+        help="parameters file to write (repeatable)",
+    )
+    x.add_argument("--fields", choices=["netcdf"], help="damage, strain and broken-beam maps of every dump")
+    x.set_defaults(func=_cmd_export)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``pyhidem`` command line: one subcommand per step (deck, run,
     probe, analyze) and the helpers around them."""
@@ -506,16 +520,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     _add_study_parser(sub)
 
-    x = sub.add_parser("export", help="the rheology as continuum models take it: DIR/export/")
-    x.add_argument("dir")
-    x.add_argument(
-        "--to",
-        action="append",
-        choices=["json", "nextsim", "nextsimdg", "table"],
-        help="parameters file to write (repeatable)",
-    )
-    x.add_argument("--fields", choices=["netcdf"], help="damage, strain and broken-beam maps of every dump")
-    x.set_defaults(func=_cmd_export)
+    _add_export_parser(sub)
 
     b = sub.add_parser("slurm", help="write a SLURM batch script (DIR/job.slurm) for a run")
     b.add_argument("dir")
