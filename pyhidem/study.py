@@ -70,12 +70,14 @@ class Study:
 
 def _sea_ice(L: float) -> Member:
     # the demo scene (50 m, 10 m thick, d0 = 2 m) at the study's rate, to 2 % strain,
-    # strain checkpoints every 0.1 % as the demo has
+    # strain checkpoints every 0.1 % as the demo has; atom dumps every 32,000 steps
+    # (14.4 s) for the fragment statistics over the study's 30 s windows (the
+    # committed docs/reproduction/sea-ice-rate run predates them: it wrote none)
     return Member(
         f"L{int(L):03d}",
         "sea-ice",
         "demo",
-        {"lx": float(L), "ly": float(L), "strain_rate": STUDY_RATE, "strain_max": 0.02},
+        {"lx": float(L), "ly": float(L), "strain_rate": STUDY_RATE, "strain_max": 0.02, "dump_every": 32000},
     )
 
 
