@@ -210,7 +210,7 @@ def _strength(folder: Path, scene) -> Parameter:
     from .folder import RunFolder
 
     cols = ["v_sigy", "v_sigx", "v_damage"]
-    t = merge_thermo([b for b in read_thermo(RunFolder(folder).log) if all(c in b for c in cols)], cols)
+    t = merge_thermo(read_thermo(RunFolder(folder).log), cols)
     k = int(np.argmax(t["v_sigy"]))
     return Parameter(
         "compr_strength",

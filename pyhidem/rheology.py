@@ -267,15 +267,18 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
     }
     if fit:
         doc["fit"] = fit_theory(results)
-    (folder / "rheology.json").write_text(json.dumps(doc, indent=1, default=_json_default) + "\n")
+    (folder / "rheology.json").write_text(json.dumps(doc, indent=1, default=json_default) + "\n")
     return results
 
 
-def _json_default(v):
+def json_default(v):
+    """``json.dumps``'s ``default`` for pyhidem's result files: numpy scalars and arrays."""
     if isinstance(v, (np.floating, np.integer)):
         return v.item()
     if isinstance(v, np.bool_):
         return bool(v)
+    if isinstance(v, np.ndarray):
+        return v.tolist()
     raise TypeError(f"not JSON serialisable: {type(v).__name__}")
 
 

@@ -179,7 +179,7 @@ def _stage_done(folder: Path, stage: str) -> bool:
 
 def _run_member(m: Member, folder: Path, np_: int, jobs: int, log) -> None:
     """Run, probe and analyse one member, skipping the stages it has finished."""
-    from .folder import RunFolder
+    from .folder import RunFolder, restart_step
     from .probes import checkpoints, is_complete, log_path, run_probes
     from .rheology import analyze, figures
     from .runner import run
@@ -191,7 +191,7 @@ def _run_member(m: Member, folder: Path, np_: int, jobs: int, log) -> None:
         res = run(folder, np=np_, progress="lines", log=log)
         wall = time.perf_counter() - t0
         info = rf.require_run()
-        steps = info["total_steps"] - (_restart_step(res.resumed_from) or 0)
+        steps = info["total_steps"] - ((restart_step(res.resumed_from) if res.resumed_from else None) or 0)
         _record(
             folder,
             run_done=True,
@@ -215,12 +215,6 @@ def _run_member(m: Member, folder: Path, np_: int, jobs: int, log) -> None:
         rows = analyze(folder)
         figures(folder, rows, log=lambda msg: log(f"{m.name}: {msg}"))
         _record(folder, analyze_done=True)
-
-
-def _restart_step(path) -> int | None:
-    from .folder import restart_step
-
-    return restart_step(path) if path is not None else None
 
 
 def run_study(
@@ -270,8 +264,10 @@ def run_study(
         raise PermissionError(f"{name} would take about {wall / 3600.0:.2g} h here: run it with --yes")
     for m in chosen:
         _run_member(m, root / m.name, np_, jobs, log)
+    from .rheology import json_default
+
     summary = summarize(study, root)
-    (root / "summary.json").write_text(json.dumps(summary, indent=1, default=_jsonable) + "\n")
+    (root / "summary.json").write_text(json.dumps(summary, indent=1, default=json_default) + "\n")
     write_report(summary, root / "reproduction.md")
     if results is not None:
         keep_results(study, root, results)
@@ -311,14 +307,6 @@ def keep_results(study: Study, root, dest) -> Path:
     return dest
 
 
-def _jsonable(v):
-    if isinstance(v, (np.floating, np.integer)):
-        return v.item()
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    raise TypeError(f"not JSON: {type(v).__name__}")
-
-
 # ---------------------------------------------------------------------------- what a member measured
 def _val(v) -> float:
     return float(v) if v is not None and v == v else float("nan")
@@ -330,7 +318,7 @@ def _thermo_summary(folder: Path) -> dict:
     from .folder import RunFolder
 
     cols = ["v_sigy", "v_epsy", "v_damage"]
-    t = merge_thermo([b for b in read_thermo(RunFolder(folder).log) if all(c in b for c in cols)], cols)
+    t = merge_thermo(read_thermo(RunFolder(folder).log), cols)
     k = int(np.argmax(t["v_sigy"]))
     return {
         "peak_sigma_y_Pa": float(t["v_sigy"][k]),
