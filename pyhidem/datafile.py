@@ -112,6 +112,21 @@ class DataFile:
     bond_ids, bond_types : ndarray of int64
     bonds : (M, 2) ndarray of int64
         Atom ids (1-based, as in the file).
+    timestep : int or None
+        The step of a file LAMMPS's ``write_data`` wrote (its first line).
+    beams : (K, 2) ndarray of int64
+        The beams of the plugin's ``HidemBeams`` section (atom1, the atom that
+        stores the bond, and atom2), intact and broken; empty without it.
+    beam_types : (K,) ndarray of int64
+        Their bond types, 0 for a broken beam.
+    rest_length : (K,) ndarray
+        Their rest lengths L0 (m with ``units si``; 0: not formed yet).
+    frames : (K, 2, 4) ndarray
+        The reference frame of each beam at atom1's and at atom2's end, as unit
+        quaternions (w, x, y, z) in the space frame; identity for broken beams.
+    breaks : tuple of int or None
+        Breaks so far (all, tension-dominated, rotation-dominated), from the
+        ``hidem/beam breaks`` header line.
     """
 
     title: str
@@ -127,6 +142,12 @@ class DataFile:
     bond_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     bond_types: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     bonds: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
+    timestep: int | None = None
+    beams: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
+    beam_types: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    rest_length: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    frames: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 4)))
+    breaks: tuple[int, int, int] | None = None
 
     @property
     def mass(self) -> np.ndarray:
@@ -451,6 +472,7 @@ _HEADER_KEYS = (
     "lines",
     "triangles",
     "bodies",
+    "hidem/beam beams",
 )
 _SECTIONS = (
     "Atoms",
@@ -478,6 +500,7 @@ _SECTIONS = (
     "Lines",
     "Triangles",
     "Bodies",
+    "HidemBeams",
 )
 
 
@@ -521,12 +544,16 @@ def read_data(path) -> DataFile:
     head, sections = parts[0], dict(zip(parts[1::2], parts[2::2]))
     title, _, rest = head.partition("\n")
     meta = {k: _parse_value(v) for k, v in re.findall(r"(\w+)=(\S+)", title)}
-    header, box = {}, np.zeros((3, 2))
+    header, box, breaks = {}, np.zeros((3, 2)), None
+    step = re.search(r"\btimestep = (\d+)", title)
     for line in rest.splitlines():
         line = line.split("#", 1)[0].strip()
         if not line:
             continue
         tok = line.split()
+        if tok[3:] == ["hidem/beam", "breaks"]:
+            breaks = tuple(int(t) for t in tok[:3])
+            continue
         for ax, axis in enumerate("xyz"):
             if tok[2:4] == [f"{axis}lo", f"{axis}hi"]:
                 box[ax] = float(tok[0]), float(tok[1])
@@ -570,4 +597,24 @@ def read_data(path) -> DataFile:
         if b.shape[0] != nb:
             raise ValueError(f"{path}: {b.shape[0]} Bonds lines, header says {nb}")
         out.bond_ids, out.bond_types, out.bonds = b[:, 0].copy(), b[:, 1].copy(), b[:, 2:4].copy()
+    out.timestep = int(step.group(1)) if step else None
+    out.breaks = breaks
+    _read_beams(out, header, sections, path)
     return out
+
+
+def _read_beams(out: DataFile, header: dict, sections: dict, path) -> None:
+    """The plugin's ``HidemBeams`` section (written by LAMMPS's ``write_data``
+    with bond_style hidem/beam, see its doc page) into ``out``."""
+    nb = header.get("hidem/beam beams", 0)
+    if not nb:
+        return
+    if "HidemBeams" not in sections:
+        raise ValueError(f"{path}: header says {nb} hidem/beam beams but there is no HidemBeams section")
+    b = _numbers(sections["HidemBeams"].strip(), 12, np.float64)
+    if b.shape[0] != nb:
+        raise ValueError(f"{path}: {b.shape[0]} HidemBeams lines, header says {nb}")
+    out.beams = b[:, 0:2].astype(np.int64)
+    out.beam_types = b[:, 2].astype(np.int64)
+    out.rest_length = b[:, 3].copy()
+    out.frames = b[:, 4:12].reshape(-1, 2, 4).copy()

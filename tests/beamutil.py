@@ -203,3 +203,140 @@ def beam_stiffness_global(E, G, A, I, J, L, axis):
     R = np.vstack([e1, e2, e3])  # rows: local axes in global coordinates
     T = np.kron(np.eye(4), R)
     return T.T @ beam_stiffness_local(E, G, A, I, J, L) @ T
+
+
+# ---------------------------------------------------------------- data-file continuation
+# The bar of the data-file tests: 6 x 3 x 2 FCC cells (144 particles, 598 beams,
+# d0 = 1 m), its end layers typed 2 and 3 and held at their velocity, stretched
+# and sheared by a velocity ramp: beams break from step 454 on, 21 by step 700,
+# where a restart file and a data file are written; 800 more steps break 24 more.
+BAR_WRITE_STEP = 700
+BAR_CONTINUE_STEPS = 800
+_BAR_BOX = "-5.6 14.1 -5.6 9.9 -5.6 8.5"
+
+
+def bar_write_deck(newton: str = "on") -> str:
+    """Load the bar to step 700 and write ``mid.restart`` and ``mid.data`` there."""
+    return f"""
+units si
+atom_style bpm/sphere
+boundary f f f
+newton on {newton}
+lattice fcc 1.4142135623730951
+region box block {_BAR_BOX} units box
+region ice block 0 8.4 0 4.2 0 2.8 units box
+create_box 3 box bond/types 1 extra/bond/per/atom 14 extra/special/per/atom 60
+create_atoms 1 region ice
+reset_atoms id sort yes
+region lo block INF 0.5 INF INF INF INF units box
+region hi block 7.9 INF INF INF INF INF units box
+set region lo type 2
+set region hi type 3
+set type * diameter 1.0
+set type * density 900
+comm_modify vel yes
+special_bonds lj 0 1 1
+bond_style hidem/beam log breaks.txt log/every 1
+bond_coeff 1 1e9 0.3 0.6 2e-4 0.35
+pair_style zero 1.2
+pair_coeff * *
+create_bonds many all all 1 0.99 1.01
+special_bonds lj 1 1 1
+velocity all ramp vx -0.2 0.2 x 0 8.4 units box
+velocity all ramp vz 0.05 -0.05 x 0 8.4 sum yes units box
+{_BAR_DYNAMICS}
+run {BAR_WRITE_STEP}
+write_restart mid.restart
+write_data mid.data
+"""
+
+
+_BAR_DYNAMICS = """group lo type 2
+group hi type 3
+fix f1 lo setforce 0 0 0
+fix f2 hi setforce 0 0 0
+fix nve all nve/bpm/sphere
+timestep 1e-5
+thermo 100
+thermo_style custom step ebond f_hidem_beam[1] f_hidem_beam[5] f_hidem_beam[6] bonds
+thermo_modify format float %.15g"""
+
+
+def bar_continue_deck(start: str, source: str, newton: str = "on") -> str:
+    """Continue the bar 800 steps from ``source`` (``start`` = ``"restart"`` or
+    ``"data"``): forces and torques of its first step in ``f.dump``, the state at
+    its end in ``x.dump``, its breaks in ``breaks.txt``."""
+    if start == "restart":
+        head = f"""
+read_restart {source}
+newton on {newton}
+bond_style hidem/beam log breaks.txt log/every 1
+bond_coeff 1 1e9 0.3 0.6 2e-4 0.35
+comm_modify vel yes
+pair_style zero 1.2
+pair_coeff * *
+"""
+    else:
+        head = f"""
+units si
+atom_style bpm/sphere
+boundary f f f
+newton on {newton}
+region box block {_BAR_BOX} units box
+create_box 3 box bond/types 1 extra/bond/per/atom 12 extra/special/per/atom 60
+special_bonds lj 1 1 1
+bond_style hidem/beam log breaks.txt log/every 1
+comm_modify vel yes
+pair_style zero 1.2
+read_data {source} add merge fix hidem_beam hidem/beam HidemBeams
+reset_timestep {BAR_WRITE_STEP}
+"""
+    return (
+        head
+        + _BAR_DYNAMICS
+        + f"""
+run 0
+write_dump all custom f.dump id fx fy fz tqx tqy tqz modify sort id format float %.17g
+run {BAR_CONTINUE_STEPS}
+write_dump all custom x.dump id x y z vx vy vz omegax omegay omegaz modify sort id format float %.17g
+print "BREAKS $(f_hidem_beam[1]) INTACT $(f_hidem_beam[5]) ALL $(f_hidem_beam[6])"
+"""
+    )
+
+
+def read_sorted_dump(path) -> np.ndarray:
+    """The per-atom rows of a one-frame LAMMPS custom dump (sorted by id)."""
+    lines = open(path).read().splitlines()
+    i = next(k for k, ln in enumerate(lines) if ln.startswith("ITEM: ATOMS"))
+    return np.array([[float(v) for v in ln.split()] for ln in lines[i + 1 :]])
+
+
+def break_events(path) -> list[tuple[int, int, int]]:
+    """(step, tag_lo, tag_hi) of every break in a hidem/beam break log."""
+    rows = [ln.split() for ln in open(path) if ln.strip() and not ln.startswith("#")]
+    return [(int(r[0]), int(r[2]), int(r[3])) for r in rows]
+
+
+def continuation_difference(a, b) -> dict:
+    """How far the bar continued in folder ``b`` is from the one in folder ``a``:
+    force, torque differences over the largest force, torque at the first step;
+    position difference over the bar's length and angular-velocity difference
+    over the largest at the end; the two folders' later breaks."""
+    from pathlib import Path
+
+    a, b = Path(a), Path(b)
+    fa, fb = read_sorted_dump(a / "f.dump"), read_sorted_dump(b / "f.dump")
+    xa, xb = read_sorted_dump(a / "x.dump"), read_sorted_dump(b / "x.dump")
+    assert np.array_equal(fa[:, 0], fb[:, 0]) and np.array_equal(xa[:, 0], xb[:, 0])
+
+    def rel(u, v):
+        return float(np.abs(u - v).max() / np.abs(u).max())
+
+    return {
+        "force": rel(fa[:, 1:4], fb[:, 1:4]),
+        "torque": rel(fa[:, 4:7], fb[:, 4:7]),
+        "position": float(np.abs(xa[:, 1:4] - xb[:, 1:4]).max() / 8.4),
+        "omega": rel(xa[:, 7:10], xb[:, 7:10]),
+        "breaks_a": break_events(a / "breaks.txt"),
+        "breaks_b": break_events(b / "breaks.txt"),
+    }

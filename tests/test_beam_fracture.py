@@ -32,7 +32,7 @@ thermo_style custom step ebond f_hidem_beam[1] f_hidem_beam[2] f_hidem_beam[3] f
 thermo 1
 run {steps}
 write_restart broken.restart
-write_data broken.data
+write_data broken.data nofix
 """
     )
 
@@ -93,8 +93,9 @@ run 200
 
 
 def test_write_data_drops_broken_bond_and_it_stays_broken(tmp_path):
-    """write_data leaves type-0 bonds out (LAMMPS's read_data rejects type 0):
-    read back, the broken bond does not come back to life."""
+    """write_data ... nofix (no HidemBeams section, see test_beam_datafile.py)
+    leaves type-0 bonds out (LAMMPS's read_data rejects type 0): read back by a
+    plain read_data, the broken bond does not come back to life."""
     run_lmp(_pull_deck(0.02, 1e-4, 200), tmp_path)
     text = (tmp_path / "broken.data").read_text()
     assert "0 bonds" in text and "\nBonds" not in text

@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from beamutil import fcc_commands
+from beamutil import bar_continue_deck, bar_write_deck, continuation_difference, fcc_commands
+from conftest import run_lmp
 from engineutil import need
 
 from pyhidem.dumps import read_break_log
@@ -199,3 +200,36 @@ def test_rubble_deck_on_two_ranks_matches_the_wheel(tmp_path):
         f"rel diff {ompi / wheel - 1:.2e}"
     )
     assert ompi == pytest.approx(wheel, rel=0.02)
+
+
+def test_data_file_crosses_lammps_versions(tmp_path):
+    """A data file with the beam state (section HidemBeams), written by the
+    wheel's LAMMPS 22Jul2025 and read by LAMMPS 4Feb2025 on 2 ranks, and the
+    other way round: the forces of the restart continuation on the writing side
+    (1e-10 of the largest) and its later breaks, step for step."""
+    # 22Jul2025 (wheel, 1 rank) writes; 4Feb2025 (2 ranks) reads
+    w = tmp_path / "wheel"
+    (w / "restart").mkdir(parents=True)
+    run_lmp(bar_write_deck(), w, name="in.write")
+    run_lmp(bar_continue_deck("restart", "../mid.restart"), w / "restart")
+    (w / "ompi").mkdir()
+    run_ompi(bar_continue_deck("data", "../mid.data"), w / "ompi")
+    # 4Feb2025 (2 ranks) writes; 22Jul2025 (wheel, 1 rank) reads
+    o = tmp_path / "ompi"
+    (o / "restart").mkdir(parents=True)
+    run_ompi(bar_write_deck(), o, name="in.write")
+    run_ompi(bar_continue_deck("restart", "../mid.restart"), o / "restart")
+    (o / "wheel").mkdir()
+    run_lmp(bar_continue_deck("data", "../mid.data"), o / "wheel")
+    assert "version 22 Jul 2025" in (w / "mid.data").read_text().splitlines()[0]
+    assert "version 4 Feb 2025" in (o / "mid.data").read_text().splitlines()[0]
+    for name, ref, other in (
+        ("22Jul2025 -> 4Feb2025", w / "restart", w / "ompi"),
+        ("4Feb2025 -> 22Jul2025", o / "restart", o / "wheel"),
+    ):
+        diff = continuation_difference(ref, other)
+        print(
+            f"\n[data file {name}] force {diff['force']:.2e} torque {diff['torque']:.2e} breaks {len(diff['breaks_b'])}"
+        )
+        assert diff["force"] < 1e-10 and diff["torque"] < 1e-10
+        assert len(diff["breaks_a"]) >= 20 and diff["breaks_b"] == diff["breaks_a"]

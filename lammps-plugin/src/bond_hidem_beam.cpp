@@ -808,6 +808,9 @@ void BondHidemBeam::settings(int narg, char **arg)
                  arg[iarg]);
     }
   }
+  // with the box made, the store exists from here on: read_data ... fix
+  // hidem_beam needs it before the data file's atoms come in
+  if (domain->box_exist && atom->molecular) make_store();
 }
 
 /* ----------------------------------------------------------------------
@@ -954,7 +957,8 @@ void BondHidemBeam::init_style()
 
 /* ----------------------------------------------------------------------
    the internal fix "hidem_beam" that holds the per-bond reference state;
-   made at the first bond_coeff (so thermo can name f_hidem_beam) or, after
+   made by bond_style or the first bond_coeff once the box exists (so thermo
+   can name f_hidem_beam and read_data can give it its section) or, after
    read_restart, at the first run (so it picks up its per-atom restart data)
 ------------------------------------------------------------------------- */
 

@@ -7,6 +7,8 @@
 
 #include "fix_hidem_beam_store.h"
 
+#include "hidem_math.h"
+
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
@@ -17,10 +19,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
+using namespace HidemMath;
 
 // the overshoot check's mean over a step's breaks counts at least this many
 static constexpr int RISE_MINCOUNT = 4;
@@ -32,7 +36,8 @@ static constexpr double BIG_RATIO = 1.0e300;
 
 FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), nslot(0), nmax_alloc(0), ref(nullptr), logfp(nullptr), logevery(100),
-    last_flush(-1), overshoot(0.0), rise_sum(0.0), rise_step(0.0), rise_max(0.0)
+    last_flush(-1), overshoot(0.0), rise_sum(0.0), rise_step(0.0), rise_max(0.0), ndata_write(0),
+    ndata_header(-1), ndata_read(0), ndata_kept(0)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix {} command: it takes no arguments", style);
   if (!atom->molecular) error->all(FLERR, "Fix {} requires an atom style with bonds", style);
@@ -52,6 +57,10 @@ FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
   for (int k = 0; k < NRISE; k++) rise_info[k] = 0.0;
   rise_info[5] = -1.0;
   nevery = 1;
+  // data files: two header lines (the beam count, the break counts), one section
+  wd_header = 2;
+  wd_section = 1;
+  data_breaks[0] = data_breaks[1] = data_breaks[2] = 0;
 
   nbreak[0] = nbreak[1] = nbreak[2] = 0;
   nlocal_new[0] = nlocal_new[1] = nlocal_new[2] = 0;
@@ -93,6 +102,9 @@ void FixHidemBeamStore::init()
   // more bonds per atom than when the store was made (extra/bond/per/atom,
   // a second read_data ...): widen every atom's slots, keeping their data
   if (atom->bond_per_atom != nslot) resize_slots(atom->bond_per_atom);
+  check_data_read();
+  // for the header of a write_data (written by rank 0 alone, no collective there)
+  ndata_write = count_data_records();
 }
 
 /* ---------------------------------------------------------------------- */
@@ -385,6 +397,8 @@ void FixHidemBeamStore::copy_arrays(int i, int j, int /*delflag*/)
 void FixHidemBeamStore::set_arrays(int i)
 {
   std::fill(ref[i], ref[i] + nslot * NDATA, 0.0);
+  // read_data calls this for every atom it made, once their bonds are in
+  if (!pending.empty()) apply_pending(i);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -474,4 +488,347 @@ double FixHidemBeamStore::memory_usage()
 {
   return static_cast<double>(atom->nmax) * nslot * NDATA * sizeof(double) +
       records.capacity() * sizeof(double);
+}
+
+/* ----------------------------------------------------------------------
+   data files. write_data writes every beam (intact and broken) as one line
+   of section HidemBeams, "atom1 atom2 type L0 q1w q1x q1y q1z q2w q2x q2y
+   q2z": atom1 stores the bond, L0 is its rest length (0: not formed yet,
+   taken from the configuration at the next force evaluation), q1 and q2 the
+   reference frame of the beam at atom1's and atom2's end (chord, first
+   perpendicular, their cross product) in the space frame. bpm/sphere data
+   files have no particle orientations (read_data makes them the identity),
+   so the frames are written in the space frame, where they stay the same.
+   Broken beams have type 0 (LAMMPS's Bonds section leaves them out) and
+   identity frames. Values are written in the shortest form that reads back
+   to the same double.
+------------------------------------------------------------------------- */
+
+bigint FixHidemBeamStore::count_data_records() const
+{
+  bigint mine = 0, all = 0;
+  const int nlocal = atom->nlocal;
+  for (int i = 0; i < nlocal; i++)
+    for (int m = 0; m < atom->num_bond[i]; m++)
+      if (force->newton_bond || atom->tag[i] < atom->bond_atom[i][m]) mine++;
+  MPI_Allreduce(&mine, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  return all;
+}
+
+/* ----------------------------------------------------------------------
+   the record of bond slot m of local atom i into row (NDATACOL values);
+   0 when the bond is written from its other atom (newton_bond off)
+------------------------------------------------------------------------- */
+
+int FixHidemBeamStore::data_record(int i, int m, double *row) const
+{
+  const tagint self = atom->tag[i], other = atom->bond_atom[i][m];
+  if (!force->newton_bond && other < self) return 0;
+  const int type = atom->bond_type[i][m];
+  const double *s = &ref[i][m * NDATA];
+  const bool formed = s[R0] > 0.0 && s[PARTNER] == static_cast<double>(other);
+  row[0] = static_cast<double>(self);
+  row[1] = static_cast<double>(other);
+  row[2] = type;
+  row[3] = formed ? s[R0] : 0.0;
+  for (int k = 4; k < NDATACOL; k++) row[k] = (k == 4 || k == 8) ? 1.0 : 0.0;
+  if (!formed || type == 0) return 1;
+
+  const int j = atom->map(other);
+  if (j < 0)
+    error->one(FLERR,
+               "Fix {}: write_data: atom {} of the intact beam {}-{} is neither on this rank nor a "
+               "ghost; its reference frame cannot be written (communication cutoff shorter than "
+               "the beam?)",
+               style, other, self, other);
+  // end frames: the lower-tag end's axes are at ALO, the other's at AHI
+  const int ends[2] = {i, j};
+  for (int e = 0; e < 2; e++) {
+    const bool lower = (atom->tag[ends[e]] < atom->tag[ends[1 - e]]);
+    const double *abody = &s[lower ? ALO : AHI], *bbody = abody + 3;
+    double q[4] = {atom->quat[ends[e]][0], atom->quat[ends[e]][1], atom->quat[ends[e]][2],
+                   atom->quat[ends[e]][3]};
+    qnormalize(q);
+    double r1[3], r2[3], r3[3], a[3], b[3], c[3];
+    qcolumns(q, r1, r2, r3);
+    for (int d = 0; d < 3; d++) {
+      a[d] = r1[d] * abody[0] + r2[d] * abody[1] + r3[d] * abody[2];
+      b[d] = r1[d] * bbody[0] + r2[d] * bbody[1] + r3[d] * bbody[2];
+    }
+    cross3(a, b, c);
+    qfromcolumns(a, b, c, &row[4 + 4 * e]);
+  }
+  return 1;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::write_data_header(FILE *fp, int mth)
+{
+  if (mth == 0)
+    fputs(fmt::format("{} hidem/beam beams\n", ndata_write).c_str(), fp);
+  else
+    fputs(fmt::format("{} {} {} hidem/beam breaks\n", nbreak[0], nbreak[1], nbreak[2]).c_str(), fp);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::write_data_section_size(int /*mth*/, int &nx, int &ny)
+{
+  // the header's count was taken at init; write_data ... noinit skips it
+  const bigint all = count_data_records();
+  if (all != ndata_write)
+    error->all(FLERR,
+               "Fix {}: write_data: {} beams now, {} when the header was written (write_data "
+               "noinit is not supported with bond_style hidem/beam; use write_data ... nofix for a "
+               "file without the beam state)",
+               style, all, ndata_write);
+  bigint mine = 0;
+  const int nlocal = atom->nlocal;
+  for (int i = 0; i < nlocal; i++)
+    for (int m = 0; m < atom->num_bond[i]; m++)
+      if (force->newton_bond || atom->tag[i] < atom->bond_atom[i][m]) mine++;
+  if (mine > MAXSMALLINT)
+    error->one(FLERR, "Fix {}: write_data: too many beams on one rank ({})", style, mine);
+  nx = static_cast<int>(mine);
+  ny = NDATACOL;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::write_data_section_pack(int /*mth*/, double **buf)
+{
+  int n = 0;
+  const int nlocal = atom->nlocal;
+  for (int i = 0; i < nlocal; i++)
+    for (int m = 0; m < atom->num_bond[i]; m++) n += data_record(i, m, buf[n]);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::write_data_section_keyword(int /*mth*/, FILE *fp)
+{
+  fputs("\nHidemBeams # atom1 atom2 type L0 q1w q1x q1y q1z q2w q2x q2y q2z\n\n", fp);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::write_data_section(int /*mth*/, FILE *fp, int n, double **buf,
+                                           int /*index*/)
+{
+  std::string text;
+  for (int k = 0; k < n; k++) {
+    const double *r = buf[k];
+    text += fmt::format("{} {} {} {}", static_cast<tagint>(r[0]), static_cast<tagint>(r[1]),
+                        static_cast<int>(r[2]), r[3]);
+    for (int c = 4; c < NDATACOL; c++) text += fmt::format(" {}", r[c]);
+    text += '\n';
+    if (text.size() > 65536) {
+      fputs(text.c_str(), fp);
+      text.clear();
+    }
+  }
+  fputs(text.c_str(), fp);
+}
+
+/* ----------------------------------------------------------------------
+   read_data FILE add merge fix hidem_beam hidem/beam HidemBeams: the header
+   lines (both passes of read_data), then the section (its first pass, when
+   the atoms are in but not yet their bonds)
+------------------------------------------------------------------------- */
+
+void FixHidemBeamStore::read_data_header(char *line)
+{
+  const auto words = utils::split_words(line);
+  const size_t nw = words.size();
+  if (nw == 3 && words[1] == "hidem/beam" && words[2] == "beams") {
+    ndata_header = utils::bnumeric(FLERR, words[0], false, lmp);
+    if (ndata_header < 0)
+      error->all(FLERR, "Fix {}: negative beam count in data file header: {}", style,
+                 utils::trim(line));
+  } else if (nw == 5 && words[3] == "hidem/beam" && words[4] == "breaks") {
+    for (int k = 0; k < 3; k++) data_breaks[k] = utils::bnumeric(FLERR, words[k], false, lmp);
+  } else {
+    error->all(FLERR, "Fix {}: unknown data file header line: {}", style, utils::trim(line));
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+bigint FixHidemBeamStore::read_data_skip_lines(char *keyword)
+{
+  if (ndata_header < 0)
+    error->all(FLERR,
+               "Fix {}: data file section {} without the header line 'N hidem/beam beams': read "
+               "it with read_data FILE ... fix {} hidem/beam {}",
+               style, keyword, id, keyword);
+  return ndata_header;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::read_data_section(char * /*keyword*/, int n, char *buf, tagint id_offset)
+{
+  if (!atom->map_style)
+    error->all(FLERR, "Fix {}: reading a data file section needs an atom map", style);
+  for (int k = 0; k < n; k++) {
+    char *next = strchr(buf, '\n');
+    if (!next) error->all(FLERR, "Fix {}: data file section ends in mid-line", style);
+    *next = '\0';
+    parse_data_line(buf, id_offset);
+    buf = next + 1;
+  }
+  if (ndata_read == ndata_header) {
+    // the whole section is read: the break counts go on from the file's
+    for (int k = 0; k < 3; k++) nbreak[k] += data_breaks[k];
+    data_breaks[0] = data_breaks[1] = data_breaks[2] = 0;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   one line of the section: kept, from the point of view of each of its
+   atoms that is local here and stores the bond, until that atom has its bonds
+------------------------------------------------------------------------- */
+
+void FixHidemBeamStore::parse_data_line(char *line, tagint id_offset)
+{
+  double v[NDATACOL];
+  char *p = line, *end = nullptr;
+  for (int c = 0; c < NDATACOL; c++) {
+    v[c] = std::strtod(p, &end);
+    if (end == p || !std::isfinite(v[c]))
+      error->all(FLERR,
+                 "Fix {}: data file line '{}' of section HidemBeams: column {} is not a number "
+                 "(expected: atom1 atom2 type L0 q1w q1x q1y q1z q2w q2x q2y q2z)",
+                 style, utils::trim(line), c + 1);
+    p = end;
+  }
+  const auto self = static_cast<tagint>(v[0]) + id_offset;
+  const auto other = static_cast<tagint>(v[1]) + id_offset;
+  const int type = static_cast<int>(v[2]);
+  if (v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]) || v[2] != type || self <= 0 ||
+      other <= 0 || self == other || type < -atom->nbondtypes || type > atom->nbondtypes ||
+      !(v[3] >= 0.0))
+    error->all(FLERR,
+               "Fix {}: data file line '{}' of section HidemBeams: atom IDs, bond type (0 = "
+               "broken, 1-{}) or rest length (>= 0) out of range",
+               style, utils::trim(line), atom->nbondtypes);
+  ndata_read++;
+  if (ndata_read > ndata_header)
+    error->all(FLERR, "Fix {}: more lines in section HidemBeams than the header's {}", style,
+               ndata_header);
+
+  // with newton_bond off the bond is stored on both atoms, each its own record
+  const int nends = force->newton_bond ? 1 : 2;
+  for (int e = 0; e < nends; e++) {
+    const tagint mine = e ? other : self, theirs = e ? self : other;
+    const int i = atom->map(mine);
+    if (i < 0 || i >= atom->nlocal) continue;
+    auto &rec = pending[mine];
+    rec.push_back(static_cast<double>(theirs));
+    rec.push_back(type);
+    rec.push_back(v[3]);
+    rec.insert(rec.end(), &v[e ? 8 : 4], &v[e ? 8 : 4] + 4);
+    rec.insert(rec.end(), &v[e ? 4 : 8], &v[e ? 4 : 8] + 4);
+    if (e == 0) ndata_kept++;
+  }
+  if (type == 0) atom->nbonds++;    // broken beams are in the bond lists too (every rank)
+}
+
+/* ----------------------------------------------------------------------
+   local atom i has its bonds from the data file: give each of its records
+   its slot (an intact beam: the bond of that partner and type; a broken one:
+   a new type-0 bond) and fill the slot's reference in i's body frame
+------------------------------------------------------------------------- */
+
+void FixHidemBeamStore::apply_pending(int i)
+{
+  const tagint self = atom->tag[i];
+  auto it = pending.find(self);
+  if (it == pending.end()) return;
+  const double *q = atom->quat[i];
+  if (q[0] != 1.0 || q[1] != 0.0 || q[2] != 0.0 || q[3] != 0.0)
+    error->one(FLERR,
+               "Fix {}: atom {} has an orientation after read_data; the beam frames of section "
+               "HidemBeams are in the space frame and need the identity orientation that "
+               "bpm/sphere data files give",
+               style, self);
+
+  const std::vector<double> &rec = it->second;
+  int *num_bond = atom->num_bond;
+  for (size_t r = 0; r < rec.size(); r += NPEND) {
+    const auto other = static_cast<tagint>(rec[r]);
+    const int type = static_cast<int>(rec[r + 1]);
+    int m = -1;
+    if (type != 0) {
+      for (int k = 0; k < num_bond[i] && m < 0; k++)
+        if (atom->bond_atom[i][k] == other && std::abs(atom->bond_type[i][k]) == std::abs(type) &&
+            ref[i][k * NDATA + PARTNER] == 0.0)
+          m = k;
+      if (m < 0)
+        error->one(FLERR,
+                   "Fix {}: data file: beam {}-{} of type {} of section HidemBeams is not in the "
+                   "Bonds section",
+                   style, self, other, type);
+      atom->bond_type[i][m] = type;    // an `off` bond (negative type) stays off
+    } else {
+      m = num_bond[i];
+      if (m >= nslot)
+        error->one(FLERR,
+                   "Fix {}: data file: atom {} has more than {} intact and broken beams: give "
+                   "create_box room for them (bond/per/atom, or extra/bond/per/atom) before "
+                   "read_data ... add merge",
+                   style, self, nslot);
+      atom->bond_type[i][m] = 0;
+      atom->bond_atom[i][m] = other;
+      num_bond[i]++;
+    }
+    double *s = &ref[i][m * NDATA];
+    std::fill(s, s + NDATA, 0.0);
+    const double L0 = rec[r + 2];
+    if (L0 > 0.0) {
+      s[R0] = L0;
+      s[PARTNER] = static_cast<double>(other);
+      // identity orientation: the body frame is the space frame
+      const bool lower = self < other;
+      double qe[4], c3[3];
+      for (int e = 0; e < 2; e++) {
+        std::copy(&rec[r + 3 + 4 * e], &rec[r + 7 + 4 * e], qe);
+        qnormalize(qe);
+        double *a = &s[(e == 0) == lower ? ALO : AHI];
+        qcolumns(qe, a, a + 3, c3);
+      }
+    }
+  }
+  pending.erase(it);
+}
+
+/* ----------------------------------------------------------------------
+   after a read_data with section HidemBeams: every line was kept by the
+   rank of its atom1, and every kept record found its bond
+------------------------------------------------------------------------- */
+
+void FixHidemBeamStore::check_data_read()
+{
+  if (ndata_read == 0) return;    // the same on every rank: all read every line
+  bigint kept = 0, left = 0, mine = pending.empty() ? 0 : 1;
+  MPI_Allreduce(&ndata_kept, &kept, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  MPI_Allreduce(&mine, &left, 1, MPI_LMP_BIGINT, MPI_MAX, world);
+  const bigint nread = ndata_read, nheader = ndata_header;
+  ndata_read = ndata_kept = 0;
+  ndata_header = -1;
+  pending.clear();
+  if (nread != nheader)
+    error->all(FLERR, "Fix {}: section HidemBeams had {} lines, its header announced {}", style,
+               nread, nheader);
+  if (kept != nread)
+    error->all(FLERR,
+               "Fix {}: {} of the {} beams of data file section HidemBeams name an atom1 that "
+               "read_data did not make",
+               style, nread - kept, nread);
+  if (left)
+    error->all(FLERR,
+               "Fix {}: beams of data file section HidemBeams were read but their atoms never got "
+               "their bonds from read_data",
+               style);
 }

@@ -5,7 +5,11 @@
    It owns the per-bond reference state (rest length and the reference
    orientation of the bond in the body frame of each end particle), which
    travels with the atom that stores the bond, and it counts and logs the
-   breaks. Users read it as f_hidem_beam[1..6] (see doc/bond_hidem_beam.rst).
+   breaks. Users read it as f_hidem_beam[1..7] (see doc/bond_hidem_beam.rst).
+   It also writes the beams' reference state and the broken beams to data
+   files (section HidemBeams, header lines "N hidem/beam beams" and "A T R
+   hidem/beam breaks") and reads them back with
+   read_data FILE add merge fix hidem_beam hidem/beam HidemBeams.
 ------------------------------------------------------------------------- */
 
 #ifndef LMP_FIX_HIDEM_BEAM_STORE_H
@@ -15,6 +19,7 @@
 
 #include <cstdio>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace LAMMPS_NS {
@@ -52,6 +57,19 @@ class FixHidemBeamStore : public Fix {
   int maxsize_restart() override;
   void write_restart(FILE *) override;
   void restart(char *) override;
+
+  // data files: one line per beam, "atom1 atom2 type L0 q1 q2", atom1 the
+  // atom that stores the bond, q1/q2 the beam's reference frame at each end
+  // in the space frame (w x y z); broken beams have type 0
+  static constexpr int NDATACOL = 12;
+  void write_data_header(FILE *, int) override;
+  void write_data_section_size(int, int &, int &) override;
+  void write_data_section_pack(int, double **) override;
+  void write_data_section_keyword(int, FILE *) override;
+  void write_data_section(int, FILE *, int, double **, int) override;
+  void read_data_header(char *) override;
+  void read_data_section(char *, int, char *, tagint) override;
+  bigint read_data_skip_lines(char *) override;
 
   double compute_scalar() override;
   double compute_vector(int) override;
@@ -93,6 +111,22 @@ class FixHidemBeamStore : public Fix {
   double close_min;    // smallest rest length / mean diameter among them
 
   void warn_close_bonds();
+
+  // data files. A record read (pass 1 of read_data, before the Bonds) waits
+  // in `pending`, under the tag of the atom it belongs to, until read_data
+  // gives that atom its bonds and calls set_arrays (data_fix_compute_variable)
+  static constexpr int NPEND = 11;    // partner, type, L0, own frame q, partner's frame q
+  bigint ndata_write;                 // records a write_data writes (counted at init)
+  bigint ndata_header;                // records the data file's header announces, -1 = none
+  bigint ndata_read;                  // lines read from the section so far (every rank)
+  bigint ndata_kept;                  // of those, kept on this rank for their atom1
+  bigint data_breaks[3];              // the header's break counts
+  std::unordered_map<tagint, std::vector<double>> pending;
+  bigint count_data_records() const;
+  int data_record(int i, int m, double *row) const;
+  void parse_data_line(char *line, tagint id_offset);
+  void apply_pending(int i);
+  void check_data_read();
 
   void sync_counts();
   void stop_overshoot(bigint nbreaks);

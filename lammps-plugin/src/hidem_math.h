@@ -51,6 +51,42 @@ inline void qcolumns(const double *q, double *c1, double *c2, double *c3)
   c3[2] = 1.0 - 2.0 * (xx + yy);
 }
 
+// unit quaternion of the rotation whose matrix has columns c1, c2, c3 (an
+// orthonormal right-handed frame): the inverse of qcolumns, to rounding
+// (Shepperd's choice of the largest of w, x, y, z to divide by)
+inline void qfromcolumns(const double *c1, const double *c2, const double *c3, double *q)
+{
+  // M[r][k] = column k, row r
+  const double m00 = c1[0], m11 = c2[1], m22 = c3[2];
+  const double trace = m00 + m11 + m22;
+  if (trace > 0.0) {
+    const double s = 2.0 * std::sqrt(1.0 + trace);
+    q[0] = 0.25 * s;
+    q[1] = (c2[2] - c3[1]) / s;
+    q[2] = (c3[0] - c1[2]) / s;
+    q[3] = (c1[1] - c2[0]) / s;
+  } else if (m00 > m11 && m00 > m22) {
+    const double s = 2.0 * std::sqrt(1.0 + m00 - m11 - m22);
+    q[0] = (c2[2] - c3[1]) / s;
+    q[1] = 0.25 * s;
+    q[2] = (c2[0] + c1[1]) / s;
+    q[3] = (c3[0] + c1[2]) / s;
+  } else if (m11 > m22) {
+    const double s = 2.0 * std::sqrt(1.0 + m11 - m00 - m22);
+    q[0] = (c3[0] - c1[2]) / s;
+    q[1] = (c2[0] + c1[1]) / s;
+    q[2] = 0.25 * s;
+    q[3] = (c3[1] + c2[2]) / s;
+  } else {
+    const double s = 2.0 * std::sqrt(1.0 + m22 - m00 - m11);
+    q[0] = (c1[1] - c2[0]) / s;
+    q[1] = (c3[0] + c1[2]) / s;
+    q[2] = (c3[1] + c2[2]) / s;
+    q[3] = 0.25 * s;
+  }
+  qnormalize(q);
+}
+
 }    // namespace HidemMath
 
 #endif
