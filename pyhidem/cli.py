@@ -5,7 +5,9 @@
     pyhidem deck <preset> --size <tiny|demo|paper> --out DIR [--set name=value ...] [--replace]
     pyhidem deck rubble --engine <lammps|liggghts> --size <tiny|demo> --out DIR
     pyhidem run DIR [--np N] [--launcher "mpiexec" | "srun"] [--fresh] [--quiet]
-    pyhidem probe DIR [--np N] [--jobs J]  # G and eta probes from every checkpoint
+    pyhidem probe DIR [--np N] [--jobs J] [--from restart|data] [--lmp CMD] [--launcher L]
+                                    # G and eta probes from every checkpoint
+    pyhidem datafiles DIR [--level X] [--lmp CMD]  # the checkpoints as data files (any LAMMPS reads them)
     pyhidem analyze DIR             # rheology.csv / rheology.json
     pyhidem slurm DIR --ntasks N    # a SLURM batch script
     pyhidem presets                 # the presets, sizes and every --set parameter
@@ -243,6 +245,17 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _add_engine_arguments(p) -> None:
+    """--lmp and --launcher: which LAMMPS runs, under which MPI launcher."""
+    p.add_argument("--lmp", help='the LAMMPS to run (words allowed, e.g. "/opt/lammps/bin/lmp"); default the wheel\'s')
+    p.add_argument(
+        "--launcher",
+        default="mpiexec",
+        help='MPI launcher for --np > 1: "mpiexec" (the wheel\'s), a path, '
+        '"mpirun.openmpi --allow-run-as-root", "srun ..."',
+    )
+
+
 def _cmd_probe(args) -> int:
     import signal
 
@@ -252,7 +265,7 @@ def _cmd_probe(args) -> int:
 
     _positive("--np", args.np)
     _positive("--jobs", args.jobs)
-    _check_ranks("probe", args.np * args.jobs, f"--np {args.np} x --jobs {args.jobs}")
+    _check_ranks("probe", args.np * args.jobs, f"--np {args.np} x --jobs {args.jobs}", args.launcher)
     if not os.path.isdir(args.dir):
         raise _Usage(f"{args.dir} is not a folder")
     folder = RunFolder(args.dir)
@@ -276,6 +289,9 @@ def _cmd_probe(args) -> int:
                     levels=args.level or None,
                     jobs=args.jobs,
                     progress=(None if args.quiet else lambda m: print(m, flush=True)),
+                    source=args.source,
+                    lmp=args.lmp,
+                    launcher=args.launcher,
                 )
             finally:
                 if old is not None:
@@ -302,6 +318,38 @@ def _cmd_probe(args) -> int:
         return 1
     if not args.quiet:
         print(f"{len(logs)} probe logs in {args.dir}/probes")
+    return 0
+
+
+def _cmd_datafiles(args) -> int:
+    from .folder import RunFolder
+    from .launch import LammpsError
+    from .portable import write_data_checkpoints
+
+    _positive("--np", args.np)
+    if not os.path.isdir(args.dir):
+        raise _Usage(f"{args.dir} is not a folder")
+    folder = RunFolder(args.dir)
+    if not folder.run_json.is_file():
+        raise _Usage(f"{args.dir} has no run.json (not a folder written by pyhidem deck)")
+    try:
+        with folder.lock("datafiles", log=lambda m: print(m, file=sys.stderr)):
+            starts = write_data_checkpoints(
+                args.dir,
+                levels=args.level or None,
+                np=args.np,
+                lmp=args.lmp,
+                launcher=args.launcher,
+                progress=(None if args.quiet else lambda m: print(m, flush=True)),
+            )
+    except (LammpsError, FileNotFoundError, ValueError) as exc:
+        _err("datafiles", exc)
+        return 1
+    if not args.quiet:
+        print(
+            f"{len(starts)} data checkpoints in {args.dir}/checkpoints (ckpt.*.data, with ckpt.*.start.lammps); "
+            f"probe from them with: pyhidem probe {args.dir} --from data [--lmp CMD]"
+        )
     return 0
 
 
@@ -459,6 +507,37 @@ def _add_export_parser(sub) -> None:
     x.set_defaults(func=_cmd_export)
 
 
+def _add_probe_parsers(sub) -> None:
+    """``pyhidem probe`` and ``pyhidem datafiles`` (the checkpoints it can start from)."""
+    p = sub.add_parser("probe", help="run the G and eta probes from every checkpoint of a run")
+    p.add_argument("dir")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks per probe")
+    p.add_argument("--jobs", type=int, default=1, help="probes run at the same time (default 1)")
+    p.add_argument("--level", action="append", help="only this checkpoint, e.g. d0.9 (repeatable)")
+    p.add_argument(
+        "--from",
+        dest="source",
+        choices=("restart", "data"),
+        default="restart",
+        help="start from the restart checkpoints (default) or from their data files (pyhidem datafiles)",
+    )
+    _add_engine_arguments(p)
+    p.add_argument("--quiet", action="store_true", help="print nothing but warnings and errors")
+    p.set_defaults(func=_cmd_probe)
+
+    f = sub.add_parser(
+        "datafiles",
+        help="write the checkpoints of a run as LAMMPS data files with the beam state, "
+        "which any LAMMPS version reads (pyhidem probe --from data)",
+    )
+    f.add_argument("dir")
+    f.add_argument("--np", type=int, default=1, help="MPI ranks")
+    f.add_argument("--level", action="append", help="only this checkpoint, e.g. d0.9 (repeatable)")
+    _add_engine_arguments(f)
+    f.add_argument("--quiet", action="store_true", help="print nothing but warnings and errors")
+    f.set_defaults(func=_cmd_datafiles)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``pyhidem`` command line: one subcommand per step (deck, run,
     probe, analyze) and the helpers around them."""
@@ -505,13 +584,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="print nothing but warnings and errors")
     r.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("probe", help="run the G and eta probes from every checkpoint of a run")
-    p.add_argument("dir")
-    p.add_argument("--np", type=int, default=1, help="MPI ranks per probe")
-    p.add_argument("--jobs", type=int, default=1, help="probes run at the same time (default 1)")
-    p.add_argument("--level", action="append", help="only this checkpoint, e.g. d0.9 (repeatable)")
-    p.add_argument("--quiet", action="store_true", help="print nothing but warnings and errors")
-    p.set_defaults(func=_cmd_probe)
+    _add_probe_parsers(sub)
 
     a = sub.add_parser("analyze", help="G(d), eta(d), tau(d) from the probes: rheology.csv/json")
     a.add_argument("dir")

@@ -36,6 +36,12 @@ interior atom, measured on a 15 x 15 x 10 m slab). ``special_bonds lj 0 1 1 coul
 ``read_data`` leaves only the 1-2 list (12 per atom); ``lj 0 1 1`` alone does
 not, as the coul weights stay 0.
 
+Files written by LAMMPS: :func:`read_data` also reads what ``write_data``
+writes in a run with ``bond_style hidem/beam`` -- the plugin's ``HidemBeams``
+section (every beam, intact and broken, with its rest length and end frames)
+and its header lines (:attr:`DataFile.beams`, :attr:`DataFile.breaks`).
+:mod:`pyhidem.portable` turns a run's restart checkpoints into such files.
+
 Ghost atoms: on more than one MPI rank the ghost cutoff (pair cutoff, or
 ``comm_modify cutoff``) must exceed the longest bond, about 1.2 d0 with the
 largest perturbation; a deck with no pair style fails with "Bond atoms ...

@@ -267,8 +267,12 @@ def run_deck(
     variables=None,
     log: str = "log.lammps",
     timeout: float | None = None,
+    lmp: str | Sequence[str] | None = None,
+    launcher: str | None = "mpiexec",
 ) -> str:
-    """Write ``deck`` (unless None) to ``workdir/name`` and run it with ``lmp``.
+    """Write ``deck`` (unless None) to ``workdir/name`` and run it with ``lmp``
+    (``lmp`` and ``launcher`` as :func:`launch_command` takes them: default the
+    wheel's ``lmp`` under its ``mpiexec``).
 
     Returns LAMMPS's screen output. Raises :class:`LammpsError` quoting the
     first ``ERROR`` line if LAMMPS fails (from the screen output, or from the
@@ -287,7 +291,7 @@ def run_deck(
         (workdir / name).write_text(deck)
     env = dict(os.environ)
     env.setdefault("OMP_NUM_THREADS", "1")
-    cmd = launch_command(np, "mpiexec", env=env) + ["-in", name, "-log", str(log)]
+    cmd = launch_command(np, launcher, lmp=lmp, env=env) + ["-in", name, "-log", str(log)]
     for key, value in (variables or {}).items():
         cmd += ["-var", str(key), str(value)]
     if np > 1:

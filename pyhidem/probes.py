@@ -466,7 +466,13 @@ def checkpoints(folder: Path, pattern: str | None = None) -> list[tuple[str, Pat
         m = re.search(r"ckpt\.([de][0-9.]+?)\.restart$", path.name)
         if m:
             out.append((m.group(1), path))
-    return sorted(out, key=lambda x: (x[0][0] == "e", (1 if x[0][0] == "e" else -1) * float(x[0][1:])))
+    return sorted(out, key=lambda x: level_order(x[0]))
+
+
+def level_order(tag: str) -> tuple[bool, float]:
+    """Sort key of a checkpoint's level tag: damage levels (``d0.9``) by d
+    descending, then strain levels (``e0.0005``) by eps_y ascending."""
+    return (tag[0] == "e", (1 if tag[0] == "e" else -1) * float(tag[1:]))
 
 
 def log_path(folder: Path, kind: str, tag: str) -> Path:
@@ -481,10 +487,25 @@ def is_complete(path: Path, kind: str) -> bool:
     return path.exists() and any(m == kind for m in END_MARKER.findall(path.read_text()))
 
 
-def run_probes(folder, np: int = 1, levels=None, progress=print, jobs: int = 1) -> list[Path]:
+def run_probes(
+    folder,
+    np: int = 1,
+    levels=None,
+    progress=print,
+    jobs: int = 1,
+    source: str = "restart",
+    lmp=None,
+    launcher: str = "mpiexec",
+) -> list[Path]:
     """Run every probe of run.json from every checkpoint of the run in
     ``folder`` (or the checkpoints named in ``levels``, e.g. ``["d0.9"]``);
     return the logs.
+
+    ``source``: ``"restart"`` (the restart checkpoints) or ``"data"`` (their
+    data-file form, written by :func:`pyhidem.portable.write_data_checkpoints`,
+    which any LAMMPS version reads). ``lmp``, ``launcher``: the LAMMPS to run
+    and its MPI launcher, as :func:`pyhidem.launch.launch_command` takes them
+    (default the wheel's).
 
     ``jobs`` probes run at the same time, each on ``np`` MPI ranks. Each log is
     written as ``<name>.part`` and moved into place once LAMMPS printed its end
@@ -502,9 +523,23 @@ def run_probes(folder, np: int = 1, levels=None, progress=print, jobs: int = 1) 
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     run = rf.require_run()
     kinds = list(run.get("probes", {}))
-    found = checkpoints(folder, rf.checkpoint_glob(run))
-    if not found:
-        raise FileNotFoundError(f"{folder}: no checkpoints to probe (run `pyhidem run {folder}` first)")
+    decks = {kind: run["probes"][kind]["deck"] for kind in kinds}
+    if source == "restart":
+        found = checkpoints(folder, rf.checkpoint_glob(run))
+        if not found:
+            raise FileNotFoundError(f"{folder}: no checkpoints to probe (run `pyhidem run {folder}` first)")
+    elif source == "data":
+        from .portable import data_checkpoints, data_deck
+
+        found = data_checkpoints(folder)
+        if not found:
+            raise FileNotFoundError(
+                f"{folder}: no data checkpoints to probe (write them with `pyhidem datafiles {folder}`, "
+                "with the LAMMPS that wrote the restart files)"
+            )
+        decks = {kind: data_deck(folder, name) for kind, name in decks.items()}
+    else:
+        raise ValueError(f"source must be 'restart' or 'data', got {source!r}")
     if levels is not None:
         unknown = sorted(set(levels) - {t for t, _ in found})
         if unknown:
@@ -523,9 +558,11 @@ def run_probes(folder, np: int = 1, levels=None, progress=print, jobs: int = 1) 
             None,
             folder,
             np=np,
-            name=run["probes"][kind]["deck"],
+            name=decks[kind],
             log=part.relative_to(folder),
             variables={"ckpt": ckpt.relative_to(folder), "tag": tag},
+            lmp=lmp,
+            launcher=launcher,
         )
         if not is_complete(part, kind):
             raise RuntimeError(f"{part}: the probe ended without its end line (log kept as .part)")

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from beamutil import bar_continue_deck, bar_write_deck, continuation_difference, fcc_commands
-from conftest import run_lmp
+from conftest import cli_command, run_lmp, source_env
 from engineutil import need
 
 from pyhidem.dumps import read_break_log
@@ -233,3 +233,35 @@ def test_data_file_crosses_lammps_versions(tmp_path):
         )
         assert diff["force"] < 1e-10 and diff["torque"] < 1e-10
         assert len(diff["breaks_a"]) >= 20 and diff["breaks_b"] == diff["breaks_a"]
+
+
+def test_probe_from_a_data_file_on_another_lammps(tmp_path, monkeypatch):
+    """The tiny sea-ice run on the wheel (22Jul2025); its d0.9 checkpoint written
+    as a data file (pyhidem datafiles) and probed by LAMMPS 4Feb2025 on 2 Open
+    MPI ranks (pyhidem probe --from data --lmp ... --launcher ...): the stresses
+    of the wheel's probe from the restart file, to the thermo's 10 digits."""
+    from pyhidem.portable import write_data_checkpoints
+    from pyhidem.probes import log_path, probe_table, run_probes
+
+    run = tmp_path / "run"
+    for args in (("deck", "sea-ice", "--size", "tiny", "--out", str(run)), ("run", str(run), "--quiet")):
+        proc = subprocess.run(cli_command(*args), env=source_env(), capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+    run_probes(run, levels=["d0.9"], progress=None)
+    wheel = probe_table(log_path(run, "G", "d0.9"))
+    write_data_checkpoints(run, levels=["d0.9"], progress=None)
+    for key, value in _env().items():
+        if key.startswith("OMPI_") or key == "LAMMPS_PLUGIN_PATH":
+            monkeypatch.setenv(key, value)
+    monkeypatch.delenv("HIDEM_PLUGIN_DIR", raising=False)
+    run_probes(
+        run, np=2, levels=["d0.9"], progress=None, source="data", lmp=str(LMP), launcher=f"{MPIRUN} --allow-run-as-root"
+    )
+    log = log_path(run, "G", "d0.9")
+    assert "LAMMPS (4 Feb 2025)" in log.read_text() and _n_ranks(log.read_text()) == 2
+    ompi = probe_table(log)
+    assert np.array_equal(wheel["Step"], ompi["Step"]) and np.array_equal(wheel["v_damage"], ompi["v_damage"])
+    for key in ("v_sigy", "v_sigx"):
+        rel = np.abs(wheel[key] - ompi[key]).max() / np.abs(wheel[key]).max()
+        print(f"\n[4Feb2025, 2 ranks, from the wheel's data file] {key}: {rel:.2e} of the largest")
+        assert rel < 1e-8
