@@ -76,6 +76,7 @@ add_library(hidemplugin MODULE
   src/hidem_plugin.cpp
   src/bond_hidem_beam.cpp
   src/fix_hidem_beam_store.cpp
+  src/hidem_special.cpp
   src/fix_buoyancy.cpp)
 target_include_directories(hidemplugin PRIVATE "${_lmp_inc}")
 target_compile_definitions(hidemplugin PRIVATE ${LAMMPS_INTEGER_SIZES} LAMMPS_PLUGIN_BUILD)

@@ -245,7 +245,10 @@ def bpm_deck(text: str, scene, style: str, n_bonds: int) -> str:
     * ``bond_style hidem/beam ...`` becomes ``bond_style STYLE smooth no
       overlay/pair yes`` (contacts act between bonded particles too, as with
       hidem/beam under ``special_bonds lj 1 1 1``; no break log), after
-      ``read_data`` (BPM styles need the box);
+      ``read_data`` (BPM styles need the box), and ``special_bonds`` becomes
+      ``lj 1 1 1 coul 1 1 1`` (overlay/pair yes needs those weights; the
+      hidem/beam decks' ``lj 0 1 1`` only skips the contacts of intact beams,
+      whose particles never touch: the same run, tests/test_beam_contacts.py);
     * ``bond_coeff 1|* ... break no`` (settling) gets thresholds that never
       break, the other ``bond_coeff 1`` lines the mapped thresholds (a deck
       with several bond types, strength classes, is refused);
@@ -272,7 +275,9 @@ def bpm_deck(text: str, scene, style: str, n_bonds: int) -> str:
             if held:  # BPM styles need the box: after read_data
                 line += "\n" + held
                 held = None
-        if words[:2] == ["bond_style", "hidem/beam"]:
+        if words[:1] == ["special_bonds"]:
+            line = "special_bonds   lj 1 1 1 coul 1 1 1"
+        elif words[:2] == ["bond_style", "hidem/beam"]:
             line = f"bond_style      {style} smooth no overlay/pair yes"
             if not box:
                 held = line

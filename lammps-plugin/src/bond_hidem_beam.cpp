@@ -714,6 +714,7 @@ void BondHidemBeam::compute(int eflag, int vflag)
                                                             rot_term / limit,
                                                             static_cast<double>(type)};
             store->record_break(rec, tension >= rot_term);
+            store->note_break(tag[ilo], tag[ihi]);
             // how far the criterion rose in this one step: the time-step check
             const double info[FixHidemBeamStore::NRISE - 1] = {
                 static_cast<double>(tag[ilo]), static_cast<double>(tag[ihi]),

@@ -8,6 +8,7 @@
 #include "fix_hidem_beam_store.h"
 
 #include "hidem_math.h"
+#include "hidem_special.h"
 
 #include "atom.h"
 #include "comm.h"
@@ -37,7 +38,7 @@ static constexpr double BIG_RATIO = 1.0e300;
 FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), nslot(0), nmax_alloc(0), ref(nullptr), logfp(nullptr), logevery(100),
     last_flush(-1), overshoot(0.0), rise_sum(0.0), rise_step(0.0), rise_max(0.0), ndata_write(0),
-    ndata_header(-1), ndata_read(0), ndata_kept(0)
+    ndata_header(-1), ndata_read(0), ndata_kept(0), special(nullptr), special_due(false)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix {} command: it takes no arguments", style);
   if (!atom->molecular) error->all(FLERR, "Fix {} requires an atom style with bonds", style);
@@ -57,6 +58,10 @@ FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
   for (int k = 0; k < NRISE; k++) rise_info[k] = 0.0;
   rise_info[5] = -1.0;
   nevery = 1;
+  // a neighbour-list build in the step after breaks, where the contact
+  // lists leave out 1-2 pairs altogether (special_bonds lj 0 coul 0)
+  force_reneighbor = 1;
+  next_reneighbor = -1;
   // data files: two header lines (the beam count, the break counts), one section
   wd_header = 2;
   wd_section = 1;
@@ -71,6 +76,7 @@ FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
   nslot = atom->bond_per_atom;
   maxexchange = 1 + nslot * NDATA;    // Comm sizes its exchange buffers from this
   grow_arrays(atom->nmax);
+  special = new HidemSpecial(lmp);
   atom->add_callback(Atom::GROW);
   atom->add_callback(Atom::RESTART);
 }
@@ -84,6 +90,7 @@ FixHidemBeamStore::~FixHidemBeamStore()
     atom->delete_callback(id, Atom::RESTART);
   }
   memory->destroy(ref);
+  delete special;
   delete[] extlist;
   if (logfp) fclose(logfp);
 }
@@ -92,7 +99,7 @@ FixHidemBeamStore::~FixHidemBeamStore()
 
 int FixHidemBeamStore::setmask()
 {
-  return END_OF_STEP | POST_RUN;
+  return PRE_EXCHANGE | PRE_FORCE | END_OF_STEP | POST_RUN;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -115,6 +122,39 @@ void FixHidemBeamStore::setup(int)
   nstep_breaks = 0;
   rise_sum = rise_step = rise_max = 0.0;
   rise_info[5] = -1.0;
+}
+
+/* ----------------------------------------------------------------------
+   contacts between the particles of beams: at setup, before the neighbour
+   lists are built, the broken beams leave the special lists; after a step
+   with breaks, the new ones do (see hidem_special.h)
+------------------------------------------------------------------------- */
+
+void FixHidemBeamStore::setup_pre_exchange()
+{
+  special->setup();
+  special_due = false;
+}
+
+void FixHidemBeamStore::note_break(tagint a, tagint b)
+{
+  special->note_break(a, b);
+}
+
+void FixHidemBeamStore::pre_exchange()
+{
+  if (special_due && special->mode() == HidemSpecial::REBUILD) {
+    special->update(false);
+    special_due = false;
+  }
+}
+
+void FixHidemBeamStore::pre_force(int)
+{
+  if (special_due && special->mode() == HidemSpecial::FLAGS) {
+    special->update(true);
+    special_due = false;
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -203,6 +243,10 @@ void FixHidemBeamStore::sync_counts()
     nlocal_new[k] = 0;
   }
   nstep_breaks = all[0];
+  if (all[0] > 0 && special->mode() != HidemSpecial::NONE) {
+    special_due = true;
+    if (special->mode() == HidemSpecial::REBUILD) next_reneighbor = update->ntimestep + 1;
+  }
 
   // the mean criterion rise of the step's breaks, fewer than RISE_MINCOUNT
   // counted as that many: a lone beam hit hard in a resolved run does not

@@ -43,6 +43,9 @@ class FixHidemBeamStore : public Fix {
   int setmask() override;
   void init() override;
   void setup(int) override;
+  void setup_pre_exchange() override;
+  void pre_exchange() override;
+  void pre_force(int) override;
   void end_of_step() override;
   void post_run() override;
 
@@ -84,6 +87,8 @@ class FixHidemBeamStore : public Fix {
   void note_rise(double rise, const double *info);
   void set_overshoot(double limit) { overshoot = limit; }
   void note_close_bond(double ratio);
+  // a beam broke (counted on this rank): its particles may touch from the next step
+  void note_break(tagint a, tagint b);
 
  private:
   int nslot;                      // bond slots per atom (atom->bond_per_atom)
@@ -111,6 +116,11 @@ class FixHidemBeamStore : public Fix {
   double close_min;    // smallest rest length / mean diameter among them
 
   void warn_close_bonds();
+
+  // the 1-2 special lists without the broken beams (contacts of intact beams
+  // censored by special_bonds lj 0): updated in the step after breaks
+  class HidemSpecial *special;
+  bool special_due;    // breaks in the last step, not yet in the special lists
 
   // data files. A record read (pass 1 of read_data, before the Bonds) waits
   // in `pending`, under the tag of the atom it belongs to, until read_data
