@@ -245,3 +245,20 @@ def test_section_without_the_fix_keyword_is_an_error(bar, tmp_path):
     section), rather than forming the beams anew from the deformed configuration."""
     err = _read_back(tmp_path, (bar / "mid.data").read_text(), fix="NULL HidemBeams")
     assert "Unknown identifier in data file" in err or "hidem/beam" in err, err
+
+
+def test_restart_in_the_axes_layout_continues_like_its_data_file(tmp_path):
+    """A restart file of the plugin before quaternion references (two body-frame
+    axes per beam end, 14 values a slot: tests/data/axes_layout/) is read into
+    the current layout; it continues as the data file written at the same step
+    (layout-free): the same forces to 1e-10, the same 20+ later breaks."""
+    from pathlib import Path
+
+    src = Path(__file__).parent / "data" / "axes_layout"
+    for start in ("restart", "data"):
+        (tmp_path / start).mkdir()
+        run_lmp(bar_continue_deck(start, str(src / f"mid.{start}")), tmp_path / start)
+    diff = continuation_difference(tmp_path / "data", tmp_path / "restart")
+    print("\n[axes-layout restart vs its data file] " + " ".join(f"{k} {diff[k]:.2e}" for k in ("force", "torque")))
+    assert diff["force"] < TOL and diff["torque"] < TOL
+    assert len(diff["breaks_a"]) >= 20 and diff["breaks_b"] == diff["breaks_a"]

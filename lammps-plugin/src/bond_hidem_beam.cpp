@@ -23,12 +23,15 @@
    transverse 12EI/L^3, coupling 6EI/L^2, bending 4EI/L and 2EI/L, torsion
    GJ/L). Forces and torques below are the exact gradients of U.
 
-   Layout of the work per step: a rotation matrix per particle (rotcache);
-   the references copied in bond-list order at every neighbor build, one
-   array per component (liststore, read with unit-stride loads); bonds in
-   blocks of BLOCK gathered, evaluated by kernel_t() (branch-free,
-   vectorised; broken entries too, their results unused), then fracture,
-   checks and forces scattered.
+   Layout of the work per step: for every bond-list entry its slot in the
+   store, found at every neighbor build (listslot); bonds in blocks of
+   BLOCK gathered (their references copied from the store's slots, which
+   the bond list visits in memory order, into one array per component,
+   bref), evaluated by kernel_t() (branch-free, vectorised; broken entries
+   too, their results unused), then fracture, checks and forces scattered.
+   The references live once, in the store (no bond-list-ordered copy), as
+   one quaternion per end: a beam end's frame in space is its particle's
+   quaternion times it (no rotation matrix per particle either).
 ------------------------------------------------------------------------- */
 
 #include "bond_hidem_beam.h"
@@ -74,10 +77,8 @@ BondHidemBeam::BondHidemBeam(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), width(nullptr), eps_crit(nullptr),
     alpha(nullptr), gamma_n(nullptr), gamma_s(nullptr), gamma_r(nullptr), gamma_t(nullptr),
     breakable(nullptr), rotmode(nullptr), torsion(nullptr), tensmode(nullptr), ea(nullptr),
-    ei(nullptr), gj(nullptr), store(nullptr), liststore(nullptr), listtype(nullptr),
-    listowner(nullptr), listpartner(nullptr), maxlist(0), last_nbondlist(-1),
-    last_bondlist(nullptr), rotcache(nullptr), maxrot(0), logevery(100),
-    overshoot(OVERSHOOT_DEFAULT), r0max(0.0)
+    ei(nullptr), gj(nullptr), store(nullptr), listslot(nullptr), maxlist(0), last_nbondlist(-1),
+    last_bondlist(nullptr), logevery(100), overshoot(OVERSHOOT_DEFAULT), r0max(0.0)
 {
   partial_flag = 1;    // broken bonds are kept with type 0
   writedata = 1;
@@ -91,11 +92,7 @@ BondHidemBeam::BondHidemBeam(LAMMPS *_lmp) :
 BondHidemBeam::~BondHidemBeam()
 {
   delete[] svector;
-  memory->destroy(liststore);
-  memory->destroy(listtype);
-  memory->destroy(listowner);
-  memory->destroy(listpartner);
-  memory->destroy(rotcache);
+  memory->destroy(listslot);
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(youngs);
@@ -195,15 +192,15 @@ void BondHidemBeam::init_reference(double *s, int ilo, int ihi)
   for (int end = 0; end < 2; end++) {
     double q[4] = {quat[ends[end]][0], quat[ends[end]][1], quat[ends[end]][2], quat[ends[end]][3]};
     qnormalize(q);
-    double R[9];
+    double R[9], abody[3], bbody[3], cbody[3];
     quat_rowmajor(q, R);
-    double *abody = &s[end ? FixHidemBeamStore::AHI : FixHidemBeamStore::ALO];
-    double *bbody = abody + 3;
-    // body = R^T space
+    // body = R^T space; the frame as the quaternion of its rotation
     for (int d = 0; d < 3; d++) {
       abody[d] = R[d] * e[0] + R[3 + d] * e[1] + R[6 + d] * e[2];
       bbody[d] = R[d] * t[0] + R[3 + d] * t[1] + R[6 + d] * t[2];
     }
+    cross3(abody, bbody, cbody);
+    qfromcolumns(abody, bbody, cbody, &s[end ? FixHidemBeamStore::QHI : FixHidemBeamStore::QLO]);
   }
   s[FixHidemBeamStore::R0] = L;
   if (L > r0max) r0max = L;
@@ -215,14 +212,14 @@ void BondHidemBeam::init_reference(double *s, int ilo, int ihi)
 /* ----------------------------------------------------------------------
    the beam for nb bonds at once, written for the vectoriser: no branches,
    no calls, every output per bond in its own array. For bond k, ends lo[k]
-   and hi[k] index xb/vb/wb (stride 3) and rot (stride 9, body-to-space,
-   row-major); its reference is list entry base + k (component c at
-   slotbase[c * slotstride + base + k]) and tp[k] its type.
+   and hi[k] index xb/vb/wb (stride 3) and qb (stride 4, the particles'
+   body-to-space quaternions); its reference is list entry base + k
+   (component c at slotbase[c * slotstride + base + k]), tp[k] its type.
 ------------------------------------------------------------------------- */
 
 void BondHidemBeam::kernel(int nb, int base, const double *HIDEM_RESTRICT xb,
                            const double *HIDEM_RESTRICT vb, const double *HIDEM_RESTRICT wb,
-                           const double *HIDEM_RESTRICT rot, int damping)
+                           const double *HIDEM_RESTRICT qb, int damping)
 {
   // one bond type in the block (the usual case): its parameters are loop
   // constants instead of a gather per bond
@@ -230,21 +227,21 @@ void BondHidemBeam::kernel(int nb, int base, const double *HIDEM_RESTRICT xb,
   for (int k = 1; k < nb; k++) uniform &= (btype[k] == btype[0]);
   if (damping) {
     if (uniform)
-      kernel_t<1, 1>(nb, base, xb, vb, wb, rot);
+      kernel_t<1, 1>(nb, base, xb, vb, wb, qb);
     else
-      kernel_t<1, 0>(nb, base, xb, vb, wb, rot);
+      kernel_t<1, 0>(nb, base, xb, vb, wb, qb);
   } else {
     if (uniform)
-      kernel_t<0, 1>(nb, base, xb, vb, wb, rot);
+      kernel_t<0, 1>(nb, base, xb, vb, wb, qb);
     else
-      kernel_t<0, 0>(nb, base, xb, vb, wb, rot);
+      kernel_t<0, 0>(nb, base, xb, vb, wb, qb);
   }
 }
 
 template <int DAMPING, int UNIFORM>
 void BondHidemBeam::kernel_t(int nb, int base, const double *HIDEM_RESTRICT xb,
                              const double *HIDEM_RESTRICT vb, const double *HIDEM_RESTRICT wb,
-                             const double *HIDEM_RESTRICT rot)
+                             const double *HIDEM_RESTRICT qb)
 {
   const int *lo = blo, *hi = bhi, *tp = btype;
   // reference component c of bond k at sb[c * st + base + k]: unit-stride loads
@@ -273,37 +270,16 @@ void BondHidemBeam::kernel_t(int nb, int base, const double *HIDEM_RESTRICT xb,
     const double L0inv = 1.0 / L0;
     const double ka = ea_[t] * L0inv, kb = ei_[t] * L0inv, kt = gj_[t] * L0inv;
 
-    // nodal triads (a = material bond axis, b, c = a x b) of both ends
-    const int ri = 9 * i, rj = 9 * j;
-    const int al0 = LALO * st + so_k, ah0 = LAHI * st + so_k;
-    const double alx =
-        rot[ri + 0] * sb[al0] + rot[ri + 1] * sb[al0 + 1 * st] + rot[ri + 2] * sb[al0 + 2 * st];
-    const double aly =
-        rot[ri + 3] * sb[al0] + rot[ri + 4] * sb[al0 + 1 * st] + rot[ri + 5] * sb[al0 + 2 * st];
-    const double alz =
-        rot[ri + 6] * sb[al0] + rot[ri + 7] * sb[al0 + 1 * st] + rot[ri + 8] * sb[al0 + 2 * st];
-    const double blx = rot[ri + 0] * sb[al0 + 3 * st] + rot[ri + 1] * sb[al0 + 4 * st] +
-        rot[ri + 2] * sb[al0 + 5 * st];
-    const double bly = rot[ri + 3] * sb[al0 + 3 * st] + rot[ri + 4] * sb[al0 + 4 * st] +
-        rot[ri + 5] * sb[al0 + 5 * st];
-    const double blz = rot[ri + 6] * sb[al0 + 3 * st] + rot[ri + 7] * sb[al0 + 4 * st] +
-        rot[ri + 8] * sb[al0 + 5 * st];
-    const double clx = aly * blz - alz * bly, cly = alz * blx - alx * blz,
-                 clz = alx * bly - aly * blx;
-    const double ahx =
-        rot[rj + 0] * sb[ah0] + rot[rj + 1] * sb[ah0 + 1 * st] + rot[rj + 2] * sb[ah0 + 2 * st];
-    const double ahy =
-        rot[rj + 3] * sb[ah0] + rot[rj + 4] * sb[ah0 + 1 * st] + rot[rj + 5] * sb[ah0 + 2 * st];
-    const double ahz =
-        rot[rj + 6] * sb[ah0] + rot[rj + 7] * sb[ah0 + 1 * st] + rot[rj + 8] * sb[ah0 + 2 * st];
-    const double bhx = rot[rj + 0] * sb[ah0 + 3 * st] + rot[rj + 1] * sb[ah0 + 4 * st] +
-        rot[rj + 2] * sb[ah0 + 5 * st];
-    const double bhy = rot[rj + 3] * sb[ah0 + 3 * st] + rot[rj + 4] * sb[ah0 + 4 * st] +
-        rot[rj + 5] * sb[ah0 + 5 * st];
-    const double bhz = rot[rj + 6] * sb[ah0 + 3 * st] + rot[rj + 7] * sb[ah0 + 4 * st] +
-        rot[rj + 8] * sb[ah0 + 5 * st];
-    const double chx = ahy * bhz - ahz * bhy, chy = ahz * bhx - ahx * bhz,
-                 chz = ahx * bhy - ahy * bhx;
+    // nodal triads (a = material bond axis, b, c = a x b) of both ends: the
+    // particle's quaternion times the end's reference quaternion
+    double alx, aly, alz, blx, bly, blz, clx, cly, clz;
+    double ahx, ahy, ahz, bhx, bhy, bhz, chx, chy, chz;
+    qtriad(qb[4 * i], qb[4 * i + 1], qb[4 * i + 2], qb[4 * i + 3], sb[LQLO * st + so_k],
+           sb[(LQLO + 1) * st + so_k], sb[(LQLO + 2) * st + so_k], sb[(LQLO + 3) * st + so_k], alx,
+           aly, alz, blx, bly, blz, clx, cly, clz);
+    qtriad(qb[4 * j], qb[4 * j + 1], qb[4 * j + 2], qb[4 * j + 3], sb[LQHI * st + so_k],
+           sb[(LQHI + 1) * st + so_k], sb[(LQHI + 2) * st + so_k], sb[(LQHI + 3) * st + so_k], ahx,
+           ahy, ahz, bhx, bhy, bhz, chx, chy, chz);
 
     // axial
     const double dL = L - L0;
@@ -441,7 +417,7 @@ void BondHidemBeam::kernel_t(int nb, int base, const double *HIDEM_RESTRICT xb,
    rotation measure of bond k of the last kernel call (rad)
 ------------------------------------------------------------------------- */
 
-double BondHidemBeam::block_dtheta(int k, int base, int type, const double *rot)
+double BondHidemBeam::block_dtheta(int k, int base, int type, const double *qb)
 {
   const double theta = (out.cs[k] > 0.99) ? out.ths[k] : std::atan2(out.sn[k], out.cs[k]);
   if (rotmode[type] == ROT_ANGLE) return theta;
@@ -449,15 +425,12 @@ double BondHidemBeam::block_dtheta(int k, int base, int type, const double *rot)
   // theta n, with n in the lo end's nodal frame turned into space by N_lo
   const double sc = (out.sn[k] > 0.0) ? theta / out.sn[k] : 1.0;
   const double v1 = sc * out.s1[k], v2 = sc * out.s2[k], v3 = sc * out.s3[k];
-  const double *R = rot + 9 * blo[k];
-  double a0[6];
-  for (int c = 0; c < 6; c++) a0[c] = slotbase[(LALO + c) * slotstride + base + k];
+  const double *q = qb + 4 * blo[k];
+  double r[4];
+  for (int c = 0; c < 4; c++) r[c] = slotbase[(LQLO + c) * slotstride + base + k];
   double a[3], b[3], c[3];
-  for (int d = 0; d < 3; d++) {
-    a[d] = R[3 * d] * a0[0] + R[3 * d + 1] * a0[1] + R[3 * d + 2] * a0[2];
-    b[d] = R[3 * d] * a0[3] + R[3 * d + 1] * a0[4] + R[3 * d + 2] * a0[5];
-  }
-  cross3(a, b, c);
+  qtriad(q[0], q[1], q[2], q[3], r[0], r[1], r[2], r[3], a[0], a[1], a[2], b[0], b[1], b[2], c[0],
+         c[1], c[2]);
   double m = 0.0;
   for (int d = 0; d < 3; d++) m = std::fmax(m, std::fabs(v1 * a[d] + v2 * b[d] + v3 * c[d]));
   return m;
@@ -510,8 +483,8 @@ double BondHidemBeam::verlet_bound(int type, double L0, int i, int j) const
 }
 
 /* ----------------------------------------------------------------------
-   copy the reference of bondlist entry n from its owner's bond slot into
-   the bondlist-ordered store, giving the slot a reference if it has none
+   the store slot of bondlist entry n (its owner's bond slot), giving the
+   slot a reference if it has none
 ------------------------------------------------------------------------- */
 
 void BondHidemBeam::fill_list_entry(int n)
@@ -522,16 +495,8 @@ void BondHidemBeam::fill_list_entry(int n)
   const int type = bondlist[n][2];
   const int i1 = bondlist[n][0];
   const int i2 = bondlist[n][1];
-  listtype[n] = type;
-  listowner[n] = tag[i1];
-  listpartner[n] = -1;
-  if (type <= 0) {
-    // not evaluated, but the kernel runs over it: a harmless reference
-    static const double unit[FixHidemBeamStore::NDATA] = {1.0, -1.0, 1.0, 0.0, 0.0, 0.0, 1.0,
-                                                          0.0, 1.0,  0.0, 0.0, 0.0, 1.0, 0.0};
-    pack_list_entry(unit, liststore + n, maxlist);
-    return;
-  }
+  listslot[n] = -1;
+  if (type <= 0) return;    // not evaluated (the kernel runs over it on a unit reference)
 
   const int m = find_slot(i1, i2, type);
   if (m < 0)
@@ -559,8 +524,7 @@ void BondHidemBeam::fill_list_entry(int n)
       }
     }
   }
-  pack_list_entry(s, liststore + n, maxlist);
-  listpartner[n] = tag[i2];
+  listslot[n] = m;
 }
 
 /* ----------------------------------------------------------------------
@@ -571,9 +535,9 @@ void BondHidemBeam::fill_list_entry(int n)
 void BondHidemBeam::pack_list_entry(const double *s, double *entry, int stride)
 {
   entry[LR0 * stride] = s[FixHidemBeamStore::R0];
-  for (int d = 0; d < 6; d++) {
-    entry[(LALO + d) * stride] = s[FixHidemBeamStore::ALO + d];
-    entry[(LAHI + d) * stride] = s[FixHidemBeamStore::AHI + d];
+  for (int d = 0; d < 4; d++) {
+    entry[(LQLO + d) * stride] = s[FixHidemBeamStore::QLO + d];
+    entry[(LQHI + d) * stride] = s[FixHidemBeamStore::QHI + d];
   }
 }
 
@@ -591,7 +555,6 @@ void BondHidemBeam::compute(int eflag, int vflag)
   tagint *tag = atom->tag;
   int **bond_type = atom->bond_type;
   const int nlocal = atom->nlocal;
-  const int nall = nlocal + atom->nghost;
   const int newton_bond = force->newton_bond;
   const int can_break = (update->setupflag == 0);
 
@@ -602,20 +565,8 @@ void BondHidemBeam::compute(int eflag, int vflag)
   // the kernel), refreshed whenever LAMMPS rebuilds the bond list
   if (nbondlist > maxlist) {
     maxlist = nbondlist + nbondlist / 4 + 16;
-    // the kernel indexes the reference with an int (vectorises): c * maxlist + n
-    if (static_cast<bigint>(maxlist) * LDATA > MAXSMALLINT)
-      error->one(
-          FLERR,
-          "Bond hidem/beam: {} bonds on one MPI rank are more than it can index; use more ranks",
-          nbondlist);
-    memory->destroy(liststore);
-    memory->destroy(listtype);
-    memory->destroy(listowner);
-    memory->destroy(listpartner);
-    memory->create(listowner, maxlist, "hidem/beam:listowner");
-    memory->create(listpartner, maxlist, "hidem/beam:listpartner");
-    memory->create(liststore, static_cast<bigint>(maxlist) * LDATA, "hidem/beam:liststore");
-    memory->create(listtype, maxlist, "hidem/beam:listtype");
+    memory->destroy(listslot);
+    memory->create(listslot, maxlist, "hidem/beam:listslot");
     last_nbondlist = -1;
   }
   // (neighbor->ago is 0 in the step of a neighbor build, setups included; the
@@ -626,41 +577,50 @@ void BondHidemBeam::compute(int eflag, int vflag)
     last_bondlist = bondlist;
   }
 
-  // rotation matrix of every particle, once per step (each is used by ~12 bond ends)
-  if (nall > maxrot) {
-    maxrot = nall + nall / 4 + 16;
-    memory->destroy(rotcache);
-    memory->create(rotcache, 9 * maxrot, "hidem/beam:rot");
-  }
-  for (int i = 0; i < nall; i++) quat_rowmajor(quat[i], &rotcache[9 * i]);
-
   int damping = 0;
   for (int t = 1; t <= atom->nbondtypes; t++)
     if (setflag[t] &&
         (gamma_n[t] != 0.0 || gamma_s[t] != 0.0 || gamma_r[t] != 0.0 || gamma_t[t] != 0.0))
       damping = 1;
-  slotbase = liststore;
-  slotstride = maxlist;
+  slotbase = &bref[0][0];
+  slotstride = BLOCK;
+  int **bond_atom_type = bond_type;
+  tagint **bond_atom = atom->bond_atom;
+  int *num_bond = atom->num_bond;
+  // the reference of a broken entry: not evaluated, but the kernel runs over it
+  static const double unit[FixHidemBeamStore::NDATA] = {1.0, -1.0, 1.0, 0.0, 0.0,
+                                                        0.0, 1.0,  0.0, 0.0, 0.0};
   const double *xb = x[0];
   const double *vb = damping ? atom->v[0] : xb;
   const double *wb = damping ? atom->omega[0] : xb;
+  const double *qbase = quat[0];
 
   for (int n0 = 0; n0 < nbondlist; n0 += BLOCK) {
     const int n1 = (n0 + BLOCK < nbondlist) ? n0 + BLOCK : nbondlist;
 
-    // gather: check that list entry n still describes bond n (other commands
-    // may rebuild the bond list between neighbor builds), lo/hi by tag. The
-    // kernel runs over every entry, broken ones included (their results are
-    // not used), so that the reference streams in without gathers
+    // gather: check that the slot of list entry n still holds bond n (other
+    // commands may rebuild the bond list between neighbor builds), lo/hi by
+    // tag, the references into the block. The kernel runs over every entry,
+    // broken ones included (their results are not used)
     const int nb = n1 - n0;
     for (int k = 0; k < nb; k++) {
       const int n = n0 + k;
       const int type = bondlist[n][2];
       const int i1 = bondlist[n][0];
       const int i2 = bondlist[n][1];
-      // the entry is the bond (owner tag, partner tag, type) it was filled for
-      if (type > 0 && (listtype[n] != type || listowner[n] != tag[i1] || listpartner[n] != tag[i2]))
+      int m = listslot[n];
+      if (type > 0 &&
+          (m < 0 || m >= num_bond[i1] || bond_atom[i1][m] != tag[i2] ||
+           bond_atom_type[i1][m] != type)) {
         fill_list_entry(n);
+        m = listslot[n];
+      }
+      const double *s = (type > 0) ? store->slot(i1, m) : unit;
+      bref[LR0][k] = s[FixHidemBeamStore::R0];
+      for (int d = 0; d < 4; d++) {
+        bref[LQLO + d][k] = s[FixHidemBeamStore::QLO + d];
+        bref[LQHI + d][k] = s[FixHidemBeamStore::QHI + d];
+      }
       int ilo = i1, ihi = i2;
       if (tag[i2] < tag[i1]) {
         ilo = i2;
@@ -668,12 +628,12 @@ void BondHidemBeam::compute(int eflag, int vflag)
       }
       blo[k] = ilo;
       bhi[k] = ihi;
-      // a broken entry keeps the type it was filled with (one type per block
-      // stays one), or 0, whose parameters are all zero
-      btype[k] = (type > 0) ? type : (listtype[n] > 0 ? listtype[n] : 0);
+      // a broken entry takes the type of the entry before it (one type per
+      // block stays one), or 0, whose parameters are all zero
+      btype[k] = (type > 0) ? type : (k > 0 ? btype[k - 1] : 0);
     }
 
-    kernel(nb, n0, xb, vb, wb, rotcache, damping);
+    kernel(nb, 0, xb, vb, wb, qbase, damping);
 
     // scatter: fracture, checks, forces, tallies
     for (int k = 0; k < nb; k++) {
@@ -687,7 +647,7 @@ void BondHidemBeam::compute(int eflag, int vflag)
       // fracture: dL + alpha |dtheta| > eps_c L0 (tension signed; max(dL,0)
       // with tension positive), in the step it happens
       if (can_break && out.brk[k]) {
-        const double dtheta = block_dtheta(k, n0, type, rotcache);
+        const double dtheta = block_dtheta(k, 0, type, qbase);
         const double tension = (tensmode[type] == TENSION_POSITIVE && out.dl[k] < 0.0) ? 0.0
                                                                                        : out.dl[k];
         const double limit = eps_crit[type] * L0;
@@ -1164,13 +1124,15 @@ double BondHidemBeam::single(int type, double /*rsq*/, int i, int j, double &ffo
     ihi = i;
   }
   // the kernel on a block of one bond, on copies of the two particles
-  double xb[6], zero[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, rot[18];
+  double xb[6], zero[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, qq[8];
   for (int d = 0; d < 3; d++) {
     xb[d] = atom->x[ilo][d];
     xb[3 + d] = atom->x[ihi][d];
   }
-  quat_rowmajor(atom->quat[ilo], rot);
-  quat_rowmajor(atom->quat[ihi], rot + 9);
+  for (int d = 0; d < 4; d++) {
+    qq[d] = atom->quat[ilo][d];
+    qq[4 + d] = atom->quat[ihi][d];
+  }
   blo[0] = 0;
   bhi[0] = 1;
   btype[0] = type;
@@ -1180,10 +1142,10 @@ double BondHidemBeam::single(int type, double /*rsq*/, int i, int j, double &ffo
   const int saved_stride = slotstride;
   slotbase = entry;
   slotstride = 1;
-  kernel(1, 0, xb, zero, zero, rot, 0);
+  kernel(1, 0, xb, zero, zero, qq, 0);
 
   const double L = out.l0[0] + out.dl[0];
-  const double dtheta = block_dtheta(0, 0, type, rot);
+  const double dtheta = block_dtheta(0, 0, type, qq);
   slotbase = saved;
   slotstride = saved_stride;
   double fh[3] = {out.fh[0][0], out.fh[1][0], out.fh[2][0]};
@@ -1217,8 +1179,6 @@ void *BondHidemBeam::extract(const char *str, int &dim)
 double BondHidemBeam::memory_usage()
 {
   double bytes = Bond::memory_usage();
-  bytes +=
-      static_cast<double>(maxlist) * (LDATA * sizeof(double) + sizeof(int) + 2 * sizeof(tagint));
-  bytes += static_cast<double>(maxrot) * 9 * sizeof(double);
+  bytes += static_cast<double>(maxlist) * sizeof(int);
   return bytes;
 }

@@ -58,24 +58,21 @@ class BondHidemBeam : public Bond {
   double *ea, *ei, *gj;
 
   FixHidemBeamStore *store;
-  // the reference of every bondlist entry, in bondlist order (only what the
-  // kernel reads: LDATA doubles per bond), and the bond it was filled for
-  // (type, owner and partner tags, in their own compact arrays) so that an
-  // entry left stale by a change of the list is caught and refilled
-  static constexpr int LR0 = 0, LALO = 1, LAHI = 7, LDATA = 13;
-  double *liststore;
-  int *listtype;
-  tagint *listowner, *listpartner;
+  // for every bondlist entry, its bond slot in the owner's (i1's) slots of
+  // the store (-1: broken), checked against the atom's bond list at each
+  // use; the kernel reads the references of a block gathered from the
+  // slots into bref (component c of block bond k at bref[c][k])
+  static constexpr int LR0 = 0, LQLO = 1, LQHI = 5, LDATA = 9;
+  int *listslot;
   int maxlist;
   int last_nbondlist;
   int **last_bondlist;
-  double *rotcache;    // body-to-space rotation matrix of every particle, this step
-  int maxrot;
 
   // bonds are evaluated in blocks: gathered, computed by a vectorisable
   // kernel into per-bond arrays, then scattered
   static constexpr int BLOCK = 128;
   int blo[BLOCK], bhi[BLOCK], btype[BLOCK];
+  double bref[LDATA][BLOCK];
   const double
       *slotbase;    // reference component c of list entry n at slotbase[c * slotstride + n]
   int slotstride;
@@ -99,11 +96,11 @@ class BondHidemBeam : public Bond {
   static void pack_list_entry(const double *slot, double *entry, int stride);
   void init_reference(double *s, int ilo, int ihi);
   void kernel(int nb, int base, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
-              const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT rot, int damping);
+              const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT qb, int damping);
   template <int DAMPING, int UNIFORM>
   void kernel_t(int nb, int base, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
-                const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT rot);
-  double block_dtheta(int k, int base, int type, const double *rot);
+                const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT qb);
+  double block_dtheta(int k, int base, int type, const double *qb);
   double step_rise(int k, int type) const;
   double verlet_bound(int type, double L0, int i, int j) const;
 };

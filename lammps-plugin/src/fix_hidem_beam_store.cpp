@@ -484,9 +484,34 @@ void FixHidemBeamStore::unpack_restart(int nlocal, int nth)
   double **extra = atom->extra;
   int m = 0;
   for (int k = 0; k < nth; k++) m += static_cast<int>(extra[nlocal][m]);
+  const int len = static_cast<int>(extra[nlocal][m]);
   const int nb = static_cast<int>(extra[nlocal][m + 1]);
+  const double *in = &extra[nlocal][m + 2];
   set_arrays(nlocal);
-  std::memcpy(ref[nlocal], &extra[nlocal][m + 2], sizeof(double) * std::min(nb, nslot) * NDATA);
+  const int per = (nb > 0) ? (len - 2) / nb : NDATA;
+  if (per == NDATA) {
+    std::memcpy(ref[nlocal], in, sizeof(double) * std::min(nb, nslot) * NDATA);
+  } else if (per == NDATA_AXES && len - 2 == nb * NDATA_AXES) {
+    // an earlier version's layout: each end's axes a, b become its quaternion
+    for (int k = 0; k < std::min(nb, nslot); k++) {
+      const double *o = in + k * NDATA_AXES;
+      double *s = &ref[nlocal][k * NDATA];
+      if (!(o[R0] > 0.0)) continue;    // not formed yet: stays zero
+      s[R0] = o[R0];
+      s[PARTNER] = o[PARTNER];
+      for (int e = 0; e < 2; e++) {
+        const double *a = o + (e ? AHI_AXES : ALO_AXES), *b = a + 3;
+        double c[3];
+        cross3(a, b, c);
+        qfromcolumns(a, b, c, s + (e ? QHI : QLO));
+      }
+    }
+  } else {
+    error->one(FLERR,
+               "Fix {}: restart file: atom {} has {} values for its {} beams, a layout this "
+               "version does not know (written by a newer plugin?)",
+               style, atom->tag[nlocal], len - 2, nb);
+  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -585,22 +610,16 @@ int FixHidemBeamStore::data_record(int i, int m, double *row) const
                "ghost; its reference frame cannot be written (communication cutoff shorter than "
                "the beam?)",
                style, other, self, other);
-  // end frames: the lower-tag end's axes are at ALO, the other's at AHI
+  // end frames in space: the particle's orientation times the body-frame
+  // reference (the lower-tag end's at QLO, the other's at QHI)
   const int ends[2] = {i, j};
   for (int e = 0; e < 2; e++) {
     const bool lower = (atom->tag[ends[e]] < atom->tag[ends[1 - e]]);
-    const double *abody = &s[lower ? ALO : AHI], *bbody = abody + 3;
     double q[4] = {atom->quat[ends[e]][0], atom->quat[ends[e]][1], atom->quat[ends[e]][2],
                    atom->quat[ends[e]][3]};
     qnormalize(q);
-    double r1[3], r2[3], r3[3], a[3], b[3], c[3];
-    qcolumns(q, r1, r2, r3);
-    for (int d = 0; d < 3; d++) {
-      a[d] = r1[d] * abody[0] + r2[d] * abody[1] + r3[d] * abody[2];
-      b[d] = r1[d] * bbody[0] + r2[d] * bbody[1] + r3[d] * bbody[2];
-    }
-    cross3(a, b, c);
-    qfromcolumns(a, b, c, &row[4 + 4 * e]);
+    qmul(q, &s[lower ? QLO : QHI], &row[4 + 4 * e]);
+    qnormalize(&row[4 + 4 * e]);
   }
   return 1;
 }
@@ -835,12 +854,10 @@ void FixHidemBeamStore::apply_pending(int i)
       s[PARTNER] = static_cast<double>(other);
       // identity orientation: the body frame is the space frame
       const bool lower = self < other;
-      double qe[4], c3[3];
       for (int e = 0; e < 2; e++) {
-        std::copy(&rec[r + 3 + 4 * e], &rec[r + 7 + 4 * e], qe);
-        qnormalize(qe);
-        double *a = &s[(e == 0) == lower ? ALO : AHI];
-        qcolumns(qe, a, a + 3, c3);
+        double *q = &s[(e == 0) == lower ? QLO : QHI];
+        std::copy(&rec[r + 3 + 4 * e], &rec[r + 7 + 4 * e], q);
+        qnormalize(q);
       }
     }
   }

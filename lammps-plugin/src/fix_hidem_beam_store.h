@@ -27,10 +27,14 @@ namespace LAMMPS_NS {
 class FixHidemBeamStore : public Fix {
  public:
   // layout of one bond slot: rest length (0 = not initialised yet), partner
-  // tag, then for the lower-tag and the higher-tag end the bond frame's
-  // first two axes (chord a, perpendicular b) in that particle's body frame
-  static constexpr int NDATA = 14;
-  static constexpr int R0 = 0, PARTNER = 1, ALO = 2, AHI = 8;
+  // tag, then for the lower-tag and the higher-tag end the bond frame (chord
+  // a, perpendicular b, c = a x b) in that particle's body frame, as the unit
+  // quaternion (w x y z) whose rotation matrix has the columns a, b, c
+  static constexpr int NDATA = 10;
+  static constexpr int R0 = 0, PARTNER = 1, QLO = 2, QHI = 6;
+  // restart files of earlier plugin versions hold axes a and b of each end
+  // instead (14 values per slot): still read
+  static constexpr int NDATA_AXES = 14, ALO_AXES = 2, AHI_AXES = 8;
   // one break record: step, tag_lo, tag_hi, x, y, z, strain, dtheta,
   // tension term / (eps_c L0), rotation term / (eps_c L0), bond type
   static constexpr int NRECORD = 11;
@@ -117,11 +121,6 @@ class FixHidemBeamStore : public Fix {
 
   void warn_close_bonds();
 
-  // the 1-2 special lists without the broken beams (contacts of intact beams
-  // censored by special_bonds lj 0): updated in the step after breaks
-  class HidemSpecial *special;
-  bool special_due;    // breaks in the last step, not yet in the special lists
-
   // data files. A record read (pass 1 of read_data, before the Bonds) waits
   // in `pending`, under the tag of the atom it belongs to, until read_data
   // gives that atom its bonds and calls set_arrays (data_fix_compute_variable)
@@ -137,6 +136,11 @@ class FixHidemBeamStore : public Fix {
   void parse_data_line(char *line, tagint id_offset);
   void apply_pending(int i);
   void check_data_read();
+
+  // the 1-2 special lists without the broken beams (contacts of intact beams
+  // censored by special_bonds lj 0): updated in the step after breaks
+  class HidemSpecial *special;
+  bool special_due;    // breaks in the last step, not yet in the special lists
 
   void sync_counts();
   void stop_overshoot(bigint nbreaks);

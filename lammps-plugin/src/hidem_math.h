@@ -51,6 +51,50 @@ inline void qcolumns(const double *q, double *c1, double *c2, double *c3)
   c3[2] = 1.0 - 2.0 * (xx + yy);
 }
 
+// the frame (columns a, b, c of the rotation matrix) of the product q r of
+// unit quaternions q = (qw, qx, qy, qz) and r: the reference frame r of a
+// beam end turned into space by its particle's orientation q. Scalar in and
+// out, so that it inlines into the bond kernel's vectorised loop
+inline void qtriad(double qw, double qx, double qy, double qz, double rw, double rx, double ry,
+                   double rz, double &ax, double &ay, double &az, double &bx, double &by,
+                   double &bz, double &cx, double &cy, double &cz)
+{
+  const double w = qw * rw - qx * rx - qy * ry - qz * rz;
+  const double x = qw * rx + qx * rw + qy * rz - qz * ry;
+  const double y = qw * ry - qx * rz + qy * rw + qz * rx;
+  const double z = qw * rz + qx * ry - qy * rx + qz * rw;
+  const double x2 = x + x, y2 = y + y, z2 = z + z;
+  const double xx = x * x2, yy = y * y2, zz = z * z2;
+  const double xy = x * y2, xz = x * z2, yz = y * z2, wx = w * x2, wy = w * y2, wz = w * z2;
+  ax = 1.0 - (yy + zz);
+  ay = xy + wz;
+  az = xz - wy;
+  bx = xy - wz;
+  by = 1.0 - (xx + zz);
+  bz = yz + wx;
+  cx = xz + wy;
+  cy = yz - wx;
+  cz = 1.0 - (xx + yy);
+}
+
+// q a conjugate: the inverse rotation
+inline void qconj(const double *q, double *out)
+{
+  out[0] = q[0];
+  out[1] = -q[1];
+  out[2] = -q[2];
+  out[3] = -q[3];
+}
+
+// Hamilton product out = a b (out may not alias a or b)
+inline void qmul(const double *a, const double *b, double *out)
+{
+  out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+  out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+  out[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+  out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+}
+
 // unit quaternion of the rotation whose matrix has columns c1, c2, c3 (an
 // orthonormal right-handed frame): the inverse of qcolumns, to rounding
 // (Shepperd's choice of the largest of w, x, y, z to divide by)
