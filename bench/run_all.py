@@ -28,6 +28,7 @@ BENCHES = [
     ("bench_features.py", [], "features.md"),
     ("bench_longrun.py", [], "longrun.md"),
     ("bench_scaling.py", [], "scaling.md"),
+    ("bench_layout.py", [], "layout.md"),
 ]
 
 
