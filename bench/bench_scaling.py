@@ -79,7 +79,7 @@ def measure(L: float, ranks: int, tmp: Path, strains: tuple[float, float] = (1e-
         "steps": steps,
         "cpu_s": d_cpu,
         "atom_steps_per_core_s": n * steps / d_cpu,
-        "bytes_per_particle": cpu[long][1] * ranks * 1e6 / n,
+        "bytes_per_particle": cpu[long][1] * ranks * 1048576 / n,  # LAMMPS prints Mbytes of 2^20
     }
 
 
