@@ -34,7 +34,9 @@ void HidemSpecial::setup()
                "Bond hidem/beam: special_bonds lj {} {} {} censors the contacts of intact beams "
                "and of their neighbours' neighbours; a broken beam's particles are taken out of "
                "each other's 1-2 list, which needs 1-3 and 1-4 weights of 1: use special_bonds "
-               "lj 0 1 1 coul 0 1 1 (or lj 1 1 1 for contacts between all particles)",
+               "lj 0 1 1 coul 1 1 1 (bonded pairs kept in the neighbour list, skipped) or "
+               "lj 0 1 1 coul 0 1 1 (left out of it), or lj 1 1 1 (contacts between all "
+               "particles)",
                force->special_lj[1], force->special_lj[2], force->special_lj[3]);
   const int nlocal = atom->nlocal;
 
