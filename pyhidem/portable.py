@@ -101,18 +101,14 @@ def write_data_checkpoints(folder, levels=None, np: int = 1, lmp=None, launcher:
     """
     from .folder import RunFolder
     from .launch import run_deck
-    from .probes import checkpoints
+    from .probes import checkpoints, select_levels
 
     rf = RunFolder(folder)
     run = rf.require_run()
     found = checkpoints(rf.path, rf.checkpoint_glob(run))
     if not found:
         raise FileNotFoundError(f"{rf.path}: no restart checkpoints (run `pyhidem run {rf.path}` first)")
-    if levels is not None:
-        unknown = sorted(set(levels) - {t for t, _ in found})
-        if unknown:
-            raise ValueError(f"{rf.path}: no checkpoint for level(s) {unknown}; have {[t for t, _ in found]}")
-        found = [(t, p) for t, p in found if t in levels]
+    found = select_levels(found, levels, rf.path)
     name, text = _probe_deck(rf.path, run)
     deck_name = "checkpoint_data.lammps"
     (rf.path / deck_name).write_text(_convert_deck(_head(text, name)))

@@ -475,6 +475,17 @@ def level_order(tag: str) -> tuple[bool, float]:
     return (tag[0] == "e", (1 if tag[0] == "e" else -1) * float(tag[1:]))
 
 
+def select_levels(found: list[tuple[str, Path]], levels, folder) -> list[tuple[str, Path]]:
+    """The (tag, path) pairs of ``found`` whose tag is in ``levels`` (all of
+    them if ``levels`` is None); a ValueError names any level not found."""
+    if levels is None:
+        return found
+    unknown = sorted(set(levels) - {t for t, _ in found})
+    if unknown:
+        raise ValueError(f"{folder}: no checkpoint for level(s) {unknown}; have {[t for t, _ in found]}")
+    return [(t, p) for t, p in found if t in levels]
+
+
 def log_path(folder: Path, kind: str, tag: str) -> Path:
     """The log of probe ``kind`` from checkpoint ``tag``, in the folder's ``probes/``."""
     from .folder import RunFolder
@@ -540,11 +551,7 @@ def run_probes(
         decks = {kind: data_deck(folder, name) for kind, name in decks.items()}
     else:
         raise ValueError(f"source must be 'restart' or 'data', got {source!r}")
-    if levels is not None:
-        unknown = sorted(set(levels) - {t for t, _ in found})
-        if unknown:
-            raise ValueError(f"{folder}: no checkpoint for level(s) {unknown}; have {[t for t, _ in found]}")
-        found = [(t, p) for t, p in found if t in levels]
+    found = select_levels(found, levels, folder)
     rf.probe_dir.mkdir(exist_ok=True)
     tasks = [(kind, tag, ckpt) for tag, ckpt in found for kind in kinds]
 

@@ -528,8 +528,8 @@ void BondHidemBeam::fill_list_entry(int n)
 }
 
 /* ----------------------------------------------------------------------
-   the part of a bond slot the kernel reads, into the list layout (component
-   c at entry[c * stride])
+   the part of a bond slot the kernel reads, into its layout (component c
+   at entry[c * stride]: a block's bref, or a single entry)
 ------------------------------------------------------------------------- */
 
 void BondHidemBeam::pack_list_entry(const double *s, double *entry, int stride)
@@ -584,7 +584,6 @@ void BondHidemBeam::compute(int eflag, int vflag)
       damping = 1;
   slotbase = &bref[0][0];
   slotstride = BLOCK;
-  int **bond_atom_type = bond_type;
   tagint **bond_atom = atom->bond_atom;
   int *num_bond = atom->num_bond;
   // the reference of a broken entry: not evaluated, but the kernel runs over it
@@ -610,17 +609,11 @@ void BondHidemBeam::compute(int eflag, int vflag)
       const int i2 = bondlist[n][1];
       int m = listslot[n];
       if (type > 0 &&
-          (m < 0 || m >= num_bond[i1] || bond_atom[i1][m] != tag[i2] ||
-           bond_atom_type[i1][m] != type)) {
+          (m < 0 || m >= num_bond[i1] || bond_atom[i1][m] != tag[i2] || bond_type[i1][m] != type)) {
         fill_list_entry(n);
         m = listslot[n];
       }
-      const double *s = (type > 0) ? store->slot(i1, m) : unit;
-      bref[LR0][k] = s[FixHidemBeamStore::R0];
-      for (int d = 0; d < 4; d++) {
-        bref[LQLO + d][k] = s[FixHidemBeamStore::QLO + d];
-        bref[LQHI + d][k] = s[FixHidemBeamStore::QHI + d];
-      }
+      pack_list_entry((type > 0) ? store->slot(i1, m) : unit, &bref[0][k], BLOCK);
       int ilo = i1, ihi = i2;
       if (tag[i2] < tag[i1]) {
         ilo = i2;
