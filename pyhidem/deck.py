@@ -312,12 +312,13 @@ def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False)
     for sub in (rf.path, rf.restart_dir, rf.checkpoint_dir):
         sub.mkdir(parents=True, exist_ok=True)
     ice = _build_body(scene)
+    diameter = scene.d0 * (1 - 2 * scene.perturbation)  # the particles' (also the contact cutoff)
     margin = np.array([[0.3 * scene.lx + 2 * scene.d0] * 2, [2 * scene.d0] * 2, [max(ice.H, 5 * scene.d0)] * 2])
     info = write_data(
         rf.data_file,
         ice.body,
         margin=margin,
-        diameter=scene.d0 * (1 - 2 * scene.perturbation),
+        diameter=diameter,
         bond_type=_bond_types(scene, len(ice.body.bonds)),
     )
     fp = _footprint(ice.body.positions, ice.h)
@@ -328,6 +329,7 @@ def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False)
         "compression_physics",
         contacts=_contacts_block(scene),
         skin=0.1 * scene.d0,
+        binsize=diameter + 0.1 * scene.d0,
         dt=sch.dt,
         floating=_floating_block(scene),
     ).rstrip()
