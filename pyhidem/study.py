@@ -9,7 +9,8 @@ size). The cost is printed before anything runs; above an hour of wall time the
 command needs ``--yes``.
 
 Every number of the report comes from the members' own files (``rheology.json``,
-the thermo log, the dumps); the paper's values are :data:`PAPER`.
+the thermo log, the dumps); the paper's values are :data:`PAPER` (sea ice) and
+:data:`PAPER_ICE_SHELF`.
 """
 
 from __future__ import annotations
@@ -43,6 +44,17 @@ PAPER = {
     "spectrum_slope": (-1.0, "1"),
 }
 
+#: what the paper says of the ice shelf (SPEC.md section 5): the drop of eta about one
+#: order of magnitude smaller than sea ice's, more damage needed to reach the transition
+#: (d_frac below sea ice's 0.74); no other number. A value of None has no paper value to
+#: compare with (the report says so); ``d_frac_below`` is the bound the shelf's d_frac
+#: should lie under
+PAPER_ICE_SHELF = {
+    **{k: (None, unit) for k, (_, unit) in PAPER.items()},
+    "eta_drop_orders": (4.0, "orders of magnitude"),
+    "d_frac_below": (PAPER["d_frac"][0], "1 (relative to the intact beams)"),
+}
+
 
 @dataclass(frozen=True)
 class Member:
@@ -66,6 +78,8 @@ class Study:
     name: str
     purpose: str
     members: tuple
+    #: the paper's values this study is compared with
+    paper: dict = field(default_factory=lambda: dict(PAPER))
 
 
 def _sea_ice(L: float) -> Member:
@@ -96,6 +110,23 @@ STUDIES = {
         "sea-ice-size",
         "the sea-ice-rate scene at L = 50, 100 and 200 m: the finite-size trend",
         (_sea_ice(50), _sea_ice(100), _sea_ice(200)),
+    ),
+    # the ice-shelf demo scene (1 km, 100-200 m thick, d0 = 20 m, 26,040 particles) at the
+    # study's rate: the cost model gives it 1.0 core-hour against sea-ice-rate's 1.6 (3.0
+    # measured), the largest of the sizes tried (240, 400, 600, 800, 1000 m) near that
+    # cost; atom dumps every 3,200 steps (14.4 s at its 4.5e-3 s step), as sea ice's
+    "ice-shelf-rate": Study(
+        "ice-shelf-rate",
+        "ice shelf 1 km x 1 km, 100-200 m thick, d0 = 20 m, at the study's rate (2.8e-5 1/s) to 2 % strain",
+        (
+            Member(
+                "L1000",
+                "ice-shelf",
+                "demo",
+                {"strain_rate": STUDY_RATE, "strain_max": 0.02, "dump_every": 3200},
+            ),
+        ),
+        paper=PAPER_ICE_SHELF,
     ),
 }
 
@@ -473,7 +504,7 @@ def summarize(study: Study, root) -> dict:
     """The summary of every member of ``study`` under ``root`` (analysed ones;
     the others are listed as not run)."""
     root = Path(root)
-    out = {"study": study.name, "purpose": study.purpose, "paper": PAPER, "members": []}
+    out = {"study": study.name, "purpose": study.purpose, "paper": study.paper, "members": []}
     for m in study.members:
         folder = root / m.name
         if _stage_done(folder, "analyze"):
@@ -494,11 +525,33 @@ def _fmt(v, unit: str = "") -> str:
 def _verdict_close(value, paper, tol_abs=None, factor=None) -> str:
     if value is None or not math.isfinite(value):
         return "not measured"
+    if paper is None:
+        return "measured (no paper value)"
     if tol_abs is not None:
         ok, how = abs(value - paper) <= tol_abs, f"within {tol_abs:.2g}"
     else:
         ok, how = paper / factor <= value <= paper * factor, f"within a factor {factor:g}"
     return f"agrees ({how})" if ok else f"differs (not {how})"
+
+
+def _pv(P: dict, key: str, spec: str = "g") -> str:
+    """The paper's value of ``key`` as text, "-" where the paper gives none."""
+    return "-" if P.get(key) is None else format(P[key], spec)
+
+
+def _ratio(value, P: dict, key: str) -> str:
+    """This run over the paper, "-" where either is missing."""
+    return _fmt(value / P[key]) if value is not None and P.get(key) else "-"
+
+
+def _d_frac_row(d, tr: dict, P: dict) -> tuple:
+    run = _fmt(d) + (f" (d = {tr['d_before']:.3g} of all beams)" if d is not None else "")
+    name = "d_frac (relative to the intact beams)"
+    below = P.get("d_frac_below")
+    if P.get("d_frac") is None and below is not None:
+        verdict = "not measured" if d is None else ("agrees (below it)" if d < below else "differs (not below it)")
+        return (name, f"< {below:g} (more damage than sea ice)", run, "-", verdict)
+    return (name, _pv(P, "d_frac"), run, _ratio(d, P, "d_frac"), _verdict_close(d, P.get("d_frac"), tol_abs=0.1))
 
 
 def _est(fit: dict, *keys) -> tuple[float, float] | None:
@@ -518,26 +571,20 @@ def _transition_rows(m: dict, P: dict) -> list[tuple]:
     g = m.get("G_intact_over_d", {})
     gv = g.get("value") if g.get("status") == "resolved" else None
     rows = [
-        (
-            "d_frac (relative to the intact beams)",
-            f"{P['d_frac']:g}",
-            _fmt(d) + (f" (d = {tr['d_before']:.3g} of all beams)" if d is not None else ""),
-            _fmt(d / P["d_frac"]) if d is not None else "-",
-            _verdict_close(d, P["d_frac"], tol_abs=0.1),
-        ),
+        _d_frac_row(d, tr, P),
         (
             "intact G/d (Pa)",
-            f"{P['G_intact_over_d']:.3g}",
+            _pv(P, "G_intact_over_d", ".3g"),
             f"{gv:.3g} +- {g['uncertainty']:.2g} ({g['n']} levels)" if gv else g.get("reason", "-"),
-            _fmt(gv / P["G_intact_over_d"]) if gv else "-",
-            _verdict_close(gv, P["G_intact_over_d"], factor=3),
+            _ratio(gv, P, "G_intact_over_d"),
+            _verdict_close(gv, P.get("G_intact_over_d"), factor=3),
         ),
     ]
     if tr.get("orders") is None:
         return rows + [
             (
                 "eta drop at the transition (orders)",
-                f"~{P['eta_drop_orders']:g}",
+                f"~{_pv(P, 'eta_drop_orders')}",
                 tr.get("reason", "no transition"),
                 "-",
                 "not measured",
@@ -548,9 +595,9 @@ def _transition_rows(m: dict, P: dict) -> list[tuple]:
     rows.append(
         (
             "eta drop at the transition (orders)",
-            f"~{P['eta_drop_orders']:g}",
+            f"~{_pv(P, 'eta_drop_orders')}",
             f"{'>= ' if lb else ''}{o:.2f} (eta before {tr['eta_before_status']}, after {tr['eta_after_status']})",
-            _fmt(o / P["eta_drop_orders"]),
+            _ratio(o, P, "eta_drop_orders"),
             verdict,
         )
     )
@@ -576,18 +623,20 @@ def _after_rows(m: dict, P: dict) -> list[tuple]:
         "resolved": f"{_fmt(tv)} ({tau.get('n')} levels)",
         "lower_bound": f">= {_fmt(tv)} (bound, {tau.get('n')} levels)",
     }.get(tau.get("status"), tau.get("reason", "-"))
-    tverd = "not measured"
+    tverd, tp = "not measured", P.get("tau_after_s")
     if tau.get("status") == "resolved":
-        tverd = _verdict_close(tv, P["tau_after_s"], factor=3)
+        tverd = _verdict_close(tv, tp, factor=3)
+    elif tau.get("status") == "lower_bound" and tp is not None:
+        tverd = "bound consistent" if tv <= 3 * tp else "bound above 3 x the paper"
     elif tau.get("status") == "lower_bound":
-        tverd = "bound consistent" if tv <= 3 * P["tau_after_s"] else "bound above 3 x the paper"
+        tverd = "bounded (no paper value)"
     n_res, n_ub = a.get("G_resolved_levels", 0), a.get("G_upper_bound_levels", 0)
     return [
         (
             "eta/G after fragmentation (s)",
-            f"{P['tau_after_s']:g}",
+            _pv(P, "tau_after_s"),
             ttxt,
-            _fmt(tv / P["tau_after_s"]) if tv else "-",
+            _ratio(tv, P, "tau_after_s"),
             tverd,
         ),
         (
@@ -611,16 +660,16 @@ def _fit_rows(m: dict, P: dict) -> list[tuple]:
         e = _est(fit, *path) if fit.get("status") == "fitted" else None
         note = (fit.get("notes") or {}).get(path[0], "")
         if e is not None and "only bounded" in note:
-            rows.append((name, f"{P[key]:g}", f"only bounded: {note}", "-", "not measured"))
+            rows.append((name, _pv(P, key), f"only bounded: {note}", "-", "not measured"))
             continue
         if e is None or e[0] is None:
             rows.append(
-                (name, f"{P[key]:g}", f"{fit.get('status')}: {fit.get('reason') or 'no value'}", "-", "not measured")
+                (name, _pv(P, key), f"{fit.get('status')}: {fit.get('reason') or 'no value'}", "-", "not measured")
             )
         else:
             v, err = e
             rows.append(
-                (name, f"{P[key]:g}", f"{v:.3g} +- {_fmt(err)}", _fmt(v / P[key]), _verdict_close(v, P[key], factor=2))
+                (name, _pv(P, key), f"{v:.3g} +- {_fmt(err)}", _ratio(v, P, key), _verdict_close(v, P[key], factor=2))
             )
     return rows
 
@@ -637,28 +686,29 @@ def _fragment_rows(m: dict, P: dict) -> list[tuple]:
     ):
         f = fr.get(key, {})
         if f.get("status") != "resolved":
-            rows.append((name, f"{P[pk]:g}", f.get("reason", fr.get("reason", "-")), "-", "not measured"))
+            rows.append((name, _pv(P, pk), f.get("reason", fr.get("reason", "-")), "-", "not measured"))
             continue
-        tol = max(2 * f["uncertainty"], 0.15 * abs(P[pk]))
+        tol = max(2 * f["uncertainty"], 0.15 * abs(P[pk])) if P.get(pk) is not None else None
         rows.append(
             (
                 name,
-                f"{P[pk]:g}",
+                _pv(P, pk),
                 f"{f['value']:.3g} +- {f['uncertainty']:.2g}",
-                _fmt(f["value"] / P[pk]),
+                _ratio(f["value"], P, pk),
                 _verdict_close(f["value"], P[pk], tol_abs=tol),
             )
         )
     return rows
 
 
-def _rows_of(m: dict) -> list[tuple[str, str, str, str, str]]:
-    """(quantity, paper, this run, ratio, verdict) of one member."""
-    P = {k: v[0] for k, v in PAPER.items()}
+def _rows_of(m: dict, paper: dict) -> list[tuple[str, str, str, str, str]]:
+    """(quantity, paper, this run, ratio, verdict) of one member against ``paper``
+    (a study's: name -> (value or None, unit))."""
+    P = {k: v[0] for k, v in paper.items()}
     return _transition_rows(m, P) + _after_rows(m, P) + _fit_rows(m, P) + _fragment_rows(m, P)
 
 
-def _member_section(m: dict) -> list[str]:
+def _member_section(m: dict, paper: dict) -> list[str]:
     if m.get("status") == "not run":
         return [f"### {m['member']} (L = {m['L_m']:g} m): not run", ""]
     lines = [
@@ -673,7 +723,7 @@ def _member_section(m: dict) -> list[str]:
         "| quantity | paper | this run | ratio | verdict |",
         "|---|---|---|---|---|",
     ]
-    lines += [f"| {q} | {p} | {r} | {x} | {v} |" for q, p, r, x, v in _rows_of(m)]
+    lines += [f"| {q} | {p} | {r} | {x} | {v} |" for q, p, r, x, v in _rows_of(m, paper)]
     fr = m.get("fragments", {})
     if "window_s" in fr:
         lines += [
@@ -751,7 +801,7 @@ def write_report(summary: dict, path) -> Path:
         "",
     ]
     for m in summary["members"]:
-        lines += _member_section(m)
+        lines += _member_section(m, summary.get("paper") or PAPER)
     lines += _size_trend(summary["members"])
     lines += _differences(summary["members"])
     path = Path(path)

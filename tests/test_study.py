@@ -95,3 +95,36 @@ def test_tiny_study_end_to_end_resumes_and_reports_its_own_numbers(tmp_path):
     assert kept == rj
     assert not any("run on" in ln or "to probe" in ln for ln in again)
     assert any("(done)" in ln for ln in again)
+
+
+def test_the_ice_shelf_is_compared_with_what_the_paper_says_of_it():
+    """The committed sea-ice-rate member read against the ice shelf's paper values:
+    its eta drop against about 4 orders, its d_frac against the bound below sea
+    ice's 0.74, and every quantity the paper gives no number for shown as "-",
+    with no verdict of agreement or disagreement."""
+    from pathlib import Path
+
+    summary = json.loads((Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate/summary.json").read_text())
+    (m,) = summary["members"]
+    sea = {r[0]: r for r in S._rows_of(m, S.PAPER)}
+    shelf = {r[0]: r for r in S._rows_of(m, S.PAPER_ICE_SHELF)}
+    assert sea.keys() == shelf.keys()
+    d_frac = shelf["d_frac (relative to the intact beams)"]
+    below = m["d_frac_rel"] < 0.74
+    assert d_frac[1].startswith("< 0.74") and d_frac[4] == ("agrees (below it)" if below else "differs (not below it)")
+    drop = shelf["eta drop at the transition (orders)"]
+    assert drop[1] == "~4" and float(drop[3]) == pytest.approx(m["transition"]["orders"] / 4.0, rel=5e-3)
+    tau = "eta/G after fragmentation (s)"
+    assert sea[tau][1] == "10" and shelf[tau][1] == "-" and shelf[tau][3] == "-"
+    unvalued = [row for row in shelf.values() if row[1] == "-"]
+    assert len(unvalued) >= 8
+    for q, _paper, _run, ratio, verdict in unvalued:
+        assert ratio == "-" and not verdict.startswith(("agrees", "differs")), q
+
+
+def test_ice_shelf_rate_is_the_shelf_demo_scene_at_the_study_rate(tmp_path):
+    (member,) = S.STUDIES["ice-shelf-rate"].members
+    scene = member.scene()
+    assert (scene.preset, scene.lx, scene.ly, scene.d0) == ("ice-shelf", 1000.0, 1000.0, 20.0)
+    assert scene.strain_rate == S.STUDY_RATE and scene.strain_max == 0.02
+    assert S.STUDIES["ice-shelf-rate"].paper is S.PAPER_ICE_SHELF
