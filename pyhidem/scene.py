@@ -466,9 +466,7 @@ class Scene(Settable):
         # (0.0067 eps_c) 0.41 MPa and d 0.22 after the avalanche. So the bound is
         # at most the study's rate, and not shown to be converged even there (a
         # warning: tests and smoke runs load fast on purpose)
-        reach = min(max(self.lx, self.ly), 5.0 * self.thickness)
-        t_reach = reach / self.wave_speed
-        per_crossing = self.strain_rate * t_reach / self.eps_c
+        reach, t_reach, per_crossing = self.strain_per_crossing()
         if per_crossing > QUASI_STATIC_STRAIN_PER_CROSSING * (1 + 1e-9):
             bound = QUASI_STATIC_STRAIN_PER_CROSSING * self.eps_c / t_reach
             warnings.warn(
@@ -481,6 +479,15 @@ class Scene(Settable):
                 DynamicLoadingWarning,
                 stacklevel=4,
             )
+
+    def strain_per_crossing(self) -> tuple[float, float, float]:
+        """(reach in m, its elastic transit in s, strain added in that transit in
+        units of eps_c): a fracture's reach is the scene, at most 5 thicknesses;
+        quasi-static fracture needs the last one small (the study's rate gives
+        :data:`QUASI_STATIC_STRAIN_PER_CROSSING` in the demo scene)."""
+        reach = min(max(self.lx, self.ly), 5.0 * self.thickness)
+        t_reach = reach / self.wave_speed
+        return reach, t_reach, self.strain_rate * t_reach / self.eps_c
 
     def _validate_probes(self) -> None:
         """Checkpoints and probe settings."""

@@ -18,10 +18,13 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from .scene import QUASI_STATIC_STRAIN_PER_CROSSING
 
 __all__ = ["Member", "Study", "STUDIES", "PAPER", "study_cost", "run_study", "summarize", "write_report"]
 
@@ -459,9 +462,15 @@ def _member_summary(m: Member, folder: Path) -> dict:
     d_init = run["n_bonds"] / max(1, run["n_bonds"] + run["n_bonds_left_out"])
     tr = rj.get("transition") or {}
     rec = _member_record(folder)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = m.scene()
+    reach, _, per_crossing = scene.strain_per_crossing()
     s = {
         "member": m.name,
-        "L_m": m.scene().lx,
+        "L_m": scene.lx,
+        "reach_m": reach,
+        "strain_per_crossing_eps_c": per_crossing,
         "particles": run["n_atoms"],
         "d_init": d_init,
         "run_wall_s": rec.get("run_wall_s"),
@@ -761,6 +770,15 @@ def _differences(members: list[dict]) -> list[str]:
             f"**{m['member']}**: the scene is {m['L_m']:g} m wide, {10000.0 / m['L_m']:.0f}x smaller than the "
             "paper's 10 km, so d_frac, the drop and the band width are finite-size values."
         ]
+        pc = m.get("strain_per_crossing_eps_c")
+        if pc is not None and pc > QUASI_STATIC_STRAIN_PER_CROSSING * (1 + 1e-9):
+            bits.append(
+                f"Its loading adds {pc:.2g} eps_c of strain while an elastic wave crosses its "
+                f"{m['reach_m']:.3g} m reach, {pc / QUASI_STATIC_STRAIN_PER_CROSSING:.1f}x the "
+                f"{QUASI_STATIC_STRAIN_PER_CROSSING:g} of the study's rate in the 50 m sea-ice scene: its fracture is "
+                "more dynamic (sea ice at 7x its rate peaked 3.4x higher and pulverised), so its peak, its "
+                "damage after the avalanche and its rubble's eta and G are not rate-converged."
+            )
         if tr.get("orders_is_lower_bound"):
             bits.append(
                 f"The drop of eta is a lower bound ({tr['orders']:.2f} orders): eta before the transition is "

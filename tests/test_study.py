@@ -128,3 +128,22 @@ def test_ice_shelf_rate_is_the_shelf_demo_scene_at_the_study_rate(tmp_path):
     assert (scene.preset, scene.lx, scene.ly, scene.d0) == ("ice-shelf", 1000.0, 1000.0, 20.0)
     assert scene.strain_rate == S.STUDY_RATE and scene.strain_max == 0.02
     assert S.STUDIES["ice-shelf-rate"].paper is S.PAPER_ICE_SHELF
+
+
+def test_a_member_loaded_faster_per_wave_crossing_than_sea_ice_is_said_to_be_dynamic():
+    """The report's differences name a loading more dynamic than the study's rate
+    in the 50 m sea-ice scene (as the ice shelf's is, 1 km at the same rate), with
+    the factor, and say nothing of it for a member at that criterion."""
+    from pathlib import Path
+
+    from pyhidem.scene import QUASI_STATIC_STRAIN_PER_CROSSING as Q
+
+    (m,) = json.loads((Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate/summary.json").read_text())[
+        "members"
+    ]
+    _, _, shelf = S.STUDIES["ice-shelf-rate"].members[0].scene().strain_per_crossing()
+    fast = dict(m, strain_per_crossing_eps_c=shelf, reach_m=500.0)
+    slow = dict(m, strain_per_crossing_eps_c=Q, reach_m=50.0)
+    text = " ".join(S._differences([fast]))
+    assert f"{shelf / Q:.1f}x" in text and "not rate-converged" in text and shelf / Q > 5
+    assert "not rate-converged" not in " ".join(S._differences([slow]))
