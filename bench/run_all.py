@@ -29,6 +29,7 @@ BENCHES = [
     ("bench_longrun.py", [], "longrun.md"),
     ("bench_scaling.py", [], "scaling.md"),
     ("bench_layout.py", [], "layout.md"),
+    ("bench_memory.py", ["--sizes", "100", "300", "770"], "memory.md"),
 ]
 
 
