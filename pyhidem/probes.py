@@ -608,6 +608,41 @@ def probe_table(log_path) -> dict[str, np.ndarray]:
     return out
 
 
+#: the largest lateral strain |eps_x| at a checkpoint for its probes to measure the
+#: biaxial test: twice the largest axial strain the presets load to (1 %). Beyond
+#: it the ice has spread (or been pushed) sideways more than it was compressed: the
+#: confining pressure, which acts on the x-edge particles, no longer bounds it (once
+#: their beams broke, those particles are free: the rubble flows out between them,
+#: or they are pushed through it), and what the probes measure is that state's
+#: response, not the ice's under its confinement
+LATERAL_STRAIN_MAX = 0.02
+
+
+def checkpoint_lateral_strain(log_path) -> float:
+    """eps_x of the checkpoint a probe continued: the first thermo row of its log
+    (before any x hold), nan when the log has none."""
+    from .dumps import merge_thermo, parse_thermo
+
+    blocks = [b for b in parse_thermo(Path(log_path).read_text()) if "v_epsx" in b]
+    if not blocks:
+        return float("nan")
+    return float(np.asarray(merge_thermo(blocks[:1], ("v_epsx",))["v_epsx"], dtype=float)[0])
+
+
+def unconfined(m: Measurement, eps_x: float) -> Measurement:
+    """``m`` made unresolved because the checkpoint's lateral strain ``eps_x``
+    exceeds :data:`LATERAL_STRAIN_MAX` (what was measured is kept in its info)."""
+    what = "spread sideways" if eps_x < 0 else "was pushed together sideways"
+    reason = (
+        f"the x edges no longer confined the ice: at the checkpoint it had {what} by |eps_x| = {abs(eps_x):.3g} "
+        f"(more than {LATERAL_STRAIN_MAX:g}, twice the presets' largest axial strain); the confining pressure "
+        "acts on the x-edge particles, which had broken free, so the probe measured that state, not the "
+        "biaxial test"
+    )
+    info = {**m.info, "eps_x_at_checkpoint": eps_x, "value_as_measured": m.value, "status_as_measured": m.status}
+    return unresolved(reason, **info)
+
+
 _INSTANT = re.compile(r"^PROBE G inst strain (\S+) splus (\S+) sminus (\S+)", re.M)
 
 

@@ -37,12 +37,14 @@ from pathlib import Path
 import numpy as np
 
 from .probes import (
+    LATERAL_STRAIN_MAX,
     LOWER_BOUND,
     RESOLVED,
     UNRESOLVED,
     UPPER_BOUND,
     Measurement,
     better_G,
+    checkpoint_lateral_strain,
     checkpoints,
     is_complete,
     log_path,
@@ -52,6 +54,7 @@ from .probes import (
     measure_G_affine,
     measure_G_tail,
     run_probes,
+    unconfined,
     unresolved,
 )
 
@@ -188,11 +191,15 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
         G = better_G(G, tail, "the G probe", "unloaded after the slow loading")
     G_ref = G.value if G.resolved else G_aff.value
     if "creep" in probes:
-        return ProbeResult(
-            tag, d, G, G_aff, measure_eta_creep(log_path(folder, "creep", tag), probes["creep"], d_tolerance=d_tol)
-        )
-    eta = measure_eta_rate(log_path(folder, "eta", tag), probes["eta"], G_ref, d_tolerance=d_tol)
-    eta2 = measure_eta_rate(log_path(folder, "eta2", tag), probes["eta2"], G_ref, d_tolerance=d_tol)
+        eta = measure_eta_creep(log_path(folder, "creep", tag), probes["creep"], d_tolerance=d_tol)
+        eta2 = None
+    else:
+        eta = measure_eta_rate(log_path(folder, "eta", tag), probes["eta"], G_ref, d_tolerance=d_tol)
+        eta2 = measure_eta_rate(log_path(folder, "eta2", tag), probes["eta2"], G_ref, d_tolerance=d_tol)
+    eps_x = checkpoint_lateral_strain(g_log)
+    if abs(eps_x) > LATERAL_STRAIN_MAX:
+        G, eta = unconfined(G, eps_x), unconfined(eta, eps_x)
+        eta2 = unconfined(eta2, eps_x) if eta2 is not None else None
     return ProbeResult(tag, d, G, G_aff, eta, eta2)
 
 

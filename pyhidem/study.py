@@ -114,19 +114,21 @@ STUDIES = {
         "the sea-ice-rate scene at L = 50, 100 and 200 m: the finite-size trend",
         (_sea_ice(50), _sea_ice(100), _sea_ice(200)),
     ),
-    # the ice-shelf demo scene (1 km, 100-200 m thick, d0 = 20 m, 26,040 particles) at the
-    # study's rate: the cost model gives it 1.0 core-hour against sea-ice-rate's 1.6 (3.0
-    # measured), the largest of the sizes tried (240, 400, 600, 800, 1000 m) near that
-    # cost; atom dumps every 3,200 steps (14.4 s at its 4.5e-3 s step), as sea ice's
+    # the ice-shelf demo scene (1 km, d0 = 20 m) at the study's rate: the cost model gives
+    # it 1.0 core-hour against sea-ice-rate's 1.6 (3.0 measured), the largest of the sizes
+    # tried (240, 400, 600, 800, 1000 m) near that cost. Uniformly 100 m thick, as the
+    # shelf's tiny scene: with the demo's keels to 200 m the body broke under its own
+    # buoyancy as it was loaded (d = 0.76 at eps_y = 7e-5, 0.50 at 5.6e-4, measured);
+    # atom dumps every 3,200 steps (14.4 s at its 4.5e-3 s step), as sea ice's
     "ice-shelf-rate": Study(
         "ice-shelf-rate",
-        "ice shelf 1 km x 1 km, 100-200 m thick, d0 = 20 m, at the study's rate (2.8e-5 1/s) to 2 % strain",
+        "ice shelf 1 km x 1 km, 100 m thick, d0 = 20 m, at the study's rate (2.8e-5 1/s) to 2 % strain",
         (
             Member(
                 "L1000",
                 "ice-shelf",
                 "demo",
-                {"strain_rate": STUDY_RATE, "strain_max": 0.02, "dump_every": 3200},
+                {"strain_rate": STUDY_RATE, "strain_max": 0.02, "dump_every": 3200, "thickness_max": None},
             ),
         ),
         paper=PAPER_ICE_SHELF,

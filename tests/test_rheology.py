@@ -314,3 +314,59 @@ def test_figure4_without_any_resolved_G(tmp_path):
         eta_lower=np.array([True, True, False, False]),
     )
     assert path.stat().st_size > 10_000
+
+
+def _shift_eps_x(log: Path, shift: float) -> None:
+    """Add ``shift`` to the v_epsx column of every thermo row of a probe log."""
+    out, col = [], None
+    for line in log.read_text().splitlines():
+        words = line.split()
+        if "v_epsx" in words:
+            col = words.index("v_epsx")
+        elif col is not None and len(words) > col and words[0].isdigit():
+            try:
+                words[col] = repr(float(words[col]) + shift)
+                line = " ".join(words)
+            except ValueError:
+                col = None
+        else:
+            col = None if words[:2] == ["Loop", "time"] else col
+        out.append(line)
+    log.write_text("\n".join(out) + "\n")
+
+
+def test_a_level_whose_ice_left_its_x_edges_is_unresolved_not_a_value(tmp_path):
+    """The same probe logs with the whole eps_x column moved by -0.3 (the ice spread
+    30 % sideways before the checkpoint, as the demo's rubble did, 24-53 %) and by
+    +0.01 (within LATERAL_STRAIN_MAX): differences and rates are unchanged, so every
+    measurement is the same, but at -0.3 G and both etas of that level are unresolved,
+    saying why and keeping what was measured; the other levels are untouched."""
+    from pyhidem.probes import LATERAL_STRAIN_MAX
+
+    scene = preset("sea-ice", "tiny", eps_c=1.0, alpha=0.0, strain_max=8e-4, checkpoint_strain_every=2.5e-4)
+    write_scene(scene, tmp_path)
+    run_deck(None, tmp_path)
+    run_probes(tmp_path, progress=None)
+    before = {r.level: r for r in analyze(tmp_path, fit=False)}
+    assert 0.01 < LATERAL_STRAIN_MAX < 0.3
+    for kind in ("G", "eta", "eta2"):
+        _shift_eps_x(tmp_path / "probes" / f"{kind}.e0.0005.log", -0.3)
+        _shift_eps_x(tmp_path / "probes" / f"{kind}.e0.00075.log", 0.01)
+    after = {r.level: r for r in analyze(tmp_path, fit=False)}
+    assert after.keys() == before.keys()
+    for level, row in after.items():
+        old = before[level]
+        pairs = [(row.G, old.G), (row.eta, old.eta), (row.eta2, old.eta2)]
+        if level != "e0.0005":
+            for new, was in pairs:
+                assert (new.status, new.reason) == (was.status, was.reason)
+                assert new.value == pytest.approx(was.value, rel=1e-9, nan_ok=True)
+            continue
+        for new, was in pairs:
+            assert new.status == UNRESOLVED and "no longer confined" in new.reason and "0.3" in new.reason
+            assert new.info["status_as_measured"] == was.status
+            assert new.info["value_as_measured"] == pytest.approx(was.value, rel=1e-9, nan_ok=True)
+            assert new.info["eps_x_at_checkpoint"] == pytest.approx(
+                was.info.get("eps_x_at_checkpoint", 0.0) - 0.3, abs=0.01
+            )
+        assert row.tau.status == UNRESOLVED
