@@ -609,12 +609,14 @@ def probe_table(log_path) -> dict[str, np.ndarray]:
 
 
 #: the largest lateral strain |eps_x| at a checkpoint for its probes to measure the
-#: biaxial test: twice the largest axial strain the presets load to (1 %). Beyond
-#: it the ice has spread (or been pushed) sideways more than it was compressed: the
-#: confining pressure, which acts on the x-edge particles, no longer bounds it (once
-#: their beams broke, those particles are free: the rubble flows out between them,
-#: or they are pushed through it), and what the probes measure is that state's
-#: response, not the ice's under its confinement
+#: biaxial test: twice the largest axial strain the presets load to (1 %). Beyond it
+#: the ice has spread (or been pushed together) sideways more than it was compressed:
+#: the confinement did not hold it, its width, thickness and the areas the stresses
+#: are taken over are off from the test's by that much, and what the probes measure
+#: is that state's response, not the ice's under its confinement (measured: the demo's
+#: rubble spread 24-53 % against its 1.06 kPa, with the x edges pushed as particles or
+#: moved as one piston face alike; the 1 km shelf's free edge particles crossed its
+#: rubble, eps_x +3.3)
 LATERAL_STRAIN_MAX = 0.02
 
 
@@ -632,12 +634,12 @@ def checkpoint_lateral_strain(log_path) -> float:
 def unconfined(m: Measurement, eps_x: float) -> Measurement:
     """``m`` made unresolved because the checkpoint's lateral strain ``eps_x``
     exceeds :data:`LATERAL_STRAIN_MAX` (what was measured is kept in its info)."""
-    what = "spread sideways" if eps_x < 0 else "was pushed together sideways"
+    what = "spread sideways" if eps_x < 0 else "been pushed together sideways"
     reason = (
-        f"the x edges no longer confined the ice: at the checkpoint it had {what} by |eps_x| = {abs(eps_x):.3g} "
-        f"(more than {LATERAL_STRAIN_MAX:g}, twice the presets' largest axial strain); the confining pressure "
-        "acts on the x-edge particles, which had broken free, so the probe measured that state, not the "
-        "biaxial test"
+        f"the confinement did not hold the ice: at the checkpoint it had {what} by |eps_x| = {abs(eps_x):.3g} "
+        f"(more than {LATERAL_STRAIN_MAX:g}, twice the presets' largest axial strain), so its width, thickness "
+        "and stress areas were off from the biaxial test's by that much: the probe measured that state, not "
+        "the ice under its confinement"
     )
     info = {**m.info, "eps_x_at_checkpoint": eps_x, "value_as_measured": m.value, "status_as_measured": m.status}
     return unresolved(reason, **info)

@@ -363,7 +363,7 @@ def test_a_level_whose_ice_left_its_x_edges_is_unresolved_not_a_value(tmp_path):
                 assert new.value == pytest.approx(was.value, rel=1e-9, nan_ok=True)
             continue
         for new, was in pairs:
-            assert new.status == UNRESOLVED and "no longer confined" in new.reason and "0.3" in new.reason
+            assert new.status == UNRESOLVED and "did not hold the ice" in new.reason and "0.3" in new.reason
             assert new.info["status_as_measured"] == was.status
             assert new.info["value_as_measured"] == pytest.approx(was.value, rel=1e-9, nan_ok=True)
             assert new.info["eps_x_at_checkpoint"] == pytest.approx(
