@@ -623,12 +623,10 @@ LATERAL_STRAIN_MAX = 0.02
 def checkpoint_lateral_strain(log_path) -> float:
     """eps_x of the checkpoint a probe continued: the first thermo row of its log
     (before any x hold), nan when the log has none."""
-    from .dumps import merge_thermo, parse_thermo
+    from .dumps import parse_thermo
 
-    blocks = [b for b in parse_thermo(Path(log_path).read_text()) if "v_epsx" in b]
-    if not blocks:
-        return float("nan")
-    return float(np.asarray(merge_thermo(blocks[:1], ("v_epsx",))["v_epsx"], dtype=float)[0])
+    blocks = [b for b in parse_thermo(Path(log_path).read_text()) if len(b.get("v_epsx", ()))]
+    return float(blocks[0]["v_epsx"][0]) if blocks else float("nan")
 
 
 def unconfined(m: Measurement, eps_x: float) -> Measurement:
