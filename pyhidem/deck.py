@@ -157,29 +157,58 @@ def _floating_block(scene) -> str:
     return text
 
 
-def _confinement_block(scene, x_lo: float, x_hi: float, gap: float, n_elo: int, n_ehi: int, area_x: float) -> str:
+def _confinement_block(
+    scene,
+    x_lo: float,
+    x_hi: float,
+    gap: float,
+    n_elo: int,
+    n_ehi: int,
+    area_x: float,
+    stops: tuple[float, float, float] | None = None,
+) -> str:
     """The confining pressure in x, as ``scene.confinement`` says (constant
     ``fix addforce``; no per-atom variable to evaluate each step). Left out when
     P = 0.
 
-    ``edges``: the force P area_x shared by the particles of each x-edge column
+    ``held``: the x-edge columns' x velocity and force are 0 from the start of
+    the loading (``fix setforce``; its vector is the force the ice puts on
+    them, so sigma_x is their reaction); no pressure. ``edges``: the force P
+    area_x shared by the particles of each x-edge column
     (groups ``exlo``, ``exhi``) from the start of the loading; sigma_x is P from
     t = 0. ``outside``: a force P d0^2 (the pressure times the side area of one
     particle) on every particle past the footprint (``x < x_lo`` or ``x >
     x_hi``, regions, ``gap`` m beyond the outermost particles); sigma_x counts
-    them, and is 0 until the ice has spread by ``gap`` on a side."""
+    them, and is 0 until the ice has spread by ``gap`` on a side.
+
+    ``stops`` (edges only): (innermost x of the low edge column, innermost x
+    of the high one, the columns' distance Wx0), where the stops of
+    ``scene.confinement_stop`` are placed (:func:`_stops_block`)."""
+    if scene.confinement == "held":
+        return (
+            "# confinement (held): the x-edge columns held at their x from the start of the loading\n"
+            "# (plane strain in x: the ice can neither spread nor be squeezed in x);\n"
+            "# sigma_x = their reaction (compressive positive) over the x-loaded area\n"
+            "velocity        exlo set 0.0 NULL NULL units box\n"
+            "velocity        exhi set 0.0 NULL NULL units box\n"
+            "fix             confl exlo setforce 0.0 NULL NULL\n"
+            "fix             confr exhi setforce 0.0 NULL NULL\n"
+            "variable        sigx equal (f_confr[1]-f_confl[1])/(2*v_area_x)"
+        )
     P = scene.pressure
     if P == 0:
         return "# confinement: off (confining pressure 0)\nvariable        sigx equal 0.0"
     if scene.confinement == "edges":
         flo, fhi = P * area_x / n_elo, P * area_x / n_ehi
-        return (
+        text = (
             f"# confinement (edges): {_fmt(P)} Pa on the x-edge columns from the start of the loading\n"
             f"# (a biaxial test: sigma_x is the pressure from t = 0); {n_elo} + {n_ehi} particles\n"
             f"fix             confl exlo addforce {_fmt(flo)} 0.0 0.0\n"
             f"fix             confr exhi addforce {_fmt(-fhi)} 0.0 0.0\n"
-            f"variable        sigx equal {_fmt(P)}"
         )
+        if stops is None:
+            return text + f"variable        sigx equal {_fmt(P)}"
+        return text + _stops_block(scene, P, stops, area_x, n_elo, n_ehi)
     f = P * scene.d0**2
     spread = 2.0 * gap / (x_hi - x_lo - 2.0 * gap)
     return (
@@ -195,13 +224,56 @@ def _confinement_block(scene, x_lo: float, x_hi: float, gap: float, n_elo: int, 
     )
 
 
+def _stops_block(scene, P: float, stops: tuple[float, float, float], area_x: float, n_elo: int, n_ehi: int) -> str:
+    """The stops of ``edges`` confinement: a wall (``fix wall/harmonic``, one
+    per edge column, acting on that column only) that the column meets once
+    its innermost particle has moved in by ``confinement_stop`` x Wx0 / 2, so
+    that the edges close by at most that strain before they are held. Intact
+    ice never reaches them (under P it moves in by P / E ~ 1e-5); ice that
+    carries less than P (rubble) is held there, sigma_x then its reaction:
+    without them, the demo's rubble (sigma_y 3-4 kPa) was squeezed under
+    4.74 kPa until its edges crossed (eps_x +1.0 at 40 s, the kinetic energy
+    rising as t^2). Their stiffness per particle is four beams' axial
+    stiffness 4 E A / d0: a particle on the ice's side face has at most 8 of
+    its 12 beams, so at a stop it is no stiffer than one inside the ice and
+    the time step holds (a stiffness from the y boundary's S broke an
+    unbreakable soft slab's beams in one step); the force rises over a
+    quarter of the particle diameter (a particle behind a wall is a LAMMPS
+    error), and the pressure alone presses a column in by P area_x / (n k)."""
+    from .bpm import beam_section
+
+    x_in_lo, x_in_hi, wx0 = stops
+    rc = 0.25 * scene.d0
+    move = 0.5 * scene.confinement_stop * wx0
+    k = 4.0 * scene.E * beam_section(scene.E, scene.nu, scene.w)["A"] / scene.d0
+    return (
+        f"# stops: each x-edge column may move in by {move:.4g} m (an x strain of {scene.confinement_stop:g}),\n"
+        f"# pressed {max(P * area_x / n_elo, P * area_x / n_ehi) / k:.2g} m further by the pressure alone "
+        "(4 beams' stiffness)\n"
+        "# then it is held (ice that carries less than the pressure, e.g. rubble, is not squeezed\n"
+        "# past them); sigma_x = the pressure less the stops' reaction\n"
+        f"fix             stopl exlo wall/harmonic xhi {_fmt(x_in_lo + move + rc)} {_fmt(0.5 * k)} 1.0 "
+        f"{_fmt(rc)} units box\n"
+        f"fix             stopr exhi wall/harmonic xlo {_fmt(x_in_hi - move - rc)} {_fmt(0.5 * k)} 1.0 "
+        f"{_fmt(rc)} units box\n"
+        f"variable        sigx equal {_fmt(P)}+(f_stopr[1]-f_stopl[1])/(2*v_area_x)"
+    )
+
+
 def _confinement_note(scene) -> str:
     """The header's line on the confinement: where it acts and why this pressure."""
+    if scene.confinement == "held":
+        return (
+            "no pressure: the x-edge columns are held at their x from the start of the loading (plane strain\n"
+            "#      in x), sigma_x their reaction; floating rubble under a pressure below its own\n"
+            f"#      spreading pressure (~{scene.spreading_pressure:.3g} Pa here) spreads sideways, above it thickens"
+        )
     where = (
         "on the x-edge columns from the start of the loading (a biaxial test)"
         if scene.confinement == "edges"
         else "on ice that leaves the original footprint (the study's rule)"
     )
+    where = f"confining pressure {_fmt(scene.pressure)} Pa, {where}"
     if scene.confining_pressure is not None:
         return where + "; set by the user"
     return (
@@ -270,6 +342,8 @@ class _Footprint:
     ehi: np.ndarray
     Ly0: float
     Wx0: float
+    x_in_lo: float  # innermost x of the edge columns (where their stops are measured from)
+    x_in_hi: float
 
 
 @dataclass
@@ -303,12 +377,28 @@ def write_scene(scene, out, deck_name: str = "in.lammps", replace: bool = False)
     ``_*_block`` function here: ``compression`` (the run) holds
     ``compression_begin`` or ``compression_resume``, ``compression_physics``
     and ``loading``."""
-    from .datafile import write_data
-    from .folder import RunFolder, scene_json
-    from .probes import ProbeContext, write_probes
+    from .folder import RunFolder
 
     rf = RunFolder(out)
     rf.prepare(scene, replace=replace)
+    before = set(rf._pyhidem_names_present())
+    try:
+        return _write_scene_files(scene, rf, deck_name)
+    except BaseException:
+        # a scene that fails half-way leaves no files of pyhidem's names behind: they would
+        # make the folder look like another program's and refuse the next try
+        for name in set(rf._pyhidem_names_present()) - before:
+            if not name.endswith("/"):
+                (rf.path / name).unlink(missing_ok=True)
+        raise
+
+
+def _write_scene_files(scene, rf, deck_name: str) -> DeckInfo:
+    """The files of :func:`write_scene`, into the prepared folder ``rf``."""
+    from .datafile import write_data
+    from .folder import scene_json
+    from .probes import ProbeContext, write_probes
+
     for sub in (rf.path, rf.restart_dir, rf.checkpoint_dir):
         sub.mkdir(parents=True, exist_ok=True)
     ice = _build_body(scene)
@@ -473,6 +563,8 @@ def _footprint(pos: np.ndarray, h: float) -> _Footprint:
         ehi,
         Ly0=pos[phi, 1].mean() - pos[plo, 1].mean(),
         Wx0=pos[ehi, 0].mean() - pos[elo, 0].mean(),
+        x_in_lo=float(pos[elo, 0].max()),
+        x_in_hi=float(pos[ehi, 0].min()),
     )
 
 
@@ -531,6 +623,7 @@ def _loading_values(scene, ice: _Body, fp: _Footprint, sch: _Schedule, info) -> 
             int(fp.elo.sum()),
             int(fp.ehi.sum()),
             ice.ly_eff * ice.H,
+            None if scene.confinement_stop is None else (fp.x_in_lo, fp.x_in_hi, fp.Wx0),
         ),
         thermo=sch.thermo,
         n_left_out=info.n_bonds_left_out,
@@ -545,7 +638,6 @@ def _deck_values(scene, ice: _Body, sch: _Schedule, info, comm_cutoff: float) ->
         S=scene.boundary_stiffness,
         comm_cutoff=comm_cutoff,
         strain_rate=scene.strain_rate,
-        P=scene.pressure,
         confinement=_confinement_note(scene),
         rho_w=scene.rho_w,
         rho_i=scene.rho_i,

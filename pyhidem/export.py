@@ -236,7 +236,10 @@ def _flow_stress(rj: dict, scene) -> Parameter:
             "left out",
             reason=f"{len(rows)} level(s) with resolved flow (need 2): no flow stress measured",
         )
-    s = np.array([r["eta"]["stress_Pa"] for r in rows]) + scene.pressure
+    # sigma_y = (sigma_y - sigma_x) + sigma_x, the probe's own sigma_x (a held edge's reaction
+    # is not the run's pressure); logs analysed before it was recorded: the run's pressure
+    sx = np.array([r["eta"].get("sigma_x_Pa", scene.pressure) for r in rows])
+    s = np.array([r["eta"]["stress_Pa"] for r in rows]) + sx
     return Parameter(
         name,
         model,
@@ -244,8 +247,8 @@ def _flow_stress(rj: dict, scene) -> Parameter:
         "resolved",
         float(s.mean()),
         float(s.std(ddof=1) / math.sqrt(s.size)),
-        f"sigma_y of the flowing rubble (sigma_y - sigma_x of the eta probes + the {scene.pressure:.3g} Pa "
-        "confinement); valid at this confinement and rate only",
+        f"sigma_y of the flowing rubble (sigma_y - sigma_x of the eta probes + their sigma_x, "
+        f"{sx.mean():.3g} Pa on average); valid at this confinement and rate only",
         (min(r["d"] for r in rows), max(r["d"] for r in rows)),
         [r["level"] for r in rows],
     )

@@ -1013,6 +1013,7 @@ def _eta_of_table(
         strain_rate_1_per_s=rate,
         strain_rate_uncertainty=u_rate,
         stress_Pa=mean,
+        sigma_x_Pa=float(t["v_sigx"][half].mean()),
         stress_end_Pa=end,
         stress_change_Pa=change,
         loading_modulus_Pa=M,

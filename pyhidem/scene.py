@@ -107,10 +107,18 @@ class Scene(Settable):
         layer's ridging scale, see :attr:`pressure`), applied as ``confinement``
         says: ``edges`` (default) on the x-edge particles (the outer columns)
         from the start of the loading, so that sigma_x is the pressure from
-        t = 0 (a biaxial test), or ``outside`` (the study's literal rule, for
+        t = 0 (a biaxial test), ``held`` (no pressure: the x-edge columns held
+        at their x from the start of the loading, plane strain in x, sigma_x
+        their reaction; floating rubble can neither spread under its own
+        :attr:`spreading_pressure` nor be squeezed by a pressure above it),
+        or ``outside`` (the study's literal rule, for
         ``paper`` scenes): on every particle that has moved a quarter of a
         lattice spacing past the footprint, which confines only once the ice
-        has spread by that much; ``settle_time`` (s) before the load, with
+        has spread by that much; ``confinement_stop`` (``edges`` only; None =
+        none): the x strain by which the edge columns may close before stops
+        hold them, so that ice carrying less than the pressure (rubble) is held
+        at the stops, sigma_x its reaction, instead of being squeezed by the
+        pressure without end; ``settle_time`` (s) before the load, with
         fracture off.
     Time and output
         ``dt`` (s, None = chosen from the stiffest mode), ``safety`` (fraction of
@@ -214,6 +222,7 @@ class Scene(Settable):
     boundary_stiffness: float = 1.0e10
     confining_pressure: float | None = None
     confinement: str = "edges"
+    confinement_stop: float | None = 1e-3
     settle_time: float | None = None
     # time and output
     dt: float | None = None
@@ -280,6 +289,15 @@ class Scene(Settable):
         return (self.rho_w - self.rho_i) * self.g * self.thickness
 
     @property
+    def spreading_pressure(self) -> float:
+        """rho_i g h (1 - rho_i/rho_w) / 2, Pa: the depth-averaged lateral
+        pressure a floating layer of loose rubble of the ice's thickness exerts
+        (its freeboard's and draft's hydrostatic excess); below it the rubble
+        spreads sideways, above it the rubble thickens. 4.7 kPa for 10 m of
+        sea ice."""
+        return 0.5 * self.rho_i * self.g * self.thickness * (1.0 - self.rho_i / self.rho_w)
+
+    @property
     def pressure(self) -> float:
         """The confining pressure in x, Pa: ``confining_pressure``, or by
         default a tenth of :attr:`ridging_stress` (1.06 kPa for 10 m sea ice).
@@ -294,6 +312,8 @@ class Scene(Settable):
         rubble needs sigma_y - sigma_x > 0, so the pressure stays well below
         what the rubble can carry; it still confines the intact ice from the
         start (a biaxial test)."""
+        if self.confinement == "held":
+            return 0.0
         if self.confining_pressure is not None:
             return float(self.confining_pressure)
         return 0.1 * self.ridging_stress
@@ -426,6 +446,17 @@ class Scene(Settable):
             raise ParameterError(f"rho_i = {self.rho_i} must be < rho_w = {self.rho_w} kg/m^3 for floating ice")
         if self.confinement not in CONFINEMENTS:
             raise ParameterError(f"confinement must be one of {list(CONFINEMENTS)}, got {self.confinement!r}")
+        if self.confinement_stop is not None and not (
+            math.isfinite(self.confinement_stop) and 0 < self.confinement_stop < 0.1
+        ):
+            raise ParameterError(
+                f"confinement_stop must be None or an x strain in (0, 0.1), got {self.confinement_stop!r}"
+            )
+        if self.confinement == "held" and self.confining_pressure is not None:
+            raise ParameterError(
+                "confining_pressure has no effect with confinement = 'held' (the x edges are held, "
+                f"sigma_x is their reaction), got {self.confining_pressure!r}: leave it None"
+            )
         if self.confining_pressure is not None and not (
             math.isfinite(self.confining_pressure) and self.confining_pressure >= 0
         ):
@@ -578,7 +609,7 @@ def _parse(name: str, value: str, typ: str):
 
 
 SIZES = ("tiny", "demo", "paper")
-CONFINEMENTS = ("edges", "outside")
+CONFINEMENTS = ("edges", "held", "outside")
 PROBE_X = ("held", "pressure")
 # the weakest strength class may not fall below this fraction of the mean eps_c
 # (Weibull moduli under ~0.15 with many classes): such beams break at rest

@@ -464,3 +464,62 @@ def test_edges_confinement_acts_from_the_start_of_the_loading(tmp_path):
     run_deck(None, out.folder)
     blocks = [b for b in read_thermo((out.folder / "log.lammps").read_text()) if "v_sigy" in b]
     assert np.all(merge_thermo(blocks, list(blocks[0]))["v_sigx"] == 0.0)
+
+
+def test_edge_stops_hold_ice_that_gives_way_to_the_pressure(tmp_path):
+    """confinement = edges with its stops: a slab too soft for its pressure
+    (E = 1e6 Pa, P = 5e3 Pa: P/E = 5e-3, five times the stops' 1e-3) is
+    squeezed until its edge columns meet the stops and is held there: over
+    the loading's second half eps_x stays below the stop strain plus the
+    columns' own spread of x (their innermost particle meets the wall first)
+    plus twice the stops' static give under the full pressure (the columns
+    ring against them); sigma_x, the pressure less the stops' reaction,
+    falls below P (by the 20 % or more that the stops carry) and is what the slab carries: its internal (virial)
+    sigma_xx, both averaged over that half, within 10 % (measured 2,528
+    against 2,426 Pa, +4.2 %; eps_x 3.7e-3). Without the stops the same slab
+    closes by > 0.3 % (measured 1.6 % at most)."""
+    from pyhidem.dumps import merge_thermo
+
+    P = 5.0e3
+    scene = preset(
+        "sea-ice",
+        "tiny",
+        E=1.0e6,
+        contact_E=1.0e6,
+        boundary_stiffness=1.0e7,
+        eps_c=1.0,
+        alpha=0.0,
+        strain_rate=1e-3,
+        strain_max=4e-3,
+        confining_pressure=P,
+        floating=False,
+        contacts=False,
+        checkpoint_strain_every=None,
+    )
+    info = write_scene(scene, tmp_path / "stops")
+    deck = info.deck.read_text().replace(
+        "thermo_style    custom step v_simt",
+        "compute         vir all stress/atom NULL virial\n"
+        "compute         virsum all reduce sum c_vir[1]\n"
+        "variable        sxx_int equal -c_virsum/(v_area_x*v_Wx0)\n"
+        "thermo_style    custom step v_simt v_sxx_int",
+    )
+    info.deck.write_text(deck)
+    run_deck(None, info.folder)
+    blocks = [b for b in read_thermo((info.folder / "log.lammps").read_text()) if "v_sigy" in b]
+    th = merge_thermo(blocks, list(blocks[0]))
+    from pyhidem.datafile import read_data
+
+    x = read_data(info.folder / "ice.data").positions[:, 0]
+    spread = 2 * max(np.ptp(x[x < x.min() + 0.5]), np.ptp(x[x > x.max() - 0.5])) / np.ptp(x)
+    give = float(re.search(r"# pressed (\S+) m further", deck).group(1)) * 2 / np.ptp(x)
+    half = slice(len(th["v_sigx"]) // 2, None)
+    eps_x = float(np.mean(th["v_epsx"][half]))
+    assert scene.confinement_stop < eps_x < scene.confinement_stop + spread + 2 * give, (eps_x, spread, give)
+    sx, sxx = float(np.mean(th["v_sigx"][half])), float(np.mean(th["v_sxx_int"][half]))
+    assert sx < 0.8 * P
+    assert sx == pytest.approx(sxx, rel=0.10), (sx, sxx)
+    free = write_scene(scene.replace(confinement_stop=None), tmp_path / "free")
+    run_deck(None, free.folder)
+    blocks = [b for b in read_thermo((free.folder / "log.lammps").read_text()) if "v_sigy" in b]
+    assert merge_thermo(blocks, list(blocks[0]))["v_epsx"].max() > 0.003

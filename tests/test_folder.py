@@ -413,3 +413,21 @@ def test_check_scene_of_the_probes(decked):
     (decked / "probes" / "SCENE").unlink()
     with pytest.raises(FolderError, match="cannot tell"):
         rf.check_scene("probes")
+
+
+def test_a_write_that_fails_half_way_leaves_the_folder_retryable(tmp_path, tiny_scene, monkeypatch):
+    """A deck that fails after the data file was written (here a template
+    error) removes what it wrote: the next try in the same folder succeeds
+    instead of refusing a folder that "holds files pyhidem did not write"."""
+    import pyhidem.deck as D
+
+    def broken(*a, **k):
+        raise KeyError("deck template 'compression' has no placeholder for ['P']")
+
+    monkeypatch.setattr(D, "_write_run_decks", broken)
+    with pytest.raises(KeyError):
+        write_scene(tiny_scene, tmp_path / "run")
+    assert not (tmp_path / "run" / "ice.data").exists()
+    monkeypatch.undo()
+    info = write_scene(tiny_scene, tmp_path / "run")
+    assert info.data_file.exists() and RunFolder(tmp_path / "run").is_pyhidem()

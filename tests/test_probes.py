@@ -427,3 +427,29 @@ def test_run_json_names_every_probe(tmp_path):
     assert "tail start" not in (info.folder / "probe_eta2.lammps").read_text()
     info = write_scene(preset("sea-ice", "tiny", probe_eta_kind="creep"), tmp_path / "b")
     assert set(json.loads((info.folder / "run.json").read_text())["probes"]) == {"G", "creep"}
+
+
+def test_held_confinement_is_plane_strain_with_the_lattice_poisson_ratio(tmp_path):
+    """confinement = held (the x-edge columns held from the start of the
+    loading): the same unbreakable lattice loaded to eps_y = 1e-3. The x edges
+    do not move (eps_x constant to 1e-12 through the loading) and sigma_x,
+    their reaction, is the lattice's Poisson ratio -S12/S22 = 0.190 times
+    sigma_y (z free: sigma_x = nu_yx sigma_y in plane strain along x), the
+    slope of sigma_x against sigma_y over the loading's second half (past the
+    ramp's ringing; measured 0.205, +7.6 %). Allowed 10 %: the same edge-column reaction over the
+    nominal area measured +6.8 % in the held probe above. The probe from its
+    final state still finds G of the body within 3 %."""
+    from pyhidem.dumps import merge_thermo, read_thermo
+
+    scene = preset("sea-ice", "tiny", **{**ELASTIC, "confining_pressure": None}, confinement="held")
+    k_a, k_t = _beam_springs(scene)
+    S = np.linalg.inv(lattice_constants(k_a, k_t, scene.d0))
+    row = _probe_one_state(tmp_path, scene)
+    blocks = [b for b in read_thermo(tmp_path / "log.lammps") if "v_sigy" in b]
+    th = merge_thermo(blocks, list(blocks[0]))
+    assert np.ptp(th["v_epsx"]) < 1e-12
+    half = slice(len(th["v_sigy"]) // 2, None)
+    slope = np.polyfit(th["v_sigy"][half], th["v_sigx"][half], 1)[0]
+    assert slope == pytest.approx(-S[0, 1] / S[1, 1], rel=0.10), slope
+    assert row.G.status == RESOLVED, row.G.reason
+    assert row.G.value == pytest.approx(affine_bond_sum(tmp_path, k_a, k_t), rel=0.03)
