@@ -260,6 +260,19 @@ def _stops_block(scene, P: float, stops: tuple[float, float, float], area_x: flo
     )
 
 
+def _settle_confinement(scene, loading: str) -> str:
+    """The edge pressure's fixes of the loading block, for the settling run
+    too (``edges`` only): the ice settles under its confinement, so that the
+    loading does not start with a step of P on its edges (10.6 kPa rang the
+    tiny slab's sigma_y by +-5 kPa through its first rows, and settling under
+    it still rings the plates over the speed ramp); the loading block
+    defines the same fixes again (same IDs: LAMMPS replaces them)."""
+    if scene.confinement != "edges" or scene.pressure == 0:
+        return "# (no confining pressure while settling)"
+    lines = [ln for ln in loading.splitlines() if re.match(r"fix\s+conf[lr]\s+ex(lo|hi)\s+addforce\s", ln)]
+    return "# the ice settles under its confining pressure (the loading block keeps it)\n" + "\n".join(lines)
+
+
 def _confinement_note(scene) -> str:
     """The header's line on the confinement: where it acts and why this pressure."""
     if scene.confinement == "held":
@@ -274,11 +287,13 @@ def _confinement_note(scene) -> str:
         else "on ice that leaves the original footprint (the study's rule)"
     )
     where = f"confining pressure {_fmt(scene.pressure)} Pa, {where}"
+    if scene.confinement == "edges" and scene.confinement_stop is not None:
+        where += f", with stops at an x strain of {scene.confinement_stop:g}"
     if scene.confining_pressure is not None:
         return where + "; set by the user"
     return (
-        where + f";\n#      a tenth of the floating layer's ridging scale (rho_w - rho_i) g h = "
-        f"{scene.ridging_stress:.4g} Pa, well below what its rubble carries (measured 0.2-0.5 of it)"
+        where + ";\n#      the floating rubble's own spreading pressure rho_i g h (1 - rho_i/rho_w) / 2: at it a\n"
+        "#      rubble layer of the ice's thickness neither spreads far nor is squeezed past the stops"
     )
 
 
@@ -475,6 +490,7 @@ def _write_run_decks(
         beam_coeff=_beam_coeff(scene),
         coeffs=coeffs,
         settle_steps=sch.settle,
+        settle_confinement=_settle_confinement(scene, loading),
     )
     resume = render(
         "compression_resume",

@@ -20,7 +20,9 @@ What a data file does not hold (what the restart adds): fixes and their state
 (the probe decks define theirs anew after ``read_restart`` too), and the
 contact history of the granular pair style (tangential displacements start
 again from zero: the probes of the tiny sea-ice run from its data files
-measured the same stresses to 1e-9, see tests/test_portable.py). The groups
+measured the same stresses to 1e-9 at an intact level, and to 2.4e-5 (sigma_y)
+and 1.4e-3 (sigma_x) at its last, broken one, where pieces slide on their
+contacts; see tests/test_portable.py). The groups
 travel as the molecule IDs of the data file (:data:`GROUP_BITS`).
 """
 

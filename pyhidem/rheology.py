@@ -372,7 +372,7 @@ def transition(rows: list[ProbeResult]) -> dict:
         a = rows[i]
         orders = math.log10(a.eta.value / b.eta.value)
         if best is None or orders > best[0]:
-            best = (orders, a, b, j - i - 1)
+            best = (orders, a, b, j - i - 1, j)
     if best is None:
         n_res = sum(r.eta.status == RESOLVED for r in rows)
         return {
@@ -380,7 +380,9 @@ def transition(rows: list[ProbeResult]) -> dict:
             "reason": f"no level with a resolved eta below a level with a value "
             f"(resolved or a lower bound) ({n_res} resolved eta of {len(rows)})",
         }
-    orders, a, b, skipped = best
+    orders, a, b, skipped, j = best
+    # where G after the drop is unresolved, the nearest level below it with a resolved G
+    near = next((r for r in rows[j:] if r.G.resolved), None) if not b.G.resolved else None
     out = {
         "found": orders > 0,
         "levels_between_unresolved": skipped,
@@ -404,6 +406,10 @@ def transition(rows: list[ProbeResult]) -> dict:
             else None
         ),
         "G_after_upper_bound": (b.G_upper_bound[1] or None) if not b.G.resolved else None,
+        "G_after_nearest": None if near is None else {"level": near.level, "d": near.d, "G": near.G.value},
+        "G_orders_nearest": (
+            math.log10(a.G.value / near.G.value) if near is not None and a.G.resolved and near.G.value > 0 else None
+        ),
     }
     if orders <= 0:
         out["reason"] = "eta does not fall between any two neighbouring levels with a resolved lower side"
@@ -437,6 +443,12 @@ def transition_summary(rows: list[ProbeResult]) -> str:
                 f", but G after is at most {tr['G_after_upper_bound']}, so G falls at least "
                 f"{tr['G_orders_at_least']:.2f} "
                 f"orders ({tr['G_before']:.3g} Pa -> <= {10 ** -tr['G_orders_at_least'] * tr['G_before']:.3g} Pa)"
+            )
+        if tr.get("G_orders_nearest") is not None:
+            n = tr["G_after_nearest"]
+            text += (
+                f"; the nearest resolved G below it: {n['G']:.3g} Pa at d = {n['d']:.4f} (level {n['level']}), "
+                f"{tr['G_orders_nearest']:.2f} orders below G before"
             )
     return text
 

@@ -103,8 +103,8 @@ class Scene(Settable):
     Loading (SPEC.md section 4)
         ``strain_rate`` (1/s): rate at which the y boundary's rest position
         moves in; ``strain_max``: the loading stops there; ``boundary_stiffness``
-        S (Pa); ``confining_pressure`` (Pa) in x (None = a tenth of the floating
-        layer's ridging scale, see :attr:`pressure`), applied as ``confinement``
+        S (Pa); ``confining_pressure`` (Pa) in x (None = the floating rubble's
+        own spreading pressure, see :attr:`pressure`), applied as ``confinement``
         says: ``edges`` (default) on the x-edge particles (the outer columns)
         from the start of the loading, so that sigma_x is the pressure from
         t = 0 (a biaxial test), ``held`` (no pressure: the x-edge columns held
@@ -300,23 +300,28 @@ class Scene(Settable):
     @property
     def pressure(self) -> float:
         """The confining pressure in x, Pa: ``confining_pressure``, or by
-        default a tenth of :attr:`ridging_stress` (1.06 kPa for 10 m sea ice).
+        default :attr:`spreading_pressure` (4.74 kPa for 10 m sea ice); 0
+        with ``held`` confinement.
 
-        Why a tenth: fragmented floating ice is a cohesionless granular layer
-        whose strength is set by ridging, not by the pressure put on it. In the
-        demo scene (sea ice, 50 m, edges confinement) the rubble after the
-        avalanche carried sigma_y of 2-5 kPa (0.2-0.5 of the ridging scale) at
-        both 3 and 10 kPa of confinement; at 3 kPa sigma_y - sigma_x turned
-        negative at times, at 10 kPa the rubble gave way to the confinement
-        itself (it shortened by 100 % in x). A measurement of the flowing
-        rubble needs sigma_y - sigma_x > 0, so the pressure stays well below
-        what the rubble can carry; it still confines the intact ice from the
-        start (a biaxial test)."""
+        Why the spreading pressure: fragmented floating ice is a cohesionless
+        granular layer that pushes sideways with about that pressure, and a
+        constant pressure on its edges has no other value at which it holds
+        the rubble (the demo scene, sea ice 50 m, measured): under 1.06 kPa
+        the rubble spread sideways by 24-53 % at its checkpoints; under
+        4.74 kPa without the ``edges`` stops (``confinement_stop``) its edges
+        were squeezed through it (eps_x +1.0 at 40 s, the kinetic energy
+        rising as t^2) while it carried sigma_y 3-4 kPa. With the stops:
+        under 4.74 kPa the rubble spread to eps_x -0.037 after the avalanche
+        and came back to -0.005, flowing (eta resolved at 2 rubble levels, G
+        there only bounded); under 10.6 kPa (the ridging scale) it was pressed
+        onto the stops and jammed there (G resolved at 3 rubble levels, eta
+        only lower bounds: the stress rose elastically). The intact ice carries
+        MPa, so the pressure is < 1 % of its peak stress either way."""
         if self.confinement == "held":
             return 0.0
         if self.confining_pressure is not None:
             return float(self.confining_pressure)
-        return 0.1 * self.ridging_stress
+        return self.spreading_pressure
 
     def beam_damping_coefficients(self) -> tuple[float, float, float, float]:
         """(gamma_n, gamma_s, gamma_r, gamma_t) of ``bond_coeff ... damp``: the
@@ -638,7 +643,8 @@ PRESETS: dict[str, dict[str, dict]] = {
         # damage levels dense where the avalanche comes (d / d_init ~ 0.67), none below 0.6
         # (levels inside the avalanche land in its rubble once a probe's x hold has passed,
         # d ~ 0.01: they repeated the strain levels at 1/4 of the probes' cost), strain levels
-        # every 1e-3 for the rubble after it (it keeps its d)
+        # every 2e-3 for the rubble after it (it keeps its d; every 1e-3, 9 levels, took the
+        # demo to 11.3 min on 2 cores, its rubble probes 25-50 s each)
         "demo": dict(
             lx=50.0,
             ly=50.0,
@@ -648,7 +654,7 @@ PRESETS: dict[str, dict[str, dict]] = {
             strain_max=0.01,
             alpha=0.35,
             porosity=0.1,
-            checkpoint_strain_every=1e-3,
+            checkpoint_strain_every=2e-3,
             checkpoints=(0.99, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.68, 0.66, 0.64, 0.6),
         ),
         "paper": dict(
@@ -669,9 +675,14 @@ PRESETS: dict[str, dict[str, dict]] = {
         # its own buoyancy from the start (d 0.99 -> 0.75 by eps_y = 8e-4, the x edges moving
         # 1.5 % at any pressure, d falling 0.2-0.5 in every probe, no level resolved, and a
         # LAMMPS comm-cutoff warning on 2 ranks); uniform: G resolved at 6 levels, eta lower
-        # bounds at 9, no comm-cutoff warning
+        # bounds at 9, no comm-cutoff warning. Confined by 10.6 kPa (a tenth of its ridging
+        # scale), not its rubble's spreading pressure (47 kPa for 100 m): under 47 kPa beams
+        # broke during the G unloading at 13 of 14 levels (G resolved at 1; at 10.6 kPa, 5):
+        # the unloading (~3e4 Pa) is of the order of that pressure, and under the signed
+        # criterion less compression breaks beams. Its rubble is then not held (it spreads)
         "tiny": dict(
             lx=240.0,
+            confining_pressure=1.06e4,
             ly=240.0,
             thickness=100.0,
             thickness_max=None,
@@ -685,6 +696,7 @@ PRESETS: dict[str, dict[str, dict]] = {
         "demo": dict(
             lx=1000.0,
             ly=1000.0,
+            confining_pressure=1.06e4,  # as tiny's
             thickness=100.0,
             thickness_max=200.0,
             d0=20.0,

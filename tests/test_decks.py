@@ -35,14 +35,16 @@ def _check_compression_run(folder: Path, screen: str, min_pre: int = 5):
     d, eps, sig, nb = th["v_damage"], th["v_epsy"], th["v_sigy"], th["f_hidem_beam[1]"]
     run = json.loads((folder / "run.json").read_text())
     assert th["Step"][-1] == run["total_steps"]
-    # before the first break: strain grows; once the start's transient (the
-    # plates meeting the settled ice: a dip over the first thermo rows) is
-    # over, stress grows with it (1e-9 relative slack)
+    # before the first break, once the start's transient is over (the plates
+    # meeting the ice, which settled under its edge pressure: the boundary
+    # rings by a few kPa while its speed ramps up over 5 transits), strain
+    # grows and stress with it (1e-9 relative slack)
     pre = np.nonzero(nb > 0)[0][0]
-    assert pre > min_pre
-    assert np.all(np.diff(eps[:pre]) > 0)
-    k0 = int(np.argmin(sig[:pre]))
-    assert k0 <= 3 and pre - k0 > min_pre - 2
+    deck = (folder / "in.lammps").read_text()
+    t0 = sum(float(re.search(rf"variable\s+{v} equal (\S+)", deck).group(1)) for v in ("tload", "tramp"))
+    k0 = int(np.searchsorted(th["v_simt"], t0))
+    assert pre - k0 > min_pre
+    assert np.all(np.diff(eps[k0:pre]) > 0)
     assert np.all(np.diff(sig[k0:pre]) > -1e-9 * np.abs(sig[:pre]).max())
     assert sig[pre - 1] > 0
     # then the ice fractures (under the signed criterion the tiny slab splits

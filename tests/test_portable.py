@@ -55,7 +55,11 @@ def test_probe_from_data_file_measures_what_the_restart_probe_does(tiny):
     assert [p.name for p in starts] == [f"ckpt.{t}.start.lammps" for t in levels]
     assert [t for t, _ in data_checkpoints(run)] == levels
     run_probes(run, levels=levels, progress=None, source="data")
-    for tag, tol_y, tol_x in ((levels[0], 1e-8, 1e-8), (levels[1], 1e-5, 1e-3)):
+    # intact (d0.9): the same to 1e-8; the last, broken level: the contacts' tangential history
+    # starts again from zero in a data file, and the pieces pressed together by the edge
+    # pressure slide (measured 2.4e-5 in sigma_y and 1.4e-3 in sigma_x under 4.74 kPa with
+    # stops, 2026-12-21; below 1e-5 and 1e-3 under 1.06 kPa): allowed 1e-4 and 1e-2
+    for tag, tol_y, tol_x in ((levels[0], 1e-8, 1e-8), (levels[1], 1e-4, 1e-2)):
         a = probe_table(run / "restart_probes" / f"G.{tag}.log")
         b = probe_table(log_path(run, "G", tag))
         assert np.array_equal(a["Step"], b["Step"]) and np.array_equal(a["v_damage"], b["v_damage"])

@@ -107,6 +107,27 @@ def test_transition_bounds_the_fall_of_G_by_G_affine():
     assert rows[1].tau.status == LOWER_BOUND and rows[1].tau.value == pytest.approx(1e7 / 1e6)
 
 
+def test_transition_names_the_nearest_resolved_G_below_an_unresolved_one():
+    """G unresolved at the level below the drop but resolved at a later level
+    of the same rubble: the transition names that level and G's fall to it
+    (log10(6e8 / 2e7) orders), and says nothing of the kind when G after is
+    resolved or no later level has one."""
+    rows = [
+        _row("d0.6", 0.60, 6e8, 5e9, eta_status=LOWER_BOUND),
+        _row("e0.003", 0.058, 2e7, 1e7, G_status=UNRESOLVED),
+        _row("e0.004", 0.057, 3e7, 1e7, G_status=UNRESOLVED, eta_status=UNRESOLVED),
+        _row("e0.005", 0.057, 2e7, 1e7, eta_status=UNRESOLVED),
+    ]
+    tr = transition(rows)
+    assert tr["G_after_nearest"] == {"level": "e0.005", "d": 0.057, "G": 2e7}
+    assert tr["G_orders_nearest"] == pytest.approx(math.log10(30))
+    assert "nearest resolved G below it: 2e+07 Pa at d = 0.0570 (level e0.005), 1.48 orders" in transition_summary(rows)
+    rows[3] = _row("e0.005", 0.057, 2e7, 1e7, G_status=UNRESOLVED, eta_status=UNRESOLVED)
+    assert transition(rows)["G_after_nearest"] is None and "nearest" not in transition_summary(rows)
+    rows[1] = _row("e0.003", 0.058, 2e7, 1e7)
+    assert transition(rows)["G_after_nearest"] is None
+
+
 def test_transition_says_when_eta_rises_or_nothing_is_resolved():
     rising = [_row("a", 0.9, 9e8, 1e9), _row("b", 0.8, 8e8, 1e10)]
     tr = transition(rising)
