@@ -106,8 +106,8 @@ class Scene(Settable):
         S (Pa); ``confining_pressure`` (Pa) in x (None = the floating rubble's
         own spreading pressure, see :attr:`pressure`), applied as ``confinement``
         says: ``edges`` (default) on the x-edge particles (the outer columns)
-        from the start of the loading, so that sigma_x is the pressure from
-        t = 0 (a biaxial test), ``held`` (no pressure: the x-edge columns held
+        from the start of the settling, so that sigma_x is the pressure from
+        the start of the loading (a biaxial test), ``held`` (no pressure: the x-edge columns held
         at their x from the start of the loading, plane strain in x, sigma_x
         their reaction; floating rubble can neither spread under its own
         :attr:`spreading_pressure` nor be squeezed by a pressure above it),
@@ -304,19 +304,22 @@ class Scene(Settable):
         with ``held`` confinement.
 
         Why the spreading pressure: fragmented floating ice is a cohesionless
-        granular layer that pushes sideways with about that pressure, and a
-        constant pressure on its edges has no other value at which it holds
-        the rubble (the demo scene, sea ice 50 m, measured): under 1.06 kPa
+        granular layer that pushes sideways with about that pressure, and
+        without stops a constant pressure on its edges held the rubble at no
+        value tried (the demo scene, sea ice 50 m, measured): under 1.06 kPa
         the rubble spread sideways by 24-53 % at its checkpoints; under
         4.74 kPa without the ``edges`` stops (``confinement_stop``) its edges
         were squeezed through it (eps_x +1.0 at 40 s, the kinetic energy
-        rising as t^2) while it carried sigma_y 3-4 kPa. With the stops:
-        under 4.74 kPa the rubble spread to eps_x -0.037 after the avalanche
-        and came back to -0.005, flowing (eta resolved at 2 rubble levels, G
-        there only bounded); under 10.6 kPa (the ridging scale) it was pressed
-        onto the stops and jammed there (G resolved at 3 rubble levels, eta
-        only lower bounds: the stress rose elastically). The intact ice carries
-        MPa, so the pressure is < 1 % of its peak stress either way."""
+        rising as t^2) while it carried sigma_y 3-4 kPa. With the stops,
+        under 4.74 kPa: applied at the start of the loading, the rubble
+        spread to eps_x -0.037 after the avalanche and came back to -0.005,
+        flowing (eta resolved at 2 rubble levels, G there only bounded);
+        settled under it (``make demo`` of 2026-12-21), it spread to -0.013
+        and was then held at the stops (eta resolved at 2 rubble levels, G at
+        2). Under 10.6 kPa (the ridging scale) it was pressed onto the stops
+        and jammed there (G resolved at 3 rubble levels, eta only lower
+        bounds: the stress rose elastically). The intact ice carries MPa, so
+        the pressure is < 1 % of its peak stress either way."""
         if self.confinement == "held":
             return 0.0
         if self.confining_pressure is not None:

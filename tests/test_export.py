@@ -81,6 +81,22 @@ def test_fits_recover_the_parameters_they_were_built_from(tmp_path):
         assert p[name].status == "left out" and "two confinements" in p[name].reason
 
 
+def test_the_flow_stress_adds_each_probes_own_sigma_x(tmp_path):
+    """With x held in the probes, sigma_x is the edges' reaction, not the run's
+    pressure: P* = mean of (sigma_y - sigma_x) + that probe's sigma_x, here
+    500 Pa more at each level than the pressure would give."""
+    scene = _synthetic(tmp_path)
+    doc = json.loads((tmp_path / "rheology.json").read_text())
+    for r in doc["rows"]:
+        if "stress_Pa" in r["eta"]:
+            r["eta"]["sigma_x_Pa"] = scene.pressure + 500.0
+    (tmp_path / "rheology.json").write_text(json.dumps(doc))
+    p = _by_name(X.fit_parameters(tmp_path))
+    stress = np.array([0.1, 0.2, 0.3, 0.4]) * 3000.0 + scene.pressure + 500.0
+    assert p["P_star"].value == pytest.approx(stress.mean())
+    assert f"{scene.pressure + 500.0:.3g} Pa on average" in p["P_star"].measured_from
+
+
 def test_a_narrow_d_range_leaves_the_exponent_out(tmp_path):
     _synthetic(tmp_path, eta_d=(0.30, 0.32, 0.34, 0.36))
     alpha = _by_name(X.fit_parameters(tmp_path))["alpha"]
