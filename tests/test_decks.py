@@ -421,6 +421,27 @@ def test_dynamic_loading_warning():
     assert STUDY_RATE * t_reach / s.eps_c == pytest.approx(QUASI_STATIC_STRAIN_PER_CROSSING, rel=0.01)
 
 
+def _loading_with_virial_sxx(scene, folder):
+    """Run ``scene`` in ``folder`` with the internal (virial) sigma_xx of all
+    particles over the volume area_x Wx0 added to the thermo (``v_sxx_int``);
+    (the loading's thermo, the DeckInfo)."""
+    from pyhidem.dumps import merge_thermo
+
+    info = write_scene(scene, folder)
+    info.deck.write_text(
+        info.deck.read_text().replace(
+            "thermo_style    custom step v_simt",
+            "compute         vir all stress/atom NULL virial\n"
+            "compute         virsum all reduce sum c_vir[1]\n"
+            "variable        sxx_int equal -c_virsum/(v_area_x*v_Wx0)\n"
+            "thermo_style    custom step v_simt v_sxx_int",
+        )
+    )
+    run_deck(None, info.folder)
+    blocks = [b for b in read_thermo((info.folder / "log.lammps").read_text()) if "v_sigy" in b]
+    return merge_thermo(blocks, list(blocks[0])), info
+
+
 def test_edges_confinement_acts_from_the_start_of_the_loading(tmp_path):
     """confinement = edges: thermo sigma_x is the set pressure at every row of
     the loading, and the ice really carries it: the internal (virial) stress
@@ -445,19 +466,7 @@ def test_edges_confinement_acts_from_the_start_of_the_loading(tmp_path):
         contacts=False,
         checkpoint_strain_every=None,
     )
-    info = write_scene(scene, tmp_path / "edges")
-    deck = info.deck.read_text()
-    deck = deck.replace(
-        "thermo_style    custom step v_simt",
-        "compute         vir all stress/atom NULL virial\n"
-        "compute         virsum all reduce sum c_vir[1]\n"
-        "variable        sxx_int equal -c_virsum/(v_area_x*v_Wx0)\n"
-        "thermo_style    custom step v_simt v_sxx_int",
-    )
-    info.deck.write_text(deck)
-    run_deck(None, info.folder)
-    blocks = [b for b in read_thermo((info.folder / "log.lammps").read_text()) if "v_sigy" in b]
-    th = merge_thermo(blocks, list(blocks[0]))
+    th, _ = _loading_with_virial_sxx(scene, tmp_path / "edges")
     assert np.all(th["v_sigx"] == pytest.approx(P, rel=1e-12))
     n = len(th["v_sxx_int"])
     mean = float(np.mean(th["v_sxx_int"][n // 10 :]))
@@ -476,8 +485,9 @@ def test_edge_stops_hold_ice_that_gives_way_to_the_pressure(tmp_path):
     columns' own spread of x (their innermost particle meets the wall first)
     plus twice the stops' static give under the full pressure (the columns
     ring against them); sigma_x, the pressure less the stops' reaction,
-    falls below P (by the 20 % or more that the stops carry) and is what the slab carries: its internal (virial)
-    sigma_xx, both averaged over that half, within 10 % (measured 2,528
+    falls below P (by the 20 % or more that the stops carry) and is what the
+    slab carries: its internal (virial) sigma_xx, both averaged over that
+    half, within 10 % (measured 2,528
     against 2,426 Pa, +4.2 %; eps_x 3.7e-3). Without the stops the same slab
     closes by > 0.3 % (measured 1.6 % at most)."""
     from pyhidem.dumps import merge_thermo
@@ -498,18 +508,8 @@ def test_edge_stops_hold_ice_that_gives_way_to_the_pressure(tmp_path):
         contacts=False,
         checkpoint_strain_every=None,
     )
-    info = write_scene(scene, tmp_path / "stops")
-    deck = info.deck.read_text().replace(
-        "thermo_style    custom step v_simt",
-        "compute         vir all stress/atom NULL virial\n"
-        "compute         virsum all reduce sum c_vir[1]\n"
-        "variable        sxx_int equal -c_virsum/(v_area_x*v_Wx0)\n"
-        "thermo_style    custom step v_simt v_sxx_int",
-    )
-    info.deck.write_text(deck)
-    run_deck(None, info.folder)
-    blocks = [b for b in read_thermo((info.folder / "log.lammps").read_text()) if "v_sigy" in b]
-    th = merge_thermo(blocks, list(blocks[0]))
+    th, info = _loading_with_virial_sxx(scene, tmp_path / "stops")
+    deck = info.deck.read_text()
     from pyhidem.datafile import read_data
 
     x = read_data(info.folder / "ice.data").positions[:, 0]
