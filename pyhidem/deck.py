@@ -157,6 +157,20 @@ def _floating_block(scene) -> str:
     return text
 
 
+#: sigma_x of x-edge columns held by ``fix setforce`` (IDs confl, confr): their reaction, the
+#: x force the ice puts on them (the fix's vector, before it is replaced), over the x-loaded area
+HELD_SIGMA_X = "variable        sigx equal (f_confr[1]-f_confl[1])/(2*v_area_x)"
+
+
+def _edge_pressure_fixes(P: float, area_x: float, n_elo: int, n_ehi: int) -> str:
+    """The two ``fix addforce`` lines of ``edges`` confinement: P area_x shared
+    by the particles of each x-edge column, inward."""
+    return (
+        f"fix             confl exlo addforce {_fmt(P * area_x / n_elo)} 0.0 0.0\n"
+        f"fix             confr exhi addforce {_fmt(-P * area_x / n_ehi)} 0.0 0.0"
+    )
+
+
 def _confinement_block(
     scene,
     x_lo: float,
@@ -192,19 +206,17 @@ def _confinement_block(
             "velocity        exlo set 0.0 NULL NULL units box\n"
             "velocity        exhi set 0.0 NULL NULL units box\n"
             "fix             confl exlo setforce 0.0 NULL NULL\n"
-            "fix             confr exhi setforce 0.0 NULL NULL\n"
-            "variable        sigx equal (f_confr[1]-f_confl[1])/(2*v_area_x)"
+            "fix             confr exhi setforce 0.0 NULL NULL\n" + HELD_SIGMA_X
         )
     P = scene.pressure
     if P == 0:
         return "# confinement: off (confining pressure 0)\nvariable        sigx equal 0.0"
     if scene.confinement == "edges":
-        flo, fhi = P * area_x / n_elo, P * area_x / n_ehi
         text = (
             f"# confinement (edges): {_fmt(P)} Pa on the x-edge columns from the start of the loading\n"
             f"# (a biaxial test: sigma_x is the pressure from t = 0); {n_elo} + {n_ehi} particles\n"
-            f"fix             confl exlo addforce {_fmt(flo)} 0.0 0.0\n"
-            f"fix             confr exhi addforce {_fmt(-fhi)} 0.0 0.0\n"
+            + _edge_pressure_fixes(P, area_x, n_elo, n_ehi)
+            + "\n"
         )
         if stops is None:
             return text + f"variable        sigx equal {_fmt(P)}"
@@ -260,17 +272,18 @@ def _stops_block(scene, P: float, stops: tuple[float, float, float], area_x: flo
     )
 
 
-def _settle_confinement(scene, loading: str) -> str:
-    """The edge pressure's fixes of the loading block, for the settling run
-    too (``edges`` only): the ice settles under its confinement, so that the
-    loading does not start with a step of P on its edges (10.6 kPa rang the
-    tiny slab's sigma_y by +-5 kPa through its first rows, and settling under
-    it still rings the plates over the speed ramp); the loading block
-    defines the same fixes again (same IDs: LAMMPS replaces them)."""
+def _settle_confinement(scene, ice: "_Body", fp: "_Footprint") -> str:
+    """The edge pressure's fixes for the settling run too (``edges`` only):
+    the ice settles under its confinement, so that the loading does not start
+    with a step of P on its edges (10.6 kPa rang the tiny slab's sigma_y by
+    +-5 kPa through its first rows, and settling under it still rings the
+    plates over the speed ramp); the loading block defines the same fixes
+    again (same IDs: LAMMPS replaces them)."""
     if scene.confinement != "edges" or scene.pressure == 0:
         return "# (no confining pressure while settling)"
-    lines = [ln for ln in loading.splitlines() if re.match(r"fix\s+conf[lr]\s+ex(lo|hi)\s+addforce\s", ln)]
-    return "# the ice settles under its confining pressure (the loading block keeps it)\n" + "\n".join(lines)
+    return "# the ice settles under its confining pressure (the loading block keeps it)\n" + _edge_pressure_fixes(
+        scene.pressure, ice.ly_eff * ice.H, int(fp.elo.sum()), int(fp.ehi.sum())
+    )
 
 
 def _confinement_note(scene) -> str:
@@ -447,7 +460,8 @@ def _write_scene_files(scene, rf, deck_name: str) -> DeckInfo:
         + _energy_block(scene, sch.thermo, rf.ENERGY)
     ).rstrip()
     deck_vals = _deck_values(scene, ice, sch, info, comm_cutoff)
-    deck = _write_run_decks(rf, deck_name, scene, fp, sch, physics, coeffs, loading, deck_vals)
+    settle = _settle_confinement(scene, ice, fp)
+    deck = _write_run_decks(rf, deck_name, scene, fp, sch, physics, coeffs, loading, settle, deck_vals)
     # the probes, each continuing a checkpoint (pyhidem/probes.py)
     probes = write_probes(
         rf.path,
@@ -474,7 +488,16 @@ def _write_scene_files(scene, rf, deck_name: str) -> DeckInfo:
 
 
 def _write_run_decks(
-    rf, deck_name: str, scene, fp: _Footprint, sch: _Schedule, physics: str, coeffs: str, loading: str, deck_vals: dict
+    rf,
+    deck_name: str,
+    scene,
+    fp: _Footprint,
+    sch: _Schedule,
+    physics: str,
+    coeffs: str,
+    loading: str,
+    settle_confinement: str,
+    deck_vals: dict,
 ) -> Path:
     """The main deck (``compression`` around ``compression_begin``) and the
     resume deck (around ``compression_resume``); returns the main deck's path."""
@@ -490,7 +513,7 @@ def _write_run_decks(
         beam_coeff=_beam_coeff(scene),
         coeffs=coeffs,
         settle_steps=sch.settle,
-        settle_confinement=_settle_confinement(scene, loading),
+        settle_confinement=settle_confinement,
     )
     resume = render(
         "compression_resume",

@@ -193,14 +193,15 @@ def _held_x_block(tau: float) -> str:
     the group's force before it is replaced), over the x-loaded area. An
     instant stop of rubble that spreads at ~0.05 m/s broke 9 % of the beams
     left in it (the 100 m scene at d = 0.144); over tau = 0.2 s, 0.5 %."""
+    from .deck import HELD_SIGMA_X
+
     return (
         "# x held (Scene.probe_x = held): the x-edge columns first brought to rest over "
         f"tau = {tau:.3g} s (x velocity ~ exp(-t/tau)),\n"
         "# then held; sigma_x = their reaction (compressive positive) over the x-loaded area\n"
         f"variable        holdx atom -mass*vx/{tau!r}\n"
         "fix             confl exlo setforce v_holdx NULL NULL\n"
-        "fix             confr exhi setforce v_holdx NULL NULL\n"
-        "variable        sigx equal (f_confr[1]-f_confl[1])/(2*v_area_x)"
+        "fix             confr exhi setforce v_holdx NULL NULL\n" + HELD_SIGMA_X
     )
 
 
