@@ -497,6 +497,8 @@ def _member_summary(m: Member, folder: Path) -> dict:
                 "orders_is_lower_bound",
                 "G_orders",
                 "G_orders_at_least",
+                "G_after_nearest",
+                "G_orders_nearest",
             )
         }
         s["d_frac_rel"] = tr["d_before"] / d_init
@@ -522,6 +524,7 @@ def summarize(study: Study, root) -> dict:
             out["members"].append(_member_summary(m, folder))
         else:
             out["members"].append({"member": m.name, "L_m": m.scene().lx, "status": "not run"})
+    out["trend"] = size_trends(out["members"], study.paper)
     return out
 
 
@@ -617,12 +620,23 @@ def _transition_rows(m: dict, P: dict) -> list[tuple]:
         (
             "G drop at the transition (orders)",
             "no large drop",
-            f"{go:.2f}" if go is not None else (f">= {gl:.2f} (G after only bounded above)" if gl else "-"),
+            f"{go:.2f}"
+            if go is not None
+            else (f">= {gl:.2f} (G after only bounded above)" if gl else "-") + _nearest_G_text(tr),
             "-",
             "agrees" if go is not None and go < 1 else ("differs" if (go or gl or 0) >= 1 else "-"),
         )
     )
     return rows
+
+
+def _nearest_G_text(tr: dict) -> str:
+    """Where G after the transition is not resolved: the drop to the nearest
+    level below it with a resolved G, as the transition line names it."""
+    near, on = tr.get("G_after_nearest"), tr.get("G_orders_nearest")
+    if tr.get("G_orders") is not None or not near or on is None:
+        return ""
+    return f"; {on:.2f} to the nearest resolved G below it ({_fmt(near['G'])} Pa at d = {near['d']:.3g})"
 
 
 def _after_rows(m: dict, P: dict) -> list[tuple]:
@@ -746,7 +760,50 @@ def _member_section(m: dict, paper: dict) -> list[str]:
     return lines + [""]
 
 
-def _size_trend(members: list[dict]) -> list[str]:
+def size_trends(members: list[dict], paper: dict) -> dict:
+    """The finite-size trend (:func:`pyhidem.trend.fit_size_trend`) of d_frac,
+    the drop of eta and l/L over the analysed members, by quantity."""
+    from .trend import fit_size_trend
+
+    P = {k: v[0] for k, v in paper.items()}
+    done = [m for m in members if m.get("status") != "not run" and m.get("d_frac_rel") is not None]
+    L = [m["L_m"] for m in done]
+
+    def ll(m):
+        fit = m.get("fit", {})
+        e = _est(fit, "eta_sequence", "l_over_L") if fit.get("status") == "fitted" else None
+        note = (fit.get("notes") or {}).get("eta_sequence", "")
+        return (float("nan") if e is None or e[0] is None else e[0]), "only bounded" in note
+
+    lls = [ll(m) for m in done]
+    trends = {
+        "d_frac": fit_size_trend(
+            "d_frac (relative to the intact beams)",
+            L,
+            [m["d_frac_rel"] for m in done],
+            paper=P.get("d_frac"),
+            limits=(0.0, 1.0),
+        ),
+        "eta_drop_orders": fit_size_trend(
+            "eta drop at the transition (orders)",
+            L,
+            [m["transition"]["orders"] for m in done],
+            bounds=[bool(m["transition"]["orders_is_lower_bound"]) for m in done],
+            paper=P.get("eta_drop_orders"),
+        ),
+        "l_over_L": fit_size_trend(
+            "l/L (eq. 2)",
+            L,
+            [v for v, _ in lls],
+            bounds=[b for _, b in lls],
+            paper=P.get("l_over_L"),
+            limits=(0.0, 1.0),
+        ),
+    }
+    return {k: t.to_dict() for k, t in trends.items()}
+
+
+def _size_trend(members: list[dict], trends: dict | None = None) -> list[str]:
     done = [m for m in members if m.get("status") != "not run" and m.get("d_frac_rel") is not None]
     lines = ["## Finite-size trend", ""]
     if len(done) < 2:
@@ -758,6 +815,24 @@ def _size_trend(members: list[dict]) -> list[str]:
             f"| {m['L_m']:g} | {m['d_frac_rel']:.3g} | {'>= ' if tr['orders_is_lower_bound'] else ''}"
             f"{tr['orders']:.2f} | {m['d_final']:.3g} | {m['peak_sigma_y_Pa']:.3g} |"
         )
+    lines += [
+        "",
+        "Trend, a line in log10(L) (`pyhidem.trend`), and where it leads at the paper's 10 km:",
+        "",
+        "| quantity | per decade of L | at 10 km | paper | toward the paper with L | status |",
+        "|---|---|---|---|---|---|",
+    ]
+    for t in (trends or {}).values():
+        slope = _fmt(t["slope_per_decade"]) + (f" +- {_fmt(t['slope_err'])}" if t.get("slope_err") else "")
+        at = _fmt(t["at_paper_L"]) + (f" +- {_fmt(t['at_paper_L_err'])}" if t.get("at_paper_L_err") else "")
+        toward = {True: "yes", False: "no", None: "-"}[t["toward_paper"]]
+        lines.append(
+            f"| {t['quantity']} | {slope} | {at} | {_fmt(t['paper'])} | {toward} | {t['status']}: {t['reason']} |"
+        )
+    lines.append(
+        "| shear-band width | - | - | - | - | not measured: pyhidem does not yet measure the band width "
+        "(l/L is the theory fit's) |"
+    )
     return lines + [""]
 
 
@@ -822,7 +897,7 @@ def write_report(summary: dict, path) -> Path:
     ]
     for m in summary["members"]:
         lines += _member_section(m, summary.get("paper") or PAPER)
-    lines += _size_trend(summary["members"])
+    lines += _size_trend(summary["members"], summary.get("trend"))
     lines += _differences(summary["members"])
     path = Path(path)
     path.write_text("\n".join(lines))

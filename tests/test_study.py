@@ -147,3 +147,19 @@ def test_a_member_loaded_faster_per_wave_crossing_than_sea_ice_is_said_to_be_dyn
     text = " ".join(S._differences([fast]))
     assert f"{shelf / Q:.1f}x" in text and "not rate-converged" in text and shelf / Q > 5
     assert "not rate-converged" not in " ".join(S._differences([slow]))
+
+
+def test_an_unresolved_G_after_the_drop_is_reported_with_the_nearest_resolved_one():
+    """The transition's G after is unresolved (bounded by G_affine): the report's
+    G-drop row gives that bound and the drop to the nearest resolved G below,
+    as rheology.json's transition names it."""
+    from pathlib import Path
+
+    root = Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate"
+    (m,) = json.loads((root / "summary.json").read_text())["members"]
+    tr = json.loads((root / "L050/rheology.json").read_text())["transition"]
+    m = dict(m, transition=dict(m["transition"], **{k: tr[k] for k in ("G_after_nearest", "G_orders_nearest")}))
+    row = {r[0]: r for r in S._rows_of(m, S.PAPER)}["G drop at the transition (orders)"]
+    near = tr["G_after_nearest"]
+    assert row[2].startswith(f">= {tr['G_orders_at_least']:.2f}")
+    assert f"{tr['G_orders_nearest']:.2f} to the nearest resolved G" in row[2] and f"d = {near['d']:.3g}" in row[2]
