@@ -1,12 +1,15 @@
 """The cost model: whole-scene throughput and memory per particle against size.
 
 The compression scene of the sea-ice preset (the demo scene at the study's
-rate) widened to L x L, on 1 and 2 ranks: two runs of the same deck that differ
-only in their loading length; their difference in CPU time (all ranks, so
-another job on the machine does not skew it) over the difference in atom-steps
-is the throughput, free of the set-up. Memory: LAMMPS's "Per MPI rank memory
-allocation" (avg x ranks) over the particles. Writes bench/out/scaling.md and
-pyhidem/cost_model.json (what pyhidem's estimates use).
+rate) widened to L x L, on 1 and 2 ranks, its deck cut to a short settling run
+(``--settle`` steps) and the first ``--steps`` steps of its loading (fracture
+on, the boundary and the confinement acting): the throughput is those steps
+times the particles over LAMMPS's loop time of the loading run times the
+ranks (core-seconds: the set-up, the data file's read and the settling are
+outside it; an MPI rank that waits busy-waits, so its core counts). Memory:
+LAMMPS's "Per MPI rank memory allocation" (avg x ranks) of the loading run
+over the particles. Writes bench/out/scaling.md and pyhidem/cost_model.json
+(what pyhidem's estimates use).
 """
 
 from __future__ import annotations
@@ -15,7 +18,6 @@ import argparse
 import datetime
 import json
 import re
-import resource
 import subprocess
 import sys
 import tempfile
@@ -50,36 +52,44 @@ def _scene(L: float, strain: float):
         )
 
 
-def _cpu_run(folder: Path, ranks: int) -> tuple[float, float]:
-    """(CPU seconds of all ranks, MB per rank) of running the folder's deck."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cmd = launch_command(ranks, "mpiexec") + ["-in", "in.lammps", "-log", "log.lammps"]
+_LOOP_RE = re.compile(r"Loop time of ([\d.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+
+
+def timed_deck(deck: str, settle: int, steps: int) -> str:
+    """The deck with its settling run cut to ``settle`` steps and its loading
+    (the checkpoint loop) replaced by one run of ``steps`` steps."""
+    deck, n = re.subn(r"^run\s+\d+\s*$", f"run             {settle}", deck, count=1, flags=re.M)
+    i = deck.find("label           nextlevel")
+    if n != 1 or i < 0:
+        raise RuntimeError("bench_scaling: the deck has no settling run or no checkpoint loop to replace")
+    return deck[:i] + f"run             {steps}\n"
+
+
+def _loop_run(folder: Path, ranks: int) -> tuple[float, int, int, float]:
+    """(loop time s, ranks, steps, MB per rank) of the folder's last run."""
+    cmd = launch_command(ranks, "mpiexec") + ["-in", "in.bench", "-log", "log.bench"]
     subprocess.run(cmd, cwd=folder, check=True, capture_output=True)
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    mem = max(float(m) for m in _MEM_RE.findall((folder / "log.lammps").read_text()))
-    return cpu, mem
+    log = (folder / "log.bench").read_text()
+    t, procs, steps, _ = _LOOP_RE.findall(log)[-1]
+    mem = float(_MEM_RE.findall(log)[-1])
+    return float(t), int(procs), int(steps), mem
 
 
-def measure(L: float, ranks: int, tmp: Path, strains: tuple[float, float] = (1e-5, 3e-5)) -> dict:
-    short, long = strains
-    info = {}
-    for strain in strains:
-        info[strain] = write_scene(_scene(L, strain), tmp / f"L{L:g}_{ranks}_{strain:g}")
-    cpu = {s: _cpu_run(i.folder, ranks) for s, i in info.items()}
-    for i in info.values():  # the data files of 1e6 particles are 200 MB each
-        (i.folder / "ice.data").unlink()
-    n = info[short].n_atoms
-    steps = info[long].total_steps - info[short].total_steps
-    d_cpu = cpu[long][0] - cpu[short][0]
+def measure(L: float, ranks: int, tmp: Path, settle: int = 20, steps: int = 300) -> dict:
+    info = write_scene(_scene(L, 1e-6), tmp / f"L{L:g}_{ranks}")
+    deck = (info.folder / "in.lammps").read_text()
+    (info.folder / "in.bench").write_text(timed_deck(deck, settle, steps))
+    t, procs, n_steps, mb = _loop_run(info.folder, ranks)
+    (info.folder / "ice.data").unlink()  # the data files of 1e6 particles are 200 MB each
+    n = info.n_atoms
     return {
         "L_m": L,
         "particles": n,
         "ranks": ranks,
-        "steps": steps,
-        "cpu_s": d_cpu,
-        "atom_steps_per_core_s": n * steps / d_cpu,
-        "bytes_per_particle": cpu[long][1] * ranks * 1048576 / n,  # LAMMPS prints Mbytes of 2^20
+        "steps": n_steps,
+        "loop_core_s": t * procs,
+        "atom_steps_per_core_s": n * n_steps / (t * procs),
+        "bytes_per_particle": mb * ranks * 1048576 / n,  # LAMMPS prints Mbytes of 2^20
     }
 
 
@@ -87,13 +97,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=float, nargs="+", default=[100.0, 300.0], help="L (m) of the scenes")
     ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
-    ap.add_argument(
-        "--strains",
-        type=float,
-        nargs=2,
-        default=[1e-5, 3e-5],
-        help="the two loading lengths (strain) whose difference is timed",
-    )
+    ap.add_argument("--steps", type=int, default=300, help="steps of the loading run that is timed")
+    ap.add_argument("--settle", type=int, default=20, help="steps of the settling run before it (not timed)")
     ap.add_argument(
         "--merge", action="store_true", help="add the rows to pyhidem/cost_model.json's (same sizes replaced)"
     )
@@ -103,7 +108,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for L in args.sizes:
             for r in args.ranks:
-                rows.append(measure(L, r, Path(tmp), tuple(args.strains)))
+                rows.append(measure(L, r, Path(tmp), args.settle, args.steps))
                 print(rows[-1], flush=True)
     when = datetime.date.today().isoformat()
     if args.merge and COST_MODEL.is_file():
@@ -114,7 +119,8 @@ def main(argv=None) -> int:
         "## Cost model: throughput and memory against size",
         "",
         f"{when}, {cpu_model()}. The sea-ice compression scene (d0 = 2 m, 10 m thick, the study's rate) at L x L; "
-        "throughput = extra atom-steps of a longer loading over the extra CPU time of all ranks (set-up cancels).",
+        f"throughput = the first {args.steps} steps of the loading (fracture on) times the particles over LAMMPS's "
+        "loop time times the ranks (set-up, data file and settling outside it).",
         "",
         "| L (m) | particles | ranks | atom-steps per core-second | memory per particle (bytes) |",
         "|---|---|---|---|---|",

@@ -2,8 +2,9 @@
 
 ``make bench`` (bench/bench_scaling.py) measures, on the compression scene of
 the sea-ice preset at several sizes and on 1 and 2 ranks, the atom-steps per
-core-second (CPU time of all ranks, so that another job on the machine does not
-skew it) and the memory per particle LAMMPS reports, and writes them to
+core-second (LAMMPS's loop time of a short loading run times the ranks: set-up
+and data-file reading outside it) and the memory per particle LAMMPS reports,
+and writes them to
 ``pyhidem/cost_model.json``. :func:`throughput` and :func:`memory_per_particle`
 interpolate that table in log(particles) (nearest end beyond it); the study
 command and ``pyhidem deck`` estimate their costs with them.
