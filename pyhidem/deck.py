@@ -179,7 +179,7 @@ def _confinement_block(
     n_elo: int,
     n_ehi: int,
     area_x: float,
-    stops: tuple[float, float, float] | None = None,
+    stops: tuple[float, float, float, float, float] | None = None,
 ) -> str:
     """The confining pressure in x, as ``scene.confinement`` says (constant
     ``fix addforce``; no per-atom variable to evaluate each step). Left out when
@@ -196,8 +196,9 @@ def _confinement_block(
     them, and is 0 until the ice has spread by ``gap`` on a side.
 
     ``stops`` (edges only): (innermost x of the low edge column, innermost x
-    of the high one, the columns' distance Wx0), where the stops of
-    ``scene.confinement_stop`` are placed (:func:`_stops_block`)."""
+    of the high one, the columns' distance Wx0, outermost x of the low column,
+    outermost x of the high one), where the stops of ``scene.confinement_stop``
+    and ``scene.confinement_spread_stop`` are placed (:func:`_stops_block`)."""
     if scene.confinement == "held":
         return (
             "# confinement (held): the x-edge columns held at their x from the start of the loading\n"
@@ -218,7 +219,7 @@ def _confinement_block(
             + _edge_pressure_fixes(P, area_x, n_elo, n_ehi)
             + "\n"
         )
-        if stops is None:
+        if stops is None or (scene.confinement_stop is None and scene.confinement_spread_stop is None):
             return text + f"variable        sigx equal {_fmt(P)}"
         return text + _stops_block(scene, P, stops, area_x, n_elo, n_ehi)
     f = P * scene.d0**2
@@ -236,7 +237,7 @@ def _confinement_block(
     )
 
 
-def _stops_block(scene, P: float, stops: tuple[float, float, float], area_x: float, n_elo: int, n_ehi: int) -> str:
+def _stops_block(scene, P: float, stops: tuple, area_x: float, n_elo: int, n_ehi: int) -> str:
     """The stops of ``edges`` confinement: a wall (``fix wall/harmonic``, one
     per edge column, acting on that column only) that the column meets once
     its innermost particle has moved in by ``confinement_stop`` x Wx0 / 2, so
@@ -251,25 +252,50 @@ def _stops_block(scene, P: float, stops: tuple[float, float, float], area_x: flo
     the time step holds (a stiffness from the y boundary's S broke an
     unbreakable soft slab's beams in one step); the force rises over a
     quarter of the particle diameter (a particle behind a wall is a LAMMPS
-    error), and the pressure alone presses a column in by P area_x / (n k)."""
+    error), and the pressure alone presses a column in by P area_x / (n k).
+    The spread stops (``confinement_spread_stop``) are the same walls on the
+    columns' outer side, met once a column has moved out by that strain x
+    Wx0 / 2: rubble whose own spreading pressure exceeds the confinement is
+    held there (the ice shelf's 1 km rubble under 10.6 kPa spread to eps_x
+    -0.16 by 280 s, its particles at ~1 m/s, and the run stopped on the
+    beams' overshoot check at 450 s)."""
     from .bpm import beam_section
 
-    x_in_lo, x_in_hi, wx0 = stops
+    x_in_lo, x_in_hi, wx0, x_out_lo, x_out_hi = stops
     rc = 0.25 * scene.d0
-    move = 0.5 * scene.confinement_stop * wx0
     k = 4.0 * scene.E * beam_section(scene.E, scene.nu, scene.w)["A"] / scene.d0
-    return (
-        f"# stops: each x-edge column may move in by {move:.4g} m (an x strain of {scene.confinement_stop:g}),\n"
-        f"# pressed {max(P * area_x / n_elo, P * area_x / n_ehi) / k:.2g} m further by the pressure alone "
-        "(4 beams' stiffness)\n"
-        "# then it is held (ice that carries less than the pressure, e.g. rubble, is not squeezed\n"
-        "# past them); sigma_x = the pressure less the stops' reaction\n"
-        f"fix             stopl exlo wall/harmonic xhi {_fmt(x_in_lo + move + rc)} {_fmt(0.5 * k)} 1.0 "
-        f"{_fmt(rc)} units box\n"
-        f"fix             stopr exhi wall/harmonic xlo {_fmt(x_in_hi - move - rc)} {_fmt(0.5 * k)} 1.0 "
-        f"{_fmt(rc)} units box\n"
-        f"variable        sigx equal {_fmt(P)}+(f_stopr[1]-f_stopl[1])/(2*v_area_x)"
-    )
+    text, left, right = "", [], []
+    if scene.confinement_stop is not None:
+        move = 0.5 * scene.confinement_stop * wx0
+        text += (
+            f"# stops: each x-edge column may move in by {move:.4g} m (an x strain of {scene.confinement_stop:g}),\n"
+            f"# pressed {max(P * area_x / n_elo, P * area_x / n_ehi) / k:.2g} m further by the pressure alone "
+            "(4 beams' stiffness)\n"
+            "# then it is held (ice that carries less than the pressure, e.g. rubble, is not squeezed\n"
+            "# past them); sigma_x = the pressure less the stops' reaction\n"
+            f"fix             stopl exlo wall/harmonic xhi {_fmt(x_in_lo + move + rc)} {_fmt(0.5 * k)} 1.0 "
+            f"{_fmt(rc)} units box\n"
+            f"fix             stopr exhi wall/harmonic xlo {_fmt(x_in_hi - move - rc)} {_fmt(0.5 * k)} 1.0 "
+            f"{_fmt(rc)} units box\n"
+        )
+        left, right = ["f_stopl[1]"], ["f_stopr[1]"]
+    if scene.confinement_spread_stop is not None:
+        out = 0.5 * scene.confinement_spread_stop * wx0
+        text += (
+            f"# spread stops: each x-edge column may move out by {out:.4g} m (an x strain of "
+            f"{scene.confinement_spread_stop:g}), then it is held\n"
+            "# (rubble whose spreading pressure exceeds the confinement does not spread without end);\n"
+            "# sigma_x adds their reaction\n"
+            f"fix             spreadl exlo wall/harmonic xlo {_fmt(x_out_lo - out - rc)} {_fmt(0.5 * k)} 1.0 "
+            f"{_fmt(rc)} units box\n"
+            f"fix             spreadr exhi wall/harmonic xhi {_fmt(x_out_hi + out + rc)} {_fmt(0.5 * k)} 1.0 "
+            f"{_fmt(rc)} units box\n"
+        )
+        left, right = left + ["f_spreadl[1]"], right + ["f_spreadr[1]"]
+    # the force each wall takes from its column, +x positive: the high side's
+    # walls less the low side's is twice the mean force the ice takes in x
+    net = "+".join(right) + "".join(f"-{f}" for f in left)
+    return text + f"variable        sigx equal {_fmt(P)}+({net})/(2*v_area_x)"
 
 
 def _settle_confinement(scene, ice: "_Body", fp: "_Footprint") -> str:
@@ -302,6 +328,8 @@ def _confinement_note(scene) -> str:
     where = f"confining pressure {_fmt(scene.pressure)} Pa, {where}"
     if scene.confinement == "edges" and scene.confinement_stop is not None:
         where += f", with stops at an x strain of {scene.confinement_stop:g}"
+    if scene.confinement == "edges" and scene.confinement_spread_stop is not None:
+        where += f", spread stops at {scene.confinement_spread_stop:g}"
     if scene.confining_pressure is not None:
         return where + "; set by the user"
     return (
@@ -662,7 +690,7 @@ def _loading_values(scene, ice: _Body, fp: _Footprint, sch: _Schedule, info) -> 
             int(fp.elo.sum()),
             int(fp.ehi.sum()),
             ice.ly_eff * ice.H,
-            None if scene.confinement_stop is None else (fp.x_in_lo, fp.x_in_hi, fp.Wx0),
+            (fp.x_in_lo, fp.x_in_hi, fp.Wx0, fp.xmin, fp.xmax),
         ),
         thermo=sch.thermo,
         n_left_out=info.n_bonds_left_out,

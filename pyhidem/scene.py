@@ -118,8 +118,12 @@ class Scene(Settable):
         none): the x strain by which the edge columns may close before stops
         hold them, so that ice carrying less than the pressure (rubble) is held
         at the stops, sigma_x its reaction, instead of being squeezed by the
-        pressure without end; ``settle_time`` (s) before the load, with
-        fracture off.
+        pressure without end; ``confinement_spread_stop`` (``edges`` only;
+        None = none, the default but in the ice shelf's demo preset): the x
+        strain by which the edge columns may move out before outer stops hold
+        them, for rubble whose spreading pressure exceeds the confinement (the
+        shelf's: 47 kPa against 10.6), which otherwise spreads without end;
+        ``settle_time`` (s) before the load, with fracture off.
     Time and output
         ``dt`` (s, None = chosen from the stiffest mode), ``safety`` (fraction of
         the stability bound), ``thermo_every``, ``restart_every``, ``dump_every``
@@ -223,6 +227,7 @@ class Scene(Settable):
     confining_pressure: float | None = None
     confinement: str = "edges"
     confinement_stop: float | None = 1e-3
+    confinement_spread_stop: float | None = None
     settle_time: float | None = None
     # time and output
     dt: float | None = None
@@ -454,12 +459,10 @@ class Scene(Settable):
             raise ParameterError(f"rho_i = {self.rho_i} must be < rho_w = {self.rho_w} kg/m^3 for floating ice")
         if self.confinement not in CONFINEMENTS:
             raise ParameterError(f"confinement must be one of {list(CONFINEMENTS)}, got {self.confinement!r}")
-        if self.confinement_stop is not None and not (
-            math.isfinite(self.confinement_stop) and 0 < self.confinement_stop < 0.1
-        ):
-            raise ParameterError(
-                f"confinement_stop must be None or an x strain in (0, 0.1), got {self.confinement_stop!r}"
-            )
+        for name in ("confinement_stop", "confinement_spread_stop"):
+            v = getattr(self, name)
+            if v is not None and not (math.isfinite(v) and 0 < v < 0.1):
+                raise ParameterError(f"{name} must be None or an x strain in (0, 0.1), got {v!r}")
         if self.confinement == "held" and self.confining_pressure is not None:
             raise ParameterError(
                 "confining_pressure has no effect with confinement = 'held' (the x edges are held, "
@@ -700,6 +703,10 @@ PRESETS: dict[str, dict[str, dict]] = {
             lx=1000.0,
             ly=1000.0,
             confining_pressure=1.06e4,  # as tiny's
+            # its rubble's spreading pressure (47 kPa) exceeds that: at the study's rate it spread
+            # to eps_x -0.16 by 280 s (particles at ~1 m/s) and the run stopped at 450 s on the
+            # beams' overshoot check; spread stops hold it within the probes' 2 % lateral check
+            confinement_spread_stop=0.01,
             thickness=100.0,
             thickness_max=200.0,
             d0=20.0,

@@ -525,3 +525,47 @@ def test_edge_stops_hold_ice_that_gives_way_to_the_pressure(tmp_path):
     run_deck(None, free.folder)
     blocks = [b for b in read_thermo((free.folder / "log.lammps").read_text()) if "v_sigy" in b]
     assert merge_thermo(blocks, list(blocks[0]))["v_epsx"].max() > 0.003
+
+
+def test_spread_stops_hold_ice_that_spreads_against_the_pressure(tmp_path):
+    """confinement = edges with spread stops: a soft unbreakable slab loaded in
+    y spreads in x (its Poisson ratio, ~0.2) against a pressure too small to
+    hold it (100 Pa against the ~500 Pa a held x would carry). Free, its x
+    strain passes -5e-4 by the end of the loading; with spread stops at 2e-4
+    it is held (eps_x above -2e-4 less twice the stops' give, over the
+    loading's second half), sigma_x (the pressure plus the walls' reaction)
+    rises above 1.5 x the pressure, and it is what the slab carries: its
+    internal (virial) sigma_xx within 10 % (both means over that half;
+    measured 187.6 against 187.0 Pa, eps_x -2.29e-4; free -6.13e-4)."""
+    from pyhidem.dumps import merge_thermo
+
+    P = 100.0
+    scene = preset(
+        "sea-ice",
+        "tiny",
+        E=1.0e6,
+        contact_E=1.0e6,
+        boundary_stiffness=1.0e7,
+        eps_c=1.0,
+        alpha=0.0,
+        perturbation=0.0,
+        strain_rate=1e-3,
+        strain_max=4e-3,
+        confining_pressure=P,
+        confinement_spread_stop=2e-4,
+        floating=False,
+        contacts=False,
+        checkpoint_strain_every=None,
+    )
+    th, info = _loading_with_virial_sxx(scene, tmp_path / "spread")
+    assert "fix             spreadl exlo wall/harmonic xlo" in info.deck.read_text()
+    half = slice(len(th["v_sigx"]) // 2, None)
+    eps_x = th["v_epsx"][half]
+    assert eps_x.min() > -2e-4 * 1.5, eps_x.min()
+    sx, sxx = float(np.mean(th["v_sigx"][half])), float(np.mean(th["v_sxx_int"][half]))
+    assert sx > 1.5 * P
+    assert sx == pytest.approx(sxx, rel=0.10), (sx, sxx)
+    free = write_scene(scene.replace(confinement_spread_stop=None), tmp_path / "free")
+    run_deck(None, free.folder)
+    blocks = [b for b in read_thermo((free.folder / "log.lammps").read_text()) if "v_sigy" in b]
+    assert merge_thermo(blocks, list(blocks[0]))["v_epsx"].min() < -5e-4
