@@ -411,13 +411,32 @@ def _after(rows: list[dict], d_after: float) -> dict:
     }
 
 
+def _fragmented_windows(folder: Path, last, d_frac: float, window: float, most: int = 100) -> list:
+    """The consecutive, non-overlapping ``window`` s strain windows that end
+    at the last dump (``last``, its RunStatistics) and go back in time while
+    d < ``d_frac`` at both their ends: the study's windows in the fragmented
+    phase (latest first)."""
+    from .runstats import run_statistics
+
+    out, cur = [], last
+    while len(out) < most and cur.step0 < cur.step and cur.damage < d_frac:
+        prev = run_statistics(folder, step=cur.step0, window=window)
+        if not prev.damage < d_frac:
+            break
+        out.append(cur)
+        cur = prev
+    return out
+
+
 def _fragments(folder: Path, d_frac: float) -> dict:
-    """The fragment statistics of the last dump over the study's 30 s window."""
+    """The fragment statistics of the last dump over the study's 30 s window;
+    n(delta eps) pooled over every 30 s window of the fragmented phase."""
     from .fragments import fit_exponential, fit_power_law, fit_spectrum_slope
     from .runstats import run_statistics
 
     try:
         st = run_statistics(folder, window=30.0)
+        wins = _fragmented_windows(folder, st, d_frac, 30.0) if d_frac == d_frac else []
     except (ValueError, FileNotFoundError, IndexError) as exc:
         return {"status": "unresolved", "reason": str(exc)}
     out = {
@@ -425,7 +444,12 @@ def _fragments(folder: Path, d_frac: float) -> dict:
         "window_s": st.time - st.time0,
         "d": st.damage,
         "fragmented_phase": bool(st.damage < d_frac) if d_frac == d_frac else None,
+        "strain_windows": len(wins),
     }
+    if wins:
+        out["strain_windows_from_s"] = wins[-1].time0
+        out["strain_windows_to_s"] = wins[0].time
+    dstrain = np.concatenate([w.dstrain for w in wins]) if len(wins) > 1 else st.dstrain
 
     def attempt(name, f):
         try:
@@ -437,10 +461,20 @@ def _fragments(folder: Path, d_frac: float) -> dict:
     attempt("keel", lambda: _fit_dict(fit_exponential(st.keels[st.keels > 0]), "h0", "sigma"))
     attempt(
         "strain",
-        lambda: _fit_dict(fit_power_law(st.dstrain[np.isfinite(st.dstrain) & (st.dstrain > 0)]), "alpha", "sigma"),
+        lambda: _fit_dict(fit_power_law(dstrain[np.isfinite(dstrain) & (dstrain > 0)]), "alpha", "sigma"),
     )
     attempt("spectrum", lambda: _fit_dict(fit_spectrum_slope(st.k, st.P), "slope", "stderr"))
     return out
+
+
+def _strain_windows_text(fr: dict) -> str:
+    n = fr.get("strain_windows", 0)
+    if n < 2:
+        return ""
+    return (
+        f"; n(delta eps) pools the {n} non-overlapping 30 s windows of the fragmented phase "
+        f"({fr['strain_windows_from_s']:.4g}-{fr['strain_windows_to_s']:.4g} s)"
+    )
 
 
 def _fit_dict(fit, value: str, err: str) -> dict:
@@ -755,7 +789,7 @@ def _member_section(m: dict, paper: dict) -> list[str]:
             "",
             f"Fragment statistics: the last dump (step {fr['step']}, d = {fr['d']:.3g}) over a "
             f"{fr['window_s']:.3g} s window; {'in' if fr.get('fragmented_phase') else 'not in'} the "
-            "fragmented phase.",
+            "fragmented phase" + _strain_windows_text(fr) + ".",
         ]
     return lines + [""]
 
@@ -875,7 +909,12 @@ def _differences(members: list[dict]) -> list[str]:
                 "rate-independent flow stress it scales as 1/rate (tau ~ sigma_flow / (G rate))."
             )
         fr = m.get("fragments", {})
-        if "window_s" in fr:
+        if "window_s" in fr and fr.get("strain_windows", 0) > 1:
+            bits.append(
+                f"n(s) and n(h) are the last dump's (d = {fr['d']:.3g}); n(delta eps) pools "
+                f"{fr['strain_windows']} windows of the fragmented phase."
+            )
+        elif "window_s" in fr:
             bits.append(
                 f"The fragment statistics are one {fr['window_s']:.3g} s window at the end of the run "
                 f"(d = {fr['d']:.3g}), not an average over the fragmented phase."

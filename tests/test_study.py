@@ -163,3 +163,28 @@ def test_an_unresolved_G_after_the_drop_is_reported_with_the_nearest_resolved_on
     near = tr["G_after_nearest"]
     assert row[2].startswith(f">= {tr['G_orders_at_least']:.2f}")
     assert f"{tr['G_orders_nearest']:.2f} to the nearest resolved G" in row[2] and f"d = {near['d']:.3g}" in row[2]
+
+
+def test_the_strain_windows_walk_back_through_the_fragmented_phase_only(monkeypatch, tmp_path):
+    """n(delta eps) pools consecutive, non-overlapping 30 s windows that end at
+    the last dump and go back while d < d_frac at both ends of each: dumps
+    every 15 s, d below d_frac from t = 60 s on; the windows ending at 150,
+    120, 90 s count (their starts at 120, 90, 60 s are fragmented), the one
+    ending at 60 s does not (it starts at 30 s, before the transition)."""
+    from types import SimpleNamespace
+
+    import pyhidem.runstats as R
+
+    dt = 0.5
+    d_of = {t: (0.9 if t < 60 else 0.3) for t in range(0, 151, 15)}
+
+    def fake(folder, step=None, window=30.0):
+        t1 = 150 if step is None else int(step * dt)
+        t0 = max(0, t1 - 30)
+        return SimpleNamespace(step=int(t1 / dt), step0=int(t0 / dt), time=float(t1), time0=float(t0), damage=d_of[t1])
+
+    monkeypatch.setattr(R, "run_statistics", fake)
+    wins = S._fragmented_windows(tmp_path, fake(tmp_path), d_frac=0.74, window=30.0)
+    assert [(w.time0, w.time) for w in wins] == [(120.0, 150.0), (90.0, 120.0), (60.0, 90.0)]
+    unfragmented = S._fragmented_windows(tmp_path, SimpleNamespace(step=1, step0=0, damage=0.9), 0.74, 30.0)
+    assert unfragmented == []
