@@ -463,6 +463,11 @@ class Scene(Settable):
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and 0 < v < 0.1):
                 raise ParameterError(f"{name} must be None or an x strain in (0, 0.1), got {v!r}")
+        if self.confinement_spread_stop is not None and self.confinement != "edges":
+            raise ParameterError(
+                f"confinement_spread_stop acts on the edge columns of confinement = 'edges', "
+                f"not {self.confinement!r}: leave it None"
+            )
         if self.confinement == "held" and self.confining_pressure is not None:
             raise ParameterError(
                 "confining_pressure has no effect with confinement = 'held' (the x edges are held, "

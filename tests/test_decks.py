@@ -565,6 +565,13 @@ def test_spread_stops_hold_ice_that_spreads_against_the_pressure(tmp_path):
     sx, sxx = float(np.mean(th["v_sigx"][half])), float(np.mean(th["v_sxx_int"][half]))
     assert sx > 1.5 * P
     assert sx == pytest.approx(sxx, rel=0.10), (sx, sxx)
+    for bad, msg in (
+        (dict(confinement_spread_stop=0.0), "confinement_spread_stop must be None or an x strain"),
+        (dict(confinement_spread_stop=0.2), "confinement_spread_stop must be None or an x strain"),
+        (dict(confinement="held", confining_pressure=None), "confinement_spread_stop acts on the edge columns"),
+    ):
+        with pytest.raises(ParameterError, match=msg):
+            scene.replace(**bad)
     free = write_scene(scene.replace(confinement_spread_stop=None), tmp_path / "free")
     run_deck(None, free.folder)
     blocks = [b for b in read_thermo((free.folder / "log.lammps").read_text()) if "v_sigy" in b]
