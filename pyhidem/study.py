@@ -119,7 +119,11 @@ STUDIES = {
     # tried (240, 400, 600, 800, 1000 m) near that cost. Uniformly 100 m thick, as the
     # shelf's tiny scene: with the demo's keels to 200 m the body broke under its own
     # buoyancy as it was loaded (d = 0.76 at eps_y = 7e-5, 0.50 at 5.6e-4, measured);
-    # atom dumps every 3,200 steps (14.4 s at its 4.5e-3 s step), as sea ice's
+    # atom dumps every 3,200 steps (14.4 s at its 4.5e-3 s step), as sea ice's. Half the
+    # presets' time step (safety 0.35): at 0.7 its avalanche's rubble, hitting the spread stops
+    # at 1-2 m/s, broke beams by up to 10 eps_c L0 in one step and the run stopped on the
+    # beams' overshoot check at 145 s (without spread stops it spread to eps_x -0.16 and
+    # stopped on the same check at 450 s); the dumps stay every 14.4 s
     "ice-shelf-rate": Study(
         "ice-shelf-rate",
         "ice shelf 1 km x 1 km, 100 m thick, d0 = 20 m, at the study's rate (2.8e-5 1/s) to 2 % strain",
@@ -128,7 +132,13 @@ STUDIES = {
                 "L1000",
                 "ice-shelf",
                 "demo",
-                {"strain_rate": STUDY_RATE, "strain_max": 0.02, "dump_every": 3200, "thickness_max": None},
+                {
+                    "strain_rate": STUDY_RATE,
+                    "strain_max": 0.02,
+                    "dump_every": 6400,
+                    "thickness_max": None,
+                    "safety": 0.35,
+                },
             ),
         ),
         paper=PAPER_ICE_SHELF,
