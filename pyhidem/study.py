@@ -430,7 +430,10 @@ def _fragmented_windows(folder: Path, last, d_frac: float, window: float, most: 
 
     out, cur = [], last
     while len(out) < most and cur.step0 < cur.step and cur.damage < d_frac:
-        prev = run_statistics(folder, step=cur.step0, window=window)
+        try:
+            prev = run_statistics(folder, step=cur.step0, window=window)
+        except (ValueError, FileNotFoundError, IndexError):
+            break  # an unreadable earlier dump ends the walk; the windows after it count
         if not prev.damage < d_frac:
             break
         out.append(cur)
@@ -446,9 +449,9 @@ def _fragments(folder: Path, d_frac: float) -> dict:
 
     try:
         st = run_statistics(folder, window=30.0)
-        wins = _fragmented_windows(folder, st, d_frac, 30.0) if d_frac == d_frac else []
     except (ValueError, FileNotFoundError, IndexError) as exc:
         return {"status": "unresolved", "reason": str(exc)}
+    wins = _fragmented_windows(folder, st, d_frac, 30.0) if d_frac == d_frac else []
     out = {
         "step": st.step,
         "window_s": st.time - st.time0,

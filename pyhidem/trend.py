@@ -122,7 +122,7 @@ def fit_size_trend(
             f"a bound at L = {', '.join(f'{v:g}' for v in L[b])} m: the line through bounds is not a trend of "
             "values, so it is not extrapolated"
         )
-        out.at_paper_L = float("nan")
+        out.at_paper_L = out.slope_per_decade = float("nan")
         return out
     if len(L) == 2:
         out.status = "two sizes"

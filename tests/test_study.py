@@ -170,7 +170,8 @@ def test_the_strain_windows_walk_back_through_the_fragmented_phase_only(monkeypa
     the last dump and go back while d < d_frac at both ends of each: dumps
     every 15 s, d below d_frac from t = 60 s on; the windows ending at 150,
     120, 90 s count (their starts at 120, 90, 60 s are fragmented), the one
-    ending at 60 s does not (it starts at 30 s, before the transition)."""
+    ending at 60 s does not (it starts at 30 s, before the transition); a dump
+    that cannot be read ends the walk there, keeping the windows after it."""
     from types import SimpleNamespace
 
     import pyhidem.runstats as R
@@ -188,3 +189,12 @@ def test_the_strain_windows_walk_back_through_the_fragmented_phase_only(monkeypa
     assert [(w.time0, w.time) for w in wins] == [(120.0, 150.0), (90.0, 120.0), (60.0, 90.0)]
     unfragmented = S._fragmented_windows(tmp_path, SimpleNamespace(step=1, step0=0, damage=0.9), 0.74, 30.0)
     assert unfragmented == []
+
+    def unreadable_before_100_s(folder, step=None, window=30.0):
+        if step is not None and step * dt < 100:
+            raise ValueError("dump unreadable")
+        return fake(folder, step, window)
+
+    monkeypatch.setattr(R, "run_statistics", unreadable_before_100_s)
+    wins = S._fragmented_windows(tmp_path, fake(tmp_path), d_frac=0.74, window=30.0)
+    assert [(w.time0, w.time) for w in wins] == [(120.0, 150.0)]
