@@ -223,28 +223,62 @@ def _stage_done(folder: Path, stage: str) -> bool:
     return bool(_member_record(folder).get(f"{stage}_done"))
 
 
-def _run_member(m: Member, folder: Path, np_: int, jobs: int, log) -> None:
-    """Run, probe and analyse one member, skipping the stages it has finished."""
+def _run_stage(m: Member, folder: Path, np_: int, log) -> None:
+    """The member's run. A run that LAMMPS stops (e.g. on the beams' overshoot
+    check) after it wrote checkpoints is recorded as stopped, with the error
+    and the step it reached, and its checkpoints are probed: the report then
+    says the run did not finish (a stop before any checkpoint is raised)."""
     from .folder import RunFolder, restart_step
-    from .probes import checkpoints, is_complete, log_path, run_probes
-    from .rheology import analyze, figures
+    from .launch import LammpsError
+    from .probes import checkpoints
     from .runner import run
 
     rf = RunFolder(folder)
-    if not _stage_done(folder, "run"):
-        log(f"{m.name}: run on {np_} rank(s)")
-        t0 = time.perf_counter()
+    log(f"{m.name}: run on {np_} rank(s)")
+    t0 = time.perf_counter()
+    try:
         res = run(folder, np=np_, progress="lines", log=log)
-        wall = time.perf_counter() - t0
-        info = rf.require_run()
-        steps = info["total_steps"] - ((restart_step(res.resumed_from) if res.resumed_from else None) or 0)
-        _record(
-            folder,
-            run_done=True,
-            run_wall_s=wall,
-            run_np=np_,
-            throughput_atom_steps_per_core_s=info["n_atoms"] * steps / (wall * np_),
-        )
+    except LammpsError as exc:
+        if not checkpoints(folder):
+            raise
+        first = next((ln for ln in str(exc).splitlines() if ln.strip()), str(exc))
+        step = _last_thermo_step(folder)
+        _record(folder, run_stopped=first[:600], run_stopped_step=step, run_wall_s=time.perf_counter() - t0, run_np=np_)
+        log(f"{m.name}: the run STOPPED at step {step} ({first[:200]}); probing the checkpoints it wrote")
+        return
+    wall = time.perf_counter() - t0
+    info = rf.require_run()
+    steps = info["total_steps"] - ((restart_step(res.resumed_from) if res.resumed_from else None) or 0)
+    _record(
+        folder,
+        run_done=True,
+        run_wall_s=wall,
+        run_np=np_,
+        throughput_atom_steps_per_core_s=info["n_atoms"] * steps / (wall * np_),
+    )
+
+
+def _last_thermo_step(folder: Path) -> int | None:
+    """The last step of the run's thermo log (None if it has none)."""
+    from .dumps import merge_thermo, read_thermo
+    from .folder import RunFolder
+
+    try:
+        t = merge_thermo(read_thermo(RunFolder(folder).log), ["Step", "v_sigy"])
+    except (OSError, ValueError, KeyError):
+        return None
+    return int(t["Step"][-1]) if len(t["Step"]) else None
+
+
+def _run_member(m: Member, folder: Path, np_: int, jobs: int, log) -> None:
+    """Run, probe and analyse one member, skipping the stages it has finished."""
+    from .folder import RunFolder
+    from .probes import checkpoints, is_complete, log_path, run_probes
+    from .rheology import analyze, figures
+
+    rf = RunFolder(folder)
+    if not (_stage_done(folder, "run") or _member_record(folder).get("run_stopped")):
+        _run_stage(m, folder, np_, log)
     if not _stage_done(folder, "probe"):
         kinds = list(rf.require_run()["probes"])
         todo = [t for t, _ in checkpoints(folder) if not all(is_complete(log_path(folder, k, t), k) for k in kinds)]
@@ -527,6 +561,9 @@ def _member_summary(m: Member, folder: Path) -> dict:
         "run_np": rec.get("run_np"),
         "throughput_atom_steps_per_core_s": rec.get("throughput_atom_steps_per_core_s"),
         "simulated_s": run["total_steps"] * run["dt_s"],
+        "total_steps": run["total_steps"],
+        "run_stopped": rec.get("run_stopped"),
+        "run_stopped_step": rec.get("run_stopped_step"),
         "levels": len(rows),
         **_thermo_summary(folder),
     }
@@ -795,6 +832,13 @@ def _member_section(m: dict, paper: dict) -> list[str]:
         "| quantity | paper | this run | ratio | verdict |",
         "|---|---|---|---|---|",
     ]
+    if m.get("run_stopped"):
+        lines[2:2] = [
+            f"**The run stopped at step {m.get('run_stopped_step')} of {m.get('total_steps')}**: "
+            f"{m['run_stopped']} Everything below was measured from the checkpoints it wrote before; "
+            "the end values (d, eps_y) are those of its last thermo row.",
+            "",
+        ]
     lines += [f"| {q} | {p} | {r} | {x} | {v} |" for q, p, r, x, v in _rows_of(m, paper)]
     fr = m.get("fragments", {})
     if "window_s" in fr:

@@ -198,3 +198,46 @@ def test_the_strain_windows_walk_back_through_the_fragmented_phase_only(monkeypa
     monkeypatch.setattr(R, "run_statistics", unreadable_before_100_s)
     wins = S._fragmented_windows(tmp_path, fake(tmp_path), d_frac=0.74, window=30.0)
     assert [(w.time0, w.time) for w in wins] == [(120.0, 150.0)]
+
+
+def test_a_run_that_lammps_stops_after_its_checkpoints_is_probed_and_reported_as_stopped(monkeypatch, tmp_path):
+    """A member's run that LAMMPS stops (here: the beams' overshoot check) once
+    it has written checkpoints is recorded as stopped, with LAMMPS's first line
+    and the step its thermo reached, instead of ending the study, and the
+    report says the run stopped. Without a checkpoint the error propagates."""
+    import pyhidem.runner as runner
+    from pyhidem.launch import LammpsError
+
+    (member,) = S.STUDIES["tiny"].members
+    folder = tmp_path / "tiny"
+    S._write_member(member, folder)
+    msg = "ERROR: Bond hidem/beam: the 5 beams that broke in step 99 had their fracture criterion rise by 4.5 x"
+
+    def stops(folder, **kw):
+        raise LammpsError(msg + "\nLast input line: run ${segend} upto")
+
+    monkeypatch.setattr(runner, "run", stops)
+    with pytest.raises(LammpsError):
+        S._run_stage(member, folder, 1, log=lambda s: None)
+    (folder / "checkpoints" / "ckpt.d0.99.restart").write_bytes(b"")
+    said = []
+    S._run_stage(member, folder, 1, log=said.append)
+    rec = S._member_record(folder)
+    assert rec["run_stopped"] == msg and "run_done" not in rec
+    assert any("STOPPED" in s for s in said)
+    m = {"member": "tiny", "L_m": 24.0, "particles": 1, "simulated_s": 1.0, "run_wall_s": 1.0, "run_np": 1}
+    m.update(
+        throughput_atom_steps_per_core_s=1.0,
+        probe_wall_s=1.0,
+        levels=1,
+        peak_sigma_y_Pa=1.0,
+        eps_y_at_peak=1e-3,
+        d_at_peak=0.9,
+        d_final=0.5,
+        eps_y_final=2e-3,
+        total_steps=1000,
+        run_stopped=msg,
+        run_stopped_step=99,
+    )
+    text = "\n".join(S._member_section(m, S.PAPER))
+    assert "**The run stopped at step 99 of 1000**" in text and msg in text
