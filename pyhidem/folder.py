@@ -535,6 +535,14 @@ class RunFolder:
     def log(self) -> Path:
         return self.path / self.LOG
 
+    def run_logs(self) -> list[Path]:
+        """The run's LAMMPS logs in the order they were written: those of
+        earlier starts that a resume kept (``log.lammps.K``, K ascending),
+        then ``log.lammps``."""
+        kept = [q for q in self.path.glob(self.LOG + ".*") if q.suffix[1:].isdigit()]
+        kept.sort(key=lambda q: int(q.suffix[1:]))
+        return kept + ([self.log] if self.log.is_file() else [])
+
     @property
     def breaks(self) -> Path:
         return self.path / self.BREAKS

@@ -123,7 +123,9 @@ STUDIES = {
     # presets' time step (safety 0.35): at 0.7 its avalanche's rubble, hitting the spread stops
     # at 1-2 m/s, broke beams by up to 10 eps_c L0 in one step and the run stopped on the
     # beams' overshoot check at 145 s (without spread stops it spread to eps_x -0.16 and
-    # stopped on the same check at 450 s); the dumps stay every 14.4 s
+    # stopped on the same check at 450 s); the dumps stay every 14.4 s. Strain levels every 4e-3
+    # for its rubble (it fell below every damage level at once: the committed run of 2026-12-22
+    # had none, and its rubble levels e0.0078/e0.0118/e0.0158 are its periodic restarts, copied)
     "ice-shelf-rate": Study(
         "ice-shelf-rate",
         "ice shelf 1 km x 1 km, 100 m thick, d0 = 20 m, at the study's rate (2.8e-5 1/s) to 2 % strain",
@@ -138,6 +140,7 @@ STUDIES = {
                     "dump_every": 6400,
                     "thickness_max": None,
                     "safety": 0.35,
+                    "checkpoint_strain_every": 4e-3,
                 },
             ),
         ),
@@ -264,7 +267,7 @@ def _last_thermo_step(folder: Path) -> int | None:
     from .folder import RunFolder
 
     try:
-        t = merge_thermo(read_thermo(RunFolder(folder).log), ["Step", "v_sigy"])
+        t = merge_thermo([b for log in RunFolder(folder).run_logs() for b in read_thermo(log)], ["Step", "v_sigy"])
     except (OSError, ValueError, KeyError):
         return None
     return int(t["Step"][-1]) if len(t["Step"]) else None
@@ -398,7 +401,8 @@ def _thermo_summary(folder: Path) -> dict:
     from .folder import RunFolder
 
     cols = ["v_sigy", "v_epsy", "v_damage"]
-    t = merge_thermo(read_thermo(RunFolder(folder).log), cols)
+    # every start of a resumed run: log.lammps holds only the last one
+    t = merge_thermo([b for log in RunFolder(folder).run_logs() for b in read_thermo(log)], cols)
     k = int(np.argmax(t["v_sigy"]))
     return {
         "peak_sigma_y_Pa": float(t["v_sigy"][k]),
@@ -409,11 +413,12 @@ def _thermo_summary(folder: Path) -> dict:
     }
 
 
-def _intact_G_over_d(rows: list[dict], d_min: float) -> dict:
-    """G/d over the resolved levels at d >= d_min (before the transition)."""
+def _intact_G_over_d(rows: list[dict], d_min: float, before: str = "the transition") -> dict:
+    """G/d over the resolved levels at d >= d_min (before the transition, or
+    where none was found, at or before the peak stress)."""
     r = [x["G"]["value"] / x["d"] for x in rows if x["G"]["status"] == "resolved" and x["d"] >= d_min]
     if not r:
-        return {"status": "unresolved", "reason": "no resolved G before the transition", "n": 0}
+        return {"status": "unresolved", "reason": f"no resolved G before {before}", "n": 0}
     a = np.array(r)
     err = float(a.std(ddof=1) / math.sqrt(a.size)) if a.size > 1 else float("nan")
     return {
@@ -590,7 +595,11 @@ def _member_summary(m: Member, folder: Path) -> dict:
         s["after"] = _after(rows, tr["d_after"])
     else:
         s["transition"] = {"found": False, "reason": tr.get("reason", "no transition in rheology.json")}
-        s["G_intact_over_d"] = _intact_G_over_d(rows, 0.0)
+        # no transition: the intact ice is what came before the peak stress (levels after it
+        # are fragmented, whatever their eta says)
+        s["G_intact_over_d"] = _intact_G_over_d(
+            rows, s["d_at_peak"], f"the peak stress (d = {s['d_at_peak']:.3g}; no transition found)"
+        )
     fit = rj.get("fit") or {}
     s["fit"] = {**fit, "status": fit.get("status", "not fitted"), "reason": fit.get("reason")}
     s["fragments"] = _fragments(folder, s.get("d_frac_rel", float("nan")) * d_init)

@@ -241,3 +241,33 @@ def test_a_run_that_lammps_stops_after_its_checkpoints_is_probed_and_reported_as
     )
     text = "\n".join(S._member_section(m, S.PAPER))
     assert "**The run stopped at step 99 of 1000**" in text and msg in text
+
+
+def test_without_a_transition_intact_G_is_taken_before_the_peak_stress_only():
+    """Where no transition was found, "intact G/d" may not average fragmented
+    levels (the ice shelf's jammed rubble at d = 0.075 has a resolved G): only
+    levels at or above the d of the peak stress count."""
+    rows = [
+        {"d": 0.9, "G": {"status": "resolved", "value": 4.5e8}},
+        {"d": 0.8, "G": {"status": "unresolved", "value": 4.0e8}},
+        {"d": 0.075, "G": {"status": "resolved", "value": 5.0e7}},
+    ]
+    g = S._intact_G_over_d(rows, 0.65, "the peak stress")
+    assert g["n"] == 1 and g["value"] == pytest.approx(4.5e8 / 0.9)
+    none = S._intact_G_over_d(rows[1:], 0.65, "the peak stress (d = 0.65; no transition found)")
+    assert none["status"] == "unresolved" and "peak stress" in none["reason"]
+
+
+def test_a_resumed_runs_logs_are_read_in_the_order_they_were_written(tmp_path):
+    """log.lammps holds only the last start of a resumed run; the earlier
+    starts' logs (log.lammps.K) come first, K numerically."""
+    from pyhidem.folder import RunFolder
+
+    for name in ("log.lammps", "log.lammps.10", "log.lammps.2", "log.lammps.1", "log.lammps.bak"):
+        (tmp_path / name).write_text("")
+    assert [p.name for p in RunFolder(tmp_path).run_logs()] == [
+        "log.lammps.1",
+        "log.lammps.2",
+        "log.lammps.10",
+        "log.lammps",
+    ]
