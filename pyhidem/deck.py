@@ -265,6 +265,12 @@ def _stops_block(scene, P: float, stops: tuple, area_x: float, n_elo: int, n_ehi
     rc = 0.25 * scene.d0
     k = 4.0 * scene.E * beam_section(scene.E, scene.nu, scene.w)["A"] / scene.d0
     text, left, right = "", [], []
+
+    def wall(fix: str, group: str, face: str, x: float) -> str:
+        return (
+            f"fix             {fix} {group} wall/harmonic {face} {_fmt(x)} {_fmt(0.5 * k)} 1.0 {_fmt(rc)} units box\n"
+        )
+
     if scene.confinement_stop is not None:
         move = 0.5 * scene.confinement_stop * wx0
         text += (
@@ -273,10 +279,8 @@ def _stops_block(scene, P: float, stops: tuple, area_x: float, n_elo: int, n_ehi
             "(4 beams' stiffness)\n"
             "# then it is held (ice that carries less than the pressure, e.g. rubble, is not squeezed\n"
             "# past them); sigma_x = the pressure less the stops' reaction\n"
-            f"fix             stopl exlo wall/harmonic xhi {_fmt(x_in_lo + move + rc)} {_fmt(0.5 * k)} 1.0 "
-            f"{_fmt(rc)} units box\n"
-            f"fix             stopr exhi wall/harmonic xlo {_fmt(x_in_hi - move - rc)} {_fmt(0.5 * k)} 1.0 "
-            f"{_fmt(rc)} units box\n"
+            + wall("stopl", "exlo", "xhi", x_in_lo + move + rc)
+            + wall("stopr", "exhi", "xlo", x_in_hi - move - rc)
         )
         left, right = ["f_stopl[1]"], ["f_stopr[1]"]
     if scene.confinement_spread_stop is not None:
@@ -286,10 +290,8 @@ def _stops_block(scene, P: float, stops: tuple, area_x: float, n_elo: int, n_ehi
             f"{scene.confinement_spread_stop:g}), then it is held\n"
             "# (rubble whose spreading pressure exceeds the confinement does not spread without end);\n"
             "# sigma_x adds their reaction\n"
-            f"fix             spreadl exlo wall/harmonic xlo {_fmt(x_out_lo - out - rc)} {_fmt(0.5 * k)} 1.0 "
-            f"{_fmt(rc)} units box\n"
-            f"fix             spreadr exhi wall/harmonic xhi {_fmt(x_out_hi + out + rc)} {_fmt(0.5 * k)} 1.0 "
-            f"{_fmt(rc)} units box\n"
+            + wall("spreadl", "exlo", "xlo", x_out_lo - out - rc)
+            + wall("spreadr", "exhi", "xhi", x_out_hi + out + rc)
         )
         left, right = left + ["f_spreadl[1]"], right + ["f_spreadr[1]"]
     # the force each wall takes from its column, +x positive: the high side's

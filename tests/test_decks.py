@@ -477,6 +477,27 @@ def test_edges_confinement_acts_from_the_start_of_the_loading(tmp_path):
     assert np.all(merge_thermo(blocks, list(blocks[0]))["v_sigx"] == 0.0)
 
 
+def _soft_slab(P: float, **extra):
+    """The tiny sea-ice slab, unbreakable and soft (E = 1e6 Pa), loaded at
+    1e-3 1/s to 4e-3 under an edge pressure P, no gravity or contacts."""
+    return preset(
+        "sea-ice",
+        "tiny",
+        E=1.0e6,
+        contact_E=1.0e6,
+        boundary_stiffness=1.0e7,
+        eps_c=1.0,
+        alpha=0.0,
+        strain_rate=1e-3,
+        strain_max=4e-3,
+        confining_pressure=P,
+        floating=False,
+        contacts=False,
+        checkpoint_strain_every=None,
+        **extra,
+    )
+
+
 def test_edge_stops_hold_ice_that_gives_way_to_the_pressure(tmp_path):
     """confinement = edges with its stops: a slab too soft for its pressure
     (E = 1e6 Pa, P = 5e3 Pa: P/E = 5e-3, five times the stops' 1e-3) is
@@ -493,21 +514,7 @@ def test_edge_stops_hold_ice_that_gives_way_to_the_pressure(tmp_path):
     from pyhidem.dumps import merge_thermo
 
     P = 5.0e3
-    scene = preset(
-        "sea-ice",
-        "tiny",
-        E=1.0e6,
-        contact_E=1.0e6,
-        boundary_stiffness=1.0e7,
-        eps_c=1.0,
-        alpha=0.0,
-        strain_rate=1e-3,
-        strain_max=4e-3,
-        confining_pressure=P,
-        floating=False,
-        contacts=False,
-        checkpoint_strain_every=None,
-    )
+    scene = _soft_slab(P)
     th, info = _loading_with_virial_sxx(scene, tmp_path / "stops")
     deck = info.deck.read_text()
     from pyhidem.datafile import read_data
@@ -540,23 +547,7 @@ def test_spread_stops_hold_ice_that_spreads_against_the_pressure(tmp_path):
     from pyhidem.dumps import merge_thermo
 
     P = 100.0
-    scene = preset(
-        "sea-ice",
-        "tiny",
-        E=1.0e6,
-        contact_E=1.0e6,
-        boundary_stiffness=1.0e7,
-        eps_c=1.0,
-        alpha=0.0,
-        perturbation=0.0,
-        strain_rate=1e-3,
-        strain_max=4e-3,
-        confining_pressure=P,
-        confinement_spread_stop=2e-4,
-        floating=False,
-        contacts=False,
-        checkpoint_strain_every=None,
-    )
+    scene = _soft_slab(P, perturbation=0.0, confinement_spread_stop=2e-4)
     th, info = _loading_with_virial_sxx(scene, tmp_path / "spread")
     assert "fix             spreadl exlo wall/harmonic xlo" in info.deck.read_text()
     half = slice(len(th["v_sigx"]) // 2, None)
