@@ -23,6 +23,11 @@ BENCHES = [
     ("bench_buoyancy.py", [], "buoyancy.md"),
     ("bench_lattice.py", [], "lattice.md"),
     ("bench_timestep.py", [], "timestep.md"),
+    (
+        "bench_fracture_dt.py",
+        ["--size", "tiny", "--seeds", "1", "2", "--safeties", "0.7", "0.35", "--strain-max", "0.0012"],
+        "fracture_dt.md",
+    ),
     ("bench_compare.py", [], "compare.md"),
     ("bench_pareto.py", [], "pareto.md"),
     ("bench_features.py", [], "features.md"),

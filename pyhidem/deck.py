@@ -300,18 +300,36 @@ def _stops_block(scene, P: float, stops: tuple, area_x: float, n_elo: int, n_ehi
     return text + f"variable        sigx equal {_fmt(P)}+({net})/(2*v_area_x)"
 
 
-def _settle_confinement(scene, ice: "_Body", fp: "_Footprint") -> str:
+def _settle_confinement(scene, ice: "_Body", fp: "_Footprint", dt: float) -> str:
     """The edge pressure's fixes for the settling run too (``edges`` only):
     the ice settles under its confinement, so that the loading does not start
     with a step of P on its edges (10.6 kPa rang the tiny slab's sigma_y by
     +-5 kPa through its first rows, and settling under it still rings the
-    plates over the speed ramp); the loading block defines the same fixes
-    again (same IDs: LAMMPS replaces them)."""
+    plates over the speed ramp). The pressure rises as (1 - cos(pi t / T)) / 2
+    over T = ``scene.pressure_ramp_seconds()``: a step of it at t = 0 rang the
+    slab's in-plane modes past the end of the settling (``Scene.settle_seconds``
+    says by how much). The loading block defines the same fixes again, constant
+    (same IDs: LAMMPS replaces them)."""
     if scene.confinement != "edges" or scene.pressure == 0:
         return "# (no confining pressure while settling)"
-    return "# the ice settles under its confining pressure (the loading block keeps it)\n" + _edge_pressure_fixes(
-        scene.pressure, ice.ly_eff * ice.H, int(fp.elo.sum()), int(fp.ehi.sum())
+    fixes = _edge_pressure_fixes(scene.pressure, ice.ly_eff * ice.H, int(fp.elo.sum()), int(fp.ehi.sum()))
+    ramp = scene.pressure_ramp_seconds()
+    if ramp <= 0:
+        return "# the ice settles under its confining pressure (the loading block keeps it)\n" + fixes
+    lines = []
+    for line in fixes.splitlines():
+        fix_id, force = line.split()[1], line.split()[4]
+        lines.append(f"variable        {fix_id}f equal {force}*v_pramp")
+        lines.append(line.replace(f" {force} ", f" v_{fix_id}f "))
+    return (
+        f"# the ice settles under its confining pressure, which rises smoothly over {ramp:.4g} s\n"
+        f"# ({PRESSURE_RAMP_NOTE}); the loading block keeps it\n"
+        f"variable        pramp equal ternary(step*{_fmt(dt)}<{_fmt(ramp)},"
+        f"0.5*(1-cos(PI*step*{_fmt(dt)}/{_fmt(ramp)})),1)\n" + "\n".join(lines)
     )
+
+
+PRESSURE_RAMP_NOTE = "a step of it rang the slab's in-plane modes past the settling"
 
 
 def _confinement_note(scene) -> str:
@@ -460,7 +478,7 @@ def _write_scene_files(scene, rf, deck_name: str) -> DeckInfo:
     for sub in (rf.path, rf.restart_dir, rf.checkpoint_dir):
         sub.mkdir(parents=True, exist_ok=True)
     ice = _build_body(scene)
-    diameter = scene.d0 * (1 - 2 * scene.perturbation)  # the particles' (also the contact cutoff)
+    diameter = scene.sphere_diameter
     margin = np.array([[0.3 * scene.lx + 2 * scene.d0] * 2, [2 * scene.d0] * 2, [max(ice.H, 5 * scene.d0)] * 2])
     info = write_data(
         rf.data_file,
@@ -490,7 +508,7 @@ def _write_scene_files(scene, rf, deck_name: str) -> DeckInfo:
         + _energy_block(scene, sch.thermo, rf.ENERGY)
     ).rstrip()
     deck_vals = _deck_values(scene, ice, sch, info, comm_cutoff)
-    settle = _settle_confinement(scene, ice, fp)
+    settle = _settle_confinement(scene, ice, fp, sch.dt)
     deck = _write_run_decks(rf, deck_name, scene, fp, sch, physics, coeffs, loading, settle, deck_vals)
     # the probes, each continuing a checkpoint (pyhidem/probes.py)
     probes = write_probes(
@@ -585,8 +603,9 @@ def _build_body(scene) -> _Body:
             seed=scene.seed,
         )
         body = slab.build()
-        # float at equilibrium: draft rho_i/rho_w of the thickness
+        # float at equilibrium: draft rho_i/rho_w of the thickness, then the spheres' own rest level
         body.positions[:, 2] -= frac * slab.thickness_eff
+        _float_at_rest(body, scene)
         return _Body(body, slab.thickness_eff, slab.lx_eff, slab.ly_eff, slab.h)
     nx = max(2, int(math.ceil(scene.lx / scene.d0)) + 1)
     ny = max(2, int(math.ceil(scene.ly / scene.d0)) + 1)
@@ -605,10 +624,37 @@ def _build_body(scene) -> _Body:
         seed=scene.seed,
     )
     body = raster.build()
+    _float_at_rest(body, scene)
     h = raster.h
     return _Body(
         body, float(thick.mean()), float(np.ptp(body.positions[:, 0])) + h, float(np.ptp(body.positions[:, 1])) + h, h
     )
+
+
+def _float_at_rest(body, scene) -> float:
+    """Move ``body`` (equal spheres of ``scene.sphere_diameter``) in z to where ``fix
+    buoyancy``'s spherical caps float it at rest: the submerged fractions
+    f(s) = s^2 (3 - 2 s) of its N spheres sum to N rho_i/rho_w (water at z = 0).
+    The continuum draft (rho_i/rho_w of the thickness) left the demo slab
+    2.1 cm above it: it heaved through the settling and the loading (period
+    about 6 s, 5.4 kJ of kinetic energy at its peak), and where the loading
+    began in that heave moved the first break by 1 %. Returns the shift (m);
+    none for a scene that does not float."""
+    if not scene.floating:
+        return 0.0
+    from scipy.optimize import brentq
+
+    z, r = body.positions[:, 2], 0.5 * scene.sphere_diameter
+    target = len(z) * scene.rho_i / scene.rho_w
+
+    def excess(dz: float) -> float:
+        s = np.clip((r - z - dz) / (2.0 * r), 0.0, 1.0)
+        return float(np.sum(s * s * (3.0 - 2.0 * s))) - target
+
+    span = float(np.ptp(z)) + 2.0 * r
+    dz = brentq(excess, -span, span, xtol=1e-9 * r)
+    body.positions[:, 2] += dz
+    return dz
 
 
 def _footprint(pos: np.ndarray, h: float) -> _Footprint:

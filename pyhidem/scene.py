@@ -42,6 +42,18 @@ class DynamicLoadingWarning(UserWarning):
 QUASI_STATIC_STRAIN_PER_CROSSING = 0.0067
 
 
+#: settling under an ``edges`` pressure (Scene.settle_seconds): the pressure rises smoothly
+#: over this many elastic crossings of the x width, and the settling lasts at least
+#: SETTLE_X_CROSSINGS of them. Applied as a step at t = 0 (before 2026-12-22) it rang the
+#: demo slab's in-plane modes (270-360 J of kinetic energy beside its centre of mass's,
+#: 10-20 J without the pressure, decaying by e in ~1.2 s), the settling (20 crossings of
+#: the thickness, 0.19 s) ended long before they had, and the first beams broke on that
+#: ringing: at 0.4-0.5 of the strain they take after a 2-4 s settling, and at a time that
+#: moved 4 % with the time step (bench/bench_fracture_dt.py; RESULTS.md)
+PRESSURE_RAMP_X_CROSSINGS = 20.0
+SETTLE_X_CROSSINGS = 30.0
+
+
 class Settable:
     """``replace`` and ``with_settings`` for a dataclass of parameters whose
     ``__post_init__`` validates them; ``_kind`` names it in errors."""
@@ -123,7 +135,9 @@ class Scene(Settable):
         strain by which the edge columns may move out before outer stops hold
         them, for rubble whose spreading pressure exceeds the confinement (the
         shelf's: 47 kPa against 10.6), which otherwise spreads without end;
-        ``settle_time`` (s) before the load, with fracture off.
+        ``settle_time`` (s) before the load, with fracture off (None =
+        :meth:`settle_seconds`: long enough for the edge pressure to rise
+        smoothly and the ice to stop ringing from it).
     Time and output
         ``dt`` (s, None = chosen from the stiffest mode), ``safety`` (fraction of
         the stability bound), ``thermo_every``, ``restart_every``, ``dump_every``
@@ -278,6 +292,13 @@ class Scene(Settable):
         return self.rho_i * particle_volume(self.d0)
 
     @property
+    def sphere_diameter(self) -> float:
+        """m: the particles' diameter in LAMMPS (d0 less twice the lattice
+        perturbation, so that perturbed neighbours do not overlap; also the
+        contacts' cutoff and what ``fix buoyancy`` floats)."""
+        return self.d0 * (1 - 2 * self.perturbation)
+
+    @property
     def wave_speed(self) -> float:
         """sqrt(E/rho_i), m/s."""
         return math.sqrt(self.E / self.rho_i)
@@ -355,11 +376,24 @@ class Scene(Settable):
 
     def settle_seconds(self) -> float:
         """Settling time, s: the given one, else 20 crossings of the thickness by
-        an elastic wave (the slab starts at its floating draft; settling only
-        lets gravity and buoyancy load the beams)."""
+        an elastic wave (the slab starts at its floating draft; settling lets
+        gravity and buoyancy load the beams), and with an ``edges`` pressure at
+        least :data:`SETTLE_X_CROSSINGS` crossings of the x width, over whose
+        first :data:`PRESSURE_RAMP_X_CROSSINGS` the pressure rises smoothly
+        (:meth:`pressure_ramp_seconds`)."""
         if self.settle_time is not None:
             return self.settle_time
-        return 20.0 * self.thickness / self.wave_speed
+        t = 20.0 * self.thickness / self.wave_speed
+        if self.confinement == "edges" and self.pressure > 0:
+            t = max(t, SETTLE_X_CROSSINGS * self.lx / self.wave_speed)
+        return t
+
+    def pressure_ramp_seconds(self) -> float:
+        """s over which an ``edges`` pressure rises from 0 while the ice settles
+        (``(1 - cos(pi t / T)) / 2``): :data:`PRESSURE_RAMP_X_CROSSINGS` crossings
+        of the x width, at most 2/3 of the settling (0 without settling: the
+        pressure is then a step at the start of the loading)."""
+        return min(PRESSURE_RAMP_X_CROSSINGS * self.lx / self.wave_speed, 2.0 / 3.0 * self.settle_seconds())
 
     def strength_levels(self) -> list[float]:
         """eps_c of each bond type (1 type without ``strength_weibull``)."""

@@ -6,6 +6,7 @@ bench/bench_longrun.py."""
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -190,3 +191,45 @@ run 100
     err = lammps_error(proc.stdout + proc.stderr)
     assert proc.returncode != 0 and err is not None
     assert "Lost atoms" in err or "Out of range atoms" in err or "Non-numeric" in err, err
+
+
+def _first_breaks(folder: Path, n: int = 2) -> list[tuple[int, int, float]]:
+    """The first ``n`` breaks of a run: (tag_lo, tag_hi, time since the loading began, s)."""
+    from pyhidem.dumps import read_break_log
+
+    deck = (folder / "in.lammps").read_text()
+    t_load = float(re.search(r"variable\s+tload equal (\S+)", deck).group(1))
+    b = read_break_log(folder / "breaks.txt")[:n]
+    return [(int(r["tag_lo"]), int(r["tag_hi"]), float(r["time"]) - t_load) for r in b]
+
+
+def test_fracture_onset_converges_with_the_time_step_and_the_settling(tmp_path):
+    """The tiny sea-ice scene loaded until its first beams break, at the
+    presets' time step (0.7 of the beams' bound), at half of it, and with a
+    settling twice as long: the same two beams break first, at the same time
+    after the loading began within 0.3 % for the time step (measured 0.07 %)
+    and 2 % for the settling (measured 1.25 %: the floating slab sags into its
+    static shape over a flexural-gravity period of about 7 s, which no
+    settling of a few seconds completes). Before the edge pressure rose
+    smoothly while the ice settled, the first break moved 4.4 % between 0.7
+    and 0.1 of the bound, and a different beam broke first after a 2 s
+    settling: the ice still rang from the step of its pressure."""
+    base = preset("sea-ice", "tiny", strain_max=1.2e-3, checkpoints=(0.5,))
+    runs = {
+        "default": base,
+        "half dt": base.replace(safety=0.35),
+        "long settle": base.replace(settle_time=2.0 * base.settle_seconds()),
+    }
+    first = {}
+    for name, scene in runs.items():
+        folder = tmp_path / name.replace(" ", "_")
+        write_scene(scene, folder)
+        run_deck(None, folder)
+        first[name] = _first_breaks(folder)
+    ref = first["default"]
+    assert len(ref) == 2, first
+    for name, got in first.items():
+        assert [b[:2] for b in got] == [b[:2] for b in ref], (name, first)
+        tol = 2e-2 if name == "long settle" else 3e-3
+        for (_, _, t), (_, _, t0) in zip(got, ref):
+            assert abs(t - t0) <= tol * t0, (name, first)

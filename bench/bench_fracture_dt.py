@@ -1,0 +1,174 @@
+"""Does fracture converge with the time step? A sweep of ``safety`` (the
+fraction of the beams' Verlet bound the time step is) over several
+realisations (``seed``: the lattice perturbation and the porosity) of one
+compression scene, each loaded to ``--strain-max`` without probes.
+
+Per run (1 rank each, ``--jobs`` at a time; with ``--resume`` a folder whose
+log ends with the deck's DONE line is read, not rerun): eps_y at the first break (from
+the break log, interpolated on the thermo's time), eps_y when 1 % of the
+beams have broken, the peak sigma_y (Pa), eps_y and d at the peak, eps_y where
+d has fallen 0.1 below its value at the peak (the avalanche) and d at the end.
+
+Per safety: the mean and the standard error over the seeds; per seed, the
+difference from the smallest safety's run of the same seed. Realisations of
+one scene differ (the avalanche's end is chaotic), so a difference between
+time steps is a result only where it exceeds both standard errors.
+
+    python bench/bench_fracture_dt.py --size demo --seeds 1 2 3 4 5 6 \
+        --safeties 0.7 0.35 0.175 --strain-max 0.004 --out bench/fracture_dt_demo.md
+
+(35 minutes on 2 cores; its table is kept in bench/fracture_dt_demo.md). ``make
+bench`` runs the tiny scene to its first breaks (seconds). Writes
+bench/out/fracture_dt.md (and .json) unless told otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+from benchutil import cpu_model, write_report  # noqa: E402
+
+from pyhidem.deck import write_scene  # noqa: E402
+from pyhidem.dumps import merge_thermo, read_break_log, read_thermo  # noqa: E402
+from pyhidem.launch import run_deck  # noqa: E402
+from pyhidem.scene import preset  # noqa: E402
+
+COLUMNS = ("v_simt", "v_sigy", "v_epsy", "v_damage")
+METRICS = ("eps_first", "eps_1pct", "peak_Pa", "eps_peak", "d_peak", "eps_avalanche", "d_end")
+
+
+def run_one(args, safety: float, seed: int) -> dict:
+    """Run (or read back) one member of the sweep; its metrics."""
+    folder = Path(args.work) / f"{args.preset}-{args.size}-safety{safety:g}-seed{seed}"
+    scene = preset(args.preset, args.size, safety=safety, seed=seed, strain_max=args.strain_max, checkpoints=(0.01,))
+    log = folder / "log.lammps"
+    if not (args.resume and log.exists() and "\nDONE step" in log.read_text()):
+        info = write_scene(scene, folder, replace=True)
+        run_deck(None, folder)
+        dt = info.dt
+    else:
+        dt = json.loads((folder / "run.json").read_text())["dt_s"]
+    out = metrics(folder)
+    out.update(safety=safety, seed=seed, dt=dt)
+    return out
+
+
+def metrics(folder: Path) -> dict:
+    """The sweep's measures of one run folder (see the module's docstring)."""
+    blocks = [b for b in read_thermo(folder / "log.lammps") if all(c in b for c in COLUMNS)]
+    th = merge_thermo(blocks, COLUMNS)
+    t, s, e, d = (th[c] for c in COLUMNS)
+    breaks = read_break_log(folder / "breaks.txt")
+    ip = int(np.argmax(s))
+    d0 = d[0]
+    out = dict(peak_Pa=float(s[ip]), eps_peak=float(e[ip]), d_peak=float(d[ip]), d_end=float(d[-1]))
+    out["eps_first"] = float(np.interp(breaks["time"][0], t, e)) if len(breaks) else float("nan")
+    below = np.nonzero(d < 0.99 * d0)[0]
+    out["eps_1pct"] = float(e[below[0]]) if len(below) else float("nan")
+    after = np.nonzero((np.arange(len(d)) > ip) & (d < d[ip] - 0.1))[0]
+    out["eps_avalanche"] = float(e[after[0]]) if len(after) else float("nan")
+    return out
+
+
+def summarise(rows: list[dict], safeties: list[float]) -> list[dict]:
+    """Mean and standard error of each metric per safety (NaN-aware)."""
+    out = []
+    for sf in safeties:
+        sel = [r for r in rows if r["safety"] == sf]
+        row = dict(safety=sf, n=len(sel), dt=sel[0]["dt"] if sel else float("nan"))
+        for m in METRICS:
+            v = np.array([r[m] for r in sel], float)
+            v = v[np.isfinite(v)]
+            row[m] = float(v.mean()) if len(v) else float("nan")
+            row[m + "_se"] = float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else float("nan")
+            row[m + "_n"] = len(v)
+        out.append(row)
+    return out
+
+
+def paired(rows: list[dict], safeties: list[float]) -> list[dict]:
+    """Per safety, the mean and standard error over the seeds of each metric's
+    difference from the smallest safety's run of the same seed."""
+    ref = {r["seed"]: r for r in rows if r["safety"] == min(safeties)}
+    out = []
+    for sf in safeties:
+        row = dict(safety=sf)
+        for m in METRICS:
+            v = np.array([r[m] - ref[r["seed"]][m] for r in rows if r["safety"] == sf and r["seed"] in ref], float)
+            v = v[np.isfinite(v)]
+            row[m] = float(v.mean()) if len(v) else float("nan")
+            row[m + "_se"] = float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else float("nan")
+        out.append(row)
+    return out
+
+
+def _fmt(v: float, se: float | None = None) -> str:
+    if not np.isfinite(v):
+        return "-"
+    return f"{v:.4g}" if se is None or not np.isfinite(se) else f"{v:.4g} ± {se:.2g}"
+
+
+def report(args, rows: list[dict], summary: list[dict]) -> str:
+    head = (
+        f"# Fracture against the time step ({args.preset} `{args.size}`, loaded to eps_y = {args.strain_max:g})\n\n"
+        f"{datetime.date.today().isoformat()}, {cpu_model()}, 1 rank per run, {args.jobs} at a time. "
+        "safety = the time step over the beams' Verlet bound (pyhidem's default 0.7); seed = the "
+        "realisation (lattice perturbation, porosity). eps_first: eps_y at the first break; eps_1pct: "
+        "1 % of the beams broken; peak sigma_y (Pa); eps_peak, d_peak at the peak; eps_avalanche: d 0.1 "
+        "below d_peak; d_end at the end.\n\n"
+    )
+    cols = ("safety", "seed", "dt") + METRICS
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for r in sorted(rows, key=lambda r: (r["seed"], -r["safety"])):
+        lines.append("| " + " | ".join(_fmt(r[c]) for c in cols) + " |")
+    lines += ["", "Mean ± standard error over the seeds (n = runs with a value):", ""]
+    scols = ("safety", "n", "dt") + METRICS
+    lines += ["| " + " | ".join(scols) + " |", "|" + "---|" * len(scols)]
+    for s in summary:
+        cells = [_fmt(s["safety"]), str(s["n"]), _fmt(s["dt"])]
+        cells += [_fmt(s[m], s[m + "_se"]) + (f" (n={s[m + '_n']})" if s[m + "_n"] < s["n"] else "") for m in METRICS]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        f"Paired by seed: the difference from safety {min(r['safety'] for r in rows):g}, mean ± standard error:",
+        "",
+    ]
+    pcols = ("safety",) + METRICS
+    lines += ["| " + " | ".join(pcols) + " |", "|" + "---|" * len(pcols)]
+    for p in paired(rows, [s["safety"] for s in summary]):
+        lines.append("| " + " | ".join([_fmt(p["safety"])] + [_fmt(p[m], p[m + "_se"]) for m in METRICS]) + " |")
+    return head + "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--preset", default="sea-ice")
+    ap.add_argument("--size", default="demo")
+    ap.add_argument("--strain-max", type=float, default=0.004)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    ap.add_argument("--safeties", type=float, nargs="+", default=[0.7, 0.35, 0.175])
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--resume", action="store_true", help="read the runs already done in --work instead of rerunning")
+    ap.add_argument("--work", default=str(HERE / "out" / "fracture_dt"))
+    ap.add_argument("--out", default=str(HERE / "out" / "fracture_dt.md"))
+    args = ap.parse_args(argv)
+    todo = [(sf, seed) for seed in args.seeds for sf in args.safeties]
+    with ThreadPoolExecutor(args.jobs) as pool:
+        rows = list(pool.map(lambda job: run_one(args, *job), todo))
+    summary = summarise(rows, sorted(args.safeties, reverse=True))
+    write_report(args.out, report(args, rows, summary))
+    Path(args.out).with_suffix(".json").write_text(json.dumps(dict(rows=rows, summary=summary), indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
