@@ -119,7 +119,7 @@ def _fmt(v: float, se: float | None = None) -> str:
 
 def report(args, rows: list[dict], summary: list[dict]) -> str:
     head = (
-        f"# Fracture against the time step ({args.preset} `{args.size}`, loaded to eps_y = {args.strain_max:g})\n\n"
+        f"## Fracture against the time step ({args.preset} `{args.size}`, loaded to eps_y = {args.strain_max:g})\n\n"
         f"{datetime.date.today().isoformat()}, {cpu_model()}, 1 rank per run, {args.jobs} at a time. "
         "safety = the time step over the beams' Verlet bound (pyhidem's default 0.7); seed = the "
         "realisation (lattice perturbation, porosity). eps_first: eps_y at the first break; eps_1pct: "

@@ -631,30 +631,57 @@ def _build_body(scene) -> _Body:
     )
 
 
-def _float_at_rest(body, scene) -> float:
-    """Move ``body`` (equal spheres of ``scene.sphere_diameter``) in z to where ``fix
-    buoyancy``'s spherical caps float it at rest: the submerged fractions
-    f(s) = s^2 (3 - 2 s) of its N spheres sum to N rho_i/rho_w (water at z = 0).
-    The continuum draft (rho_i/rho_w of the thickness) left the demo slab
-    2.1 cm above it: it heaved through the settling and the loading (period
-    about 6 s, 5.4 kJ of kinetic energy at its peak), and where the loading
-    began in that heave moved the first break by 1 %. Returns the shift (m);
-    none for a scene that does not float."""
+def _float_at_rest(body, scene) -> tuple[float, float, float]:
+    """Move ``body`` (equal spheres of ``scene.sphere_diameter``) rigidly -- a
+    rise dz and small rotations about x (roll) and y (pitch) through its centre
+    -- to where ``fix buoyancy``'s spherical caps float it at rest: the
+    submerged fractions f(s) = s^2 (3 - 2 s) of its N spheres sum to
+    N rho_i/rho_w, and their moments about the centre balance the weight's
+    (water at z = 0). The continuum draft (rho_i/rho_w of each column's
+    thickness) left the demo slab 2.1 cm above it: it heaved through the
+    settling and the loading (period about 6 s, 5.4 kJ of kinetic energy at its
+    peak). A raster body whose columns are a few particles thick floats
+    tilted (the ice-shelf tiny scene with keels to 140 m: pitch 0.08 rad, its
+    columns' particles do not match their continuum drafts): warned above
+    0.01 rad. Returns (dz m, roll rad, pitch rad); zeros for a scene that does
+    not float."""
     if not scene.floating:
-        return 0.0
-    from scipy.optimize import brentq
+        return (0.0, 0.0, 0.0)
+    import warnings
 
-    z, r = body.positions[:, 2], 0.5 * scene.sphere_diameter
-    target = len(z) * scene.rho_i / scene.rho_w
+    from scipy.optimize import fsolve
 
-    def excess(dz: float) -> float:
-        s = np.clip((r - z - dz) / (2.0 * r), 0.0, 1.0)
-        return float(np.sum(s * s * (3.0 - 2.0 * s))) - target
+    p = body.positions.copy()
+    centre = p.mean(axis=0)
+    r = 0.5 * scene.sphere_diameter
+    ratio = scene.rho_i / scene.rho_w
 
-    span = float(np.ptp(z)) + 2.0 * r
-    dz = brentq(excess, -span, span, xtol=1e-9 * r)
-    body.positions[:, 2] += dz
-    return dz
+    def placed(v) -> np.ndarray:
+        dz, ax, ay = v
+        cx, sx, cy, sy = np.cos(ax), np.sin(ax), np.cos(ay), np.sin(ay)
+        rot = np.array([[cy, sx * sy, cx * sy], [0.0, cx, -sx], [-sy, sx * cy, cx * cy]])  # R_y(ay) R_x(ax)
+        return centre + (p - centre) @ rot.T + np.array([0.0, 0.0, dz])
+
+    def excess(v) -> list[float]:
+        x = placed(v)
+        s = np.clip((r - x[:, 2]) / (2.0 * r), 0.0, 1.0)
+        e = s * s * (3.0 - 2.0 * s) / ratio - 1.0  # buoyancy over weight, less 1, per particle
+        arm = (x - x.mean(axis=0)) / r
+        return [float(e.mean()), float((arm[:, 0] * e).mean()), float((arm[:, 1] * e).mean())]
+
+    sol, _, ier, msg = fsolve(excess, np.zeros(3), full_output=True, xtol=1e-12)
+    if ier != 1 or max(abs(v) for v in excess(sol)) > 1e-9:
+        raise RuntimeError(f"no floating rest position found for the body ({msg}); residuals {excess(sol)}")
+    body.positions[:] = placed(sol)
+    dz, roll, pitch = (float(v) for v in sol)
+    if max(abs(roll), abs(pitch)) > 1e-2:
+        warnings.warn(
+            f"the ice body floats tilted at rest (roll {roll:.3g} rad, pitch {pitch:.3g} rad): its columns' "
+            "particles do not match their hydrostatic drafts (columns a few particles thick); it is placed "
+            "so, and bends under its own buoyancy",
+            stacklevel=3,
+        )
+    return dz, roll, pitch
 
 
 def _footprint(pos: np.ndarray, h: float) -> _Footprint:

@@ -48,8 +48,9 @@ QUASI_STATIC_STRAIN_PER_CROSSING = 0.0067
 #: demo slab's in-plane modes (270-360 J of kinetic energy beside its centre of mass's,
 #: 10-20 J without the pressure, decaying by e in ~1.2 s), the settling (20 crossings of
 #: the thickness, 0.19 s) ended long before they had, and the first beams broke on that
-#: ringing: at 0.4-0.5 of the strain they take after a 2-4 s settling, and at a time that
-#: moved 4 % with the time step (bench/bench_fracture_dt.py; RESULTS.md)
+#: ringing: at eps_y 1.6e-4 on average over 6 seeds against 4.5e-4 now (the same at 0.7,
+#: 0.35 and 0.175 of the beams' bound), and at a time that moved 4.7 % between 0.7 and 0.1
+#: of it in the tiny scene (now 0.07 %; bench/bench_fracture_dt.py, bench/RESULTS.md)
 PRESSURE_RAMP_X_CROSSINGS = 20.0
 SETTLE_X_CROSSINGS = 30.0
 

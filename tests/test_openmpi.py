@@ -236,8 +236,9 @@ def test_data_file_crosses_lammps_versions(tmp_path):
 
 
 def test_probe_from_a_data_file_on_another_lammps(tmp_path, monkeypatch):
-    """The tiny sea-ice run on the wheel (22Jul2025); its d0.9 checkpoint written
-    as a data file (pyhidem datafiles) and probed by LAMMPS 4Feb2025 on 2 Open
+    """The tiny sea-ice run on the wheel (22Jul2025); its e0.00025 checkpoint
+    (intact: d0.9 lands inside the slab's split since it settles at rest)
+    written as a data file (pyhidem datafiles) and probed by LAMMPS 4Feb2025 on 2 Open
     MPI ranks (pyhidem probe --from data --lmp ... --launcher ...): the stresses
     of the wheel's probe from the restart file, to the thermo's 10 digits."""
     from pyhidem.portable import write_data_checkpoints
@@ -247,17 +248,23 @@ def test_probe_from_a_data_file_on_another_lammps(tmp_path, monkeypatch):
     for args in (("deck", "sea-ice", "--size", "tiny", "--out", str(run)), ("run", str(run), "--quiet")):
         proc = subprocess.run(cli_command(*args), env=source_env(), capture_output=True, text=True, timeout=300)
         assert proc.returncode == 0, proc.stderr[-3000:]
-    run_probes(run, levels=["d0.9"], progress=None)
-    wheel = probe_table(log_path(run, "G", "d0.9"))
-    write_data_checkpoints(run, levels=["d0.9"], progress=None)
+    run_probes(run, levels=["e0.00025"], progress=None)
+    wheel = probe_table(log_path(run, "G", "e0.00025"))
+    write_data_checkpoints(run, levels=["e0.00025"], progress=None)
     for key, value in _env().items():
         if key.startswith("OMPI_") or key == "LAMMPS_PLUGIN_PATH":
             monkeypatch.setenv(key, value)
     monkeypatch.delenv("HIDEM_PLUGIN_DIR", raising=False)
     run_probes(
-        run, np=2, levels=["d0.9"], progress=None, source="data", lmp=str(LMP), launcher=f"{MPIRUN} --allow-run-as-root"
+        run,
+        np=2,
+        levels=["e0.00025"],
+        progress=None,
+        source="data",
+        lmp=str(LMP),
+        launcher=f"{MPIRUN} --allow-run-as-root",
     )
-    log = log_path(run, "G", "d0.9")
+    log = log_path(run, "G", "e0.00025")
     assert "LAMMPS (4 Feb 2025)" in log.read_text() and _n_ranks(log.read_text()) == 2
     ompi = probe_table(log)
     assert np.array_equal(wheel["Step"], ompi["Step"]) and np.array_equal(wheel["v_damage"], ompi["v_damage"])

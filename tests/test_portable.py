@@ -29,13 +29,17 @@ def _pyhidem(*args, timeout=300):
 
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
-    """The tiny sea-ice run, its G probes from the restart checkpoints d0.9 and
-    the last one kept aside (logs in ``restart_probes/``)."""
+    """The tiny sea-ice run, its G probes from the restart checkpoints e0.00025
+    (intact: before the first break) and the last one kept aside (logs in
+    ``restart_probes/``). Not d0.9: since the slab settles at rest, that level
+    lands inside its split (d = 0.75, beams breaking through the probe), where a
+    data file's contacts without their tangential history change when a beam
+    near its threshold breaks."""
     run = tmp_path_factory.mktemp("tiny") / "run"
     for args in (("deck", "sea-ice", "--size", "tiny", "--out", str(run)), ("run", str(run), "--quiet")):
         proc = _pyhidem(*args)
         assert proc.returncode == 0, proc.stderr[-3000:]
-    levels = ["d0.9", checkpoints(run)[-1][0]]
+    levels = ["e0.00025", checkpoints(run)[-1][0]]
     run_probes(run, levels=levels, progress=None)
     (run / "restart_probes").mkdir()
     for tag in levels:
@@ -55,7 +59,7 @@ def test_probe_from_data_file_measures_what_the_restart_probe_does(tiny):
     assert [p.name for p in starts] == [f"ckpt.{t}.start.lammps" for t in levels]
     assert [t for t, _ in data_checkpoints(run)] == levels
     run_probes(run, levels=levels, progress=None, source="data")
-    # intact (d0.9): the same to 1e-8; the last, broken level: the contacts' tangential history
+    # intact (e0.00025): the same to 1e-8; the last, broken level: the contacts' tangential history
     # starts again from zero in a data file, and the pieces pressed together by the edge
     # pressure slide (measured 2.4e-5 in sigma_y and 1.4e-3 in sigma_x under 4.74 kPa with
     # stops, 2026-12-21; below 1e-5 and 1e-3 under 1.06 kPa): allowed 1e-4 and 1e-2
@@ -74,14 +78,14 @@ def test_data_checkpoint_holds_the_groups_and_the_beams(tiny):
     in the tiny scene's plates and edge columns); the beam section has every
     beam of the lattice, the broken ones (type 0) as many as the breaks."""
     run, levels = tiny
-    write_data_checkpoints(run, levels=levels[:1], progress=None)
-    d = read_data(run / "checkpoints" / f"ckpt.{levels[0]}.data")
+    write_data_checkpoints(run, levels=levels[-1:], progress=None)  # the broken level
+    d = read_data(run / "checkpoints" / f"ckpt.{levels[-1]}.data")
     initial = read_data(run / "ice.data")
     for name, bit in GROUP_BITS:
         assert ((d.mol // bit) % 2).sum() == 60, name
     assert len(d.beams) == len(initial.bonds)
     assert (d.beam_types == 0).sum() == d.breaks[0] > 0
-    text = start_block(run / "checkpoints" / f"ckpt.{levels[0]}.data", run)
+    text = start_block(run / "checkpoints" / f"ckpt.{levels[-1]}.data", run)
     assert f"reset_timestep  {d.timestep}" in text and "add merge fix hidem_beam hidem/beam HidemBeams" in text
 
 

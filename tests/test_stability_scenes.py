@@ -211,7 +211,7 @@ def test_fracture_onset_converges_with_the_time_step_and_the_settling(tmp_path):
     and 2 % for the settling (measured 1.25 %: the floating slab sags into its
     static shape over a flexural-gravity period of about 7 s, which no
     settling of a few seconds completes). Before the edge pressure rose
-    smoothly while the ice settled, the first break moved 4.4 % between 0.7
+    smoothly while the ice settled, the first break moved 4.7 % between 0.7
     and 0.1 of the bound, and a different beam broke first after a 2 s
     settling: the ice still rang from the step of its pressure."""
     base = preset("sea-ice", "tiny", strain_max=1.2e-3, checkpoints=(0.5,))
