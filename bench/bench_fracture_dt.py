@@ -79,6 +79,16 @@ def metrics(folder: Path) -> dict:
     return out
 
 
+def _mean_se(row: dict, name: str, values) -> None:
+    """row[name], row[name_se], row[name_n]: the mean, standard error and
+    count of the finite ``values``."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    row[name] = float(v.mean()) if len(v) else float("nan")
+    row[name + "_se"] = float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else float("nan")
+    row[name + "_n"] = len(v)
+
+
 def summarise(rows: list[dict], safeties: list[float]) -> list[dict]:
     """Mean and standard error of each metric per safety (NaN-aware)."""
     out = []
@@ -86,11 +96,7 @@ def summarise(rows: list[dict], safeties: list[float]) -> list[dict]:
         sel = [r for r in rows if r["safety"] == sf]
         row = dict(safety=sf, n=len(sel), dt=sel[0]["dt"] if sel else float("nan"))
         for m in METRICS:
-            v = np.array([r[m] for r in sel], float)
-            v = v[np.isfinite(v)]
-            row[m] = float(v.mean()) if len(v) else float("nan")
-            row[m + "_se"] = float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else float("nan")
-            row[m + "_n"] = len(v)
+            _mean_se(row, m, [r[m] for r in sel])
         out.append(row)
     return out
 
@@ -103,10 +109,7 @@ def paired(rows: list[dict], safeties: list[float]) -> list[dict]:
     for sf in safeties:
         row = dict(safety=sf)
         for m in METRICS:
-            v = np.array([r[m] - ref[r["seed"]][m] for r in rows if r["safety"] == sf and r["seed"] in ref], float)
-            v = v[np.isfinite(v)]
-            row[m] = float(v.mean()) if len(v) else float("nan")
-            row[m + "_se"] = float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else float("nan")
+            _mean_se(row, m, [r[m] - ref[r["seed"]][m] for r in rows if r["safety"] == sf and r["seed"] in ref])
         out.append(row)
     return out
 

@@ -162,13 +162,18 @@ def _floating_block(scene) -> str:
 HELD_SIGMA_X = "variable        sigx equal (f_confr[1]-f_confl[1])/(2*v_area_x)"
 
 
-def _edge_pressure_fixes(P: float, area_x: float, n_elo: int, n_ehi: int) -> str:
+def _edge_pressure_fixes(P: float, area_x: float, n_elo: int, n_ehi: int, scale: str | None = None) -> str:
     """The two ``fix addforce`` lines of ``edges`` confinement: P area_x shared
-    by the particles of each x-edge column, inward."""
-    return (
-        f"fix             confl exlo addforce {_fmt(P * area_x / n_elo)} 0.0 0.0\n"
-        f"fix             confr exhi addforce {_fmt(-P * area_x / n_ehi)} 0.0 0.0"
-    )
+    by the particles of each x-edge column, inward; with ``scale`` (an
+    equal-style variable's name) each force is that variable times it."""
+    lines = []
+    for fix, group, force in (("confl", "exlo", P * area_x / n_elo), ("confr", "exhi", -P * area_x / n_ehi)):
+        if scale is None:
+            lines.append(f"fix             {fix} {group} addforce {_fmt(force)} 0.0 0.0")
+        else:
+            lines.append(f"variable        {fix}f equal {_fmt(force)}*v_{scale}")
+            lines.append(f"fix             {fix} {group} addforce v_{fix}f 0.0 0.0")
+    return "\n".join(lines)
 
 
 def _confinement_block(
@@ -312,24 +317,18 @@ def _settle_confinement(scene, ice: "_Body", fp: "_Footprint", dt: float) -> str
     (same IDs: LAMMPS replaces them)."""
     if scene.confinement != "edges" or scene.pressure == 0:
         return "# (no confining pressure while settling)"
-    fixes = _edge_pressure_fixes(scene.pressure, ice.ly_eff * ice.H, int(fp.elo.sum()), int(fp.ehi.sum()))
+    args = (scene.pressure, ice.ly_eff * ice.H, int(fp.elo.sum()), int(fp.ehi.sum()))
     ramp = scene.pressure_ramp_seconds()
     if ramp <= 0:
-        return "# the ice settles under its confining pressure (the loading block keeps it)\n" + fixes
-    lines = []
-    for line in fixes.splitlines():
-        fix_id, force = line.split()[1], line.split()[4]
-        lines.append(f"variable        {fix_id}f equal {force}*v_pramp")
-        lines.append(line.replace(f" {force} ", f" v_{fix_id}f "))
+        return "# the ice settles under its confining pressure (the loading block keeps it)\n" + _edge_pressure_fixes(
+            *args
+        )
     return (
         f"# the ice settles under its confining pressure, which rises smoothly over {ramp:.4g} s\n"
-        f"# ({PRESSURE_RAMP_NOTE}); the loading block keeps it\n"
+        "# (a step of it rang the slab's in-plane modes past the settling); the loading block keeps it\n"
         f"variable        pramp equal ternary(step*{_fmt(dt)}<{_fmt(ramp)},"
-        f"0.5*(1-cos(PI*step*{_fmt(dt)}/{_fmt(ramp)})),1)\n" + "\n".join(lines)
+        f"0.5*(1-cos(PI*step*{_fmt(dt)}/{_fmt(ramp)})),1)\n" + _edge_pressure_fixes(*args, scale="pramp")
     )
-
-
-PRESSURE_RAMP_NOTE = "a step of it rang the slab's in-plane modes past the settling"
 
 
 def _confinement_note(scene) -> str:

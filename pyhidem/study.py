@@ -261,13 +261,19 @@ def _run_stage(m: Member, folder: Path, np_: int, log) -> None:
     )
 
 
-def _last_thermo_step(folder: Path) -> int | None:
-    """The last step of the run's thermo log (None if it has none)."""
+def _run_thermo(folder: Path, cols: list[str]) -> dict:
+    """``cols`` of the run's thermo over every start of a resumed run
+    (log.lammps holds only the last one)."""
     from .dumps import merge_thermo, read_thermo
     from .folder import RunFolder
 
+    return merge_thermo([b for log in RunFolder(folder).run_logs() for b in read_thermo(log)], cols)
+
+
+def _last_thermo_step(folder: Path) -> int | None:
+    """The last step of the run's thermo log (None if it has none)."""
     try:
-        t = merge_thermo([b for log in RunFolder(folder).run_logs() for b in read_thermo(log)], ["Step", "v_sigy"])
+        t = _run_thermo(folder, ["Step", "v_sigy"])
     except (OSError, ValueError, KeyError):
         return None
     return int(t["Step"][-1]) if len(t["Step"]) else None
@@ -397,12 +403,8 @@ def _val(v) -> float:
 
 def _thermo_summary(folder: Path) -> dict:
     """Peak sigma_y, the strain at it and the final damage, from the run's thermo."""
-    from .dumps import merge_thermo, read_thermo
-    from .folder import RunFolder
-
     cols = ["v_sigy", "v_epsy", "v_damage"]
-    # every start of a resumed run: log.lammps holds only the last one
-    t = merge_thermo([b for log in RunFolder(folder).run_logs() for b in read_thermo(log)], cols)
+    t = _run_thermo(folder, cols)
     k = int(np.argmax(t["v_sigy"]))
     return {
         "peak_sigma_y_Pa": float(t["v_sigy"][k]),
