@@ -1,7 +1,10 @@
-"""Does fracture converge with the time step? A sweep of ``safety`` (the
-fraction of the beams' Verlet bound the time step is) over several
-realisations (``seed``: the lattice perturbation and the porosity) of one
-compression scene, each loaded to ``--strain-max`` without probes.
+"""Does fracture converge with the time step (or with the loading rate, or
+any scene parameter)? A sweep of one parameter (``--vary``, default
+``safety``: the fraction of the beams' Verlet bound the time step is) over
+several realisations (``seed``: the lattice perturbation and the porosity) of
+one compression scene, each loaded to ``--strain-max`` without probes;
+``--set name=value`` fixes other parameters (``floating=false``: no gravity
+and buoyancy).
 
 Per run (1 rank each, ``--jobs`` at a time; with ``--resume`` a folder whose
 log ends with the deck's DONE line is read, not rerun): eps_y at the first break (from
@@ -9,17 +12,20 @@ the break log, interpolated on the thermo's time), eps_y when 1 % of the
 beams have broken, the peak sigma_y (Pa), eps_y and d at the peak, eps_y where
 d has fallen 0.1 below its value at the peak (the avalanche) and d at the end.
 
-Per safety: the mean and the standard error over the seeds; per seed, the
-difference from the smallest safety's run of the same seed. Realisations of
+Per value: the mean and the standard error over the seeds; per seed, the
+difference from the smallest value's run of the same seed. Realisations of
 one scene differ (the avalanche's end is chaotic), so a difference between
-time steps is a result only where it exceeds both standard errors.
+values is a result only where it exceeds both standard errors.
 
     python bench/bench_fracture_dt.py --size demo --seeds 1 2 3 4 5 6 \
-        --safeties 0.7 0.35 0.175 --strain-max 0.004 --out bench/fracture_dt_demo.md
+        --values 0.7 0.35 0.175 --strain-max 0.004 --out bench/fracture_dt_demo.md
+    python bench/bench_fracture_dt.py --size demo --seeds 1 2 3 --vary strain_rate \
+        --values 2e-4 5e-5 --set floating=false --strain-max 0.004 --out bench/fracture_rate_dry.md
 
-(35 minutes on 2 cores; its table is kept in bench/fracture_dt_demo.md). ``make
-bench`` runs the tiny scene to its first breaks (seconds). Writes
-bench/out/fracture_dt.md (and .json) unless told otherwise.
+(35 minutes on 2 cores for the first; its table is kept in
+bench/fracture_dt_demo.md). ``make bench`` runs the tiny scene to its first
+breaks (seconds). Writes bench/out/fracture_dt.md (and .json) unless told
+otherwise.
 """
 
 from __future__ import annotations
@@ -46,10 +52,16 @@ COLUMNS = ("v_simt", "v_sigy", "v_epsy", "v_damage")
 METRICS = ("eps_first", "eps_1pct", "peak_Pa", "eps_peak", "d_peak", "eps_avalanche", "d_end")
 
 
-def run_one(args, safety: float, seed: int) -> dict:
+def _tag(args) -> str:
+    """The fixed --set items as part of a folder name."""
+    return "".join("-" + item.replace("=", "") for item in args.set)
+
+
+def run_one(args, value: float, seed: int) -> dict:
     """Run (or read back) one member of the sweep; its metrics."""
-    folder = Path(args.work) / f"{args.preset}-{args.size}-safety{safety:g}-seed{seed}"
-    scene = preset(args.preset, args.size, safety=safety, seed=seed, strain_max=args.strain_max, checkpoints=(0.01,))
+    folder = Path(args.work) / f"{args.preset}-{args.size}{_tag(args)}-{args.vary}{value:g}-seed{seed}"
+    scene = preset(args.preset, args.size, seed=seed, strain_max=args.strain_max, checkpoints=(0.01,))
+    scene = scene.with_settings([*args.set, f"{args.vary}={value!r}"])
     log = folder / "log.lammps"
     if not (args.resume and log.exists() and "\nDONE step" in log.read_text()):
         info = write_scene(scene, folder, replace=True)
@@ -58,7 +70,7 @@ def run_one(args, safety: float, seed: int) -> dict:
     else:
         dt = json.loads((folder / "run.json").read_text())["dt_s"]
     out = metrics(folder)
-    out.update(safety=safety, seed=seed, dt=dt)
+    out.update(value=value, seed=seed, dt=dt)
     return out
 
 
@@ -89,27 +101,27 @@ def _mean_se(row: dict, name: str, values) -> None:
     row[name + "_n"] = len(v)
 
 
-def summarise(rows: list[dict], safeties: list[float]) -> list[dict]:
-    """Mean and standard error of each metric per safety (NaN-aware)."""
+def summarise(rows: list[dict], values: list[float]) -> list[dict]:
+    """Mean and standard error of each metric per value (NaN-aware)."""
     out = []
-    for sf in safeties:
-        sel = [r for r in rows if r["safety"] == sf]
-        row = dict(safety=sf, n=len(sel), dt=sel[0]["dt"] if sel else float("nan"))
+    for v in values:
+        sel = [r for r in rows if r["value"] == v]
+        row = dict(value=v, n=len(sel), dt=sel[0]["dt"] if sel else float("nan"))
         for m in METRICS:
             _mean_se(row, m, [r[m] for r in sel])
         out.append(row)
     return out
 
 
-def paired(rows: list[dict], safeties: list[float]) -> list[dict]:
-    """Per safety, the mean and standard error over the seeds of each metric's
-    difference from the smallest safety's run of the same seed."""
-    ref = {r["seed"]: r for r in rows if r["safety"] == min(safeties)}
+def paired(rows: list[dict], values: list[float]) -> list[dict]:
+    """Per value, the mean and standard error over the seeds of each metric's
+    difference from the smallest value's run of the same seed."""
+    ref = {r["seed"]: r for r in rows if r["value"] == min(values)}
     out = []
-    for sf in safeties:
-        row = dict(safety=sf)
+    for v in values:
+        row = dict(value=v)
         for m in METRICS:
-            _mean_se(row, m, [r[m] - ref[r["seed"]][m] for r in rows if r["safety"] == sf and r["seed"] in ref])
+            _mean_se(row, m, [r[m] - ref[r["seed"]][m] for r in rows if r["value"] == v and r["seed"] in ref])
         out.append(row)
     return out
 
@@ -120,35 +132,43 @@ def _fmt(v: float, se: float | None = None) -> str:
     return f"{v:.4g}" if se is None or not np.isfinite(se) else f"{v:.4g} ± {se:.2g}"
 
 
+#: what the varied parameter means, for the report's header
+MEANING = {
+    "safety": "the time step over the beams' Verlet bound (pyhidem's default 0.7)",
+    "strain_rate": "the loading rate (1/s)",
+}
+
+
 def report(args, rows: list[dict], summary: list[dict]) -> str:
+    v = args.vary
+    fixed = f", with {', '.join(args.set)}" if args.set else ""
     head = (
-        f"## Fracture against the time step ({args.preset} `{args.size}`, loaded to eps_y = {args.strain_max:g})\n\n"
+        f"## Fracture against {v} ({args.preset} `{args.size}`{fixed}, loaded to eps_y = {args.strain_max:g})\n\n"
         f"{datetime.date.today().isoformat()}, {cpu_model()}, 1 rank per run, {args.jobs} at a time. "
-        "safety = the time step over the beams' Verlet bound (pyhidem's default 0.7); seed = the "
+        f"{v} = {MEANING.get(v, 'the scene parameter varied')}; seed = the "
         "realisation (lattice perturbation, porosity). eps_first: eps_y at the first break; eps_1pct: "
         "1 % of the beams broken; peak sigma_y (Pa); eps_peak, d_peak at the peak; eps_avalanche: d 0.1 "
         "below d_peak; d_end at the end.\n\n"
     )
-    cols = ("safety", "seed", "dt") + METRICS
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for r in sorted(rows, key=lambda r: (r["seed"], -r["safety"])):
-        lines.append("| " + " | ".join(_fmt(r[c]) for c in cols) + " |")
+    cols = ("seed", "dt") + METRICS
+    lines = ["| " + " | ".join((v,) + cols) + " |", "|" + "---|" * (len(cols) + 1)]
+    for r in sorted(rows, key=lambda r: (r["seed"], -r["value"])):
+        lines.append("| " + " | ".join(_fmt(r[c]) for c in ("value",) + cols) + " |")
     lines += ["", "Mean ± standard error over the seeds (n = runs with a value):", ""]
-    scols = ("safety", "n", "dt") + METRICS
-    lines += ["| " + " | ".join(scols) + " |", "|" + "---|" * len(scols)]
+    scols = ("n", "dt") + METRICS
+    lines += ["| " + " | ".join((v,) + scols) + " |", "|" + "---|" * (len(scols) + 1)]
     for s in summary:
-        cells = [_fmt(s["safety"]), str(s["n"]), _fmt(s["dt"])]
+        cells = [_fmt(s["value"]), str(s["n"]), _fmt(s["dt"])]
         cells += [_fmt(s[m], s[m + "_se"]) + (f" (n={s[m + '_n']})" if s[m + "_n"] < s["n"] else "") for m in METRICS]
         lines.append("| " + " | ".join(cells) + " |")
     lines += [
         "",
-        f"Paired by seed: the difference from safety {min(r['safety'] for r in rows):g}, mean ± standard error:",
+        f"Paired by seed: the difference from {v} {min(r['value'] for r in rows):g}, mean ± standard error:",
         "",
     ]
-    pcols = ("safety",) + METRICS
-    lines += ["| " + " | ".join(pcols) + " |", "|" + "---|" * len(pcols)]
-    for p in paired(rows, [s["safety"] for s in summary]):
-        lines.append("| " + " | ".join([_fmt(p["safety"])] + [_fmt(p[m], p[m + "_se"]) for m in METRICS]) + " |")
+    lines += ["| " + " | ".join((v,) + METRICS) + " |", "|" + "---|" * (len(METRICS) + 1)]
+    for p in paired(rows, [s["value"] for s in summary]):
+        lines.append("| " + " | ".join([_fmt(p["value"])] + [_fmt(p[m], p[m + "_se"]) for m in METRICS]) + " |")
     return head + "\n".join(lines) + "\n"
 
 
@@ -158,16 +178,18 @@ def main(argv=None) -> int:
     ap.add_argument("--size", default="demo")
     ap.add_argument("--strain-max", type=float, default=0.004)
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
-    ap.add_argument("--safeties", type=float, nargs="+", default=[0.7, 0.35, 0.175])
+    ap.add_argument("--vary", default="safety", help="the scene parameter swept (a float field of Scene)")
+    ap.add_argument("--values", type=float, nargs="+", default=[0.7, 0.35, 0.175])
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="fixed scene parameters")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--resume", action="store_true", help="read the runs already done in --work instead of rerunning")
     ap.add_argument("--work", default=str(HERE / "out" / "fracture_dt"))
     ap.add_argument("--out", default=str(HERE / "out" / "fracture_dt.md"))
     args = ap.parse_args(argv)
-    todo = [(sf, seed) for seed in args.seeds for sf in args.safeties]
+    todo = [(v, seed) for seed in args.seeds for v in args.values]
     with ThreadPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(lambda job: run_one(args, *job), todo))
-    summary = summarise(rows, sorted(args.safeties, reverse=True))
+    summary = summarise(rows, sorted(args.values, reverse=True))
     write_report(args.out, report(args, rows, summary))
     Path(args.out).with_suffix(".json").write_text(json.dumps(dict(rows=rows, summary=summary), indent=1))
     return 0

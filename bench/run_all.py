@@ -25,7 +25,7 @@ BENCHES = [
     ("bench_timestep.py", [], "timestep.md"),
     (
         "bench_fracture_dt.py",
-        ["--size", "tiny", "--seeds", "1", "2", "--safeties", "0.7", "0.35", "--strain-max", "0.0012"],
+        ["--size", "tiny", "--seeds", "1", "2", "--values", "0.7", "0.35", "--strain-max", "0.0012"],
         "fracture_dt.md",
     ),
     ("bench_compare.py", [], "compare.md"),
