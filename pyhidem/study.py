@@ -24,8 +24,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .scene import QUASI_STATIC_STRAIN_PER_CROSSING
-
 __all__ = ["Member", "Study", "STUDIES", "PAPER", "study_cost", "run_study", "summarize", "write_report"]
 
 #: the study's loading rate: 10 % strain in one hour (SPEC section 4), 1/s
@@ -555,12 +553,10 @@ def _member_summary(m: Member, folder: Path) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         scene = m.scene()
-    reach, _, per_crossing = scene.strain_per_crossing()
     s = {
         "member": m.name,
         "L_m": scene.lx,
-        "reach_m": reach,
-        "strain_per_crossing_eps_c": per_crossing,
+        "rate_excess": scene.rate_excess(),
         "particles": run["n_atoms"],
         "d_init": d_init,
         "run_wall_s": rec.get("run_wall_s"),
@@ -949,14 +945,12 @@ def _differences(members: list[dict]) -> list[str]:
             f"**{m['member']}**: the scene is {m['L_m']:g} m wide, {10000.0 / m['L_m']:.0f}x smaller than the "
             "paper's 10 km, so d_frac, the drop and the band width are finite-size values."
         ]
-        pc = m.get("strain_per_crossing_eps_c")
-        if pc is not None and pc > QUASI_STATIC_STRAIN_PER_CROSSING * (1 + 1e-9):
+        ex = m.get("rate_excess")
+        if ex:
             bits.append(
-                f"Its loading adds {pc:.2g} eps_c of strain while an elastic wave crosses its "
-                f"{m['reach_m']:.3g} m reach, {pc / QUASI_STATIC_STRAIN_PER_CROSSING:.1f}x the "
-                f"{QUASI_STATIC_STRAIN_PER_CROSSING:g} of the study's rate in the 50 m sea-ice scene: its fracture is "
-                "more dynamic (sea ice at 7x its rate peaked 3.4x higher and pulverised), so its peak, its "
-                "damage after the avalanche and its rubble's eta and G are not rate-converged."
+                f"Its loading is {ex['factor']:.1f}x faster than fracture was measured to be rate-independent "
+                f"({ex['text']}): its peak, its damage after the avalanche and its rubble's eta and G are not "
+                "rate-converged."
             )
         if tr.get("orders_is_lower_bound"):
             bits.append(

@@ -4,6 +4,7 @@ the floating slab, resume from restart."""
 from __future__ import annotations
 
 import json
+import math
 import re
 import subprocess
 import sys
@@ -400,25 +401,39 @@ def test_write_data_refuses_bond_types_of_the_wrong_length(tmp_path):
 
 
 def test_dynamic_loading_warning():
-    """Loading that adds more strain per elastic crossing of min(L, 5 H) than the
-    study's rate does in the demo scene (0.0067 eps_c) warns: the tiny preset
-    (0.02 1/s) and the demo preset (2e-4 1/s, where the peak stress was measured
-    3.4x above the study rate's); the demo scene at the study's rate does not."""
+    """A loading faster than fracture was measured to be rate-independent warns:
+    per elastic crossing of min(L, 5 H) above what 2e-4 1/s adds in the demo
+    scene (0.048 eps_c; dry, the same fracture as at 5e-5), and for a floating
+    scene per heave period above what the study's rate adds in the demo slab's
+    (0.84 eps_c; floating, 5e-5 broke earlier and peaked lower than 2e-4). The
+    tiny and demo presets warn (both float), the demo at the study's rate and the
+    dry demo at 2e-4 do not, the dry demo at 4e-4 does (the crossing)."""
     import warnings
 
-    from pyhidem.scene import QUASI_STATIC_STRAIN_PER_CROSSING, DynamicLoadingWarning
+    from pyhidem.scene import QUASI_STATIC_STRAIN_PER_CROSSING as QC
+    from pyhidem.scene import QUASI_STATIC_STRAIN_PER_HEAVE as QH
+    from pyhidem.scene import DynamicLoadingWarning
     from pyhidem.study import STUDY_RATE
 
     for size in ("tiny", "demo"):
         with pytest.warns(DynamicLoadingWarning, match="not rate-converged") as w:
             s = preset("sea-ice", size)
         t_reach = min(max(s.lx, s.ly), 5 * s.thickness) / s.wave_speed
-        assert f"strain_rate <= {QUASI_STATIC_STRAIN_PER_CROSSING * s.eps_c / t_reach:.3g} 1/s" in str(w[0].message)
+        bound = min(QC * s.eps_c / t_reach, QH * s.eps_c / s.heave_period)
+        assert f"strain_rate <= {bound:.3g} 1/s" in str(w[0].message)
+        assert "heave period" in str(w[0].message)
+    assert preset("sea-ice", "demo", strain_rate=STUDY_RATE).heave_period == pytest.approx(
+        2 * math.pi * math.sqrt(917.0 * 10.0 / (1025.0 * 9.81)), rel=1e-12
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("error", DynamicLoadingWarning)
         s = preset("sea-ice", "demo", strain_rate=STUDY_RATE)
-    t_reach = min(max(s.lx, s.ly), 5 * s.thickness) / s.wave_speed
-    assert STUDY_RATE * t_reach / s.eps_c == pytest.approx(QUASI_STATIC_STRAIN_PER_CROSSING, rel=0.01)
+        dry = preset("sea-ice", "demo", floating=False)
+    assert STUDY_RATE * s.heave_period / s.eps_c == pytest.approx(QH, rel=0.01)
+    assert dry.strain_per_crossing()[2] == pytest.approx(QC, rel=0.01) and dry.rate_excess() is None
+    with pytest.warns(DynamicLoadingWarning, match="elastic wave crosses 50 m"):
+        ex = preset("sea-ice", "demo", floating=False, strain_rate=4e-4).rate_excess()
+    assert ex["criterion"] == "elastic crossing" and ex["factor"] == pytest.approx(2.0, rel=0.01)
 
 
 def _loading_with_virial_sxx(scene, folder):

@@ -130,23 +130,22 @@ def test_ice_shelf_rate_is_the_shelf_demo_scene_at_the_study_rate(tmp_path):
     assert S.STUDIES["ice-shelf-rate"].paper is S.PAPER_ICE_SHELF
 
 
-def test_a_member_loaded_faster_per_wave_crossing_than_sea_ice_is_said_to_be_dynamic():
-    """The report's differences name a loading more dynamic than the study's rate
-    in the 50 m sea-ice scene (as the ice shelf's is, 1 km at the same rate), with
-    the factor, and say nothing of it for a member at that criterion."""
+def test_a_member_loaded_faster_than_fracture_was_measured_rate_independent_is_said_to_be_dynamic():
+    """The report's differences name a loading faster than the rates at which
+    fracture was measured to be rate-independent (the ice shelf's at the study's
+    rate: 100 m thick, 3.2x sea ice's strain per heave period), with the factor,
+    and say nothing of it for a member within them (sea ice at the study's rate)."""
     from pathlib import Path
-
-    from pyhidem.scene import QUASI_STATIC_STRAIN_PER_CROSSING as Q
 
     (m,) = json.loads((Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate/summary.json").read_text())[
         "members"
     ]
-    _, _, shelf = S.STUDIES["ice-shelf-rate"].members[0].scene().strain_per_crossing()
-    fast = dict(m, strain_per_crossing_eps_c=shelf, reach_m=500.0)
-    slow = dict(m, strain_per_crossing_eps_c=Q, reach_m=50.0)
-    text = " ".join(S._differences([fast]))
-    assert f"{shelf / Q:.1f}x" in text and "not rate-converged" in text and shelf / Q > 5
-    assert "not rate-converged" not in " ".join(S._differences([slow]))
+    shelf = S.STUDIES["ice-shelf-rate"].members[0].scene().rate_excess()
+    assert S.STUDIES["sea-ice-rate"].members[0].scene().rate_excess() is None
+    assert shelf["criterion"] == "heave period" and shelf["factor"] == pytest.approx(3.16, rel=0.01)
+    text = " ".join(S._differences([dict(m, rate_excess=shelf)]))
+    assert f"{shelf['factor']:.1f}x" in text and "not rate-converged" in text and "heave period" in text
+    assert "not rate-converged" not in " ".join(S._differences([dict(m, rate_excess=None)]))
 
 
 def test_an_unresolved_G_after_the_drop_is_reported_with_the_nearest_resolved_one():
