@@ -36,18 +36,14 @@ class DynamicLoadingWarning(UserWarning):
     """The loading is fast against the elastic transit for brittle fracture."""
 
 
-#: how fast a loading may be for its fracture to be rate-independent, measured on the demo
-#: scene (6.0 s heave period, 0.048 s elastic crossing of its 50 m) with the settling of
-#: 2026-12-22 (bench/fracture_rate_*.md, bench/RESULTS.md). Dry (no gravity, no buoyancy) its
-#: fracture was the same at 2e-4 and 5e-5 1/s: the fastest of them adds this much strain,
-#: in eps_c, while an elastic wave crosses a fracture's reach (Scene.strain_per_crossing)
+#: how fast a loading may be for its fracture to be rate-independent: the strain, in eps_c,
+#: added while an elastic wave crosses a fracture's reach (Scene.strain_per_crossing) at
+#: 2e-4 1/s in the demo scene (reach 50 m, 0.048 s), the fastest rate measured not to change
+#: its fracture (against 5e-5 1/s, 2 seeds: bench/fracture_rate_demo.md). Before 2026-12-22
+#: the demo at 2e-4 peaked 3.4x above the study's rate: two artefacts, both fixed, made
+#: fracture look rate-dependent (the settling's ringing, and plates that sheared at a
+#: constant rate, the longer the slower the loading)
 QUASI_STATIC_STRAIN_PER_CROSSING = 0.048
-#: ... but floating it was not: at 5e-5 1/s its first beams broke 37 % earlier in strain,
-#: its peak stress was 26 % lower and it did not pulverise. The rate that matters for a
-#: floating body is its own vertical time, the heave period (Scene.heave_period); this is the
-#: strain, in eps_c, that the study's rate (2.8e-5 1/s) adds in the demo slab's heave period:
-#: the slowest rate run, itself not shown to be converged
-QUASI_STATIC_STRAIN_PER_HEAVE = 0.84
 
 
 #: settling under an ``edges`` pressure (Scene.settle_seconds): the pressure rises smoothly
@@ -554,7 +550,7 @@ class Scene(Settable):
                 f"strain_rate = {self.strain_rate:g} 1/s is faster than fracture was measured to be "
                 f"rate-independent: {excess['text']}, so its peak stress, the damage after the avalanche "
                 f"and the rubble's eta and G are not rate-converged; strain_rate <= {excess['rate_bound']:.3g} 1/s "
-                "is no faster than the slowest rate measured (itself not shown to be quasi-static)",
+                "is within it",
                 DynamicLoadingWarning,
                 stacklevel=4,
             )
@@ -566,63 +562,25 @@ class Scene(Settable):
         t_reach = reach / self.wave_speed
         return reach, t_reach, self.strain_rate * t_reach / self.eps_c
 
-    @property
-    def heave_period(self) -> float:
-        """s: the period of a floating body's free heave, 2 pi sqrt(rho_i h /
-        (rho_w g)) for its mean thickness h (6.0 s for 10 m of sea ice); NaN for
-        a scene that does not float."""
-        if not self.floating:
-            return float("nan")
-        h = self.thickness if self.thickness_max is None else 0.5 * (self.thickness + self.thickness_max)
-        return 2.0 * math.pi * math.sqrt(self.rho_i * h / (self.rho_w * self.g))
-
     def rate_excess(self) -> dict | None:
         """How far the loading is faster than fracture was measured to be
-        rate-independent (None where it is not): the strain added, in eps_c,
-        while an elastic wave crosses a fracture's reach against
-        :data:`QUASI_STATIC_STRAIN_PER_CROSSING`, and for a floating scene also
-        per heave period against :data:`QUASI_STATIC_STRAIN_PER_HEAVE` (the
-        demo scene's fracture depended on the rate only when it floated). A
-        dict with ``criterion``, ``strain_eps_c``, ``bound_eps_c``,
-        ``factor`` (the larger excess), ``rate_bound`` (1/s) and ``text``."""
+        rate-independent, or None: the strain added, in eps_c, while an elastic
+        wave crosses a fracture's reach against
+        :data:`QUASI_STATIC_STRAIN_PER_CROSSING`. A dict with ``strain_eps_c``,
+        ``bound_eps_c``, ``factor``, ``rate_bound`` (1/s) and ``text``."""
         reach, t_reach, per_crossing = self.strain_per_crossing()
-        cases = [
-            (
-                "elastic crossing",
-                per_crossing,
-                QUASI_STATIC_STRAIN_PER_CROSSING,
-                t_reach,
-                f"it adds {per_crossing:.2g} eps_c of strain while an elastic wave crosses {reach:.3g} m "
-                f"({t_reach:.3g} s), more than the {QUASI_STATIC_STRAIN_PER_CROSSING:g} eps_c measured not to "
-                "change the demo scene's fracture",
-            )
-        ]
-        if self.floating:
-            t = self.heave_period
-            per_heave = self.strain_rate * t / self.eps_c
-            cases.append(
-                (
-                    "heave period",
-                    per_heave,
-                    QUASI_STATIC_STRAIN_PER_HEAVE,
-                    t,
-                    f"it adds {per_heave:.2g} eps_c of strain in the floating body's heave period "
-                    f"({t:.3g} s), more than the {QUASI_STATIC_STRAIN_PER_HEAVE:g} eps_c of the study's rate in the "
-                    "demo scene (which, floating, broke 37 % earlier and peaked 26 % lower at 5e-5 1/s than at "
-                    "2e-4, and dry did not change)",
-                )
-            )
-        over = [c for c in cases if c[1] > c[2] * 1.01]  # the bounds are rounded to 2 digits
-        if not over:
+        if per_crossing <= QUASI_STATIC_STRAIN_PER_CROSSING * 1.01:  # the bound is rounded to 2 digits
             return None
-        name, value, bound, t, _ = max(over, key=lambda c: c[1] / c[2])
         return dict(
-            criterion=name,
-            strain_eps_c=value,
-            bound_eps_c=bound,
-            factor=value / bound,
-            rate_bound=min(c[2] * self.eps_c / c[3] for c in cases),
-            text="; ".join(c[4] for c in over),
+            strain_eps_c=per_crossing,
+            bound_eps_c=QUASI_STATIC_STRAIN_PER_CROSSING,
+            factor=per_crossing / QUASI_STATIC_STRAIN_PER_CROSSING,
+            rate_bound=QUASI_STATIC_STRAIN_PER_CROSSING * self.eps_c / t_reach,
+            text=(
+                f"it adds {per_crossing:.2g} eps_c of strain while an elastic wave crosses {reach:.3g} m "
+                f"({t_reach:.3g} s), more than the {QUASI_STATIC_STRAIN_PER_CROSSING:g} eps_c of the fastest rate "
+                "measured not to change the demo scene's fracture"
+            ),
         )
 
     def _validate_probes(self) -> None:

@@ -4,7 +4,6 @@ the floating slab, resume from restart."""
 from __future__ import annotations
 
 import json
-import math
 import re
 import subprocess
 import sys
@@ -401,39 +400,29 @@ def test_write_data_refuses_bond_types_of_the_wrong_length(tmp_path):
 
 
 def test_dynamic_loading_warning():
-    """A loading faster than fracture was measured to be rate-independent warns:
-    per elastic crossing of min(L, 5 H) above what 2e-4 1/s adds in the demo
-    scene (0.048 eps_c; dry, the same fracture as at 5e-5), and for a floating
-    scene per heave period above what the study's rate adds in the demo slab's
-    (0.84 eps_c; floating, 5e-5 broke earlier and peaked lower than 2e-4). The
-    tiny and demo presets warn (both float), the demo at the study's rate and the
-    dry demo at 2e-4 do not, the dry demo at 4e-4 does (the crossing)."""
+    """A loading that adds more strain per elastic crossing of min(L, 5 H) than
+    2e-4 1/s does in the demo scene (0.048 eps_c, the fastest rate measured not
+    to change its fracture) warns, with the rate that is within it: the tiny
+    preset (1e-3 1/s in 24 m) and the demo scene at 4e-4 1/s (2x) do; the demo
+    preset and the demo scene at the study's rate do not."""
     import warnings
 
     from pyhidem.scene import QUASI_STATIC_STRAIN_PER_CROSSING as QC
-    from pyhidem.scene import QUASI_STATIC_STRAIN_PER_HEAVE as QH
     from pyhidem.scene import DynamicLoadingWarning
     from pyhidem.study import STUDY_RATE
 
-    for size in ("tiny", "demo"):
-        with pytest.warns(DynamicLoadingWarning, match="not rate-converged") as w:
-            s = preset("sea-ice", size)
-        t_reach = min(max(s.lx, s.ly), 5 * s.thickness) / s.wave_speed
-        bound = min(QC * s.eps_c / t_reach, QH * s.eps_c / s.heave_period)
-        assert f"strain_rate <= {bound:.3g} 1/s" in str(w[0].message)
-        assert "heave period" in str(w[0].message)
-    assert preset("sea-ice", "demo", strain_rate=STUDY_RATE).heave_period == pytest.approx(
-        2 * math.pi * math.sqrt(917.0 * 10.0 / (1025.0 * 9.81)), rel=1e-12
-    )
+    with pytest.warns(DynamicLoadingWarning, match="not rate-converged") as w:
+        s = preset("sea-ice", "tiny")
+    t_reach = min(max(s.lx, s.ly), 5 * s.thickness) / s.wave_speed
+    assert f"strain_rate <= {QC * s.eps_c / t_reach:.3g} 1/s is within it" in str(w[0].message)
     with warnings.catch_warnings():
         warnings.simplefilter("error", DynamicLoadingWarning)
-        s = preset("sea-ice", "demo", strain_rate=STUDY_RATE)
-        dry = preset("sea-ice", "demo", floating=False)
-    assert STUDY_RATE * s.heave_period / s.eps_c == pytest.approx(QH, rel=0.01)
-    assert dry.strain_per_crossing()[2] == pytest.approx(QC, rel=0.01) and dry.rate_excess() is None
+        demo = preset("sea-ice", "demo")
+        preset("sea-ice", "demo", strain_rate=STUDY_RATE)
+    assert demo.strain_per_crossing()[2] == pytest.approx(QC, rel=0.01) and demo.rate_excess() is None
     with pytest.warns(DynamicLoadingWarning, match="elastic wave crosses 50 m"):
-        ex = preset("sea-ice", "demo", floating=False, strain_rate=4e-4).rate_excess()
-    assert ex["criterion"] == "elastic crossing" and ex["factor"] == pytest.approx(2.0, rel=0.01)
+        ex = preset("sea-ice", "demo", strain_rate=4e-4).rate_excess()
+    assert ex["factor"] == pytest.approx(2.0, rel=0.01)
 
 
 def _loading_with_virial_sxx(scene, folder):
@@ -582,3 +571,47 @@ def test_spread_stops_hold_ice_that_spreads_against_the_pressure(tmp_path):
     run_deck(None, free.folder)
     blocks = [b for b in read_thermo((free.folder / "log.lammps").read_text()) if "v_sigy" in b]
     assert merge_thermo(blocks, list(blocks[0]))["v_epsx"].min() < -5e-4
+
+
+def _plate_shear(folder):
+    """Largest spread, over each plate's particles, of their y displacement
+    between the first and the last dump (m), and the plates' mean
+    displacement (m)."""
+    from pyhidem.dumps import read_dumps
+
+    deck = (folder / "in.lammps").read_text()
+    y_plo = float(re.search(r"region\s+rylo block INF INF INF (\S+) ", deck).group(1))
+    y_phi = float(re.search(r"region\s+ryhi block INF INF (\S+) INF", deck).group(1))
+    frames = read_dumps(folder / "dumps")
+    y0, y1 = frames[0].columns["y"], frames[-1].columns["y"]
+    spread, moved = 0.0, []
+    for plate in (y0 < y_plo, y0 > y_phi):
+        u = y1[plate] - y0[plate]
+        spread = max(spread, float(np.ptp(u)))
+        moved.append(abs(float(u.mean())))
+    return spread, min(moved)
+
+
+def test_the_plates_move_as_one_in_y(tmp_path):
+    """fix aveforce moves each plate's particles with one y acceleration, so it
+    keeps whatever differences their y velocities have when it starts: the
+    deck sets them to the plate's mean there. Over the loading of the floating
+    tiny slab (unbreakable, to eps_y = 5e-4) the particles of each plate move
+    by the same y displacement within 1e-6 m (the dumps print 1e-7 m) while the plates move by more
+    than 1 mm (measured 1e-7 m, 4.5 mm); without those lines they sheared by more
+    than 1e-5 m (1.3e-4 m measured; in the
+    demo scene by 9.6e-6 rad/s across its thickness at every loading rate,
+    which broke the beams at the plates' corners first, sooner the slower the
+    loading)."""
+    scene = preset("sea-ice", "tiny", eps_c=1.0, alpha=0.0, strain_max=5e-4, checkpoints=(0.01,), dump_every=200)
+    info = write_scene(scene, tmp_path / "fixed")
+    run_deck(None, info.folder)
+    spread, moved = _plate_shear(info.folder)
+    assert spread < 1e-6 and moved > 1e-3, (spread, moved)
+    old = write_scene(scene, tmp_path / "old")
+    text = old.deck.read_text()
+    assert text.count("velocity        p") == 2
+    old.deck.write_text("\n".join(line for line in text.splitlines() if not line.startswith("velocity        p")))
+    run_deck(None, old.folder)
+    spread_old, _ = _plate_shear(old.folder)
+    assert spread_old > 1e-5, spread_old

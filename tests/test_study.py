@@ -133,7 +133,7 @@ def test_ice_shelf_rate_is_the_shelf_demo_scene_at_the_study_rate(tmp_path):
 def test_a_member_loaded_faster_than_fracture_was_measured_rate_independent_is_said_to_be_dynamic():
     """The report's differences name a loading faster than the rates at which
     fracture was measured to be rate-independent (the ice shelf's at the study's
-    rate: 100 m thick, 3.2x sea ice's strain per heave period), with the factor,
+    rate: a reach of 500 m, 1.4x the strain per elastic crossing of the fastest), with the factor,
     and say nothing of it for a member within them (sea ice at the study's rate)."""
     from pathlib import Path
 
@@ -142,9 +142,9 @@ def test_a_member_loaded_faster_than_fracture_was_measured_rate_independent_is_s
     ]
     shelf = S.STUDIES["ice-shelf-rate"].members[0].scene().rate_excess()
     assert S.STUDIES["sea-ice-rate"].members[0].scene().rate_excess() is None
-    assert shelf["criterion"] == "heave period" and shelf["factor"] == pytest.approx(3.16, rel=0.01)
+    assert shelf["factor"] == pytest.approx(1.39, rel=0.01)
     text = " ".join(S._differences([dict(m, rate_excess=shelf)]))
-    assert f"{shelf['factor']:.1f}x" in text and "not rate-converged" in text and "heave period" in text
+    assert f"{shelf['factor']:.1f}x" in text and "not rate-converged" in text and "500 m" in text
     assert "not rate-converged" not in " ".join(S._differences([dict(m, rate_excess=None)]))
 
 
