@@ -207,10 +207,11 @@ def test_fracture_onset_converges_with_the_time_step_and_the_settling(tmp_path):
     """The tiny sea-ice scene loaded until its first beams break, at the
     presets' time step (0.7 of the beams' bound), at half of it, and with a
     settling twice as long: the same two beams break first, at the same time
-    after the loading began within 0.3 % for the time step (measured 0.07 %)
-    and 2 % for the settling (measured 1.25 %: the floating slab sags into its
-    static shape over a flexural-gravity period of about 7 s, which no
-    settling of a few seconds completes). Before the edge pressure rose
+    after the loading began within 0.1 % (a step of the time step is 0.07 %
+    of it; measured: the same step at half the step, one step earlier after
+    the long settling). Until the plates started the loading moving as one in
+    y the long settling moved it by 1.25 % (the plates sheared at a rate set
+    by the velocities the settling left). Before the edge pressure rose
     smoothly while the ice settled, the first break moved 4.7 % between 0.7
     and 0.1 of the bound, and a different beam broke first after a 2 s
     settling: the ice still rang from the step of its pressure."""
@@ -230,6 +231,6 @@ def test_fracture_onset_converges_with_the_time_step_and_the_settling(tmp_path):
     assert len(ref) == 2, first
     for name, got in first.items():
         assert [b[:2] for b in got] == [b[:2] for b in ref], (name, first)
-        tol = 2e-2 if name == "long settle" else 3e-3
+        tol = 1e-3
         for (_, _, t), (_, _, t0) in zip(got, ref):
             assert abs(t - t0) <= tol * t0, (name, first)
