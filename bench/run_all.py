@@ -104,10 +104,11 @@ def study_section() -> list[str]:
             if m.get("status") == "not run":
                 continue
             run, probe = m.get("run_wall_s") or 0.0, m.get("probe_wall_s") or 0.0
+            rate = m.get("throughput_atom_steps_per_core_s")  # None: a resumed run's last start only
             rows.append(
                 f"| {s['study']} | {m['member']} | {m['particles']:,} | {m['simulated_s']:.4g} | {run:.0f} "
                 f"({m['run_np']} ranks) | {probe:.0f} | {(run * m['run_np'] + 2 * probe) / 3600:.2f} | "
-                f"{m['throughput_atom_steps_per_core_s']:.3g} |"
+                f"{'-' if rate is None else f'{rate:.3g}'} |"
             )
     if not rows:
         return []
