@@ -181,7 +181,10 @@ def write_probes(out: Path, ctx: ProbeContext) -> dict:
                 after=after,
             )
         )
-        probes[kind] = {"deck": name, "steps": steps, "thermo": thermo, "transit_s": transit, **spec}
+        # the most steps the deck can run: its window, the x hold, the extension and the tail
+        hold = int(math.ceil(4.0 * tau / dt)) if scene.probe_x == "held" else 0
+        most = steps + hold + spec.pop("extra_steps", 0)
+        probes[kind] = {"deck": name, "steps": steps, "max_steps": most, "thermo": thermo, "transit_s": transit, **spec}
     return probes
 
 
@@ -325,6 +328,8 @@ def _eta_spec(scene, kind, dt, transit):
         return "\n".join(lines)
 
     spec = {
+        # the flow extension, and the eta probe's tail (two unloadings of at most 2 t_flow each)
+        "extra_steps": ext + (2 * int(math.ceil(2.0 * t_flow / dt)) if tail else 0),
         "rate_1_per_s": rate,
         "window_s": t_win,
         "flow_s": t_flow,

@@ -148,9 +148,15 @@ STUDIES = {
 
 
 # ---------------------------------------------------------------------------- cost
-def _probe_steps(run: dict) -> int:
-    """Steps of all probes of one checkpoint (run.json's ``probes``)."""
-    return int(sum(p.get("steps", 0) for p in run.get("probes", {}).values()))
+def _probe_steps(run: dict, most: bool = False) -> int:
+    """Steps of all probes of one checkpoint (run.json's ``probes``): their
+    windows alone, or (``most``) the most they can run, each one's window, x
+    hold, flow extension and tail in full (``max_steps``; the window for run
+    folders written before it). sea-ice-rate measured 2.43 core-hours for its
+    run and probes, between the two (1.07 and 6.62): a probe's extension
+    stops where d falls, and its tail is usually far shorter than its cap."""
+    key = "max_steps" if most else "steps"
+    return int(sum(p.get(key, p.get("steps", 0)) for p in run.get("probes", {}).values()))
 
 
 def _n_checkpoints(scene) -> int:
@@ -162,11 +168,14 @@ def _n_checkpoints(scene) -> int:
 
 def study_cost(study: Study, root, np_: int = 2, throughput: float | None = None) -> list[dict]:
     """The cost of each member still to run, from its decks (written when
-    missing): run steps plus the probes of every checkpoint it may write, times
+    missing): run steps plus the most steps the probes of every checkpoint it
+    may write can run (an upper bound: a probe stops early where d falls), times
     its particles, at ``throughput`` atom-steps per core-second (a member's own
     measured throughput once it has run; else the measured cost model,
     :mod:`pyhidem.costmodel`), on ``np_`` cores. Returns one dict per
-    member (``core_hours``, ``wall_s``, ``done``)."""
+    member (``core_hours``, ``wall_s``: with the probes' windows alone;
+    ``core_hours_most``, ``wall_s_most``: with every probe's extension and
+    tail in full; ``done``)."""
     from .folder import RunFolder
 
     out = []
@@ -176,12 +185,13 @@ def study_cost(study: Study, root, np_: int = 2, throughput: float | None = None
         run = rf.require_run()
         scene = m.scene()
         steps = run["total_steps"] + _n_checkpoints(scene) * _probe_steps(run)
+        most = run["total_steps"] + _n_checkpoints(scene) * _probe_steps(run, most=True)
         rate = _member_record(rf.path).get("throughput_atom_steps_per_core_s") or throughput
         if rate is None:
             from .costmodel import throughput as model
 
             rate = model(run["n_atoms"], np_)
-        core_s = run["n_atoms"] * steps / rate
+        core_s, core_most = run["n_atoms"] * steps / rate, run["n_atoms"] * most / rate
         out.append(
             {
                 "member": m.name,
@@ -189,7 +199,9 @@ def study_cost(study: Study, root, np_: int = 2, throughput: float | None = None
                 "steps": steps,
                 "simulated_s": run["total_steps"] * run["dt_s"],
                 "core_hours": core_s / 3600.0,
+                "core_hours_most": core_most / 3600.0,
                 "wall_s": core_s / max(1, np_),
+                "wall_s_most": core_most / max(1, np_),
                 "throughput": rate,
                 "done": _stage_done(rf.path, "analyze"),
             }
@@ -337,18 +349,21 @@ def run_study(
     sub = Study(study.name, study.purpose, tuple(chosen))
     costs = study_cost(sub, root, np_)
     todo = [c for c in costs if not c["done"]]
-    wall = sum(c["wall_s"] for c in todo)
+    wall, most = sum(c["wall_s"] for c in todo), sum(c["wall_s_most"] for c in todo)
     for c in costs:
         log(
             f"{c['member']}: {c['particles']:,} particles, {c['simulated_s']:.4g} s simulated, "
-            f"{c['core_hours']:.3g} core-hours at {c['throughput']:.3g} atom-steps per core-second"
-            + (" (done)" if c["done"] else "")
+            f"{c['core_hours']:.3g}-{c['core_hours_most']:.3g} core-hours at {c['throughput']:.3g} atom-steps "
+            "per core-second" + (" (done)" if c["done"] else "")
         )
-    log(f"{name}: {len(todo)} member(s) to run, about {wall / 3600.0:.2g} h on {np_} core(s)")
+    log(
+        f"{name}: {len(todo)} member(s) to run, {wall / 3600.0:.2g}-{most / 3600.0:.2g} h on {np_} core(s) "
+        "(the probes' windows alone - every probe's extension and tail in full)"
+    )
     if cost_only:
         return None
-    if wall > CONFIRM_ABOVE_S and not yes:
-        raise PermissionError(f"{name} would take about {wall / 3600.0:.2g} h here: run it with --yes")
+    if most > CONFIRM_ABOVE_S and not yes:
+        raise PermissionError(f"{name} may take up to {most / 3600.0:.2g} h here: run it with --yes")
     for m in chosen:
         _run_member(m, root / m.name, np_, jobs, log)
     from .rheology import json_default

@@ -5,6 +5,7 @@ member)."""
 from __future__ import annotations
 
 import json
+import math
 import warnings
 
 import pytest
@@ -24,12 +25,20 @@ def test_cost_counts_the_run_and_the_probes_of_every_checkpoint(tmp_path):
     scene = S.STUDIES["tiny"].members[0].scene()
     n_ckpt = S._n_checkpoints(scene)
     steps = run["total_steps"] + n_ckpt * sum(p["steps"] for p in run["probes"].values())
+    most = run["total_steps"] + n_ckpt * sum(p["max_steps"] for p in run["probes"].values())
+    # each probe's most steps: its window, the x hold (4 tau), its flow extension and its tail
+    assert all(p["max_steps"] > p["steps"] for p in run["probes"].values())
+    eta = run["probes"]["eta"]
+    tail = 2 * math.ceil(2 * eta["flow_s"] / run["dt_s"])
+    assert eta["max_steps"] > math.ceil(eta["flow_s"] / run["dt_s"]) + tail
     assert c["particles"] == run["n_atoms"] and c["steps"] == steps
     rate = throughput(run["n_atoms"], 2)
     assert c["throughput"] == rate and c["core_hours"] == pytest.approx(
         run["n_atoms"] * steps / rate / 3600.0, rel=1e-12
     )
     assert c["wall_s"] == pytest.approx(c["core_hours"] * 3600.0 / 2, rel=1e-12)
+    assert c["core_hours_most"] == pytest.approx(run["n_atoms"] * most / rate / 3600.0, rel=1e-12)
+    assert c["wall_s_most"] == pytest.approx(c["core_hours_most"] * 3600.0 / 2, rel=1e-12)
     assert not c["done"]
 
 
