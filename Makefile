@@ -40,7 +40,7 @@ help:
 	@echo "make format   - apply ruff format and clang-format"
 	@echo "make demo     - install if needed, then run the demo scene"
 	@echo "make bench    - benchmarks, results in bench/RESULTS.md"
-	@echo "make reproduce - the sea-ice-rate study (about 40 min on 2 cores), report in runs/sea-ice-rate/"
+	@echo "make reproduce - the sea-ice-rate study (about 75 min on 2 cores), report in runs/sea-ice-rate/"
 	@echo "make clean    - remove builds and the venv"
 
 $(PY):
