@@ -63,14 +63,16 @@ def test_one_size_or_missing_values_give_no_trend_and_bad_widths_are_errors():
 
 
 def test_the_report_carries_the_trend_of_a_size_series():
-    """The committed sea-ice-rate member, and a copy of it at 100 m with another
-    d_frac and a resolved drop: the report's trend rows say two sizes, a drop of
-    bounds is not extrapolated, and the band width is said not to be measured."""
+    """The committed sea-ice-rate member, and a copy of it at 100 m whose d_frac
+    is 0.02 nearer the paper's: the report's trend rows say two sizes moving
+    toward the paper, a drop of bounds is not extrapolated, and the band width
+    is said not to be measured."""
     (m,) = json.loads((Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate/summary.json").read_text())[
         "members"
     ]
     m2 = json.loads(json.dumps(m))
-    m2.update(L_m=100.0, member="L100", d_frac_rel=m["d_frac_rel"] - 0.02)
+    toward = 0.02 if m["d_frac_rel"] < S.PAPER["d_frac"][0] else -0.02
+    m2.update(L_m=100.0, member="L100", d_frac_rel=m["d_frac_rel"] + toward)
     trends = S.size_trends([m, m2], S.PAPER)
     assert trends["d_frac"]["status"] == "two sizes" and trends["d_frac"]["toward_paper"] is True
     assert trends["eta_drop_orders"]["status"] == "bounds"
