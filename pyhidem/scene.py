@@ -38,8 +38,11 @@ class DynamicLoadingWarning(UserWarning):
 
 #: how fast a loading may be for its fracture to be rate-independent: the strain, in eps_c,
 #: added while an elastic wave crosses a fracture's reach (Scene.strain_per_crossing) at
-#: 2e-4 1/s in the demo scene (reach 50 m, 0.048 s), the fastest rate measured not to change
-#: its fracture (against 5e-5 1/s, 2 seeds: bench/fracture_rate_demo.md). Before 2026-12-22
+#: 2e-4 1/s in the demo scene (reach 50 m, 0.048 s), the fastest rate its fracture was
+#: measured at against a slower one: against 5e-5 1/s (2 seeds, bench/fracture_rate_demo.md)
+#: the first break came at the same strain, 1 % of the beams broke 2.3 % earlier and the peak
+#: differed by -0.16 +- 0.10 MPa, inside the seeds' own spread; the study's rate (sea-ice-rate)
+#: followed the same curve (peak 1.35 MPa against 1.25-1.33 at 2e-4). Before 2026-12-22
 #: the demo at 2e-4 peaked 3.4x above the study's rate: two artefacts, both fixed, made
 #: fracture look rate-dependent (the settling's ringing, and plates that sheared at a
 #: constant rate, the longer the slower the loading)
@@ -579,7 +582,7 @@ class Scene(Settable):
             text=(
                 f"it adds {per_crossing:.2g} eps_c of strain while an elastic wave crosses {reach:.3g} m "
                 f"({t_reach:.3g} s), more than the {QUASI_STATIC_STRAIN_PER_CROSSING:g} eps_c of the fastest rate "
-                "measured not to change the demo scene's fracture"
+                "at which the demo scene's fracture was measured the same as at a 4x slower one"
             ),
         )
 
