@@ -182,7 +182,7 @@ def write_probes(out: Path, ctx: ProbeContext) -> dict:
             )
         )
         # the most steps the deck can run: its window, the x hold, the extension and the tail
-        hold = int(math.ceil(4.0 * tau / dt)) if scene.probe_x == "held" else 0
+        hold = _hold_steps(tau, dt) if scene.probe_x == "held" else 0
         most = steps + hold + spec.pop("extra_steps", 0)
         probes[kind] = {"deck": name, "steps": steps, "max_steps": most, "thermo": thermo, "transit_s": transit, **spec}
     return probes
@@ -208,13 +208,18 @@ def _held_x_block(tau: float) -> str:
     )
 
 
+def _hold_steps(tau: float, dt: float) -> int:
+    """Steps of the x hold of ``probe_x = held``: 4 tau."""
+    return int(math.ceil(4.0 * tau / dt))
+
+
 def _hold_lines(kind: str, rest: str, tau: float, dt: float) -> str:
     """Deck lines of ``probe_x = held``, second part, before the probe proper:
     4 tau with the y boundary at its checkpoint rest position while the x
     edges come to rest, then the edges held exactly (velocity and force 0),
     the time origin and the probe's boundary law set anew, and a ``hold end``
     mark: the probe's measurements start there (:func:`probe_table`)."""
-    steps = int(math.ceil(4.0 * tau / dt))
+    steps = _hold_steps(tau, dt)
     again = [ln for ln in rest.splitlines() if ln.strip() and not ln.startswith("variable        rest0 ")]
     return "\n".join(
         [
@@ -305,6 +310,7 @@ def _eta_spec(scene, kind, dt, transit):
         f"variable        dstop equal $(v_damage-{tol!r})"
     )
     tail = kind == "eta"
+    tail_cap = 2.0 * t_flow  # the longest each of the tail's unloadings may ramp
     purpose = (
         f"eta ({kind}): the boundary goes on loading at {rate:g} 1/s for {t_win:.4g} s "
         f"({t_win / transit:.3g} elastic transits), then on to {t_flow:.4g} s (a strain of "
@@ -324,12 +330,12 @@ def _eta_spec(scene, kind, dt, transit):
             'print           "PROBE eta flow end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"',
         ]
         if tail:
-            lines += _tail_lines(scene, loading, dt, 2.0 * t_flow)
+            lines += _tail_lines(scene, loading, dt, tail_cap)
         return "\n".join(lines)
 
     spec = {
         # the flow extension, and the eta probe's tail (two unloadings of at most 2 t_flow each)
-        "extra_steps": ext + (2 * int(math.ceil(2.0 * t_flow / dt)) if tail else 0),
+        "extra_steps": ext + (2 * int(math.ceil(tail_cap / dt)) if tail else 0),
         "rate_1_per_s": rate,
         "window_s": t_win,
         "flow_s": t_flow,

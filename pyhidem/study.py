@@ -168,8 +168,9 @@ def _n_checkpoints(scene) -> int:
 
 def study_cost(study: Study, root, np_: int = 2, throughput: float | None = None) -> list[dict]:
     """The cost of each member still to run, from its decks (written when
-    missing): run steps plus the most steps the probes of every checkpoint it
-    may write can run (an upper bound: a probe stops early where d falls), times
+    missing): run steps plus the steps of the probes of every checkpoint it
+    may write, their windows alone and (an upper bound: a probe stops early
+    where d falls) everything they can run, times
     its particles, at ``throughput`` atom-steps per core-second (a member's own
     measured throughput once it has run; else the measured cost model,
     :mod:`pyhidem.costmodel`), on ``np_`` cores. Returns one dict per
@@ -184,8 +185,9 @@ def study_cost(study: Study, root, np_: int = 2, throughput: float | None = None
         _write_member(m, rf.path)
         run = rf.require_run()
         scene = m.scene()
-        steps = run["total_steps"] + _n_checkpoints(scene) * _probe_steps(run)
-        most = run["total_steps"] + _n_checkpoints(scene) * _probe_steps(run, most=True)
+        n = _n_checkpoints(scene)
+        steps = run["total_steps"] + n * _probe_steps(run)
+        most = run["total_steps"] + n * _probe_steps(run, most=True)
         rate = _member_record(rf.path).get("throughput_atom_steps_per_core_s") or throughput
         if rate is None:
             from .costmodel import throughput as model
