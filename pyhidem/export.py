@@ -212,15 +212,16 @@ def _strength(folder: Path, scene) -> Parameter:
     cols = ["v_sigy", "v_sigx", "v_damage"]
     t = merge_thermo(read_thermo(RunFolder(folder).log), cols)
     k = int(np.argmax(t["v_sigy"]))
+    peak = float(t["v_sigy"][k])
     return Parameter(
         "compr_strength",
         "neXtSIM BBM / MEB (compr_strength)",
         "Pa",
-        "resolved",
-        float(t["v_sigy"][k]),
+        "left out",
+        peak,
         None,
-        f"peak sigma_y of the run (thermo), at sigma_x = {t['v_sigx'][k]:.3g} Pa and d = "
-        f"{t['v_damage'][k]:.3f}; one realisation at one loading rate (its scatter is not measured)",
+        f"peak sigma_y of the run (thermo), at sigma_x = {t['v_sigx'][k]:.3g} Pa and d = {t['v_damage'][k]:.3f}",
+        reason=f"the run peaked at {peak:.3g} Pa, {scene.peak_caveat()}",
     )
 
 

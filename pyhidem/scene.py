@@ -25,7 +25,15 @@ import numpy as np
 
 from .lattice import MAX_PERTURBATION, particle_volume
 
-__all__ = ["Scene", "preset", "PRESETS", "SIZES", "ParameterError", "DynamicLoadingWarning"]
+__all__ = [
+    "Scene",
+    "preset",
+    "PRESETS",
+    "SIZES",
+    "ParameterError",
+    "DynamicLoadingWarning",
+    "PEAK_AGAINST_BEAM_DAMPING",
+]
 
 
 class ParameterError(ValueError):
@@ -47,6 +55,14 @@ class DynamicLoadingWarning(UserWarning):
 #: fracture look rate-dependent (the settling's ringing, and plates that sheared at a
 #: constant rate, the longer the slower the loading)
 QUASI_STATIC_STRAIN_PER_CROSSING = 0.048
+
+#: the peak stress against the beams' damping ratio (``beam_damping``): sea-ice demo scene,
+#: seed 1, 2e-4 1/s, peak sigma_y (Pa) at each ratio (bench/fracture_damping_demo.md). The
+#: first break and the diffuse damage (d 0.57-0.59 at the peak) did not move; the collapse
+#: from there to rubble came later the more the beams were damped, and pulverised the slab at
+#: every ratio. Realisations of one scene scatter by about 0.15 MPa. The beams' damping has no
+#: measured value for ice, so a peak stress is this model's at its damping, not the ice's.
+PEAK_AGAINST_BEAM_DAMPING = {0.1: 1.303e6, 0.3: 2.981e6, 1.0: 4.102e6}
 
 
 #: settling under an ``edges`` pressure (Scene.settle_seconds): the pressure rises smoothly
@@ -584,6 +600,17 @@ class Scene(Settable):
                 f"({t_reach:.3g} s), more than the {QUASI_STATIC_STRAIN_PER_CROSSING:g} eps_c of the fastest rate "
                 "at which the demo scene's fracture was measured the same as at a 4x slower one"
             ),
+        )
+
+    def peak_caveat(self) -> str:
+        """What a peak stress of this scene is: the collapse's, set by the beams'
+        damping (:data:`PEAK_AGAINST_BEAM_DAMPING`), a sentence to print with it."""
+        measured = ", ".join(f"{v / 1e6:.2f}" for v in PEAK_AGAINST_BEAM_DAMPING.values())
+        ratios = ", ".join(f"{z:g}" for z in PEAK_AGAINST_BEAM_DAMPING)
+        return (
+            f"a result at beam_damping = {self.beam_damping:g} only: the collapse that ends the peak comes "
+            f"later the more the beams are damped (the demo scene peaked at {measured} MPa at beam_damping "
+            f"{ratios}), and the beams' damping has no measured value for ice"
         )
 
     def _validate_probes(self) -> None:

@@ -574,6 +574,7 @@ def _member_summary(m: Member, folder: Path) -> dict:
         "member": m.name,
         "L_m": scene.lx,
         "rate_excess": scene.rate_excess(),
+        "peak_caveat": scene.peak_caveat(),
         "particles": run["n_atoms"],
         "d_init": d_init,
         "run_wall_s": rec.get("run_wall_s"),
@@ -850,7 +851,8 @@ def _member_section(m: dict, paper: dict) -> list[str]:
         f"Run {_fmt(m['simulated_s'], 's')} simulated in {_fmt(m['run_wall_s'], 's')} wall on {m['run_np']} rank(s) "
         f"({_fmt(m['throughput_atom_steps_per_core_s'])} atom-steps per core-second); probes "
         f"{_fmt(m['probe_wall_s'], 's')} wall; {m['levels']} probed levels. Peak sigma_y "
-        f"{_fmt(m['peak_sigma_y_Pa'], 'Pa')} at eps_y {m['eps_y_at_peak']:.3g} (d {m['d_at_peak']:.3f}); "
+        f"{_fmt(m['peak_sigma_y_Pa'], 'Pa')} at eps_y {m['eps_y_at_peak']:.3g} (d {m['d_at_peak']:.3f}"
+        f"{'; ' + m['peak_caveat'] if m.get('peak_caveat') else ''}); "
         f"at the end d = {m['d_final']:.4f} (eps_y {m['eps_y_final']:.3g}).",
         "",
         "| quantity | paper | this run | ratio | verdict |",
@@ -968,6 +970,12 @@ def _differences(members: list[dict]) -> list[str]:
                 f"Its loading is {ex['factor']:.1f}x faster than fracture was measured to be rate-independent "
                 f"({ex['text']}): its peak, its damage after the avalanche and its rubble's eta and G are not "
                 "rate-converged."
+            )
+        if m.get("peak_caveat"):
+            bits.append(
+                f"Its peak sigma_y ({_fmt(m['peak_sigma_y_Pa'], 'Pa')}) is {m['peak_caveat']}; so is the lower "
+                "bound of eta before the transition (about the last intact level's stress over the rate), "
+                "and with it the drop's."
             )
         if tr.get("orders_is_lower_bound"):
             bits.append(

@@ -74,7 +74,10 @@ def test_fits_recover_the_parameters_they_were_built_from(tmp_path):
     # the intact eta is a lower bound: so is lambda0 = eta0 / E0, the largest eta/d over E0
     assert p["lambda0"].status == "lower_bound"
     assert p["lambda0"].value == pytest.approx((3e10 / 0.8) / p["E0"].value)
-    assert p["compr_strength"].value == pytest.approx(1.0e6)
+    # the peak is the run's, but set by the beams' damping: left out of the configs, with the reason
+    strength = p["compr_strength"]
+    assert strength.value == pytest.approx(1.0e6) and strength.status == "left out"
+    assert f"beam_damping = {scene.beam_damping:g} only" in strength.reason and "1e+06 Pa" in strength.reason
     stress = np.array([0.1, 0.2, 0.3, 0.4]) * 3000.0 + scene.pressure
     assert p["P_star"].value == pytest.approx(stress.mean())
     for name in ("tan_phi", "C_lab"):
@@ -110,8 +113,12 @@ def test_the_configs_hold_only_what_was_measured(tmp_path):
     assert "[dynamics]" in cfg and f"young={params['E0'].value:.6g}" in cfg
     assert f"exponent_relaxation_sigma={params['alpha'].value:.6g}" in cfg
     keys = {ln.split("=")[0] for ln in cfg.splitlines() if "=" in ln and not ln.startswith("#")}
-    assert keys == {"young", "nu0", "exponent_relaxation_sigma", "compr_strength"}
-    assert "# tan_phi: left out" in cfg and "# undamaged_time_relaxation_sigma: left out (>=" in cfg
+    assert keys == {"young", "nu0", "exponent_relaxation_sigma"}
+    assert (
+        "# compr_strength: left out" in cfg
+        and "# tan_phi: left out" in cfg
+        and "# undamaged_time_relaxation_sigma: left out (>=" in cfg
+    )
     dg = X.export(tmp_path, "nextsimdg").read_text()
     assert "lambda0=" not in dg and "# lambda0: left out" in dg and f"young={params['E0'].value:.6g}" in dg
     doc = json.loads(X.export(tmp_path, "json").read_text())

@@ -157,6 +157,27 @@ def test_a_member_loaded_faster_than_fracture_was_measured_rate_independent_is_s
     assert "not rate-converged" not in " ".join(S._differences([dict(m, rate_excess=None)]))
 
 
+def test_the_peak_stress_is_reported_as_the_beams_damping_s():
+    """The peak stress moved 3.1x between beam damping ratios 0.1 and 1.0 in the demo
+    scene (bench/fracture_damping_demo.md): the member's section and the differences say
+    it is a result at the member's damping, with the ratios measured; a summary written
+    before the caveat existed prints the peak without it."""
+    from pathlib import Path
+
+    (m,) = json.loads((Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate/summary.json").read_text())[
+        "members"
+    ]
+    scene = S.STUDIES["sea-ice-rate"].members[0].scene()
+    m = dict(m, peak_caveat=scene.peak_caveat())
+    section = " ".join(S._member_section(m, S.PAPER))
+    assert f"beam_damping = {scene.beam_damping:g} only" in section
+    assert "1.30, 2.98, 4.10 MPa at beam_damping 0.1, 0.3, 1" in section
+    assert "beam_damping" in " ".join(S._differences([m]))
+    old = dict(m)
+    del old["peak_caveat"]
+    assert "beam_damping" not in " ".join(S._member_section(old, S.PAPER)) + " ".join(S._differences([old]))
+
+
 def test_an_unresolved_G_after_the_drop_is_reported_with_the_nearest_resolved_one():
     """The transition's G after is unresolved (bounded by G_affine): the report's
     G-drop row gives that bound and the drop to the nearest resolved G below,
