@@ -2,7 +2,8 @@
 
 Each benchmark writes its own markdown table under bench/out/ (ignored by git);
 this script runs them one after the other (so that they do not compete for the
-two cores) and concatenates the tables, with the machine and the date.
+two cores) and concatenates the tables, with the machine and the date, then the
+hand-written findings of bench/FINDINGS.md and the studies' cost table.
 """
 
 from __future__ import annotations
@@ -36,6 +37,14 @@ BENCHES = [
     ("bench_layout.py", [], "layout.md"),
     ("bench_memory.py", ["--sizes", "100", "300", "770"], "memory.md"),
 ]
+
+
+def findings_section() -> list[str]:
+    """bench/FINDINGS.md, the hand-written findings from the benchmarks' runs, less its
+    own title and preamble (up to its first section), so that they survive a rerun."""
+    text = (HERE / "FINDINGS.md").read_text()
+    start = text.find("\n## ")
+    return [text[start + 1 :].rstrip(), ""] if start >= 0 else []
 
 
 def main() -> int:
@@ -81,6 +90,7 @@ def main() -> int:
         f"{' (failed: ' + ', '.join(failed) + ')' if failed else ''}.",
     )
     parts.insert(5, "")
+    parts += findings_section()
     parts += study_section()
     (HERE / "RESULTS.md").write_text("\n".join(parts) + "\n")
     import shutil
