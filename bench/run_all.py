@@ -39,12 +39,31 @@ BENCHES = [
 ]
 
 
+#: where the findings start in RESULTS.md (everything after it is rewritten by --refresh)
+FINDINGS_MARK = "<!-- from here on: bench/FINDINGS.md and the studies' table; edit them there -->"
+
+
 def findings_section() -> list[str]:
     """bench/FINDINGS.md, the hand-written findings from the benchmarks' runs, less its
     own title and preamble (up to its first section), so that they survive a rerun."""
     text = (HERE / "FINDINGS.md").read_text()
     start = text.find("\n## ")
-    return [text[start + 1 :].rstrip(), ""] if start >= 0 else []
+    return [FINDINGS_MARK, "", text[start + 1 :].rstrip(), ""] if start >= 0 else []
+
+
+def refresh() -> int:
+    """``run_all.py --refresh``: rewrite what follows :data:`FINDINGS_MARK` in RESULTS.md
+    (FINDINGS.md, then the studies' table from docs/reproduction/) without rerunning any
+    benchmark."""
+    path = HERE / "RESULTS.md"
+    text = path.read_text()
+    i = text.find(FINDINGS_MARK)
+    if i < 0:
+        print(f"{path}: no findings mark ({FINDINGS_MARK}); rerun make bench", file=sys.stderr)
+        return 1
+    path.write_text(text[:i] + "\n".join(findings_section() + study_section()) + "\n")
+    print(f"refreshed the findings and the studies' table of {path}")
+    return 0
 
 
 def main() -> int:
@@ -137,4 +156,4 @@ def study_section() -> list[str]:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(refresh() if sys.argv[1:] == ["--refresh"] else main())
