@@ -397,6 +397,7 @@ class _Body:
     lx_eff: float
     ly_eff: float
     h: float  # lattice layer spacing
+    face_margin: float  # depth from an x or y face holding every layer's outer row
 
 
 @dataclass
@@ -486,7 +487,7 @@ def _write_scene_files(scene, rf, deck_name: str) -> DeckInfo:
         diameter=diameter,
         bond_type=_bond_types(scene, len(ice.body.bonds)),
     )
-    fp = _footprint(ice.body.positions, ice.h)
+    fp = _footprint(ice.body.positions, ice.face_margin)
     sch = _schedule(scene)
     if scene.dump_every:
         rf.dump_dir.mkdir(exist_ok=True)
@@ -600,12 +601,13 @@ def _build_body(scene) -> _Body:
             perturbation=p,
             porosity=scene.porosity,
             seed=scene.seed,
+            orientation=scene.lattice_orientation,
         )
         body = slab.build()
         # float at equilibrium: draft rho_i/rho_w of the thickness, then the spheres' own rest level
         body.positions[:, 2] -= frac * slab.thickness_eff
         _float_at_rest(body, scene)
-        return _Body(body, slab.thickness_eff, slab.lx_eff, slab.ly_eff, slab.h)
+        return _Body(body, slab.thickness_eff, slab.lx_eff, slab.ly_eff, slab.h, slab.face_margin)
     nx = max(2, int(math.ceil(scene.lx / scene.d0)) + 1)
     ny = max(2, int(math.ceil(scene.ly / scene.d0)) + 1)
     xs = np.linspace(0.0, scene.lx, nx)
@@ -625,9 +627,8 @@ def _build_body(scene) -> _Body:
     body = raster.build()
     _float_at_rest(body, scene)
     h = raster.h
-    return _Body(
-        body, float(thick.mean()), float(np.ptp(body.positions[:, 0])) + h, float(np.ptp(body.positions[:, 1])) + h, h
-    )
+    lx_eff, ly_eff = (float(np.ptp(body.positions[:, a])) + h for a in (0, 1))
+    return _Body(body, float(thick.mean()), lx_eff, ly_eff, h, 0.5 * h)
 
 
 def _float_at_rest(body, scene) -> tuple[float, float, float]:
@@ -683,12 +684,13 @@ def _float_at_rest(body, scene) -> tuple[float, float, float]:
     return dz, roll, pitch
 
 
-def _footprint(pos: np.ndarray, h: float) -> _Footprint:
-    """The plates and edges of the body at positions ``pos`` (layer spacing ``h``)."""
+def _footprint(pos: np.ndarray, margin: float) -> _Footprint:
+    """The plates and edges of the body at positions ``pos``: the particles within
+    ``margin`` (m) of its outermost y and x, the outer row of every layer."""
     xmin, xmax = pos[:, 0].min(), pos[:, 0].max()
     ymin, ymax = pos[:, 1].min(), pos[:, 1].max()
-    y_plo, y_phi = ymin + 0.5 * h, ymax - 0.5 * h
-    x_elo, x_ehi = xmin + 0.5 * h, xmax - 0.5 * h
+    y_plo, y_phi = ymin + margin, ymax - margin
+    x_elo, x_ehi = xmin + margin, xmax - margin
     plo, phi = pos[:, 1] < y_plo, pos[:, 1] > y_phi
     elo, ehi = pos[:, 0] < x_elo, pos[:, 0] > x_ehi
     return _Footprint(

@@ -87,8 +87,14 @@ class FolderBusy(FolderError):
 
 
 def scene_json(scene) -> str:
-    """The text of ``scene.json`` for a :class:`~pyhidem.scene.Scene`."""
-    return json.dumps(scene.to_dict(), indent=1) + "\n"
+    """The text of ``scene.json`` for a :class:`~pyhidem.scene.Scene`: every
+    parameter but those added after run folders existed
+    (:data:`pyhidem.scene.ADDED_LATER`) while they keep their default, so that
+    an earlier folder keeps its scene hash (and resumes) and reads back the same."""
+    from .scene import ADDED_LATER
+
+    d = {k: v for k, v in scene.to_dict().items() if not (k in ADDED_LATER and v == ADDED_LATER[k])}
+    return json.dumps(d, indent=1) + "\n"
 
 
 def text_hash(text: str | bytes) -> str:

@@ -17,6 +17,16 @@ particle's mass is ``rho * d0^3/sqrt(2)`` (not the sphere volume, which is
 ``z_offset`` and its top at ``z_offset + n_layers * h``; sphere surfaces stand
 out of it by ``d0/2 - h/2 = 0.146 d0``.
 
+A slab may also be laid ``orientation="diagonal"``: the same lattice turned
+45 degrees about z (x along the cube's [110], y along [1-10]). Its layers are
+then square grids of side ``d0``, alternately shifted by half a diagonal, so
+each particle has 2 neighbours along x, 2 along y and 8 in the layers above and
+below (in the ``cube`` orientation 4 neighbours have no y component at all, 4
+no x and 4 no z). A grid of cells ``d0/2 x d0/2 x h`` holds a site in every cell
+``(u, v, k)`` with ``u, v, k`` all even or all odd: one cell in four, the same
+``d0^3/sqrt(2)`` per particle (to within ``(nx + ny + n_layers)/4`` particles
+in a slab, whose cell counts along x and y are odd).
+
 Two bodies:
 
 * :class:`Slab` -- a rectangular slab (sea ice);
@@ -53,6 +63,7 @@ __all__ = [
     "particle_volume",
     "effective_density",
     "IceBody",
+    "ORIENTATIONS",
     "Slab",
     "RasterBody",
     "fcc_bonds",
@@ -72,6 +83,10 @@ MAX_PERTURBATION = (SQRT2 - 1.0) / 4.0
 #: the second-nearest (sqrt 2) neighbour distance, so that it separates the two
 #: for every allowed perturbation.
 BOND_CUTOFF = (1.0 + SQRT2) / 2.0
+
+#: how a :class:`Slab`'s lattice is laid: ``cube`` (the cube axes along x, y, z) or
+#: ``diagonal`` (turned 45 degrees about z: nearest neighbours along x and y)
+ORIENTATIONS = ("cube", "diagonal")
 
 
 def particle_volume(d0: float) -> float:
@@ -352,6 +367,15 @@ class Slab:
         z of the slab's base, m (the deck writer floats it later).
     x0, y0 : float
         Lower x and y of the slab, m.
+    orientation : {'cube', 'diagonal'}
+        The lattice's axes (:data:`ORIENTATIONS`): ``cube`` along x, y, z
+        (cells ``h`` wide in x and y); ``diagonal`` turned 45 degrees about z
+        (cells ``d0/2`` wide, their counts rounded to odd numbers: then both x
+        faces, and both y faces, hold the rows of the same layers, and the slab
+        floats level; with even counts one face held the even layers, the other
+        the odd ones, and it floated tilted by 0.01 rad. The sites fill the
+        cells' box to within ``(nx + ny + n_layers)/4`` particles, 0.6 % of the
+        demo scene's 4,228: the rows on the faces).
     """
 
     lx: float
@@ -365,9 +389,12 @@ class Slab:
     z_offset: float = 0.0
     x0: float = 0.0
     y0: float = 0.0
+    orientation: str = "cube"
 
     def __post_init__(self):
         _check_common(self)
+        if self.orientation not in ORIENTATIONS:
+            raise ValueError(f"orientation must be one of {list(ORIENTATIONS)}, got {self.orientation!r}")
         for name in ("lx", "ly", "thickness"):
             v = _check_finite(name, getattr(self, name))
             if v < self.d0:
@@ -384,9 +411,26 @@ class Slab:
         return self.d0 / SQRT2
 
     @property
+    def cell_xy(self) -> float:
+        """Horizontal cell side, m: ``h`` (cube) or ``d0/2`` (diagonal)."""
+        return self.h if self.orientation == "cube" else 0.5 * self.d0
+
+    @property
     def cells(self) -> tuple[int, int, int]:
         """Number of cells ``(nx, ny, n_layers)`` along x, y, z."""
-        return tuple(max(2, int(round(v / self.h))) for v in (self.lx, self.ly, self.thickness))
+        nz = max(2, int(round(self.thickness / self.h)))
+        if self.orientation == "cube":
+            nx, ny = (max(2, int(round(v / self.h))) for v in (self.lx, self.ly))
+        else:
+            nx, ny = (max(3, 2 * int(round((v / self.cell_xy - 1.0) / 2.0)) + 1) for v in (self.lx, self.ly))
+        return nx, ny, nz
+
+    @property
+    def face_margin(self) -> float:
+        """Depth from an x or y face, m, that holds the outer row of every layer:
+        one row (half the row spacing ``h``, cube), or the two outer rows of cells
+        ``d0/2`` apart, which take turns by layer (diagonal)."""
+        return 0.5 * self.h if self.orientation == "cube" else 1.5 * self.cell_xy
 
     @property
     def n_layers(self) -> int:
@@ -394,11 +438,11 @@ class Slab:
 
     @property
     def lx_eff(self) -> float:
-        return self.cells[0] * self.h
+        return self.cells[0] * self.cell_xy
 
     @property
     def ly_eff(self) -> float:
-        return self.cells[1] * self.h
+        return self.cells[1] * self.cell_xy
 
     @property
     def thickness_eff(self) -> float:
@@ -412,23 +456,29 @@ class Slab:
         IceBody
         """
         nx, ny, nz = self.cells
-        h = self.h
-        ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-        ii, jj = ii.ravel(), jj.ravel()
-        i, j, k = _columns_to_sites(ii, jj, np.zeros_like(ii), np.full_like(ii, nz))
+        h, c = self.h, self.cell_xy
+        if self.orientation == "cube":
+            ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+            ii, jj = ii.ravel(), jj.ravel()
+            i, j, k = _columns_to_sites(ii, jj, np.zeros_like(ii), np.full_like(ii, nz))
+        else:
+            i, j, k = (a.ravel() for a in np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"))
+            keep = ((i & 1) == (k & 1)) & ((j & 1) == (k & 1))
+            i, j, k = i[keep], j[keep], k[keep]
         # sort by z, then y, then x (layers from the base up)
         order = np.lexsort((i, j, k))
         i, j, k = i[order], j[order], k[order]
-        pos = np.column_stack([self.x0 + (i + 0.5) * h, self.y0 + (j + 0.5) * h, self.z_offset + (k + 0.5) * h])
-        bounds = [[self.x0, self.x0 + nx * h], [self.y0, self.y0 + ny * h], [self.z_offset, self.z_offset + nz * h]]
+        pos = np.column_stack([self.x0 + (i + 0.5) * c, self.y0 + (j + 0.5) * c, self.z_offset + (k + 0.5) * h])
+        bounds = [[self.x0, self.x0 + nx * c], [self.y0, self.y0 + ny * c], [self.z_offset, self.z_offset + nz * h]]
         info = dict(
             kind="slab",
+            orientation=self.orientation,
             lx=self.lx,
             ly=self.ly,
             thickness=self.thickness,
             cells=(nx, ny, nz),
-            lx_eff=nx * h,
-            ly_eff=ny * h,
+            lx_eff=nx * c,
+            ly_eff=ny * c,
             thickness_eff=nz * h,
             z_offset=self.z_offset,
         )

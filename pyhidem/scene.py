@@ -23,7 +23,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .lattice import MAX_PERTURBATION, particle_volume
+from .lattice import MAX_PERTURBATION, ORIENTATIONS, particle_volume
 
 __all__ = [
     "Scene",
@@ -55,6 +55,10 @@ class DynamicLoadingWarning(UserWarning):
 #: fracture look rate-dependent (the settling's ringing, and plates that sheared at a
 #: constant rate, the longer the slower the loading)
 QUASI_STATIC_STRAIN_PER_CROSSING = 0.048
+
+#: parameters added after run folders were written, with their defaults: scene.json leaves
+#: them out while they are at it, so that those folders keep their scene hash
+ADDED_LATER = {"lattice_orientation": "cube"}
 
 #: the peak stress against the beams' damping ratio (``beam_damping``): sea-ice demo scene,
 #: seed 1, 2e-4 1/s, peak sigma_y (Pa) at each ratio (bench/fracture_damping_demo.md). The
@@ -121,7 +125,11 @@ class Scene(Settable):
         in equilibrium); ``d0`` (m): particle diameter and beam length;
         ``perturbation``: random displacement of the lattice sites, a fraction
         of d0 (< 0.1036); ``porosity``: fraction of beams broken from the start;
-        ``seed``.
+        ``seed``; ``lattice_orientation`` (slabs): ``cube`` (the FCC cube axes
+        along x, y, z: a third of the beams have no y component, and under y
+        compression the lattice's own Poisson expansion breaks them all first)
+        or ``diagonal`` (turned 45 degrees about z: neighbours along x and y,
+        and 8 of 12 beams at 45 degrees to both).
     Beams (``bond_style hidem/beam``)
         ``E`` (Pa), ``nu``, ``width_ratio`` (beam side w = width_ratio d0),
         ``eps_c``, ``alpha`` (m), ``beam_damping``: damping ratio of a beam's
@@ -239,6 +247,7 @@ class Scene(Settable):
     perturbation: float = 0.02
     porosity: float = 0.0
     seed: int = 1
+    lattice_orientation: str = "cube"
     # beams
     E: float = 1.0e9
     nu: float = 0.0
@@ -487,6 +496,15 @@ class Scene(Settable):
             )
         if not 0.0 <= self.porosity < 1.0:
             raise ParameterError(f"porosity must be in [0, 1), got {self.porosity}")
+        if self.lattice_orientation not in ORIENTATIONS:
+            raise ParameterError(
+                f"lattice_orientation must be one of {list(ORIENTATIONS)}, got {self.lattice_orientation!r}"
+            )
+        if self.lattice_orientation != "cube" and self.thickness_max is not None:
+            raise ParameterError(
+                f"lattice_orientation = {self.lattice_orientation!r} is for slabs: an ice shelf "
+                "(thickness_max set) is laid with the cube axes along x, y, z"
+            )
         if self.strength_weibull is not None and not (
             math.isfinite(self.strength_weibull) and self.strength_weibull > 0
         ):

@@ -615,3 +615,32 @@ def test_the_plates_move_as_one_in_y(tmp_path):
     run_deck(None, old.folder)
     spread_old, _ = _plate_shear(old.folder)
     assert spread_old > 1e-5, spread_old
+
+
+@pytest.mark.parametrize("orientation", ["cube", "diagonal"])
+def test_the_plates_and_edges_hold_a_row_of_every_layer(orientation):
+    """The y plates and the x-edge columns take the outer row of every layer, in
+    either lattice orientation (the diagonal lattice's outer rows alternate by
+    layer, d0/2 apart: a margin of half the layer spacing took only half the
+    layers), and no second row of any layer."""
+    from pyhidem.deck import _build_body, _footprint
+
+    scene = preset("sea-ice", "tiny", lattice_orientation=orientation)
+    ice = _build_body(scene)
+    pos = ice.body.positions
+    fp = _footprint(pos, ice.face_margin)
+    layer = np.rint((pos[:, 2] - pos[:, 2].min()) / ice.h).astype(int)
+    layers = set(layer)
+    assert len(layers) == 7
+    for mask, axis in ((fp.plo, 1), (fp.phi, 1), (fp.elo, 0), (fp.ehi, 0)):
+        assert set(layer[mask]) == layers
+        for k in layers:  # one row per layer: a single x (or y) value, within the perturbation
+            other = pos[mask & (layer == k), axis]
+            assert np.ptp(other) < 4 * scene.perturbation * scene.d0
+
+
+def test_a_diagonal_lattice_is_for_slabs_only():
+    with pytest.raises(ParameterError, match="lattice_orientation must be one of"):
+        preset("sea-ice", "tiny", lattice_orientation="hex")
+    with pytest.raises(ParameterError, match="is for slabs"):
+        preset("sea-ice", "tiny", thickness_max=14.0, lattice_orientation="diagonal")

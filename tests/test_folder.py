@@ -431,3 +431,19 @@ def test_a_write_that_fails_half_way_leaves_the_folder_retryable(tmp_path, tiny_
     monkeypatch.undo()
     info = write_scene(tiny_scene, tmp_path / "run")
     assert info.data_file.exists() and RunFolder(tmp_path / "run").is_pyhidem()
+
+
+def test_a_parameter_added_later_stays_out_of_scene_json_at_its_default():
+    """Run folders written before lattice_orientation existed keep their hash: at
+    its default ("cube") it is not in scene.json, and a scene.json without it reads
+    back as the same scene; set to another value it is written and hashed."""
+    from pyhidem.folder import scene_hash, scene_json
+    from pyhidem.scene import ADDED_LATER, Scene, preset
+
+    cube = preset("sea-ice", "tiny")
+    diag = cube.replace(lattice_orientation="diagonal")
+    assert set(ADDED_LATER) <= set(cube.to_dict())
+    assert "lattice_orientation" not in json.loads(scene_json(cube))
+    assert Scene(**json.loads(scene_json(cube))) == cube
+    assert json.loads(scene_json(diag))["lattice_orientation"] == "diagonal"
+    assert Scene(**json.loads(scene_json(diag))) == diag and scene_hash(diag) != scene_hash(cube)

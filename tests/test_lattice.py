@@ -68,6 +68,36 @@ def test_slab_lattice_geometry_bonds_and_mass():
     assert b.n_bonds_broken == 0 and b.damage == 1.0
 
 
+def test_the_diagonal_slab_is_the_same_lattice_turned_45_degrees():
+    """orientation='diagonal': every bond d0 long, 12 neighbours inside, the bonds
+    along x, along y, or at (1/2, 1/2, 1/sqrt2) to the axes (and none of the cube's
+    families with no y component), d0^3/sqrt2 of the cells' box per particle but for
+    the faces' extra rows, and both faces of x (and of y) holding the same layers."""
+    s = Slab(lx=12.0, ly=9.0, thickness=5.0, d0=1.0, orientation="diagonal")
+    b = s.build()
+    nx, ny, nz = s.cells
+    assert (nx, ny, nz) == (25, 17, 7)  # odd counts of d0/2 cells nearest to 12 m and 9 m
+    v = b.positions[b.bonds[:, 1]] - b.positions[b.bonds[:, 0]]
+    np.testing.assert_allclose(np.linalg.norm(v, axis=1), 1.0, rtol=1e-12)
+    fam = {tuple(r) for r in np.round(np.sort(np.abs(v), axis=1), 6)}
+    assert fam == {(0.0, 0.0, 1.0), (0.5, 0.5, round(1 / SQRT2, 6))}
+    in_layer = np.abs(v[:, 2]) < 1e-9
+    assert np.all((np.abs(v[in_layer, 0]) < 1e-9) | (np.abs(v[in_layer, 1]) < 1e-9))
+    nb = b.bonds_per_particle()
+    inner = np.all((b.positions > b.bounds[:, 0] + 1.0) & (b.positions < b.bounds[:, 1] - 1.0), axis=1)
+    assert inner.sum() > 20 and np.all(nb[inner] == 12)
+    assert 0 <= b.n_particles - nx * ny * nz / 4 <= (nx + ny + nz) / 4 + 1e-9  # the faces' extra rows
+    layer = np.rint(b.positions[:, 2] / s.h - 0.5).astype(int)
+    for axis in (0, 1):
+        lo = b.positions[:, axis] < b.positions[:, axis].min() + 1e-9
+        hi = b.positions[:, axis] > b.positions[:, axis].max() - 1e-9
+        assert set(layer[lo]) == set(layer[hi])
+        both = b.positions[:, axis] < b.positions[:, axis].min() + s.face_margin
+        assert set(layer[both]) == set(range(nz))  # the face margin takes a row of every layer
+    with pytest.raises(ValueError, match="orientation must be one of"):
+        Slab(lx=5.0, ly=5.0, thickness=2.0, d0=1.0, orientation="hcp")
+
+
 def test_effective_density_gives_the_fcc_cell_mass():
     for d0 in (0.5, 1.0, 7.0):
         m = effective_density(RHO) * math.pi / 6 * d0**3
