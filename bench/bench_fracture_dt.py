@@ -10,10 +10,13 @@ Per run (1 rank each, ``--jobs`` at a time; with ``--resume`` a folder whose
 log ends with the deck's DONE line is read, not rerun): eps_y at the first break (from
 the break log, interpolated on the thermo's time), eps_y when 1 % of the
 beams have broken, the peak sigma_y (Pa), eps_y and d at the peak, eps_y where
-d has fallen 0.1 below its value at the peak (the avalanche) and d at the end.
+d has fallen 0.1 below its value at the peak (the avalanche) and d at the end;
+and, before that, the slopes over eps_y 1e-4..4e-4 (:data:`ELASTIC_EPS`) of
+sigma_y (``E_y``, Pa: the stiffness under the scene's confinement, sigma_x ~ const)
+and of -eps_x (``nu_yx``, the lateral strain ratio).
 
 Per value: the mean and the standard error over the seeds; per seed, the
-difference from the smallest value's run of the same seed. Realisations of
+difference from the smallest value's run of the same seed (the first, for words). Realisations of
 one scene differ (the avalanche's end is chaotic), so a difference between
 values is a result only where it exceeds both standard errors.
 
@@ -21,6 +24,8 @@ values is a result only where it exceeds both standard errors.
         --values 0.7 0.35 0.175 --strain-max 0.004 --out bench/fracture_dt_demo.md
     python bench/bench_fracture_dt.py --size demo --seeds 1 2 3 --vary strain_rate \
         --values 2e-4 5e-5 --set floating=false --strain-max 0.004 --out bench/fracture_rate_dry.md
+    python bench/bench_fracture_dt.py --size demo --seeds 1 2 --vary lattice_orientation \
+        --values cube diagonal --strain-max 0.008 --out bench/fracture_orientation_demo.md
 
 (35 minutes on 2 cores for the first; its table is kept in
 bench/fracture_dt_demo.md). ``make bench`` runs the tiny scene to its first
@@ -48,8 +53,10 @@ from pyhidem.dumps import merge_thermo, read_break_log, read_thermo  # noqa: E40
 from pyhidem.launch import run_deck  # noqa: E402
 from pyhidem.scene import preset  # noqa: E402
 
-COLUMNS = ("v_simt", "v_sigy", "v_epsy", "v_damage")
-METRICS = ("eps_first", "eps_1pct", "peak_Pa", "eps_peak", "d_peak", "eps_avalanche", "d_end")
+COLUMNS = ("v_simt", "v_sigy", "v_epsy", "v_damage", "v_epsx")
+METRICS = ("E_y", "nu_yx", "eps_first", "eps_1pct", "peak_Pa", "eps_peak", "d_peak", "eps_avalanche", "d_end")
+#: the elastic fit's strain range (eps_y): after the loading's ramp, before the first breaks
+ELASTIC_EPS = (1e-4, 4e-4)
 
 
 def _tag(args) -> str:
@@ -57,11 +64,29 @@ def _tag(args) -> str:
     return "".join("-" + item.replace("=", "") for item in args.set)
 
 
-def run_one(args, value: float, seed: int) -> dict:
+def _value(text: str) -> float | str:
+    """A --values item: a number, or a word (``cube``) for a parameter that takes one."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _name(value: float | str) -> str:
+    return f"{value:g}" if isinstance(value, float) else value
+
+
+def _reference(values: list) -> float | str:
+    """The value the others are paired against: the smallest number, or the first word."""
+    return min(values) if all(isinstance(v, float) for v in values) else values[0]
+
+
+def run_one(args, value: float | str, seed: int) -> dict:
     """Run (or read back) one member of the sweep; its metrics."""
-    folder = Path(args.work) / f"{args.preset}-{args.size}{_tag(args)}-{args.vary}{value:g}-seed{seed}"
+    folder = Path(args.work) / f"{args.preset}-{args.size}{_tag(args)}-{args.vary}{_name(value)}-seed{seed}"
     scene = preset(args.preset, args.size, seed=seed, strain_max=args.strain_max, checkpoints=(0.01,))
-    scene = scene.with_settings([*args.set, f"{args.vary}={value!r}"])
+    setting = f"{args.vary}={value!r}" if isinstance(value, float) else f"{args.vary}={value}"
+    scene = scene.with_settings([*args.set, setting])
     log = folder / "log.lammps"
     if not (args.resume and log.exists() and "\nDONE step" in log.read_text()):
         info = write_scene(scene, folder, replace=True)
@@ -78,11 +103,17 @@ def metrics(folder: Path) -> dict:
     """The sweep's measures of one run folder (see the module's docstring)."""
     blocks = [b for b in read_thermo(folder / "log.lammps") if all(c in b for c in COLUMNS)]
     th = merge_thermo(blocks, COLUMNS)
-    t, s, e, d = (th[c] for c in COLUMNS)
+    t, s, e, d, ex = (th[c] for c in COLUMNS)
     breaks = read_break_log(folder / "breaks.txt")
     ip = int(np.argmax(s))
     d0 = d[0]
     out = dict(peak_Pa=float(s[ip]), eps_peak=float(e[ip]), d_peak=float(d[ip]), d_end=float(d[-1]))
+    el = (e > ELASTIC_EPS[0]) & (e < ELASTIC_EPS[1]) & (np.arange(len(e)) < ip)
+    if el.sum() >= 3:
+        out["E_y"] = float(np.polyfit(e[el], s[el], 1)[0])
+        out["nu_yx"] = float(-np.polyfit(e[el], ex[el], 1)[0])
+    else:
+        out["E_y"] = out["nu_yx"] = float("nan")
     out["eps_first"] = float(np.interp(breaks["time"][0], t, e)) if len(breaks) else float("nan")
     below = np.nonzero(d < 0.99 * d0)[0]
     out["eps_1pct"] = float(e[below[0]]) if len(below) else float("nan")
@@ -113,10 +144,10 @@ def summarise(rows: list[dict], values: list[float]) -> list[dict]:
     return out
 
 
-def paired(rows: list[dict], values: list[float]) -> list[dict]:
+def paired(rows: list[dict], values: list) -> list[dict]:
     """Per value, the mean and standard error over the seeds of each metric's
-    difference from the smallest value's run of the same seed."""
-    ref = {r["seed"]: r for r in rows if r["value"] == min(values)}
+    difference from the :func:`_reference` value's run of the same seed."""
+    ref = {r["seed"]: r for r in rows if r["value"] == _reference(values)}
     out = []
     for v in values:
         row = dict(value=v)
@@ -126,7 +157,9 @@ def paired(rows: list[dict], values: list[float]) -> list[dict]:
     return out
 
 
-def _fmt(v: float, se: float | None = None) -> str:
+def _fmt(v: float | str, se: float | None = None) -> str:
+    if isinstance(v, str):
+        return v
     if not np.isfinite(v):
         return "-"
     return f"{v:.4g}" if se is None or not np.isfinite(se) else f"{v:.4g} ± {se:.2g}"
@@ -136,6 +169,7 @@ def _fmt(v: float, se: float | None = None) -> str:
 MEANING = {
     "safety": "the time step over the beams' Verlet bound (pyhidem's default 0.7)",
     "strain_rate": "the loading rate (1/s)",
+    "lattice_orientation": "the FCC lattice's axes (cube: along x, y, z; diagonal: turned 45 degrees about z)",
 }
 
 
@@ -146,13 +180,15 @@ def report(args, rows: list[dict], summary: list[dict]) -> str:
         f"## Fracture against {v} ({args.preset} `{args.size}`{fixed}, loaded to eps_y = {args.strain_max:g})\n\n"
         f"{datetime.date.today().isoformat()}, {cpu_model()}, 1 rank per run, {args.jobs} at a time. "
         f"{v} = {MEANING.get(v, 'the scene parameter varied')}; seed = the "
-        "realisation (lattice perturbation, porosity). eps_first: eps_y at the first break; eps_1pct: "
+        "realisation (lattice perturbation, porosity). E_y, nu_yx: the slopes of sigma_y (Pa) and -eps_x "
+        f"against eps_y over {ELASTIC_EPS[0]:g}-{ELASTIC_EPS[1]:g}; eps_first: eps_y at the first break; eps_1pct: "
         "1 % of the beams broken; peak sigma_y (Pa); eps_peak, d_peak at the peak; eps_avalanche: d 0.1 "
         "below d_peak; d_end at the end.\n\n"
     )
     cols = ("seed", "dt") + METRICS
     lines = ["| " + " | ".join((v,) + cols) + " |", "|" + "---|" * (len(cols) + 1)]
-    for r in sorted(rows, key=lambda r: (r["seed"], -r["value"])):
+    order = [s["value"] for s in summary]
+    for r in sorted(rows, key=lambda r: (r["seed"], order.index(r["value"]))):
         lines.append("| " + " | ".join(_fmt(r[c]) for c in ("value",) + cols) + " |")
     lines += ["", "Mean ± standard error over the seeds (n = runs with a value):", ""]
     scols = ("n", "dt") + METRICS
@@ -163,7 +199,7 @@ def report(args, rows: list[dict], summary: list[dict]) -> str:
         lines.append("| " + " | ".join(cells) + " |")
     lines += [
         "",
-        f"Paired by seed: the difference from {v} {min(r['value'] for r in rows):g}, mean ± standard error:",
+        f"Paired by seed: the difference from {v} {_name(_reference(order))}, mean ± standard error:",
         "",
     ]
     lines += ["| " + " | ".join((v,) + METRICS) + " |", "|" + "---|" * (len(METRICS) + 1)]
@@ -178,8 +214,10 @@ def main(argv=None) -> int:
     ap.add_argument("--size", default="demo")
     ap.add_argument("--strain-max", type=float, default=0.004)
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
-    ap.add_argument("--vary", default="safety", help="the scene parameter swept (a float field of Scene)")
-    ap.add_argument("--values", type=float, nargs="+", default=[0.7, 0.35, 0.175])
+    ap.add_argument("--vary", default="safety", help="the scene parameter swept (a field of Scene)")
+    ap.add_argument(
+        "--values", type=_value, nargs="+", default=[0.7, 0.35, 0.175], help="numbers, or words (cube diagonal)"
+    )
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="fixed scene parameters")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--resume", action="store_true", help="read the runs already done in --work instead of rerunning")
@@ -189,7 +227,8 @@ def main(argv=None) -> int:
     todo = [(v, seed) for seed in args.seeds for v in args.values]
     with ThreadPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(lambda job: run_one(args, *job), todo))
-    summary = summarise(rows, sorted(args.values, reverse=True))
+    numeric = all(isinstance(v, float) for v in args.values)
+    summary = summarise(rows, sorted(args.values, reverse=True) if numeric else list(args.values))
     write_report(args.out, report(args, rows, summary))
     Path(args.out).with_suffix(".json").write_text(json.dumps(dict(rows=rows, summary=summary), indent=1))
     return 0
