@@ -76,8 +76,9 @@ def _rows(rj: dict, quantity: str, status: str = "resolved") -> list[dict]:
     return [r for r in rj["rows"] if r[quantity]["status"] == status]
 
 
-def _young_and_poisson(rj: dict, d_min: float) -> tuple[Parameter, Parameter, Parameter]:
-    """G0 (intact fit), nu (the G probe's sigma_x share or lateral ratio), E0 = G0 (1 + nu)."""
+def _young_and_poisson(rj: dict, d_min: float, scene) -> tuple[Parameter, Parameter, Parameter]:
+    """G0 (intact fit), nu (the G probe's sigma_x share or lateral ratio), E0 = G0 (1 + nu),
+    each noted as the lattice orientation's (:meth:`Scene.anisotropy_caveat`)."""
     from .theory import TheoryError, fit_intact
 
     before = [r for r in _rows(rj, "G") if r["d"] >= d_min]
@@ -129,6 +130,9 @@ def _young_and_poisson(rj: dict, d_min: float) -> tuple[Parameter, Parameter, Pa
         E0 = Parameter("E0", "neXtSIM BBM / MEB", "Pa", "resolved", E, err, "E0 = G0 (1 + nu0)", d_range, levels)
     else:
         E0 = Parameter("E0", "neXtSIM BBM / MEB", "Pa", "left out", reason="needs G0 and nu0")
+    for p in (G0, nu, E0):
+        if p.usable:
+            p.measured_from += f"; {scene.anisotropy_caveat()}"
     return G0, nu, E0
 
 
@@ -276,7 +280,7 @@ def fit_parameters(folder) -> list[Parameter]:
     scene = Scene(**json.loads(rf.scene_json.read_text()))
     tr = rj.get("transition") or {}
     d_min = tr["d_before"] if tr.get("found") else 0.0
-    G0, nu, E0 = _young_and_poisson(rj, d_min)
+    G0, nu, E0 = _young_and_poisson(rj, d_min, scene)
     return [
         G0,
         nu,

@@ -33,6 +33,7 @@ __all__ = [
     "ParameterError",
     "DynamicLoadingWarning",
     "PEAK_AGAINST_BEAM_DAMPING",
+    "D_PEAK_AGAINST_ORIENTATION",
 ]
 
 
@@ -67,6 +68,16 @@ ADDED_LATER = {"lattice_orientation": "cube"}
 #: every ratio. Realisations of one scene scatter by about 0.15 MPa. The beams' damping has no
 #: measured value for ice, so a peak stress is this model's at its damping, not the ice's.
 PEAK_AGAINST_BEAM_DAMPING = {0.1: 1.303e6, 0.3: 2.981e6, 1.0: 4.102e6}
+
+#: the diffuse damage at the peak stress against the lattice's orientation, relative to the
+#: intact beams: sea-ice demo scene, 2e-4 1/s, mean of seeds 1 and 2 (+- 0.005;
+#: bench/fracture_orientation_demo.md). In the cube orientation every beam with no y
+#: component (the x-z family across the load, 32 % of the intact beams) broke before the
+#: peak in both seeds, against 3-4 % of the other two families: the diffuse damage is that
+#: family, d = 2/3 less the few others. Turned 45 degrees (``diagonal``) the beams along x
+#: broke (79-81 %), 11-13 % of the diagonals and 2 % of those along y. A d_frac near the
+#: paper's 0.74 is the lattice's geometry under a load along y, not a property of the ice.
+D_PEAK_AGAINST_ORIENTATION = {"cube": 0.656, "diagonal": 0.770}
 
 
 #: settling under an ``edges`` pressure (Scene.settle_seconds): the pressure rises smoothly
@@ -629,6 +640,32 @@ class Scene(Settable):
             f"a result at beam_damping = {self.beam_damping:g} only: the collapse that ends the peak comes "
             f"later the more the beams are damped (the demo scene peaked at {measured} MPa at beam_damping "
             f"{ratios}), and the beams' damping has no measured value for ice"
+        )
+
+    def d_frac_caveat(self) -> str:
+        """What a d_frac of this scene is: its lattice's geometry
+        (:data:`D_PEAK_AGAINST_ORIENTATION`), a sentence to print with it."""
+        measured = ", ".join(f"{v:.3g} ({k})" for k, v in D_PEAK_AGAINST_ORIENTATION.items())
+        return (
+            f"set by the lattice's geometry (lattice_orientation = {self.lattice_orientation} here): the "
+            f"demo scene's diffuse damage at the peak stress was {measured} of the intact beams, in the "
+            "cube orientation exactly the family of beams with no y component, broken to the last one"
+        )
+
+    def anisotropy_caveat(self) -> str:
+        """What an intact modulus of this scene is: the cubic lattice's along y
+        in its orientation (:mod:`pyhidem.elastic`), a sentence to print with it."""
+        from .elastic import scene_constants, uniaxial, zener_ratio
+
+        here = uniaxial(scene_constants(self))
+        other = "diagonal" if self.lattice_orientation == "cube" else "cube"
+        there = uniaxial(scene_constants(self.replace(lattice_orientation=other)))
+        return (
+            f"the FCC beam lattice is cubic, not isotropic (Zener ratio "
+            f"{zener_ratio(scene_constants(self.replace(lattice_orientation='cube'))):.2f}): its Young's modulus "
+            f"along y and lateral ratio are {here[0]:.3g} Pa and {here[1][0]:.3f} in this scene's "
+            f"lattice_orientation ({self.lattice_orientation}), {there[0]:.3g} Pa and {there[1][0]:.3f} in the "
+            f"{other} one (the infinite intact lattice), so a modulus measured here is this orientation's"
         )
 
     def _validate_probes(self) -> None:

@@ -575,6 +575,7 @@ def _member_summary(m: Member, folder: Path) -> dict:
         "L_m": scene.lx,
         "rate_excess": scene.rate_excess(),
         "peak_caveat": scene.peak_caveat(),
+        "d_frac_caveat": scene.d_frac_caveat(),
         "particles": run["n_atoms"],
         "d_init": d_init,
         "run_wall_s": rec.get("run_wall_s"),
@@ -667,14 +668,19 @@ def _ratio(value, P: dict, key: str) -> str:
     return _fmt(value / P[key]) if value is not None and P.get(key) else "-"
 
 
-def _d_frac_row(d, tr: dict, P: dict) -> tuple:
+def _d_frac_row(d, tr: dict, P: dict, caveat: bool = False) -> tuple:
+    """The d_frac row; with ``caveat`` an agreement is named the lattice's (the
+    member's ``d_frac_caveat``, told under "What differs")."""
     run = _fmt(d) + (f" (d = {tr['d_before']:.3g} of all beams)" if d is not None else "")
     name = "d_frac (relative to the intact beams)"
     below = P.get("d_frac_below")
     if P.get("d_frac") is None and below is not None:
         verdict = "not measured" if d is None else ("agrees (below it)" if d < below else "differs (not below it)")
         return (name, f"< {below:g} (more damage than sea ice)", run, "-", verdict)
-    return (name, _pv(P, "d_frac"), run, _ratio(d, P, "d_frac"), _verdict_close(d, P.get("d_frac"), tol_abs=0.1))
+    verdict = _verdict_close(d, P.get("d_frac"), tol_abs=0.1)
+    if caveat and verdict.startswith("agrees"):
+        verdict += ", by the lattice's geometry (below)"
+    return (name, _pv(P, "d_frac"), run, _ratio(d, P, "d_frac"), verdict)
 
 
 def _est(fit: dict, *keys) -> tuple[float, float] | None:
@@ -694,7 +700,7 @@ def _transition_rows(m: dict, P: dict) -> list[tuple]:
     g = m.get("G_intact_over_d", {})
     gv = g.get("value") if g.get("status") == "resolved" else None
     rows = [
-        _d_frac_row(d, tr, P),
+        _d_frac_row(d, tr, P, caveat=bool(m.get("d_frac_caveat"))),
         (
             "intact G/d (Pa)",
             _pv(P, "G_intact_over_d", ".3g"),
@@ -977,6 +983,8 @@ def _differences(members: list[dict]) -> list[str]:
                 "bound of eta before the transition (about the last intact level's stress over the rate), "
                 "and with it the drop's."
             )
+        if m.get("d_frac_caveat") and m.get("d_frac_rel") is not None:
+            bits.append(f"Its d_frac ({m['d_frac_rel']:.3g} of the intact beams) is {m['d_frac_caveat']}.")
         if tr.get("orders_is_lower_bound"):
             bits.append(
                 f"The drop of eta is a lower bound ({tr['orders']:.2f} orders): eta before the transition is "

@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 from conftest import read_thermo, run_lmp
 
-from pyhidem.bpm import beam_section
 from pyhidem.deck import estimate, write_scene
 from pyhidem.launch import run_deck
 from pyhidem.scene import ParameterError, preset
@@ -67,19 +66,46 @@ def test_tiny_compression_end_to_end(tmp_path, np_):
     info = write_scene(preset("sea-ice", "tiny"), tmp_path)
     proc = run_lmp(None if False else info.deck.read_text(), tmp_path, np_=np_)
     th = _check_compression_run(tmp_path, proc.stdout)
-    # the small-strain modulus along y (x under a constant pressure, z free) is
-    # the lattice's Young's modulus 1/S22 = (1 + nu) (C22 - C12) for its cubic
-    # symmetry: (C22 - C12) summed over the data file's own bonds (the finite,
-    # porous body; tests/test_probes.py), nu = 0.190. Error budget: the
-    # perturbed lattice relaxes below the affine sum, the contacts add to it;
-    # measured +1.8 %, allowed 5 %
+    assert _young_against_bond_sum(tmp_path, th, preset("sea-ice", "tiny")) == pytest.approx(1.0, abs=0.05)
+
+
+def _young_against_bond_sum(folder: Path, th: dict, scene) -> float:
+    """The small-strain modulus along y (x under a constant pressure, z free)
+    over the lattice's Young's modulus, 1/S22 of pyhidem.elastic's constants
+    scaled to the finite, porous body by the bond sum (C22 - C12) over the data
+    file's own bonds (tests/test_probes.py). Error budget: the perturbed lattice
+    relaxes below the affine sum, the contacts add to it."""
     from test_probes import _beam_springs, affine_bond_sum
 
+    from pyhidem.elastic import scene_constants, uniaxial
+
+    C = scene_constants(scene)
+    per_bond_sum = uniaxial(C)[0] / (C[1, 1] - C[0, 1])  # 1 + nu = 1.190 for the cube lattice
     pre = np.nonzero(th["f_hidem_beam[1]"] > 0)[0][0]
     k = pre // 2
     modulus = th["v_sigy"][k] / th["v_epsy"][k]
-    scene = preset("sea-ice", "tiny")
-    assert modulus == pytest.approx(1.190 * affine_bond_sum(tmp_path, *_beam_springs(scene)), rel=0.05)
+    return modulus / (per_bond_sum * affine_bond_sum(folder, *_beam_springs(scene)))
+
+
+def test_the_turned_lattice_is_stiffer_along_y(tmp_path):
+    """The FCC beam lattice is cubic (Zener ratio 1.31), so a slab turned 45
+    degrees about z (lattice_orientation = diagonal) loads along [110]: its
+    modulus along y is that of the cubic constants rotated (pyhidem.elastic),
+    scaled to its own bonds as for the cube lattice (measured +1.3 %, the cube
+    lattice +2.3 %; allowed 5 %), and its lateral ratio eps_x/eps_y falls from
+    the cube lattice's 0.19 to 0.059 (measured 0.043, and 0.182 for the cube
+    lattice: the finite slab's, below the infinite lattice's; allowed 0.03)."""
+    from pyhidem.elastic import scene_constants, uniaxial
+
+    scene = preset("sea-ice", "tiny", lattice_orientation="diagonal")
+    write_scene(scene, tmp_path)
+    run_deck(None, tmp_path)
+    th = _loading_block((tmp_path / "log.lammps").read_text())
+    assert _young_against_bond_sum(tmp_path, th, scene) == pytest.approx(1.0, abs=0.05)
+    pre = np.nonzero(th["f_hidem_beam[1]"] > 0)[0][0]
+    k = pre // 2
+    lateral = -th["v_epsx"][k] / th["v_epsy"][k]
+    assert lateral == pytest.approx(uniaxial(scene_constants(scene))[1][0], abs=0.03)
 
 
 def test_resume_deck_continues_from_a_restart(tmp_path):
@@ -272,10 +298,9 @@ def test_tension_bar_validation_scene(tmp_path):
     first = np.nonzero(nb > 0)[0][0]
     slope, icpt = np.polyfit(eps[:first], sig[:first], 1)
     resid = sig[:first] - (slope * eps[:first] + icpt)
-    from test_probes import lattice_constants
+    from pyhidem.elastic import beam_springs, lattice_constants
 
-    sec = beam_section(bar.E, 0.0, 0.6 * bar.d0)
-    C = lattice_constants(bar.E * sec["A"] / bar.d0, 12.0 * bar.E * sec["I"] / bar.d0**3, bar.d0)
+    C = lattice_constants(*beam_springs(bar.E, 0.0, 0.6 * bar.d0, bar.d0), bar.d0)
     E100 = 1.0 / np.linalg.inv(C)[0, 0]
     assert 0.72 < slope / E100 < 0.82
     assert np.abs(resid).max() < 0.25 * np.abs(sig[:first]).max()

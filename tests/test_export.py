@@ -69,6 +69,9 @@ def test_fits_recover_the_parameters_they_were_built_from(tmp_path):
     E0 = G0 * (1 + NU)
     assert p["E0"].status == "resolved" and abs(p["E0"].value - E0) <= 3 * p["E0"].uncertainty + 0.01 * E0
     assert abs(p["nu0"].value - NU) <= 3 * p["nu0"].uncertainty
+    # the moduli are the cubic lattice's in the scene's orientation: each says so, with both
+    for name in ("G0", "nu0", "E0"):
+        assert "(cube), 7.33e+08 Pa and 0.059 in the diagonal one" in p[name].measured_from
     assert p["alpha"].status == "resolved" and abs(p["alpha"].value - ALPHA) <= 3 * p["alpha"].uncertainty
     assert p["alpha"].d_range == (0.1, 0.4)
     # the intact eta is a lower bound: so is lambda0 = eta0 / E0, the largest eta/d over E0

@@ -1,9 +1,9 @@
 """The probes measured on materials whose answer is known independently.
 
 * G and G_affine of the intact beam lattice against its elastic constants,
-  computed here from the lattice geometry and the beam stiffnesses alone
-  (every FCC site is a centre of symmetry, so a uniform strain is the
-  equilibrium one and the lattice's constants are a sum over its bonds);
+  computed from the lattice geometry and the beam stiffnesses alone
+  (:mod:`pyhidem.elastic`: every FCC site is a centre of symmetry, so a
+  uniform strain is the equilibrium one and the constants are a bond sum);
 * eta of a lattice of dashpots (beams of negligible stiffness with normal and
   shear damping of known coefficient), whose viscosity is the same sum with
   the damping coefficients in place of the stiffnesses;
@@ -20,42 +20,12 @@ import shutil
 import numpy as np
 import pytest
 
-from pyhidem.bpm import beam_section
 from pyhidem.deck import write_scene
-from pyhidem.lattice import particle_volume
+from pyhidem.elastic import beam_springs, lattice_constants
 from pyhidem.launch import run_deck
 from pyhidem.probes import LOWER_BOUND, RESOLVED, UNRESOLVED, UPPER_BOUND, measure_eta_rate, measure_G, measure_G_tail
 from pyhidem.rheology import analyze, run_probes
 from pyhidem.scene import preset
-
-FCC_NEIGHBOURS = np.array(
-    [(a, b, 0) for a in (1, -1) for b in (1, -1)]
-    + [(a, 0, b) for a in (1, -1) for b in (1, -1)]
-    + [(0, a, b) for a in (1, -1) for b in (1, -1)],
-    dtype=float,
-) / np.sqrt(2.0)
-
-
-def lattice_constants(k_axial: float, k_transverse: float, d0: float) -> np.ndarray:
-    """Voigt 6x6 constants (Pa, or Pa s for dashpots) of an FCC lattice of
-    bonds of length d0, each a spring ``k_axial`` along it and
-    ``k_transverse`` across it, under a uniform strain (no site rotations):
-    sigma = (1/V) sum over the 6 bonds of one site of f (x) r, with u = eps r."""
-    voigt = [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)]
-    C = np.zeros((6, 6))
-    for j, (a, b) in enumerate(voigt):
-        eps = np.zeros((3, 3))
-        eps[a, b] = eps[b, a] = 1.0 if a == b else 0.5
-        sig = np.zeros((3, 3))
-        for n in FCC_NEIGHBOURS:
-            r = d0 * n
-            u = eps @ r
-            un = (u @ n) * n
-            f = k_axial * un + k_transverse * (u - un)
-            sig += 0.5 * np.outer(f, r)  # each bond is shared by two sites
-        sig /= particle_volume(d0)
-        C[:, j] = [sig[p, q] for p, q in voigt]
-    return C
 
 
 def uniaxial_moduli(C: np.ndarray) -> tuple[float, float]:
@@ -65,17 +35,6 @@ def uniaxial_moduli(C: np.ndarray) -> tuple[float, float]:
     strain along y alone (the affine step)."""
     S = np.linalg.inv(C)
     return 1.0 / (S[1, 1] - S[0, 1]), C[1, 1] - C[0, 1]
-
-
-def test_lattice_constants_of_central_springs():
-    """The bond sum reproduces the textbook FCC result for central springs:
-    C11 = 2k/a, C12 = C44 = k/a with a = sqrt(2) d0 the cube edge."""
-    k, d0 = 3.0e8, 2.0
-    C = lattice_constants(k, 0.0, d0)
-    a = np.sqrt(2.0) * d0
-    assert C[0, 0] == pytest.approx(2 * k / a, rel=1e-12)
-    assert C[0, 1] == pytest.approx(k / a, rel=1e-12)
-    assert C[3, 3] == pytest.approx(k / a, rel=1e-12)
 
 
 def affine_bond_sum(folder, k_axial: float, k_transverse: float, strain: float = 1e-5) -> float:
@@ -105,9 +64,7 @@ def affine_bond_sum(folder, k_axial: float, k_transverse: float, strain: float =
 
 
 def _beam_springs(scene) -> tuple[float, float]:
-    sec = beam_section(scene.E, scene.nu, scene.w)
-    L = scene.d0
-    return scene.E * sec["A"] / L, 12.0 * scene.E * sec["I"] / L**3
+    return beam_springs(scene.E, scene.nu, scene.w, scene.d0)
 
 
 def _probe_one_state(folder, scene, np_=1):

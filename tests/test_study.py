@@ -178,6 +178,30 @@ def test_the_peak_stress_is_reported_as_the_beams_damping_s():
     assert "beam_damping" not in " ".join(S._member_section(old, S.PAPER)) + " ".join(S._differences([old]))
 
 
+def test_a_d_frac_that_agrees_is_said_to_be_the_lattices():
+    """In the demo scene the diffuse damage at the peak was the cube lattice's
+    family of beams across the load (d 0.656) or, turned 45 degrees, 0.770
+    (bench/fracture_orientation_demo.md): both within 0.1 of the paper's 0.74.
+    The d_frac row's agreement and the differences say it is the lattice's; a
+    summary written before the caveat existed gives the bare verdict."""
+    from pathlib import Path
+
+    (m,) = json.loads((Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate/summary.json").read_text())[
+        "members"
+    ]
+    scene = S.STUDIES["sea-ice-rate"].members[0].scene()
+    m = dict(m, d_frac_caveat=scene.d_frac_caveat())
+    (row,) = [r for r in S._rows_of(m, S.PAPER) if r[0].startswith("d_frac")]
+    assert row[-1] == "agrees (within 0.1), by the lattice's geometry (below)"
+    text = " ".join(S._differences([m]))
+    assert f"Its d_frac ({m['d_frac_rel']:.3g} of the intact beams) is set by the lattice's geometry" in text
+    assert "0.656 (cube), 0.77 (diagonal)" in text
+    old = dict(m)
+    del old["d_frac_caveat"]
+    (row,) = [r for r in S._rows_of(old, S.PAPER) if r[0].startswith("d_frac")]
+    assert row[-1] == "agrees (within 0.1)" and "geometry" not in " ".join(S._differences([old]))
+
+
 def test_an_unresolved_G_after_the_drop_is_reported_with_the_nearest_resolved_one():
     """The transition's G after is unresolved (bounded by G_affine): the report's
     G-drop row gives that bound and the drop to the nearest resolved G below,
