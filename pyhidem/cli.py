@@ -377,8 +377,18 @@ def _cmd_analyze(args) -> int:
 
 
 def _cmd_study(args) -> int:
-    from .study import run_study
+    from .study import rewrite_report, run_study
 
+    if args.report:
+        if not args.results:
+            _err("study", "--report rewrites a kept study's report: give its folder with --results")
+            return 2
+        try:
+            print(f"wrote {rewrite_report(args.results)} from {args.results}/summary.json (nothing run)")
+        except FileNotFoundError as exc:
+            _err("study", exc)
+            return 2
+        return 0
     out = args.out or f"runs/{args.name}"
     try:
         run_study(
@@ -489,6 +499,12 @@ def _add_study_parser(sub) -> None:
         "--results",
         help="also copy the summary and result files here (e.g. docs/reproduction/NAME) "
         "and write the report beside it (NAME.md)",
+    )
+    s.add_argument(
+        "--report",
+        action="store_true",
+        help="run nothing: rewrite the report of the study kept in --results from its summary.json, "
+        "each member's caveats taken afresh from its scene.json",
     )
     s.set_defaults(func=_cmd_study)
 

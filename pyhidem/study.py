@@ -24,7 +24,17 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Member", "Study", "STUDIES", "PAPER", "study_cost", "run_study", "summarize", "write_report"]
+__all__ = [
+    "Member",
+    "Study",
+    "STUDIES",
+    "PAPER",
+    "study_cost",
+    "run_study",
+    "summarize",
+    "write_report",
+    "rewrite_report",
+]
 
 #: the study's loading rate: 10 % strain in one hour (SPEC section 4), 1/s
 STUDY_RATE = 0.1 / 3600.0
@@ -379,6 +389,42 @@ def run_study(
     return summary
 
 
+def _scene_caveats(scene) -> dict:
+    """What a member's summary says that follows from its scene alone: its loading
+    against the rates measured rate-independent, what its peak and its d_frac are.
+    :func:`rewrite_report` refreshes them as what they rest on is measured."""
+    return {
+        "rate_excess": scene.rate_excess(),
+        "peak_caveat": scene.peak_caveat(),
+        "d_frac_caveat": scene.d_frac_caveat(),
+    }
+
+
+def rewrite_report(results) -> Path:
+    """Rewrite the report of a study kept in ``results`` (e.g.
+    ``docs/reproduction/sea-ice-rate``, from ``--results``) from its
+    ``summary.json``, with each member's scene caveats (:func:`_scene_caveats`)
+    taken afresh from its kept ``scene.json``; runs nothing, and every measured
+    number stays the summary's. Returns the report's path."""
+    from .rheology import json_default
+    from .scene import Scene
+
+    results = Path(results)
+    path = results / "summary.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no kept study here (pyhidem study NAME --results DIR writes one)")
+    summary = json.loads(path.read_text())
+    for m in summary["members"]:
+        scene_json = results / m["member"] / "scene.json"
+        if m.get("status") == "not run" or not scene_json.is_file():
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            m.update(_scene_caveats(Scene(**json.loads(scene_json.read_text()))))
+    path.write_text(json.dumps(summary, indent=1, default=json_default) + "\n")
+    return write_report(summary, results.parent / f"{results.name}.md")
+
+
 #: the files of a member kept with the report (not dumps, restarts or logs)
 RESULT_FILES = (
     "rheology.csv",
@@ -573,9 +619,7 @@ def _member_summary(m: Member, folder: Path) -> dict:
     s = {
         "member": m.name,
         "L_m": scene.lx,
-        "rate_excess": scene.rate_excess(),
-        "peak_caveat": scene.peak_caveat(),
-        "d_frac_caveat": scene.d_frac_caveat(),
+        **_scene_caveats(scene),
         "particles": run["n_atoms"],
         "d_init": d_init,
         "run_wall_s": rec.get("run_wall_s"),

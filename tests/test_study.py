@@ -202,6 +202,34 @@ def test_a_d_frac_that_agrees_is_said_to_be_the_lattices():
     assert row[-1] == "agrees (within 0.1)" and "geometry" not in " ".join(S._differences([old]))
 
 
+def test_a_kept_report_is_rewritten_with_its_scenes_caveats_and_its_own_numbers(tmp_path):
+    """``pyhidem study NAME --report --results DIR`` runs nothing: the caveats that
+    follow from each member's kept scene.json are taken afresh (a summary written
+    before them gains them), every measured number stays the summary's, and a
+    folder with no summary is a one-line error."""
+    import shutil
+    from pathlib import Path
+
+    from pyhidem.cli import main
+
+    kept = tmp_path / "sea-ice-rate"
+    shutil.copytree(Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate", kept)
+    summary = json.loads((kept / "summary.json").read_text())
+    for key in ("peak_caveat", "d_frac_caveat", "rate_excess"):
+        summary["members"][0].pop(key, None)
+    (kept / "summary.json").write_text(json.dumps(summary))
+    assert main(["study", "sea-ice-rate", "--report", "--results", str(kept)]) == 0
+    text = (tmp_path / "sea-ice-rate.md").read_text()
+    assert "by the lattice's geometry (below)" in text and "beam_damping = 0.1 only" in text
+    after = json.loads((kept / "summary.json").read_text())["members"][0]
+    assert after["d_frac_caveat"] and after["rate_excess"] is None
+    assert {k: v for k, v in after.items() if k not in ("peak_caveat", "d_frac_caveat", "rate_excess")} == {
+        k: v for k, v in summary["members"][0].items()
+    }
+    assert main(["study", "sea-ice-rate", "--report", "--results", str(tmp_path / "none")]) == 2
+    assert main(["study", "sea-ice-rate", "--report"]) == 2
+
+
 def test_an_unresolved_G_after_the_drop_is_reported_with_the_nearest_resolved_one():
     """The transition's G after is unresolved (bounded by G_affine): the report's
     G-drop row gives that bound and the drop to the nearest resolved G below,
