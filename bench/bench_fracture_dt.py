@@ -10,7 +10,9 @@ Per run (1 rank each, ``--jobs`` at a time; with ``--resume`` a folder whose
 log ends with the deck's DONE line is read, not rerun): eps_y at the first break (from
 the break log, interpolated on the thermo's time), eps_y when 1 % of the
 beams have broken, the peak sigma_y (Pa), eps_y and d at the peak, eps_y where
-d has fallen 0.1 below its value at the peak (the avalanche) and d at the end;
+d has fallen 0.1 below its value at the peak (the avalanche), d at the end and
+the share of the footprint that keeps half its beams (``area_kept``: 1 - l/L for a
+band of width l, about 0 crushed everywhere);
 and, before that, the slopes over eps_y 1e-4..4e-4 (:data:`ELASTIC_EPS`) of
 sigma_y (``E_y``, Pa: the stiffness under the scene's confinement, sigma_x ~ const)
 and of -eps_x (``nu_yx``, the lateral strain ratio).
@@ -54,9 +56,22 @@ from pyhidem.launch import run_deck  # noqa: E402
 from pyhidem.scene import preset  # noqa: E402
 
 COLUMNS = ("v_simt", "v_sigy", "v_epsy", "v_damage", "v_epsx")
-METRICS = ("E_y", "nu_yx", "eps_first", "eps_1pct", "peak_Pa", "eps_peak", "d_peak", "eps_avalanche", "d_end")
+METRICS = (
+    "E_y",
+    "nu_yx",
+    "eps_first",
+    "eps_1pct",
+    "peak_Pa",
+    "eps_peak",
+    "d_peak",
+    "eps_avalanche",
+    "d_end",
+    "area_kept",
+)
 #: the elastic fit's strain range (eps_y): after the loading's ramp, before the first breaks
 ELASTIC_EPS = (1e-4, 4e-4)
+#: area_kept's cells (m) and the share of its beams a cell must keep to count
+KEPT_CELL, KEPT_SHARE = 4.0, 0.5
 
 
 def _tag(args) -> str:
@@ -119,7 +134,24 @@ def metrics(folder: Path) -> dict:
     out["eps_1pct"] = float(e[below[0]]) if len(below) else float("nan")
     after = np.nonzero((np.arange(len(d)) > ip) & (d < d[ip] - 0.1))[0]
     out["eps_avalanche"] = float(e[after[0]]) if len(after) else float("nan")
+    out["area_kept"] = area_kept(folder, breaks)
     return out
+
+
+def area_kept(folder: Path, breaks) -> float:
+    """The share of the slab's footprint (cells of :data:`KEPT_CELL` m over the
+    particles' starting positions) that keeps at least :data:`KEPT_SHARE` of its
+    beams at the end: 1 - l/L for a band of width l across a slab of width L,
+    about 0 for a slab crushed everywhere."""
+    from pyhidem.datafile import read_data
+    from pyhidem.dumps import intact_mask
+    from pyhidem.fragments import Grid2D, damage_map
+
+    data = read_data(folder / "ice.data")
+    grid = Grid2D.covering(data.positions, KEPT_CELL)
+    local = damage_map(data.positions, data.ids, data.bonds, intact_mask(data.bonds, breaks), grid)
+    local = local[np.isfinite(local)]
+    return float((local >= KEPT_SHARE).mean())
 
 
 def _mean_se(row: dict, name: str, values) -> None:
@@ -183,7 +215,8 @@ def report(args, rows: list[dict], summary: list[dict]) -> str:
         "realisation (lattice perturbation, porosity). E_y, nu_yx: the slopes of sigma_y (Pa) and -eps_x "
         f"against eps_y over {ELASTIC_EPS[0]:g}-{ELASTIC_EPS[1]:g}; eps_first: eps_y at the first break; eps_1pct: "
         "1 % of the beams broken; peak sigma_y (Pa); eps_peak, d_peak at the peak; eps_avalanche: d 0.1 "
-        "below d_peak; d_end at the end.\n\n"
+        f"below d_peak; d_end at the end; area_kept: the share of {KEPT_CELL:g} m cells (starting positions) "
+        f"keeping {KEPT_SHARE:g} of their beams at the end.\n\n"
     )
     cols = ("seed", "dt") + METRICS
     lines = ["| " + " | ".join((v,) + cols) + " |", "|" + "---|" * (len(cols) + 1)]
