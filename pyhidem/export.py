@@ -214,9 +214,23 @@ def _strength(folder: Path, scene) -> Parameter:
     from .folder import RunFolder
 
     cols = ["v_sigy", "v_sigx", "v_damage"]
+    from .rheology import loading_peak
+
     t = merge_thermo(read_thermo(RunFolder(folder).log), cols)
-    k = int(np.argmax(t["v_sigy"]))
+    k, censored = loading_peak(t["v_sigy"])
     peak = float(t["v_sigy"][k])
+    at = f"at sigma_x = {t['v_sigx'][k]:.3g} Pa and d = {t['v_damage'][k]:.3f}"
+    if censored:
+        return Parameter(
+            "compr_strength",
+            "neXtSIM BBM / MEB (compr_strength)",
+            "Pa",
+            "lower_bound",
+            peak,
+            None,
+            f"sigma_y at the end of the loading (thermo), {at}: still rising, the ice had not failed",
+            reason=f"no peak: sigma_y was still rising at {peak:.3g} Pa when the loading stopped",
+        )
     return Parameter(
         "compr_strength",
         "neXtSIM BBM / MEB (compr_strength)",
@@ -224,7 +238,7 @@ def _strength(folder: Path, scene) -> Parameter:
         "left out",
         peak,
         None,
-        f"peak sigma_y of the run (thermo), at sigma_x = {t['v_sigx'][k]:.3g} Pa and d = {t['v_damage'][k]:.3f}",
+        f"peak sigma_y of the run (thermo), {at}",
         reason=f"the run peaked at {peak:.3g} Pa, {scene.peak_caveat()}",
     )
 

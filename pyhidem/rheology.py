@@ -340,6 +340,23 @@ def read_rheology(folder) -> dict[str, np.ndarray]:
     return out
 
 
+# ---------------------------------------------------------------------------- the loading's peak
+#: the peak of a loading is only a lower bound when its last sigma_y is within this
+#: share of the largest: the stress was still rising (or level) when the loading stopped
+PEAK_CENSORED_SHARE = 0.99
+
+
+def loading_peak(sigma_y) -> tuple[int, bool]:
+    """Where the loading's sigma_y (Pa, in time order) peaks, and whether that
+    peak is only a lower bound: the last value is within
+    :data:`PEAK_CENSORED_SHARE` of the largest, so the ice had not yet failed."""
+    s = np.asarray(sigma_y, dtype=float)
+    if s.size == 0 or not np.isfinite(s).any():
+        raise ValueError("sigma_y: no finite values")
+    k = int(np.nanargmax(s))
+    return k, bool(s[-1] >= PEAK_CENSORED_SHARE * s[k])
+
+
 # ---------------------------------------------------------------------------- the transition
 def transition(rows: list[ProbeResult]) -> dict:
     """The largest fall of eta between a level with a value (resolved, or a

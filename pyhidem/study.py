@@ -463,12 +463,16 @@ def _val(v) -> float:
 
 
 def _thermo_summary(folder: Path) -> dict:
-    """Peak sigma_y, the strain at it and the final damage, from the run's thermo."""
+    """Peak sigma_y (a lower bound where it was still rising at the end), the strain
+    at it and the final damage, from the run's thermo."""
     cols = ["v_sigy", "v_epsy", "v_damage"]
+    from .rheology import loading_peak
+
     t = _run_thermo(folder, cols)
-    k = int(np.argmax(t["v_sigy"]))
+    k, censored = loading_peak(t["v_sigy"])
     return {
         "peak_sigma_y_Pa": float(t["v_sigy"][k]),
+        "peak_is_lower_bound": censored,
         "eps_y_at_peak": float(t["v_epsy"][k]),
         "d_at_peak": float(t["v_damage"][k]),
         "d_final": float(t["v_damage"][-1]),
@@ -892,6 +896,15 @@ def _rows_of(m: dict, paper: dict) -> list[tuple[str, str, str, str, str]]:
     return _transition_rows(m, P) + _after_rows(m, P) + _fit_rows(m, P) + _fragment_rows(m, P)
 
 
+def _peak_words(m: dict) -> str:
+    """The member's peak sigma_y, said as a lower bound where the stress was still
+    rising at the end of the loading (no failure seen)."""
+    at = f"{_fmt(m['peak_sigma_y_Pa'], 'Pa')} at eps_y {m['eps_y_at_peak']:.3g} (d {m['d_at_peak']:.3f}"
+    if m.get("peak_is_lower_bound"):
+        return f"No peak: sigma_y was still rising when the loading stopped, so the peak is >= {at}"
+    return f"Peak sigma_y {at}"
+
+
 def _member_section(m: dict, paper: dict) -> list[str]:
     if m.get("status") == "not run":
         return [f"### {m['member']} (L = {m['L_m']:g} m): not run", ""]
@@ -900,8 +913,7 @@ def _member_section(m: dict, paper: dict) -> list[str]:
         "",
         f"Run {_fmt(m['simulated_s'], 's')} simulated in {_fmt(m['run_wall_s'], 's')} wall on {m['run_np']} rank(s) "
         f"({_fmt(m['throughput_atom_steps_per_core_s'])} atom-steps per core-second); probes "
-        f"{_fmt(m['probe_wall_s'], 's')} wall; {m['levels']} probed levels. Peak sigma_y "
-        f"{_fmt(m['peak_sigma_y_Pa'], 'Pa')} at eps_y {m['eps_y_at_peak']:.3g} (d {m['d_at_peak']:.3f}"
+        f"{_fmt(m['probe_wall_s'], 's')} wall; {m['levels']} probed levels. {_peak_words(m)}"
         f"{'; ' + m['peak_caveat'] if m.get('peak_caveat') else ''}); "
         f"at the end d = {m['d_final']:.4f} (eps_y {m['eps_y_final']:.3g}).",
         "",
@@ -980,7 +992,8 @@ def _size_trend(members: list[dict], trends: dict | None = None) -> list[str]:
         tr = m["transition"]
         lines.append(
             f"| {m['L_m']:g} | {m['d_frac_rel']:.3g} | {'>= ' if tr['orders_is_lower_bound'] else ''}"
-            f"{tr['orders']:.2f} | {m['d_final']:.3g} | {m['peak_sigma_y_Pa']:.3g} |"
+            f"{tr['orders']:.2f} | {m['d_final']:.3g} | {'>= ' if m.get('peak_is_lower_bound') else ''}"
+            f"{m['peak_sigma_y_Pa']:.3g} |"
         )
     lines += [
         "",
@@ -1021,7 +1034,13 @@ def _differences(members: list[dict]) -> list[str]:
                 f"({ex['text']}): its peak, its damage after the avalanche and its rubble's eta and G are not "
                 "rate-converged."
             )
-        if m.get("peak_caveat"):
+        if m.get("peak_is_lower_bound"):
+            bits.append(
+                f"It had not failed when the loading stopped: sigma_y rose to {_fmt(m['peak_sigma_y_Pa'], 'Pa')} at "
+                f"eps_y {m['eps_y_final']:.3g} with d held at {m['d_final']:.3g}, so its strength is only bounded "
+                "below and no fragmented phase was reached."
+            )
+        elif m.get("peak_caveat"):
             bits.append(
                 f"Its peak sigma_y ({_fmt(m['peak_sigma_y_Pa'], 'Pa')}) is {m['peak_caveat']}; so is the lower "
                 "bound of eta before the transition (about the last intact level's stress over the rate), "

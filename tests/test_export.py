@@ -87,6 +87,22 @@ def test_fits_recover_the_parameters_they_were_built_from(tmp_path):
         assert p[name].status == "left out" and "two confinements" in p[name].reason
 
 
+def test_a_run_still_rising_at_its_end_gives_its_strength_as_a_lower_bound(tmp_path):
+    """No failure seen (sigma_y at its largest when the loading stopped, as the
+    1 km shelf at the study's rate to 2 %): compr_strength is a lower bound at the
+    last sigma_y, never a peak, and the configs say so."""
+    _synthetic(tmp_path)
+    log = (
+        "Step v_simt v_sigx v_sigy v_damage\n0 0 1000 0 0.9\n10 1 1000 1.0e6 0.7\n20 2 1000 2.0e6 0.7\nLoop time of 1\n"
+    )
+    (tmp_path / "log.lammps").write_text(log)
+    p = _by_name(X.fit_parameters(tmp_path))["compr_strength"]
+    assert p.status == "lower_bound" and p.value == pytest.approx(2.0e6)
+    assert "still rising" in p.reason and "beam_damping" not in p.reason
+    cfg = X.export(tmp_path, "nextsim").read_text()
+    assert "# compr_strength: left out (>= 2e+06 Pa): no peak" in cfg
+
+
 def test_the_flow_stress_adds_each_probes_own_sigma_x(tmp_path):
     """With x held in the probes, sigma_x is the edges' reaction, not the run's
     pressure: P* = mean of (sigma_y - sigma_x) + that probe's sigma_x, here

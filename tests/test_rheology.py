@@ -21,6 +21,7 @@ from pyhidem.rheology import (
     analyze,
     fit_theory,
     format_table,
+    loading_peak,
     read_rheology,
     run_probes,
     transition,
@@ -39,6 +40,15 @@ def _m(value, status=RESOLVED, unc=None, **info):
 
 def _row(level, d, G, eta, G_status=RESOLVED, eta_status=RESOLVED):
     return ProbeResult(level, d, _m(G, G_status), _m(1.1 * G, UPPER_BOUND), _m(eta, eta_status))
+
+
+def test_a_peak_is_a_lower_bound_only_while_the_stress_still_rises_at_the_end():
+    t = np.linspace(0.0, 1.0, 101)
+    assert loading_peak(1e6 * t) == (100, True)  # still rising: no failure seen
+    assert loading_peak(np.r_[1e6 * t, np.full(10, 0.995e6)]) == (100, True)  # level within 1 %
+    assert loading_peak(np.r_[1e6 * t, np.full(10, 0.5e6)]) == (100, False)  # failed: a peak
+    with pytest.raises(ValueError, match="no finite"):
+        loading_peak([np.nan])
 
 
 def test_transition_needs_a_resolved_lower_side():

@@ -230,6 +230,23 @@ def test_a_kept_report_is_rewritten_with_its_scenes_caveats_and_its_own_numbers(
     assert main(["study", "sea-ice-rate", "--report"]) == 2
 
 
+def test_a_member_that_never_failed_has_no_peak_but_a_lower_bound():
+    """The 1 km shelf at the study's rate loaded elastically to 2 % after its
+    diffuse damage: its section says there was no peak and gives sigma_y as a
+    lower bound, and the differences say the fragmented phase was not reached
+    rather than naming the peak a result of the beams' damping."""
+    from pathlib import Path
+
+    (m,) = json.loads((Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate/summary.json").read_text())[
+        "members"
+    ]
+    m = dict(m, peak_is_lower_bound=True, peak_sigma_y_Pa=9.42e6, eps_y_at_peak=0.019, eps_y_final=0.019)
+    section = " ".join(S._member_section(m, S.PAPER))
+    assert "No peak: sigma_y was still rising when the loading stopped, so the peak is >= 9.42e+06 Pa" in section
+    text = " ".join(S._differences([m]))
+    assert "It had not failed when the loading stopped" in text and "beam_damping" not in text
+
+
 def test_an_unresolved_G_after_the_drop_is_reported_with_the_nearest_resolved_one():
     """The transition's G after is unresolved (bounded by G_affine): the report's
     G-drop row gives that bound and the drop to the nearest resolved G below,
