@@ -863,7 +863,9 @@ def _fit_rows(m: dict, P: dict) -> list[tuple]:
 
 
 def _fragment_rows(m: dict, P: dict) -> list[tuple]:
-    """n(s), n(h), n(delta eps), P(k) of the last dump's window."""
+    """n(s), n(h), n(delta eps), P(k) of the last dump's window; compared only
+    from the fragmented phase, and a fit whose uncertainty reaches its value is
+    unresolved, never "measured"."""
     fr = m.get("fragments", {})
     rows = []
     for key, name, pk in (
@@ -877,14 +879,14 @@ def _fragment_rows(m: dict, P: dict) -> list[tuple]:
             rows.append((name, _pv(P, pk), f.get("reason", fr.get("reason", "-")), "-", "not measured"))
             continue
         tol = max(2 * f["uncertainty"], 0.15 * abs(P[pk])) if P.get(pk) is not None else None
+        if fr.get("fragmented_phase") is not True:
+            verdict = "not comparable (not the fragmented phase's, which the study's are)"
+        elif not f["uncertainty"] < abs(f["value"]):
+            verdict = "unresolved (its uncertainty is not below its value)"
+        else:
+            verdict = _verdict_close(f["value"], P[pk], tol_abs=tol)
         rows.append(
-            (
-                name,
-                _pv(P, pk),
-                f"{f['value']:.3g} +- {f['uncertainty']:.2g}",
-                _ratio(f["value"], P, pk),
-                _verdict_close(f["value"], P[pk], tol_abs=tol),
-            )
+            (name, _pv(P, pk), f"{f['value']:.3g} +- {f['uncertainty']:.2g}", _ratio(f["value"], P, pk), verdict)
         )
     return rows
 
@@ -914,7 +916,7 @@ def _member_section(m: dict, paper: dict) -> list[str]:
         f"Run {_fmt(m['simulated_s'], 's')} simulated in {_fmt(m['run_wall_s'], 's')} wall on {m['run_np']} rank(s) "
         f"({_fmt(m['throughput_atom_steps_per_core_s'])} atom-steps per core-second); probes "
         f"{_fmt(m['probe_wall_s'], 's')} wall; {m['levels']} probed levels. {_peak_words(m)}"
-        f"{'; ' + m['peak_caveat'] if m.get('peak_caveat') else ''}); "
+        f"{'; ' + m['peak_caveat'] if m.get('peak_caveat') and not m.get('peak_is_lower_bound') else ''}); "
         f"at the end d = {m['d_final']:.4f} (eps_y {m['eps_y_final']:.3g}).",
         "",
         "| quantity | paper | this run | ratio | verdict |",
@@ -933,10 +935,14 @@ def _member_section(m: dict, paper: dict) -> list[str]:
         lines += [
             "",
             f"Fragment statistics: the last dump (step {fr['step']}, d = {fr['d']:.3g}) over a "
-            f"{fr['window_s']:.3g} s window; {'in' if fr.get('fragmented_phase') else 'not in'} the "
+            f"{fr['window_s']:.3g} s window; {_phase_words(fr.get('fragmented_phase'))} the "
             "fragmented phase" + _strain_windows_text(fr) + ".",
         ]
     return lines + [""]
+
+
+def _phase_words(fragmented: bool | None) -> str:
+    return {True: "in", False: "not in"}.get(fragmented, "no transition found, so not known to be in")
 
 
 def size_trends(members: list[dict], paper: dict) -> dict:

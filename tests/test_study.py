@@ -247,6 +247,22 @@ def test_a_member_that_never_failed_has_no_peak_but_a_lower_bound():
     assert "It had not failed when the loading stopped" in text and "beam_damping" not in text
 
 
+def test_fragment_statistics_are_compared_from_the_fragmented_phase_only():
+    """A member that never fragmented (the 1 km shelf to 2 %) has its last dump's
+    statistics called not comparable; a fit whose uncertainty reaches its value
+    (a P(k) slope of -10.8 +- 15) is unresolved; the rest are compared."""
+    fr = {
+        "fragmented_phase": True,
+        "size": {"status": "resolved", "value": 2.3, "uncertainty": 0.1},
+        "spectrum": {"status": "resolved", "value": -10.8, "uncertainty": 15.0},
+    }
+    rows = {r[0]: r[-1] for r in S._fragment_rows({"fragments": fr}, {k: v[0] for k, v in S.PAPER.items()})}
+    assert rows["n(s) exponent"].startswith("agrees")
+    assert rows["P(k) slope"] == "unresolved (its uncertainty is not below its value)"
+    rows = {r[0]: r[-1] for r in S._fragment_rows({"fragments": dict(fr, fragmented_phase=False)}, {})}
+    assert rows["n(s) exponent"].startswith("not comparable") and rows["P(k) slope"].startswith("not comparable")
+
+
 def test_an_unresolved_G_after_the_drop_is_reported_with_the_nearest_resolved_one():
     """The transition's G after is unresolved (bounded by G_affine): the report's
     G-drop row gives that bound and the drop to the nearest resolved G below,
