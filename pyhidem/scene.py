@@ -34,6 +34,7 @@ __all__ = [
     "DynamicLoadingWarning",
     "PEAK_AGAINST_BEAM_DAMPING",
     "D_PEAK_AGAINST_ORIENTATION",
+    "COLLAPSE_AGAINST_POROSITY",
 ]
 
 
@@ -68,6 +69,14 @@ ADDED_LATER = {"lattice_orientation": "cube"}
 #: every ratio. Realisations of one scene scatter by about 0.15 MPa. The beams' damping has no
 #: measured value for ice, so a peak stress is this model's at its damping, not the ice's.
 PEAK_AGAINST_BEAM_DAMPING = {0.1: 1.303e6, 0.3: 2.981e6, 1.0: 4.102e6}
+
+#: the collapse against ``porosity`` (the beams removed at random, the lattice's flaws):
+#: sea-ice demo scene, 2e-4 1/s, seeds 1 and 2 (bench/fracture_porosity_demo.md and
+#: fracture_porosity_low_demo.md): porosity -> (seeds that collapsed, of 2; the peak
+#: sigma_y (Pa) of those that did, or the largest sigma_y of those that had not when the
+#: loading stopped). Every slab that collapsed pulverised (d at the end 0.0003-0.02); none
+#: that did not had lost more than the x-z family of beams (d 0.63-0.68 held).
+COLLAPSE_AGAINST_POROSITY = {0.0: (0, 3.73e6), 0.02: (0, 5.40e6), 0.05: (1, 2.92e6), 0.1: (2, 1.265e6)}
 
 #: the diffuse damage at the peak stress against the lattice's orientation, relative to the
 #: intact beams: sea-ice demo scene, 2e-4 1/s, mean of seeds 1 and 2 (+- 0.005;
@@ -633,13 +642,18 @@ class Scene(Settable):
 
     def peak_caveat(self) -> str:
         """What a peak stress of this scene is: the collapse's, set by the beams'
-        damping (:data:`PEAK_AGAINST_BEAM_DAMPING`), a sentence to print with it."""
+        damping (:data:`PEAK_AGAINST_BEAM_DAMPING`) and the porosity's flaws
+        (:data:`COLLAPSE_AGAINST_POROSITY`), a sentence to print with it."""
         measured = ", ".join(f"{v / 1e6:.2f}" for v in PEAK_AGAINST_BEAM_DAMPING.values())
         ratios = ", ".join(f"{z:g}" for z in PEAK_AGAINST_BEAM_DAMPING)
+        p = COLLAPSE_AGAINST_POROSITY
         return (
-            f"a result at beam_damping = {self.beam_damping:g} only: the collapse that ends the peak comes "
-            f"later the more the beams are damped (the demo scene peaked at {measured} MPa at beam_damping "
-            f"{ratios}), and the beams' damping has no measured value for ice"
+            f"a result at beam_damping = {self.beam_damping:g} and porosity = {self.porosity:g} only: the "
+            "collapse that ends the peak comes later the more the beams are damped (the demo scene peaked at "
+            f"{measured} MPa at beam_damping {ratios}) and the fewer flaws the porosity leaves (2 of 2 seeds "
+            f"collapsed at {p[0.1][1] / 1e6:.3f} MPa on average with porosity 0.1, {p[0.05][0]} of 2 with 0.05, "
+            f"none with 0.02 by {p[0.02][1] / 1e6:.1f} MPa or with 0 by {p[0.0][1] / 1e6:.1f} MPa), and neither "
+            "the beams' damping nor the flaws have a measured value for ice"
         )
 
     def d_frac_caveat(self) -> str:
