@@ -850,6 +850,10 @@ PRESETS: dict[str, dict[str, dict]] = {
             checkpoints=(0.99, 0.9, 0.7),
             checkpoint_strain_every=2.5e-4,
         ),
+        # demo: no porosity (unlike sea ice's 0.1): so at the study's rate it lost the x-z family
+        # of beams (d 0.681) and loaded elastically to 9.42 MPa at 2 % without collapsing; with
+        # porosity 0.1 it collapsed at 1.77 MPa and pulverised (bench/FINDINGS.md). Neither is a
+        # band; the flaws' density has no measured value for a shelf
         "demo": dict(
             lx=1000.0,
             ly=1000.0,
