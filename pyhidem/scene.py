@@ -74,7 +74,7 @@ PEAK_AGAINST_BEAM_DAMPING = {0.1: 1.303e6, 0.3: 2.981e6, 1.0: 4.102e6}
 #: sea-ice demo scene, 2e-4 1/s, seeds 1 and 2 (bench/fracture_porosity_demo.md and
 #: fracture_porosity_low_demo.md): porosity -> (seeds that collapsed, of 2; the peak
 #: sigma_y (Pa) of those that did, or the largest sigma_y of those that had not when the
-#: loading stopped). Every slab that collapsed pulverised (d at the end 0.0003-0.02); none
+#: loading stopped). Every slab that collapsed pulverised (d at the end 0.0003-0.022); none
 #: that did not had lost more than the x-z family of beams (d 0.63-0.68 held).
 COLLAPSE_AGAINST_POROSITY = {0.0: (0, 3.73e6), 0.02: (0, 5.40e6), 0.05: (1, 2.92e6), 0.1: (2, 1.265e6)}
 
@@ -663,7 +663,8 @@ class Scene(Settable):
         return (
             f"set by the lattice's geometry (lattice_orientation = {self.lattice_orientation} here): the "
             f"demo scene's diffuse damage at the peak stress was {measured} of the intact beams, in the "
-            "cube orientation exactly the family of beams with no y component, broken to the last one"
+            "cube orientation the whole family of beams with no y component, broken to the last one, and "
+            "3-4 % of the others"
         )
 
     def anisotropy_caveat(self) -> str:
