@@ -102,7 +102,7 @@ def scene_constants(scene) -> np.ndarray:
     surfaces and porosity lower them (a bond sum over its own data file
     gives those)."""
     C = lattice_constants(*beam_springs(scene.E, scene.nu, scene.w, scene.d0), scene.d0)
-    return rotate_about_z(C, _TURN[getattr(scene, "lattice_orientation", "cube")])
+    return rotate_about_z(C, _TURN[scene.lattice_orientation])
 
 
 def uniaxial(C: np.ndarray, axis: int = 1) -> tuple[float, np.ndarray]:

@@ -212,34 +212,24 @@ def _strength(folder: Path, scene) -> Parameter:
     """The peak compressive stress sigma_y of the run at its confinement."""
     from .dumps import merge_thermo, read_thermo
     from .folder import RunFolder
-
-    cols = ["v_sigy", "v_sigx", "v_damage"]
     from .rheology import loading_peak
 
+    cols = ["v_sigy", "v_sigx", "v_damage"]
     t = merge_thermo(read_thermo(RunFolder(folder).log), cols)
     k, censored = loading_peak(t["v_sigy"])
     peak = float(t["v_sigy"][k])
     at = f"at sigma_x = {t['v_sigx'][k]:.3g} Pa and d = {t['v_damage'][k]:.3f}"
     if censored:
-        return Parameter(
-            "compr_strength",
-            "neXtSIM BBM / MEB (compr_strength)",
-            "Pa",
+        status, source = (
             "lower_bound",
-            peak,
-            None,
             f"sigma_y at the end of the loading (thermo), {at}: still rising, the ice had not failed",
-            reason=f"no peak: sigma_y was still rising at {peak:.3g} Pa when the loading stopped",
         )
+        reason = f"no peak: sigma_y was still rising at {peak:.3g} Pa when the loading stopped"
+    else:
+        status, source = "left out", f"peak sigma_y of the run (thermo), {at}"
+        reason = f"the run peaked at {peak:.3g} Pa, {scene.peak_caveat()}"
     return Parameter(
-        "compr_strength",
-        "neXtSIM BBM / MEB (compr_strength)",
-        "Pa",
-        "left out",
-        peak,
-        None,
-        f"peak sigma_y of the run (thermo), {at}",
-        reason=f"the run peaked at {peak:.3g} Pa, {scene.peak_caveat()}",
+        "compr_strength", "neXtSIM BBM / MEB (compr_strength)", "Pa", status, peak, None, source, reason=reason
     )
 
 

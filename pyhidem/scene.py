@@ -672,12 +672,12 @@ class Scene(Settable):
         in its orientation (:mod:`pyhidem.elastic`), a sentence to print with it."""
         from .elastic import scene_constants, uniaxial, zener_ratio
 
-        here = uniaxial(scene_constants(self))
+        C = {o: scene_constants(self.replace(lattice_orientation=o)) for o in ORIENTATIONS}
         other = "diagonal" if self.lattice_orientation == "cube" else "cube"
-        there = uniaxial(scene_constants(self.replace(lattice_orientation=other)))
+        here, there = uniaxial(C[self.lattice_orientation]), uniaxial(C[other])
         return (
             f"the FCC beam lattice is cubic, not isotropic (Zener ratio "
-            f"{zener_ratio(scene_constants(self.replace(lattice_orientation='cube'))):.2f}): its Young's modulus "
+            f"{zener_ratio(C['cube']):.2f}): its Young's modulus "
             f"along y and lateral ratio are {here[0]:.3g} Pa and {here[1][0]:.3f} in this scene's "
             f"lattice_orientation ({self.lattice_orientation}), {there[0]:.3g} Pa and {there[1][0]:.3f} in the "
             f"{other} one (the infinite intact lattice), so a modulus measured here is this orientation's"

@@ -465,9 +465,9 @@ def _val(v) -> float:
 def _thermo_summary(folder: Path) -> dict:
     """Peak sigma_y (a lower bound where it was still rising at the end), the strain
     at it and the final damage, from the run's thermo."""
-    cols = ["v_sigy", "v_epsy", "v_damage"]
     from .rheology import loading_peak
 
+    cols = ["v_sigy", "v_epsy", "v_damage"]
     t = _run_thermo(folder, cols)
     k, censored = loading_peak(t["v_sigy"])
     return {
@@ -899,12 +899,12 @@ def _rows_of(m: dict, paper: dict) -> list[tuple[str, str, str, str, str]]:
 
 
 def _peak_words(m: dict) -> str:
-    """The member's peak sigma_y, said as a lower bound where the stress was still
-    rising at the end of the loading (no failure seen)."""
+    """The member's peak sigma_y with its caveat, or a lower bound where the stress
+    was still rising at the end of the loading (no failure seen)."""
     at = f"{_fmt(m['peak_sigma_y_Pa'], 'Pa')} at eps_y {m['eps_y_at_peak']:.3g} (d {m['d_at_peak']:.3f}"
     if m.get("peak_is_lower_bound"):
-        return f"No peak: sigma_y was still rising when the loading stopped, so the peak is >= {at}"
-    return f"Peak sigma_y {at}"
+        return f"No peak: sigma_y was still rising when the loading stopped, so the peak is >= {at})"
+    return f"Peak sigma_y {at}{'; ' + m['peak_caveat'] if m.get('peak_caveat') else ''})"
 
 
 def _member_section(m: dict, paper: dict) -> list[str]:
@@ -915,8 +915,7 @@ def _member_section(m: dict, paper: dict) -> list[str]:
         "",
         f"Run {_fmt(m['simulated_s'], 's')} simulated in {_fmt(m['run_wall_s'], 's')} wall on {m['run_np']} rank(s) "
         f"({_fmt(m['throughput_atom_steps_per_core_s'])} atom-steps per core-second); probes "
-        f"{_fmt(m['probe_wall_s'], 's')} wall; {m['levels']} probed levels. {_peak_words(m)}"
-        f"{'; ' + m['peak_caveat'] if m.get('peak_caveat') and not m.get('peak_is_lower_bound') else ''}); "
+        f"{_fmt(m['probe_wall_s'], 's')} wall; {m['levels']} probed levels. {_peak_words(m)}; "
         f"at the end d = {m['d_final']:.4f} (eps_y {m['eps_y_final']:.3g}).",
         "",
         "| quantity | paper | this run | ratio | verdict |",
