@@ -102,6 +102,8 @@ class DeckInfo:
 def _beam_coeff(scene, eps_c: float | None = None) -> str:
     eps_c = scene.eps_c if eps_c is None else eps_c
     base = f"{scene.E!r} {scene.nu!r} {scene.w!r} {eps_c!r} {scene.alpha!r}"
+    if scene.tension != "signed":  # the plugin's default left out: decks as before
+        base += f" tension {scene.tension}"
     if scene.beam_damping == 0:
         return base  # no damping: the keyword (and its cost) left out
     gn, gs, gr, gt = scene.beam_damping_coefficients()

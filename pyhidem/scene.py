@@ -60,7 +60,7 @@ QUASI_STATIC_STRAIN_PER_CROSSING = 0.048
 
 #: parameters added after run folders were written, with their defaults: scene.json leaves
 #: them out while they are at it, so that those folders keep their scene hash
-ADDED_LATER = {"lattice_orientation": "cube"}
+ADDED_LATER = {"lattice_orientation": "cube", "tension": "signed"}
 
 #: the peak stress against the beams' damping ratio (``beam_damping``): sea-ice demo scene,
 #: seed 1, 2e-4 1/s, peak sigma_y (Pa) at each ratio (bench/fracture_damping_demo.md). The
@@ -153,7 +153,11 @@ class Scene(Settable):
     Beams (``bond_style hidem/beam``)
         ``E`` (Pa), ``nu``, ``width_ratio`` (beam side w = width_ratio d0),
         ``eps_c``, ``alpha`` (m), ``beam_damping``: damping ratio of a beam's
-        own modes (dimensionless); ``strength_weibull``: Weibull modulus m of
+        own modes (dimensionless); ``tension``: the fracture criterion's
+        tension term, ``signed`` (HiDEM's: the elongation, so compression
+        holds rotation back) or ``positive`` (the elongation clipped at zero:
+        a compressed beam breaks at the same rotation as an unloaded one);
+        ``strength_weibull``: Weibull modulus m of
         the beams' critical strain (None = every beam at eps_c): the beams are
         split into ``strength_types`` bond types whose eps_c are the Weibull
         quantiles at (k + 1/2)/n, scaled so that their mean is ``eps_c``, each
@@ -275,6 +279,7 @@ class Scene(Settable):
     eps_c: float = 2.0e-4
     alpha: float = 0.35
     beam_damping: float = 0.1
+    tension: str = "signed"
     strength_weibull: float | None = None
     strength_types: int = 16
     # ice and water
@@ -546,6 +551,8 @@ class Scene(Settable):
                     f"{MIN_STRENGTH_RATIO:g}): those beams break at the first vibration, they are porosity, "
                     "not strength; use a larger modulus, fewer types, or porosity"
                 )
+        if self.tension not in TENSIONS:
+            raise ParameterError(f"tension must be one of {list(TENSIONS)}, got {self.tension!r}")
         if self.alpha < 0:
             raise ParameterError(f"alpha must be >= 0 (m), got {self.alpha}")
 
@@ -773,6 +780,7 @@ def _parse(name: str, value: str, typ: str):
 
 SIZES = ("tiny", "demo", "paper")
 CONFINEMENTS = ("edges", "held", "outside")
+TENSIONS = ("signed", "positive")
 PROBE_X = ("held", "pressure")
 # the weakest strength class may not fall below this fraction of the mean eps_c
 # (Weibull moduli under ~0.15 with many classes): such beams break at rest

@@ -669,3 +669,18 @@ def test_a_diagonal_lattice_is_for_slabs_only():
         preset("sea-ice", "tiny", lattice_orientation="hex")
     with pytest.raises(ParameterError, match="is for slabs"):
         preset("sea-ice", "tiny", thickness_max=14.0, lattice_orientation="diagonal")
+
+
+def test_the_scene_tension_reaches_every_bond_coeff():
+    """``tension = "positive"`` writes the plugin's keyword on each strength
+    class's bond_coeff; the default (signed) leaves it out, as the plugin's own
+    default; another word is refused, naming the parameter."""
+    from pyhidem.deck import _coeff_lines
+
+    signed = preset("sea-ice", "tiny")
+    assert "tension" not in _coeff_lines(signed)
+    clipped = signed.replace(tension="positive", strength_weibull=5.0, strength_types=3)
+    lines = [ln for ln in _coeff_lines(clipped).splitlines() if ln.startswith("bond_coeff")]
+    assert len(lines) == 3 and all(ln.split()[7:9] == ["tension", "positive"] for ln in lines)
+    with pytest.raises(ParameterError, match="tension must be one of"):
+        preset("sea-ice", "tiny", tension="clipped")
