@@ -12,8 +12,10 @@ the break log, interpolated on the thermo's time), eps_y when 1 % of the
 beams have broken, the peak sigma_y (Pa), eps_y and d at the peak, eps_y where
 d has fallen 0.1 below its value at the peak (the avalanche), d at the end and
 the share of the footprint that keeps half its beams (``area_kept``: 1 - l/L for a
-band of width l, about 0 crushed everywhere);
-and, before that, the slopes over eps_y 1e-4..4e-4 (:data:`ELASTIC_EPS`) of
+band of width l, about 0 crushed everywhere), ``B`` (the elastic energy at the
+peak over the energy of breaking every intact beam:
+:func:`pyhidem.rheology.collapse_energy_ratio`; where the ice failed);
+and, before that, the slopes over eps_y 1e-4..4e-4 (:data:`pyhidem.rheology.ELASTIC_EPS`) of
 sigma_y (``E_y``, Pa: the stiffness under the scene's confinement, sigma_x ~ const)
 and of -eps_x (``nu_yx``, the lateral strain ratio).
 
@@ -53,7 +55,8 @@ from benchutil import cpu_model, write_report  # noqa: E402
 from pyhidem.deck import write_scene  # noqa: E402
 from pyhidem.dumps import merge_thermo, read_break_log, read_thermo  # noqa: E402
 from pyhidem.launch import run_deck  # noqa: E402
-from pyhidem.scene import preset  # noqa: E402
+from pyhidem.rheology import ELASTIC_EPS, collapse_energy_ratio, loading_modulus, loading_peak  # noqa: E402
+from pyhidem.scene import Scene, preset  # noqa: E402
 
 COLUMNS = ("v_simt", "v_sigy", "v_epsy", "v_damage", "v_epsx")
 METRICS = (
@@ -67,9 +70,8 @@ METRICS = (
     "eps_avalanche",
     "d_end",
     "area_kept",
+    "B",
 )
-#: the elastic fit's strain range (eps_y): after the loading's ramp, before the first breaks
-ELASTIC_EPS = (1e-4, 4e-4)
 #: area_kept's cells (m) and the share of its beams a cell must keep to count
 KEPT_CELL, KEPT_SHARE = 4.0, 0.5
 
@@ -123,19 +125,27 @@ def metrics(folder: Path) -> dict:
     ip = int(np.argmax(s))
     d0 = d[0]
     out = dict(peak_Pa=float(s[ip]), eps_peak=float(e[ip]), d_peak=float(d[ip]), d_end=float(d[-1]))
-    el = (e > ELASTIC_EPS[0]) & (e < ELASTIC_EPS[1]) & (np.arange(len(e)) < ip)
-    if el.sum() >= 3:
-        out["E_y"] = float(np.polyfit(e[el], s[el], 1)[0])
-        out["nu_yx"] = float(-np.polyfit(e[el], ex[el], 1)[0])
-    else:
-        out["E_y"] = out["nu_yx"] = float("nan")
+    out["E_y"] = loading_modulus(e, s, before=ip)
+    out["nu_yx"] = -loading_modulus(e, ex, before=ip)
     out["eps_first"] = float(np.interp(breaks["time"][0], t, e)) if len(breaks) else float("nan")
     below = np.nonzero(d < 0.99 * d0)[0]
     out["eps_1pct"] = float(e[below[0]]) if len(below) else float("nan")
     after = np.nonzero((np.arange(len(d)) > ip) & (d < d[ip] - 0.1))[0]
     out["eps_avalanche"] = float(e[after[0]]) if len(after) else float("nan")
     out["area_kept"] = area_kept(folder, breaks)
+    out["B"] = energy_ratio(folder, s, out)
     return out
+
+
+def energy_ratio(folder: Path, sigma_y, out: dict) -> float:
+    """B at the peak (:func:`pyhidem.rheology.collapse_energy_ratio`), nan where
+    the ice had not failed when the loading stopped (no collapse to compare)."""
+    if loading_peak(sigma_y)[1]:
+        return float("nan")
+    scene = Scene(**json.loads((folder / "scene.json").read_text()))
+    run = json.loads((folder / "run.json").read_text())
+    n_lattice = run["n_bonds"] + run["n_bonds_left_out"]
+    return collapse_energy_ratio(scene, out["peak_Pa"], out["E_y"], out["d_peak"], run["n_atoms"], n_lattice)
 
 
 def area_kept(folder: Path, breaks) -> float:
@@ -216,7 +226,9 @@ def report(args, rows: list[dict], summary: list[dict]) -> str:
         f"against eps_y over {ELASTIC_EPS[0]:g}-{ELASTIC_EPS[1]:g}; eps_first: eps_y at the first break; eps_1pct: "
         "1 % of the beams broken; peak sigma_y (Pa); eps_peak, d_peak at the peak; eps_avalanche: d 0.1 "
         f"below d_peak; d_end at the end; area_kept: the share of {KEPT_CELL:g} m cells (starting positions) "
-        f"keeping {KEPT_SHARE:g} of their beams at the end.\n\n"
+        f"keeping {KEPT_SHARE:g} of their beams at the end; B: the elastic energy at the peak (sigma_peak^2 / 2 E_y "
+        "over the ice's volume, a lower bound) over the energy of breaking every intact beam in tension, "
+        "where the ice failed before the loading stopped.\n\n"
     )
     cols = ("seed", "dt") + METRICS
     lines = ["| " + " | ".join((v,) + cols) + " |", "|" + "---|" * (len(cols) + 1)]

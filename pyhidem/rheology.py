@@ -357,6 +357,63 @@ def loading_peak(sigma_y) -> tuple[int, bool]:
     return k, bool(s[-1] >= PEAK_CENSORED_SHARE * s[k])
 
 
+#: the strain window (eps_y) over which :func:`loading_modulus` takes the loading's
+#: first slope: past the settling's last ringing, before the first beams break
+#: (eps_y 4.6e-4 in the sea-ice demo scene)
+ELASTIC_EPS = (1e-4, 4e-4)
+
+
+def loading_modulus(eps_y, sigma_y, before: int | None = None) -> float:
+    """The loading's first slope d sigma_y / d eps_y (Pa) over
+    :data:`ELASTIC_EPS` (rows before index ``before`` only, e.g. the peak's);
+    nan with fewer than 3 rows there."""
+    e, s = np.asarray(eps_y, float), np.asarray(sigma_y, float)
+    rows = (e > ELASTIC_EPS[0]) & (e < ELASTIC_EPS[1])
+    if before is not None:
+        rows &= np.arange(e.size) < before
+    return float(np.polyfit(e[rows], s[rows], 1)[0]) if rows.sum() >= 3 else float("nan")
+
+
+#: the collapses of the sea-ice demo scene against their energy ratio B
+#: (:func:`collapse_energy_ratio`), 2 seeds each (bench/collapse_energy_demo.md, from the
+#: sweeps' tables; bench/FINDINGS.md, "The collapse's energy"): with B >= 15.5 (15.5-238:
+#: alpha 0.35 and 0.7 m, the signed criterion, edge pressure 4.7-100 kPa or x held, porosity
+#: 0.05-0.1, either lattice orientation) every collapse pulverised, d at the end 0.000-0.038
+#: of d at the peak (9 runs); with B 0.73-4.05 (the clipped criterion, or alpha = 1.4 m with
+#: x held) it kept 0.39-0.52 of the beams and 0.18-0.54 of the footprint, in fragments
+#: (6 runs). No run had B < 0.73, none between 4.05 and 15.5; none formed a band
+COLLAPSE_AGAINST_ENERGY = {"pulverised_from": 15.5, "fragments_up_to": 4.05, "smallest_measured": 0.73}
+
+
+def beam_break_energy(scene) -> float:
+    """The energy (J) one beam of the scene holds when it breaks in pure
+    tension, E w^2 d0 eps_c^2 / 2 (axial stiffness E w^2 / d0 at the break
+    elongation eps_c d0), the mean over its strength classes."""
+    eps_c2 = float(np.mean(np.square(scene.strength_levels())))
+    return 0.5 * scene.E * scene.w**2 * scene.d0 * eps_c2
+
+
+def collapse_energy_ratio(
+    scene, sigma_peak: float, modulus: float, d_peak: float, n_atoms: int, n_lattice: int
+) -> float:
+    """B: the elastic energy the ice holds at the peak stress over the energy
+    that breaking every beam still intact in tension takes.
+
+    The stored energy is sigma_peak^2 / (2 ``modulus``) over the ice's volume
+    (``n_atoms`` particles of the FCC volume d0^3/sqrt 2); with ``modulus`` the
+    loading's first slope (:func:`loading_modulus`) it is a lower bound, since
+    the diffuse damage before the peak only softens the ice. One beam takes
+    :func:`beam_break_energy` to break in tension; ``d_peak`` (of the ``n_lattice`` beams of the lattice, those left
+    out for porosity included, as the thermo's damage counts) are intact. A
+    collapse that releases B times what breaking them all takes can break far
+    more than a band of width l (which takes l/L of it)."""
+    if not (modulus > 0 and d_peak > 0 and n_atoms > 0 and n_lattice > 0):
+        return float("nan")
+    volume = n_atoms * scene.d0**3 / math.sqrt(2.0)
+    stored = sigma_peak**2 / (2.0 * modulus) * volume
+    return float(stored / (d_peak * n_lattice * beam_break_energy(scene)))
+
+
 # ---------------------------------------------------------------------------- the transition
 def transition(rows: list[ProbeResult]) -> dict:
     """The largest fall of eta between a level with a value (resolved, or a

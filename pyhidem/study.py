@@ -470,7 +470,7 @@ def _thermo_summary(folder: Path) -> dict:
     cols = ["v_sigy", "v_epsy", "v_damage"]
     t = _run_thermo(folder, cols)
     k, censored = loading_peak(t["v_sigy"])
-    return {
+    out = {
         "peak_sigma_y_Pa": float(t["v_sigy"][k]),
         "peak_is_lower_bound": censored,
         "eps_y_at_peak": float(t["v_epsy"][k]),
@@ -478,6 +478,23 @@ def _thermo_summary(folder: Path) -> dict:
         "d_final": float(t["v_damage"][-1]),
         "eps_y_final": float(t["v_epsy"][-1]),
     }
+    if not censored:
+        out["collapse_energy_ratio"] = _energy_ratio(folder, t, k)
+    return out
+
+
+def _energy_ratio(folder: Path, t: dict, k: int) -> float | None:
+    """B at the peak (row ``k`` of the thermo ``t``): :func:`pyhidem.rheology.collapse_energy_ratio`
+    with the loading's first slope; None where that slope is not measurable."""
+    from .rheology import collapse_energy_ratio, loading_modulus
+    from .scene import Scene
+
+    modulus = loading_modulus(t["v_epsy"], t["v_sigy"], before=k)
+    run = json.loads((folder / "run.json").read_text())
+    scene = Scene(**json.loads((folder / "scene.json").read_text()))
+    n_lattice = run["n_bonds"] + run.get("n_bonds_left_out", 0)
+    b = collapse_energy_ratio(scene, float(t["v_sigy"][k]), modulus, float(t["v_damage"][k]), run["n_atoms"], n_lattice)
+    return b if math.isfinite(b) else None
 
 
 def _intact_G_over_d(rows: list[dict], d_min: float, before: str = "the transition") -> dict:
@@ -907,6 +924,23 @@ def _peak_words(m: dict) -> str:
     return f"Peak sigma_y {at}{'; ' + m['peak_caveat'] if m.get('peak_caveat') else ''})"
 
 
+def _energy_words(b: float) -> str:
+    """What the collapse's energy ratio B says, against the collapses measured."""
+    from .rheology import COLLAPSE_AGAINST_ENERGY as C
+
+    if b >= C["pulverised_from"]:
+        said = f"every collapse measured with B >= {C['pulverised_from']:g} pulverised the slab"
+    elif b <= C["fragments_up_to"]:
+        said = f"collapses measured with B {C['smallest_measured']:g}-{C['fragments_up_to']:g} left fragments"
+    else:
+        said = f"no collapse was measured between B {C['fragments_up_to']:g} and {C['pulverised_from']:g}"
+    return (
+        f"At its peak the ice held B = {b:.3g} times the energy of breaking every intact beam (a lower "
+        f"bound: sigma^2 / 2 E_y with E_y the loading's first slope); in the sea-ice demo scene {said}, "
+        'and no band has formed at any B measured (bench/FINDINGS.md, "The collapse\'s energy").'
+    )
+
+
 def _member_section(m: dict, paper: dict) -> list[str]:
     if m.get("status") == "not run":
         return [f"### {m['member']} (L = {m['L_m']:g} m): not run", ""]
@@ -1051,6 +1085,8 @@ def _differences(members: list[dict]) -> list[str]:
                 "bound of eta before the transition (about the last intact level's stress over the rate), "
                 "and with it the drop's."
             )
+        if m.get("collapse_energy_ratio") is not None:
+            bits.append(_energy_words(m["collapse_energy_ratio"]))
         if m.get("d_frac_caveat") and m.get("d_frac_rel") is not None:
             bits.append(f"Its d_frac ({m['d_frac_rel']:.3g} of the intact beams) is {m['d_frac_caveat']}.")
         if tr.get("orders_is_lower_bound"):

@@ -38,3 +38,21 @@ def test_refresh_rewrites_only_what_follows_the_mark(tmp_path, monkeypatch):
     assert out.startswith(head) and "new text" in out and "old text" not in out and "preamble" not in out
     (tmp_path / "RESULTS.md").write_text(head)  # no mark: refused, nothing written
     assert run_all.refresh() == 1 and (tmp_path / "RESULTS.md").read_text() == head
+
+
+def test_the_collapse_energy_thresholds_are_those_of_the_committed_sweeps():
+    """COLLAPSE_AGAINST_ENERGY (what `pyhidem study` says of a collapse's B) is the
+    committed sweeps' own: bench/collapse_energy_demo.md is what
+    bench_collapse_energy.py makes of their JSON files today, every collapse at or
+    above the pulverised threshold pulverised, every one at or below the fragments
+    one left fragments, and the smallest B is the one named."""
+    import bench_collapse_energy as ce
+
+    from pyhidem.rheology import COLLAPSE_AGAINST_ENERGY as C
+
+    rows = ce.collapses(sorted(BENCH.glob("fracture_*_demo.json")))
+    assert ce.table(rows) == (BENCH / "collapse_energy_demo.md").read_text()
+    pulverised = [r["B"] for r in rows if r["verdict"] == "pulverised"]
+    fragments = [r["B"] for r in rows if r["verdict"] == "fragments"]
+    assert round(min(pulverised), 1) == C["pulverised_from"] and round(max(fragments), 2) == C["fragments_up_to"]
+    assert max(fragments) < min(pulverised) and round(min(fragments), 2) == C["smallest_measured"]

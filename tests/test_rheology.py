@@ -401,3 +401,56 @@ def test_a_level_whose_ice_left_its_x_edges_is_unresolved_not_a_value(tmp_path):
                 was.info.get("eps_x_at_checkpoint", 0.0) - 0.3, abs=0.01
             )
         assert row.tau.status == UNRESOLVED
+
+
+def test_a_beam_s_break_energy_is_the_plugin_s_bond_energy_at_eps_c(tmp_path):
+    """beam_break_energy (used by the collapse's energy ratio B) against the
+    plugin's own bond energy of one beam stretched to eps_c: within 1e-6."""
+    from beamutil import pair_commands
+    from conftest import read_thermo, run_lmp
+
+    from pyhidem.rheology import beam_break_energy
+
+    scene = preset("sea-ice", "tiny")
+    d0, eps_c = scene.d0, scene.eps_c
+    deck = pair_commands((0, 0, 0), (d0, 0, 0), d0=d0, E=scene.E, nu=scene.nu, w=scene.w, eps_c=eps_c, alpha=0.0)
+    # the first run records the rest frame; then the tip is moved to just below the break
+    deck += f"run 0\ngroup tip id 2\ndisplace_atoms tip move {0.999999 * eps_c * d0!r} 0 0 units box\nrun 0\n"
+    run_lmp(deck, tmp_path)
+    runs = read_thermo((tmp_path / "log.lammps").read_text())
+    assert runs[0]["E_bond"][-1] == 0 and runs[-1]["f_hidem_beam[1]"][-1] == 0  # at rest, then unbroken
+    ebond = runs[-1]["E_bond"][-1]
+    assert ebond == pytest.approx(beam_break_energy(scene) * 0.999999**2, rel=1e-6)
+    # the strength classes: the mean of eps_c^2, not the square of the mean
+    weibull = scene.replace(strength_weibull=3.0, strength_types=4)
+    levels = np.asarray(weibull.strength_levels())
+    assert beam_break_energy(weibull) == pytest.approx(0.5 * scene.E * scene.w**2 * d0 * np.mean(levels**2), rel=1e-12)
+    assert beam_break_energy(weibull) > beam_break_energy(scene)
+
+
+def test_the_collapse_energy_ratio_is_the_stored_energy_over_the_intact_beams():
+    """B for the demo slab's lattice: the stored energy sigma^2 / 2M over the
+    lattice builder's own volume, over d x the lattice's beams x one beam's
+    energy; B = 1 at the sigma that balances them, and B ~ sigma^2 / (M d)."""
+    from pyhidem.deck import _build_body
+    from pyhidem.rheology import beam_break_energy, collapse_energy_ratio
+
+    scene = preset("sea-ice", "demo")
+    body = _build_body(scene).body
+    n, n_lattice, M, d = body.n_particles, body.n_bonds_full, 4.9e8, 0.6
+    sigma_1 = math.sqrt(2.0 * M * d * n_lattice * beam_break_energy(scene) / body.volume)
+    assert collapse_energy_ratio(scene, sigma_1, M, d, n, n_lattice) == pytest.approx(1.0, rel=1e-12)
+    assert collapse_energy_ratio(scene, 3 * sigma_1, M, d, n, n_lattice) == pytest.approx(9.0, rel=1e-12)
+    assert collapse_energy_ratio(scene, sigma_1, M / 2, d / 2, n, n_lattice) == pytest.approx(4.0, rel=1e-12)
+    # the demo's own collapse (1.30 MPa at M = E_y 4.906e8, d 0.587) stored ~55x what breaking every beam takes
+    assert 40 < collapse_energy_ratio(scene, 1.30e6, 4.906e8, 0.587, n, n_lattice) < 70
+    assert math.isnan(collapse_energy_ratio(scene, 1e6, 0.0, d, n, n_lattice))
+
+
+def test_the_loading_modulus_is_the_slope_before_the_first_breaks():
+    from pyhidem.rheology import loading_modulus
+
+    e = np.linspace(0, 1e-3, 101)
+    s = np.where(e < 5e-4, 5e8 * e, 2.5e5 + 1e8 * (e - 5e-4))  # softens past 5e-4
+    assert loading_modulus(e, s) == pytest.approx(5e8, rel=1e-9)
+    assert math.isnan(loading_modulus(e, s, before=10))  # rows before the window only

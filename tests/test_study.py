@@ -7,7 +7,9 @@ from __future__ import annotations
 import json
 import math
 import warnings
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pyhidem import study as S
@@ -386,3 +388,35 @@ def test_a_resumed_runs_logs_are_read_in_the_order_they_were_written(tmp_path):
         "log.lammps.10",
         "log.lammps",
     ]
+
+
+def test_the_collapse_s_energy_is_said_against_the_collapses_measured(tmp_path):
+    """A member that collapsed carries B (the elastic energy at its peak over the
+    energy of breaking its intact beams) from its own thermo, run.json and
+    scene.json; the differences name it against the thresholds measured (above
+    15.5 every demo collapse pulverised, up to 4.05 they left fragments); a
+    member without it (a summary written before, or one that never failed)
+    says nothing of it."""
+    from pyhidem.rheology import COLLAPSE_AGAINST_ENERGY as C
+    from pyhidem.rheology import collapse_energy_ratio
+    from pyhidem.scene import preset
+
+    (m,) = json.loads((Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate/summary.json").read_text())[
+        "members"
+    ]
+    assert "collapse_energy_ratio" not in m
+    assert "B = " not in " ".join(S._differences([m]))
+    assert f"every collapse measured with B >= {C['pulverised_from']:g} pulverised" in " ".join(
+        S._differences([dict(m, collapse_energy_ratio=55.0)])
+    )
+    assert "left fragments" in S._energy_words(2.0) and "no collapse was measured between" in S._energy_words(8.0)
+    # from a run folder's files: a linear loading to 1 MPa at E_y = 5e8, then a drop
+    scene = preset("sea-ice", "tiny")
+    folder = tmp_path / "run"
+    folder.mkdir()
+    (folder / "scene.json").write_text(json.dumps(scene.to_dict()))
+    (folder / "run.json").write_text(json.dumps({"n_atoms": 1000, "n_bonds": 5400, "n_bonds_left_out": 600}))
+    e = np.linspace(0, 3e-3, 301)
+    t = {"v_epsy": e, "v_sigy": np.where(e <= 2e-3, 5e8 * e, 1e4), "v_damage": np.full(301, 0.8)}
+    b = S._energy_ratio(folder, t, 200)
+    assert b == pytest.approx(collapse_energy_ratio(scene, 1e6, 5e8, 0.8, 1000, 6000), rel=1e-9)
