@@ -67,6 +67,9 @@ def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
     print(f"run {t_run:.0f} s, {len(logs) // n_kinds} checkpoints probed in {t_probe:.0f} s ({np} probes at a time)\n")
     print(format_table(rows))
     print(transition_summary(rows))
+    from .study import loading_words
+
+    print(loading_words(out, scene))
     from .rheology import figures
 
     figs = figures(out, rows, log=print)

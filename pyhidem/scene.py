@@ -78,6 +78,12 @@ PEAK_AGAINST_BEAM_DAMPING = {0.1: 1.303e6, 0.3: 2.981e6, 1.0: 4.102e6}
 #: that did not had lost more than the x-z family of beams (d 0.63-0.68 held).
 COLLAPSE_AGAINST_POROSITY = {0.0: (0, 3.73e6), 0.02: (0, 5.40e6), 0.05: (1, 2.92e6), 0.1: (2, 1.265e6)}
 
+#: the peak stress against the fracture criterion's tension term (``tension``): sea-ice demo
+#: scene, 2e-4 1/s, mean of seeds 1 and 2 (bench/fracture_tension_demo.md): signed (the
+#: default, HiDEM's) 1.265 MPa at eps_y 3.2e-3 and pulverised; clipped at zero (``positive``)
+#: 0.355 MPa at 8.4e-4, leaving fragments (d 0.29-0.33; bench/FINDINGS.md, "The collapse's energy")
+PEAK_AGAINST_TENSION = {"signed": 1.265e6, "positive": 3.546e5}
+
 #: the diffuse damage at the peak stress against the lattice's orientation, relative to the
 #: intact beams: sea-ice demo scene, 2e-4 1/s, mean of seeds 1 and 2 (+- 0.005;
 #: bench/fracture_orientation_demo.md). In the cube orientation every beam with no y
@@ -649,18 +655,22 @@ class Scene(Settable):
 
     def peak_caveat(self) -> str:
         """What a peak stress of this scene is: the collapse's, set by the beams'
-        damping (:data:`PEAK_AGAINST_BEAM_DAMPING`) and the porosity's flaws
-        (:data:`COLLAPSE_AGAINST_POROSITY`), a sentence to print with it."""
+        damping (:data:`PEAK_AGAINST_BEAM_DAMPING`), the porosity's flaws
+        (:data:`COLLAPSE_AGAINST_POROSITY`) and the criterion's tension term
+        (:data:`PEAK_AGAINST_TENSION`), a sentence to print with it."""
         measured = ", ".join(f"{v / 1e6:.2f}" for v in PEAK_AGAINST_BEAM_DAMPING.values())
         ratios = ", ".join(f"{z:g}" for z in PEAK_AGAINST_BEAM_DAMPING)
         p = COLLAPSE_AGAINST_POROSITY
+        t = PEAK_AGAINST_TENSION
         return (
-            f"a result at beam_damping = {self.beam_damping:g} and porosity = {self.porosity:g} only: the "
-            "collapse that ends the peak comes later the more the beams are damped (the demo scene peaked at "
-            f"{measured} MPa at beam_damping {ratios}) and the fewer flaws the porosity leaves (2 of 2 seeds "
-            f"collapsed at {p[0.1][1] / 1e6:.3f} MPa on average with porosity 0.1, {p[0.05][0]} of 2 with 0.05, "
-            f"none with 0.02 by {p[0.02][1] / 1e6:.1f} MPa or with 0 by {p[0.0][1] / 1e6:.1f} MPa), and neither "
-            "the beams' damping nor the flaws have a measured value for ice"
+            f"a result at beam_damping = {self.beam_damping:g}, porosity = {self.porosity:g} and tension = "
+            f"{self.tension} only: the collapse that ends the peak comes later the more the beams are damped "
+            f"(the demo scene peaked at {measured} MPa at beam_damping {ratios}) and the fewer flaws the porosity "
+            f"leaves (2 of 2 seeds collapsed at {p[0.1][1] / 1e6:.3f} MPa on average with porosity 0.1, "
+            f"{p[0.05][0]} of 2 with 0.05, none with 0.02 by {p[0.02][1] / 1e6:.1f} MPa or with 0 by "
+            f"{p[0.0][1] / 1e6:.1f} MPa), and far sooner with the criterion's tension term clipped at zero "
+            f"({t['positive'] / 1e6:.3f} MPa against {t['signed'] / 1e6:.3f} signed); neither the beams' damping "
+            "nor the flaws have a measured value for ice"
         )
 
     def d_frac_caveat(self) -> str:

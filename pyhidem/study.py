@@ -924,6 +924,16 @@ def _peak_words(m: dict) -> str:
     return f"Peak sigma_y {at}{'; ' + m['peak_caveat'] if m.get('peak_caveat') else ''})"
 
 
+def loading_words(folder: Path, scene) -> str:
+    """The run's peak sigma_y with its caveat, and the collapse's energy ratio B
+    where it collapsed (the line ``pyhidem demo`` prints)."""
+    m = {**_thermo_summary(folder), "peak_caveat": scene.peak_caveat()}
+    text = f"loading: {_peak_words(m)}."
+    if m.get("collapse_energy_ratio") is not None:
+        text += " " + _energy_words(m["collapse_energy_ratio"])
+    return text
+
+
 def _energy_words(b: float) -> str:
     """What the collapse's energy ratio B says, against the collapses measured."""
     from .rheology import COLLAPSE_AGAINST_ENERGY as C

@@ -80,7 +80,10 @@ def test_fits_recover_the_parameters_they_were_built_from(tmp_path):
     # the peak is the run's, but set by the beams' damping: left out of the configs, with the reason
     strength = p["compr_strength"]
     assert strength.value == pytest.approx(1.0e6) and strength.status == "left out"
-    assert f"beam_damping = {scene.beam_damping:g} and porosity = {scene.porosity:g} only" in strength.reason
+    assert (
+        f"beam_damping = {scene.beam_damping:g}, porosity = {scene.porosity:g} and tension = signed only"
+        in strength.reason
+    )
     assert "1e+06 Pa" in strength.reason
     stress = np.array([0.1, 0.2, 0.3, 0.4]) * 3000.0 + scene.pressure
     assert p["P_star"].value == pytest.approx(stress.mean())

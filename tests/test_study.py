@@ -172,7 +172,7 @@ def test_the_peak_stress_is_reported_as_the_beams_damping_s():
     scene = S.STUDIES["sea-ice-rate"].members[0].scene()
     m = dict(m, peak_caveat=scene.peak_caveat())
     section = " ".join(S._member_section(m, S.PAPER))
-    assert f"beam_damping = {scene.beam_damping:g} and porosity = {scene.porosity:g} only" in section
+    assert f"beam_damping = {scene.beam_damping:g}, porosity = {scene.porosity:g} and tension = signed only" in section
     assert "1.30, 2.98, 4.10 MPa at beam_damping 0.1, 0.3, 1" in section
     assert "2 of 2 seeds collapsed at 1.265 MPa on average with porosity 0.1, 1 of 2 with 0.05" in section
     assert "beam_damping" in " ".join(S._differences([m]))
@@ -223,7 +223,10 @@ def test_a_kept_report_is_rewritten_with_its_scenes_caveats_and_its_own_numbers(
     (kept / "summary.json").write_text(json.dumps(summary))
     assert main(["study", "sea-ice-rate", "--report", "--results", str(kept)]) == 0
     text = (tmp_path / "sea-ice-rate.md").read_text()
-    assert "by the lattice's geometry (below)" in text and "beam_damping = 0.1 and porosity = 0.1 only" in text
+    assert (
+        "by the lattice's geometry (below)" in text
+        and "beam_damping = 0.1, porosity = 0.1 and tension = signed only" in text
+    )
     after = json.loads((kept / "summary.json").read_text())["members"][0]
     assert after["d_frac_caveat"] and after["rate_excess"] is None
     assert {k: v for k, v in after.items() if k not in ("peak_caveat", "d_frac_caveat", "rate_excess")} == {
