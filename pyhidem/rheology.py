@@ -403,10 +403,12 @@ def collapse_energy_ratio(
     (``n_atoms`` particles of the FCC volume d0^3/sqrt 2); with ``modulus`` the
     loading's first slope (:func:`loading_modulus`) it is a lower bound, since
     the diffuse damage before the peak only softens the ice. One beam takes
-    :func:`beam_break_energy` to break in tension; ``d_peak`` (of the ``n_lattice`` beams of the lattice, those left
-    out for porosity included, as the thermo's damage counts) are intact. A
-    collapse that releases B times what breaking them all takes can break far
-    more than a band of width l (which takes l/L of it)."""
+    :func:`beam_break_energy` to break in tension (one broken by its rotation
+    term alone holds of order E I / d0 (eps_c d0 / alpha)^2, 1-4x that for the
+    demo's alpha = 0.35 m); ``d_peak`` of the ``n_lattice`` beams of the
+    lattice (those left out for porosity included, as the thermo's damage
+    counts) are intact. A collapse that releases B times what breaking them
+    all takes can break far more than a band of width l (l/L of them)."""
     if not (modulus > 0 and d_peak > 0 and n_atoms > 0 and n_lattice > 0):
         return float("nan")
     volume = n_atoms * scene.d0**3 / math.sqrt(2.0)

@@ -491,7 +491,9 @@ def _energy_ratio(folder: Path, t: dict, k: int) -> float | None:
 
     modulus = loading_modulus(t["v_epsy"], t["v_sigy"], before=k)
     run = json.loads((folder / "run.json").read_text())
-    scene = Scene(**json.loads((folder / "scene.json").read_text()))
+    with warnings.catch_warnings():  # the scene's own warnings were given when it was written
+        warnings.simplefilter("ignore")
+        scene = Scene(**json.loads((folder / "scene.json").read_text()))
     n_lattice = run["n_bonds"] + run.get("n_bonds_left_out", 0)
     b = collapse_energy_ratio(scene, float(t["v_sigy"][k]), modulus, float(t["v_damage"][k]), run["n_atoms"], n_lattice)
     return b if math.isfinite(b) else None
@@ -940,6 +942,8 @@ def _energy_words(b: float) -> str:
 
     if b >= C["pulverised_from"]:
         said = f"every collapse measured with B >= {C['pulverised_from']:g} pulverised the slab"
+    elif b < C["smallest_measured"]:
+        said = f"no collapse was measured with B below {C['smallest_measured']:g}"
     elif b <= C["fragments_up_to"]:
         said = f"collapses measured with B {C['smallest_measured']:g}-{C['fragments_up_to']:g} left fragments"
     else:

@@ -413,6 +413,7 @@ def test_the_collapse_s_energy_is_said_against_the_collapses_measured(tmp_path):
         S._differences([dict(m, collapse_energy_ratio=55.0)])
     )
     assert "left fragments" in S._energy_words(2.0) and "no collapse was measured between" in S._energy_words(8.0)
+    assert "no collapse was measured with B below" in S._energy_words(0.1)
     # from a run folder's files: a linear loading to 1 MPa at E_y = 5e8, then a drop
     scene = preset("sea-ice", "tiny")
     folder = tmp_path / "run"
