@@ -56,3 +56,25 @@ def test_the_collapse_energy_thresholds_are_those_of_the_committed_sweeps():
     fragments = [r["B"] for r in rows if r["verdict"] == "fragments"]
     assert round(min(pulverised), 1) == C["pulverised_from"] and round(max(fragments), 2) == C["fragments_up_to"]
     assert max(fragments) < min(pulverised) and round(min(fragments), 2) == C["smallest_measured"]
+
+
+def test_the_beams_held_by_compression_are_those_whose_rotation_term_alone_breaks_them():
+    """bench_held_beams.held_shares takes the rotation term back out of the
+    plugin's criterion ratio with the scene's own tension rule: a beam
+    compressed by 5 eps_c with a rotation term of 1.5 thresholds (ratio -3.5
+    signed) is held only by its compression; one at 0.4 is not; under the
+    clipped rule the ratio is the rotation term itself."""
+    import bench_held_beams as hb
+    import numpy as np
+
+    from pyhidem.scene import preset
+
+    scene = preset("sea-ice", "tiny")
+    e = scene.eps_c
+    # btype, strain, |dtheta| (unused), criterion ratio
+    signed = np.array([[1, -5 * e, 0.0, -5 + 1.5], [1, -5 * e, 0.0, -5 + 0.4], [1, 0.5 * e, 0.0, 0.5 + 0.2]])
+    s = hb.held_shares(scene, signed)
+    assert s["beams"] == 3 and s["compressed"] == 2 / 3 and s["held"] == 1 / 3 and s["held_half"] == 1 / 3
+    clipped = np.array([[1, -5 * e, 0.0, 1.5], [1, -5 * e, 0.0, 0.4], [1, 0.5 * e, 0.0, 0.5 + 0.6]])
+    s = hb.held_shares(scene.replace(tension="positive"), clipped)
+    assert s["held"] == 1 / 3 and s["held_half"] == 2 / 3
