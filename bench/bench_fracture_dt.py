@@ -14,7 +14,7 @@ d has fallen 0.1 below its value at the peak (the avalanche), d at the end and
 the share of the footprint that keeps half its beams (``area_kept``: 1 - l/L for a
 band of width l, about 0 crushed everywhere), ``B`` (the elastic energy at the
 peak over the energy of breaking every intact beam:
-:func:`pyhidem.rheology.collapse_energy_ratio`; where the ice failed);
+:func:`pyhidem.study.run_energy_ratio`; where the ice failed);
 and, before that, the slopes over eps_y 1e-4..4e-4 (:data:`pyhidem.rheology.ELASTIC_EPS`) of
 sigma_y (``E_y``, Pa: the stiffness under the scene's confinement, sigma_x ~ const)
 and of -eps_x (``nu_yx``, the lateral strain ratio).
@@ -55,8 +55,9 @@ from benchutil import cpu_model, write_report  # noqa: E402
 from pyhidem.deck import write_scene  # noqa: E402
 from pyhidem.dumps import merge_thermo, read_break_log, read_thermo  # noqa: E402
 from pyhidem.launch import run_deck  # noqa: E402
-from pyhidem.rheology import ELASTIC_EPS, collapse_energy_ratio, loading_modulus, loading_peak  # noqa: E402
-from pyhidem.scene import Scene, preset  # noqa: E402
+from pyhidem.rheology import ELASTIC_EPS, loading_modulus, loading_peak  # noqa: E402
+from pyhidem.scene import preset  # noqa: E402
+from pyhidem.study import run_energy_ratio  # noqa: E402
 
 COLUMNS = ("v_simt", "v_sigy", "v_epsy", "v_damage", "v_epsx")
 METRICS = (
@@ -133,19 +134,10 @@ def metrics(folder: Path) -> dict:
     after = np.nonzero((np.arange(len(d)) > ip) & (d < d[ip] - 0.1))[0]
     out["eps_avalanche"] = float(e[after[0]]) if len(after) else float("nan")
     out["area_kept"] = area_kept(folder, breaks)
-    out["B"] = energy_ratio(folder, s, out)
+    # B where the ice failed before the loading stopped (no collapse to compare otherwise)
+    b = None if loading_peak(s)[1] else run_energy_ratio(folder, {"v_epsy": e, "v_sigy": s, "v_damage": d}, ip)
+    out["B"] = float("nan") if b is None else b
     return out
-
-
-def energy_ratio(folder: Path, sigma_y, out: dict) -> float:
-    """B at the peak (:func:`pyhidem.rheology.collapse_energy_ratio`), nan where
-    the ice had not failed when the loading stopped (no collapse to compare)."""
-    if loading_peak(sigma_y)[1]:
-        return float("nan")
-    scene = Scene(**json.loads((folder / "scene.json").read_text()))
-    run = json.loads((folder / "run.json").read_text())
-    n_lattice = run["n_bonds"] + run["n_bonds_left_out"]
-    return collapse_energy_ratio(scene, out["peak_Pa"], out["E_y"], out["d_peak"], run["n_atoms"], n_lattice)
 
 
 def area_kept(folder: Path, breaks) -> float:

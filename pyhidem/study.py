@@ -479,13 +479,15 @@ def _thermo_summary(folder: Path) -> dict:
         "eps_y_final": float(t["v_epsy"][-1]),
     }
     if not censored:
-        out["collapse_energy_ratio"] = _energy_ratio(folder, t, k)
+        out["collapse_energy_ratio"] = run_energy_ratio(folder, t, k)
     return out
 
 
-def _energy_ratio(folder: Path, t: dict, k: int) -> float | None:
-    """B at the peak (row ``k`` of the thermo ``t``): :func:`pyhidem.rheology.collapse_energy_ratio`
-    with the loading's first slope; None where that slope is not measurable."""
+def run_energy_ratio(folder: Path, t: dict, k: int) -> float | None:
+    """B of a run folder at its peak, row ``k`` of its thermo ``t`` (``v_epsy``,
+    ``v_sigy``, ``v_damage``): :func:`pyhidem.rheology.collapse_energy_ratio` with the
+    loading's first slope and the folder's scene.json and run.json; None where
+    that slope is not measurable."""
     from .rheology import collapse_energy_ratio, loading_modulus
     from .scene import Scene
 

@@ -422,5 +422,5 @@ def test_the_collapse_s_energy_is_said_against_the_collapses_measured(tmp_path):
     (folder / "run.json").write_text(json.dumps({"n_atoms": 1000, "n_bonds": 5400, "n_bonds_left_out": 600}))
     e = np.linspace(0, 3e-3, 301)
     t = {"v_epsy": e, "v_sigy": np.where(e <= 2e-3, 5e8 * e, 1e4), "v_damage": np.full(301, 0.8)}
-    b = S._energy_ratio(folder, t, 200)
+    b = S.run_energy_ratio(folder, t, 200)
     assert b == pytest.approx(collapse_energy_ratio(scene, 1e6, 5e8, 0.8, 1000, 6000), rel=1e-9)
