@@ -18,7 +18,6 @@ scene.json; runs LAMMPS once per checkpoint (``run 0``, seconds each).
 from __future__ import annotations
 
 import argparse
-import json
 import re
 import sys
 from pathlib import Path
@@ -28,6 +27,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
+from pyhidem.folder import read_scene_json  # noqa: E402
 from pyhidem.launch import run_deck  # noqa: E402
 from pyhidem.scene import Scene  # noqa: E402
 
@@ -85,7 +85,7 @@ def main(argv=None) -> int:
         "|---|---|---|---|---|---|---|",
     ]
     for folder in args.folders:
-        scene = Scene(**json.loads((folder / "scene.json").read_text()))
+        scene = read_scene_json(folder / "scene.json")
         for eps, ckpt in checkpoints(folder):
             s = held_shares(scene, beam_states(folder, ckpt))
             lines.append(

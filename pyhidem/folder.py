@@ -97,6 +97,18 @@ def scene_json(scene) -> str:
     return json.dumps(d, indent=1) + "\n"
 
 
+def read_scene_json(path):
+    """The :class:`~pyhidem.scene.Scene` a ``scene.json`` holds, its warnings
+    silenced (they were given when the scene was written)."""
+    import warnings
+
+    from .scene import Scene
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return Scene(**json.loads(Path(path).read_text()))
+
+
 def text_hash(text: str | bytes) -> str:
     """First 16 hex digits of the SHA-256 of ``text``."""
     if isinstance(text, str):

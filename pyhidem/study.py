@@ -406,8 +406,8 @@ def rewrite_report(results) -> Path:
     ``summary.json``, with each member's scene caveats (:func:`_scene_caveats`)
     taken afresh from its kept ``scene.json``; runs nothing, and every measured
     number stays the summary's. Returns the report's path."""
+    from .folder import read_scene_json
     from .rheology import json_default
-    from .scene import Scene
 
     results = Path(results)
     path = results / "summary.json"
@@ -418,9 +418,7 @@ def rewrite_report(results) -> Path:
         scene_json = results / m["member"] / "scene.json"
         if m.get("status") == "not run" or not scene_json.is_file():
             continue
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            m.update(_scene_caveats(Scene(**json.loads(scene_json.read_text()))))
+        m.update(_scene_caveats(read_scene_json(scene_json)))
     path.write_text(json.dumps(summary, indent=1, default=json_default) + "\n")
     return write_report(summary, results.parent / f"{results.name}.md")
 
@@ -488,14 +486,12 @@ def run_energy_ratio(folder: Path, t: dict, k: int) -> float | None:
     ``v_sigy``, ``v_damage``): :func:`pyhidem.rheology.collapse_energy_ratio` with the
     loading's first slope and the folder's scene.json and run.json; None where
     that slope is not measurable."""
+    from .folder import read_scene_json
     from .rheology import collapse_energy_ratio, loading_modulus
-    from .scene import Scene
 
     modulus = loading_modulus(t["v_epsy"], t["v_sigy"], before=k)
     run = json.loads((folder / "run.json").read_text())
-    with warnings.catch_warnings():  # the scene's own warnings were given when it was written
-        warnings.simplefilter("ignore")
-        scene = Scene(**json.loads((folder / "scene.json").read_text()))
+    scene = read_scene_json(folder / "scene.json")
     n_lattice = run["n_bonds"] + run.get("n_bonds_left_out", 0)
     b = collapse_energy_ratio(scene, float(t["v_sigy"][k]), modulus, float(t["v_damage"][k]), run["n_atoms"], n_lattice)
     return b if math.isfinite(b) else None
