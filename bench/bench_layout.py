@@ -1,10 +1,11 @@
 """Before/after at the sizes that matter: this plugin against the plugin of an
 earlier git revision, side by side in one run.
 
-The settling run (426 steps, fracture off) of the sea-ice compression scene
-(the demo scene at the study's rate) widened to L x L, on 1 rank, once with the
-revision's plugin and its special_bonds (lj 1 1 1: every bonded pair in the
-contact list) and once with this plugin and the decks' own settings, the two
+The first 426 steps of the settling run (fracture off) of the sea-ice
+compression scene (the demo scene at the study's rate) widened to L x L, on 1
+rank, once with the revision's plugin and its decks' special_bonds
+(``--before-weights``; 9f3c19c: lj 1 1 1, every bonded pair in the contact
+list) and once with this plugin and the decks' own settings, the two
 interleaved ``--rounds`` times (the fastest round of each is reported: this
 2-core machine is shared). Per size: atom-steps per second of the loop, ns
 per beam of LAMMPS's Bond time, Pair time, memory per particle (LAMMPS's "Per
@@ -64,15 +65,25 @@ def build_plugin(rev: str, where: Path) -> Path:
     return build
 
 
+#: steps of the settling run timed (the decks' settling has grown since the first tables: it
+#: lasts 30 crossings of the x width now, 6,377 steps at L = 100 m)
+STEPS = 426
+
+
 def scene_deck(L: float, folder: Path) -> str:
-    """The settling run of the L x L scene (its deck up to the first run, then quit)."""
+    """The first STEPS steps of the L x L scene's settling run (its deck up to that run, then quit)."""
     if not (folder / "in.lammps").exists():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             sc = preset("sea-ice", "demo", lx=L, ly=L, strain_rate=STUDY_RATE, strain_max=1e-5, dump_every=None)
         write_scene(sc, folder)
     deck = (folder / "in.lammps").read_text()
-    return re.sub(r"^(run\s+\d+)\s*$", r"\1\nquit", deck, count=1, flags=re.M)
+    return re.sub(r"^run\s+\d+\s*$", f"run {STEPS}\nquit", deck, count=1, flags=re.M)
+
+
+def deck_weights(deck: str) -> str:
+    """The special_bonds weights a deck sets."""
+    return re.search(r"^special_bonds\s+(.*?)\s*$", deck, re.M).group(1)
 
 
 def run_once(folder: Path, deck: str, plugin_dir: Path | None) -> dict:
@@ -106,6 +117,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=float, nargs="+", default=[100.0, 300.0], help="L (m) of the scenes")
     ap.add_argument("--before", default=BEFORE, help="git revision to compare with")
+    ap.add_argument(
+        "--before-weights",
+        default="lj 1 1 1 coul 1 1 1",
+        help="special_bonds weights of the revision's decks (9f3c19c: lj 1 1 1 coul 1 1 1)",
+    )
     ap.add_argument("--rounds", type=int, default=2)
     args = ap.parse_args()
     work = Path(tempfile.mkdtemp(prefix="pyhidem-layout-"))
@@ -114,7 +130,7 @@ def main() -> int:
     for L in args.sizes:
         folder = work / f"L{int(L)}"
         deck = scene_deck(L, folder)
-        before_deck = re.sub(r"^special_bonds .*$", "special_bonds   lj 1 1 1 coul 1 1 1", deck, flags=re.M)
+        before_deck = re.sub(r"^special_bonds .*$", f"special_bonds   {args.before_weights}", deck, flags=re.M)
         best = {}
         for _ in range(args.rounds):
             for name, d, plugin in (("before", before_deck, old), ("after", deck, None)):
@@ -124,9 +140,10 @@ def main() -> int:
                     best[name] = r
         rows.append((L, best["before"], best["after"]))
     lines = [
-        f"{cpu_model()}, 1 rank. Settling run (426 steps, fracture off) of the sea-ice scene at L x L; "
-        f"before = plugin of {args.before} with special_bonds lj 1 1 1, after = this tree with the decks' "
-        f"lj 0 1 1 coul 1 1 1; fastest of {args.rounds} interleaved rounds.",
+        f"{cpu_model()}, 1 rank. First {STEPS} steps of the settling run (fracture off) of the sea-ice scene "
+        "at L x L; "
+        f"before = plugin of {args.before} with special_bonds {args.before_weights}, after = this tree with "
+        f"the decks' {deck_weights(deck)}; fastest of {args.rounds} interleaved rounds.",
         "",
         "| L (m) | particles | beams | atom-steps/s before | after | ratio | ns per beam before | after "
         "| Pair (s) before | after | bytes per particle before | after |",

@@ -3,9 +3,10 @@
 
 The sea-ice compression scene (the demo scene at the study's rate) widened to
 L x L, on 1 rank. Variants of its settling deck, each set up once: the deck as
-written; ``special_bonds ... coul 0 1 1`` (bonded pairs out of the contact list,
-the other working setting); the neighbour bins at LAMMPS's default (half the
-cutoff, as the decks had them before); no pair style (no contact list or
+written (``special_bonds lj 0 1 1 coul 0 1 1``: bonded pairs out of the contact
+list); ``coul 1 1 1`` (bonded pairs in it, flagged: the other working
+setting); the neighbour bins at LAMMPS's default (half the cutoff, as the
+decks had them before); no pair style (no contact list or
 history); no pair style and ``bond_style zero`` (no beam references either).
 Their differences give the contact list with its history, the beams'
 references, and the rest (LAMMPS's per-atom arrays, the bond list, the bins).
@@ -39,7 +40,7 @@ _MEM = re.compile(r"Per MPI rank memory allocation \(min/avg/max\) = [\d.]+ \| (
 #: name -> (what it is, the deck's lines rewritten: pattern -> replacement)
 VARIANTS = {
     "deck": ("the deck as written", {}),
-    "coul0": ("special_bonds lj 0 1 1 coul 0 1 1", {r"^special_bonds .*$": "special_bonds   lj 0 1 1 coul 0 1 1"}),
+    "coul1": ("special_bonds lj 0 1 1 coul 1 1 1", {r"^special_bonds .*$": "special_bonds   lj 0 1 1 coul 1 1 1"}),
     "bins": ("neighbour bins at LAMMPS's default size", {r"^neigh_modify\s+binsize .*$": ""}),
     "nopair": ("no pair style", {r"^pair_style .*$": "pair_style      none", r"^pair_coeff .*$": ""}),
     "nobeam": (
@@ -102,14 +103,14 @@ def main() -> int:
         "(bytes per particle). Contacts = the deck less no pair style; references = no pair style less "
         "bond_style zero; the rest = LAMMPS's per-atom arrays, the bond list and the bins.",
         "",
-        "| L (m) | particles | deck | contacts | beam references | the rest | with coul 0 1 1 "
+        "| L (m) | particles | deck | contacts | beam references | the rest | with coul 1 1 1 "
         "| with LAMMPS's default bins |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for L, n, b in rows:
         lines.append(
             f"| {L:g} | {n:,} | {b['deck']:.0f} | {b['deck'] - b['nopair']:.0f} | {b['nopair'] - b['nobeam']:.0f} "
-            f"| {b['nobeam']:.0f} | {b['coul0']:.0f} | {b['bins']:.0f} |"
+            f"| {b['nobeam']:.0f} | {b['coul1']:.0f} | {b['bins']:.0f} |"
         )
     write_report(HERE / "out" / "memory.md", "\n".join(lines))
     return 0

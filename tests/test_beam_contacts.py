@@ -28,10 +28,11 @@ LEFT_OUT = "lj 0 1 1 coul 0 1 1"  # bonded pairs not in the contact list at all
 ALL = "lj 1 1 1 coul 1 1 1"  # today's decks: every pair in contact
 
 
-def _deck(weights: str, swap: bool = False, steps: int = 60, tail: str = "") -> str:
-    """Two overlapping particles, a beam that a twist of +-10 rad/s about the
-    line of centres breaks within about 30 steps of 1 us, a Hooke contact."""
-    x1, x2 = (-GAP / 2, GAP / 2) if not swap else (GAP / 2, -GAP / 2)
+def _deck(weights: str, swap: bool = False, steps: int = 60, tail: str = "", gap: float = GAP, vx: float = 0.0) -> str:
+    """Two overlapping particles (centres ``gap`` apart), a beam that a twist of
+    +-10 rad/s about the line of centres breaks within about 30 steps of 1 us, a
+    Hooke contact; with ``vx`` the particles move at each other at vx each."""
+    x1, x2 = (-gap / 2, gap / 2) if not swap else (gap / 2, -gap / 2)
     return f"""
 units si
 atom_style bpm/sphere
@@ -55,6 +56,8 @@ neighbor 0.3 bin
 fix 1 all nve/bpm/sphere
 set atom 1 omega 10 0 0
 set atom 2 omega -10 0 0
+set atom 1 vx {float(vx * np.sign(x2 - x1))!r}
+set atom 2 vx {float(-vx * np.sign(x2 - x1))!r}
 timestep 1e-6
 variable fx1 equal fx[1]
 variable fx2 equal fx[2]
@@ -106,6 +109,32 @@ def test_contact_of_a_broken_beam_acts_from_the_next_step(tmp_path, weights, ran
         assert "2 by 1 by 1 MPI processor grid" in proc.stdout
     step = _check_contact_after_break(t, censored=True)
     assert 10 < step < 50
+
+
+@pytest.mark.parametrize("weights", [FLAGS, LEFT_OUT])
+@pytest.mark.parametrize("ranks", [1, 2])
+@pytest.mark.parametrize("vx", [1.0, 0.0])
+def test_contact_of_a_beam_broken_apart_acts_when_they_touch(tmp_path, weights, ranks, vx):
+    """Broken 2 mm apart, the particles close at 2 m/s and touch about 1,000 steps
+    later: the Hooke force k delta acts in every step they overlap and in no
+    other. With bonded pairs left out of the list (coul 0) the plugin rebuilds it
+    once, in the step before they touch, and not at all if they stay apart
+    (LAMMPS's own count of list builds: 1, 0; never one for the break itself)."""
+    proc = run_lmp(_deck(weights, steps=1400, gap=1.002, vx=vx), tmp_path, np_=ranks)
+    (t,) = _one_block(proc, tmp_path / "log.lammps")
+    n = np.nonzero(t["f_hidem_beam[1]"] > 0)[0][0]
+    assert 20 < n < 100 and t["v_r"][n] > 1.0
+    after = slice(n + 1, None)
+    r = t["v_r"][after]
+    touching = r < 1.0
+    if vx > 0:
+        assert 50 < touching.sum() < len(r) - 500  # they touch some 1,000 steps after the break
+    else:
+        assert not touching.any()
+    expect = np.where(touching, -K_CONTACT * (1.0 - r) * np.sign(t["v_dx"][after]), 0.0)
+    np.testing.assert_allclose(t["v_fx1"][after], expect, rtol=1e-9, atol=0.0)
+    builds = [int(line.split()[-1]) for line in proc.stdout.splitlines() if line.startswith("Neighbor list builds")]
+    assert builds == [1 if weights == LEFT_OUT and vx > 0 else 0]
 
 
 def test_all_pairs_in_contact_with_lj_1(tmp_path):
@@ -192,16 +221,17 @@ def test_censored_neighbours_of_neighbours_are_refused(tmp_path):
 
 
 def test_compression_deck_runs_as_with_all_pairs_in_contact(tmp_path):
-    """The tiny sea-ice compression (its deck: lj 0 1 1 coul 1 1 1) and the same
-    deck with lj 1 1 1 (every pair in contact, as before): the intact beams'
-    particles never touch, so the two runs are the same to the last digit --
-    thermo, break log -- through fracture and the contacts of broken pairs."""
+    """The tiny sea-ice compression (its deck: lj 0 1 1 coul 0 1 1), the same deck
+    with coul 1 1 1 (bonded pairs in the list, flagged) and with lj 1 1 1 (every
+    pair in contact, as before): the intact beams' particles never touch and no
+    broken pair came near enough to force a list build, so the three runs are the
+    same to the last digit -- thermo, break log -- through fracture."""
     import subprocess
 
     from conftest import cli_command, source_env
 
     runs = {}
-    for name, weights in (("censored", None), ("all", ALL)):
+    for name, weights in (("censored", None), ("flags", FLAGS), ("all", ALL)):
         folder = tmp_path / name
         proc = subprocess.run(
             cli_command("deck", "sea-ice", "--size", "tiny", "--out", str(folder)),
@@ -211,14 +241,17 @@ def test_compression_deck_runs_as_with_all_pairs_in_contact(tmp_path):
         )
         assert proc.returncode == 0, proc.stderr
         deck = (folder / "in.lammps").read_text()
-        assert "special_bonds   lj 0 1 1 coul 1 1 1\n" in deck
+        assert "special_bonds   lj 0 1 1 coul 0 1 1\n" in deck
         if weights:
-            (folder / "in.lammps").write_text(deck.replace("lj 0 1 1 coul 1 1 1", weights))
+            (folder / "in.lammps").write_text(deck.replace("lj 0 1 1 coul 0 1 1", weights))
         proc = run_lmp((folder / "in.lammps").read_text(), folder, name="in.lammps")
         runs[name] = (read_thermo((folder / "log.lammps").read_text()), (folder / "breaks.txt").read_text())
-    (ta, ba), (tb, bb) = runs["censored"], runs["all"]
-    assert len(ba.splitlines()) > 1000 and ba == bb
-    assert len(ta) == len(tb)
-    for a, b in zip(ta, tb):
-        for key in a:
-            assert np.array_equal(a[key], b[key]), key
+    ta, ba = runs["censored"]
+    assert len(ba.splitlines()) > 1000
+    for other in ("flags", "all"):
+        tb, bb = runs[other]
+        assert ba == bb, other
+        assert len(ta) == len(tb)
+        for a, b in zip(ta, tb):
+            for key in a:
+                assert np.array_equal(a[key], b[key]), (other, key)

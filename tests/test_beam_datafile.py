@@ -75,6 +75,62 @@ def test_frames_are_the_chord_when_the_beams_form(tmp_path):
         assert np.abs(_qaxis1(d.frames[:, end]) - chord).max() < 1e-14
 
 
+def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of quaternions (w, x, y, z), row by row."""
+    w1, x1, y1, z1 = a.T
+    w2, x2, y2, z2 = b.T
+    return np.stack(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ],
+        axis=1,
+    )
+
+
+def test_frames_of_beams_between_turned_particles_come_back_to_rounding(tmp_path):
+    """Beams formed between particles turned at random, so that the packed store
+    (three components of each end's body-frame quaternion, the largest left out)
+    leaves out each of w, x, y and z for some ends: written right after forming,
+    both ends' frames in space are the same frame with the chord as its first axis
+    to 1e-14, and the beams hold less energy than one beam stretched by 1e-12
+    (a misfit of single precision, 6e-8 rad, would give 1e-14 J a beam)."""
+    deck = bar_write_deck("on").replace(
+        f"run {BAR_WRITE_STEP}", "compute qq all property/atom quatw quati quatj quatk\nrun 0"
+    )
+    deck = deck.replace("create_bonds many", "set group all quat/random 4871\ncreate_bonds many")
+    deck = deck.replace(
+        "write_data mid.data",
+        "write_data mid.data\nwrite_dump all custom quat.txt id c_qq[*] modify format float %.17g\n"
+        'print "EBOND $(ebond:%.17g)"',
+    )
+    proc = run_lmp(deck, tmp_path)
+    d = read_data(tmp_path / "mid.data")
+    pos = dict(zip(d.ids, d.positions))
+    chord = np.array([pos[b] - pos[a] for a, b in d.beams])
+    chord /= np.linalg.norm(chord, axis=1)[:, None]
+    q1, q2 = d.frames[:, 0], d.frames[:, 1]
+    same = np.minimum(np.abs(q1 - q2).max(axis=1), np.abs(q1 + q2).max(axis=1))
+    assert len(d.beams) > 500 and same.max() < 1e-14
+    assert np.abs(_qaxis1(q1) - chord).max() < 1e-14
+    # the body-frame references the store packed: conj(particle) * frame in space
+    rows = np.loadtxt(tmp_path / "quat.txt", skiprows=9)
+    quat = {int(r[0]): r[1:] for r in rows}
+    conj = np.array([1.0, -1.0, -1.0, -1.0])
+    body = np.concatenate(
+        [
+            _qmul(np.array([quat[a] * conj for a, _ in d.beams]), q1),
+            _qmul(np.array([quat[b] * conj for _, b in d.beams]), q2),
+        ]
+    )
+    assert set(np.argmax(np.abs(body), axis=1)) == {0, 1, 2, 3}
+    ebond = float(next(line.split()[1] for line in proc.stdout.splitlines() if line.startswith("EBOND")))
+    one_beam = 0.5 * 1e9 * 0.6**2 * 1.0 * (1e-12) ** 2  # E w^2 L0 eps^2 / 2, J
+    assert 0.0 <= ebond < one_beam
+
+
 @pytest.mark.parametrize("np_", [1, 2])
 def test_data_file_continues_like_the_restart(bar, tmp_path, np_):
     """From the data file (on 1 and 2 ranks) the bar has the forces and torques of
@@ -247,18 +303,20 @@ def test_section_without_the_fix_keyword_is_an_error(bar, tmp_path):
     assert "Unknown identifier in data file" in err or "hidem/beam" in err, err
 
 
-def test_restart_in_the_axes_layout_continues_like_its_data_file(tmp_path):
-    """A restart file of the plugin before quaternion references (two body-frame
-    axes per beam end, 14 values a slot: tests/data/axes_layout/) is read into
-    the current layout; it continues as the data file written at the same step
-    (layout-free): the same forces to 1e-10, the same 20+ later breaks."""
+@pytest.mark.parametrize("layout", ["axes_layout", "quat_layout"])
+def test_restart_in_an_earlier_layout_continues_like_its_data_file(tmp_path, layout):
+    """Restart files of earlier plugins (tests/data/: two body-frame axes per beam
+    end, 14 values a slot; a whole quaternion per end and the partner as a
+    double, 10 values) are read into the packed layout; each continues as the
+    data file written at the same step (layout-free): the same forces to 1e-10,
+    the same 20+ later breaks."""
     from pathlib import Path
 
-    src = Path(__file__).parent / "data" / "axes_layout"
+    src = Path(__file__).parent / "data" / layout
     for start in ("restart", "data"):
         (tmp_path / start).mkdir()
         run_lmp(bar_continue_deck(start, str(src / f"mid.{start}")), tmp_path / start)
     diff = continuation_difference(tmp_path / "data", tmp_path / "restart")
-    print("\n[axes-layout restart vs its data file] " + " ".join(f"{k} {diff[k]:.2e}" for k in ("force", "torque")))
+    print(f"\n[{layout} restart vs its data file] " + " ".join(f"{k} {diff[k]:.2e}" for k in ("force", "torque")))
     assert diff["force"] < TOL and diff["torque"] < TOL
     assert len(diff["breaks_a"]) >= 20 and diff["breaks_b"] == diff["breaks_a"]

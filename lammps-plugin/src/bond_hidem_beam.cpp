@@ -30,8 +30,9 @@
    bref), evaluated by kernel_t() (branch-free, vectorised; broken entries
    too, their results unused), then fracture, checks and forces scattered.
    The references live once, in the store (no bond-list-ordered copy), as
-   one quaternion per end: a beam end's frame in space is its particle's
-   quaternion times it (no rotation matrix per particle either).
+   one quaternion per end (packed there: three components and which one was
+   left out, unpacked a block at a time): a beam end's frame in space is its
+   particle's quaternion times it (no rotation matrix per particle either).
 ------------------------------------------------------------------------- */
 
 #include "bond_hidem_beam.h"
@@ -495,50 +496,35 @@ void BondHidemBeam::fill_list_entry(int n)
   const int type = bondlist[n][2];
   const int i1 = bondlist[n][0];
   const int i2 = bondlist[n][1];
-  listslot[n] = -1;
+  listslot[n] = NOSLOT;
   if (type <= 0) return;    // not evaluated (the kernel runs over it on a unit reference)
 
   const int m = find_slot(i1, i2, type);
   if (m < 0)
     error->one(FLERR, "Bond hidem/beam: bond {}-{} of type {} is not in the bond list of atom {}",
                tag[i1], tag[i2], type, tag[i1]);
-  double *s = store->slot(i1, m);
-  if (!(s[FixHidemBeamStore::R0] > 0.0) ||
-      s[FixHidemBeamStore::PARTNER] != static_cast<double>(tag[i2])) {
+  if (!store->formed(i1, m, tag[i2])) {
     int ilo = i1, ihi = i2;
     if (tag[i2] < tag[i1]) {
       ilo = i2;
       ihi = i1;
     }
+    double s[FixHidemBeamStore::NDATA];
     init_reference(s, ilo, ihi);
     s[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i2]);
+    store->put_slot(i1, m, s);
     // newton_bond off keeps a copy of the bond on each end; when both ends
     // are here, only i1's is in the bond list: give the other one the same
     // reference now, before the atoms may part to different ranks
     if (!force->newton_bond && i2 < atom->nlocal) {
       const int m2 = find_slot(i2, i1, type);
       if (m2 >= 0) {
-        double *s2 = store->slot(i2, m2);
-        for (int k = 0; k < FixHidemBeamStore::NDATA; k++) s2[k] = s[k];
-        s2[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i1]);
+        s[FixHidemBeamStore::PARTNER] = static_cast<double>(tag[i1]);
+        store->put_slot(i2, m2, s);
       }
     }
   }
-  listslot[n] = m;
-}
-
-/* ----------------------------------------------------------------------
-   the part of a bond slot the kernel reads, into its layout (component c
-   at entry[c * stride]: a block's bref, or a single entry)
-------------------------------------------------------------------------- */
-
-void BondHidemBeam::pack_list_entry(const double *s, double *entry, int stride)
-{
-  entry[LR0 * stride] = s[FixHidemBeamStore::R0];
-  for (int d = 0; d < 4; d++) {
-    entry[(LQLO + d) * stride] = s[FixHidemBeamStore::QLO + d];
-    entry[(LQHI + d) * stride] = s[FixHidemBeamStore::QHI + d];
-  }
+  listslot[n] = static_cast<unsigned char>(m);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -564,7 +550,7 @@ void BondHidemBeam::compute(int eflag, int vflag)
   // reference data in bondlist order, one array per component (streamed by
   // the kernel), refreshed whenever LAMMPS rebuilds the bond list
   if (nbondlist > maxlist) {
-    maxlist = nbondlist + nbondlist / 4 + 16;
+    maxlist = nbondlist + nbondlist / 16 + 16;
     memory->destroy(listslot);
     memory->create(listslot, maxlist, "hidem/beam:listslot");
     last_nbondlist = -1;
@@ -586,9 +572,6 @@ void BondHidemBeam::compute(int eflag, int vflag)
   slotstride = BLOCK;
   tagint **bond_atom = atom->bond_atom;
   int *num_bond = atom->num_bond;
-  // the reference of a broken entry: not evaluated, but the kernel runs over it
-  static const double unit[FixHidemBeamStore::NDATA] = {1.0, -1.0, 1.0, 0.0, 0.0,
-                                                        0.0, 1.0,  0.0, 0.0, 0.0};
   const double *xb = x[0];
   const double *vb = damping ? atom->v[0] : xb;
   const double *wb = damping ? atom->omega[0] : xb;
@@ -607,13 +590,20 @@ void BondHidemBeam::compute(int eflag, int vflag)
       const int type = bondlist[n][2];
       const int i1 = bondlist[n][0];
       const int i2 = bondlist[n][1];
-      int m = listslot[n];
+      int m = (listslot[n] == NOSLOT) ? -1 : listslot[n];
       if (type > 0 &&
           (m < 0 || m >= num_bond[i1] || bond_atom[i1][m] != tag[i2] || bond_type[i1][m] != type)) {
         fill_list_entry(n);
-        m = listslot[n];
+        m = (listslot[n] == NOSLOT) ? -1 : listslot[n];
       }
-      pack_list_entry((type > 0) ? store->slot(i1, m) : unit, &bref[0][k], BLOCK);
+      if (type > 0) {
+        store->read_packed(i1, m, bref[LR0][k], &bref[LQLO][k], &bref[LQHI][k], BLOCK, bdrop[0][k],
+                           bdrop[1][k]);
+      } else {    // the unit reference
+        bref[LR0][k] = 1.0;
+        for (int c = 0; c < 3; c++) bref[LQLO + c][k] = bref[LQHI + c][k] = 0.0;
+        bdrop[0][k] = bdrop[1][k] = 0.0;
+      }
       int ilo = i1, ihi = i2;
       if (tag[i2] < tag[i1]) {
         ilo = i2;
@@ -626,6 +616,8 @@ void BondHidemBeam::compute(int eflag, int vflag)
       btype[k] = (type > 0) ? type : (k > 0 ? btype[k - 1] : 0);
     }
 
+    FixHidemBeamStore::unpack_block(&bref[LQLO][0], bdrop[0], nb, BLOCK);
+    FixHidemBeamStore::unpack_block(&bref[LQHI][0], bdrop[1], nb, BLOCK);
     kernel(nb, 0, xb, vb, wb, qbase, damping);
 
     // scatter: fracture, checks, forces, tallies
@@ -903,6 +895,11 @@ void BondHidemBeam::init_style()
                "Bond hidem/beam requires ghost atoms to carry velocity and orientation: "
                "use comm_modify vel yes");
   if (domain->dimension != 3) error->all(FLERR, "Bond hidem/beam requires a 3d simulation");
+  if (atom->bond_per_atom >= NOSLOT)
+    error->all(FLERR,
+               "Bond hidem/beam: {} bond slots per atom (bonds per atom with extra/bond/per/atom); "
+               "at most {}",
+               atom->bond_per_atom, NOSLOT - 1);
 
   make_store();
   store->open_log(logfile, logevery);
@@ -1106,10 +1103,7 @@ double BondHidemBeam::single(int type, double /*rsq*/, int i, int j, double &ffo
     m = find_slot(j, i, type);
   }
   if (m < 0) return 0.0;
-  double *s = store->slot(owner, m);
-  if (!(s[FixHidemBeamStore::R0] > 0.0) ||
-      s[FixHidemBeamStore::PARTNER] != static_cast<double>(atom->tag[partner]))
-    return 0.0;
+  if (!store->formed(owner, m, atom->tag[partner])) return 0.0;
 
   int ilo = i, ihi = j;
   if (atom->tag[j] < atom->tag[i]) {
@@ -1130,7 +1124,7 @@ double BondHidemBeam::single(int type, double /*rsq*/, int i, int j, double &ffo
   bhi[0] = 1;
   btype[0] = type;
   double entry[LDATA];
-  pack_list_entry(s, entry, 1);
+  store->read_ref(owner, m, entry[LR0], &entry[LQLO], &entry[LQHI], 1);
   const double *saved = slotbase;
   const int saved_stride = slotstride;
   slotbase = entry;
@@ -1172,6 +1166,6 @@ void *BondHidemBeam::extract(const char *str, int &dim)
 double BondHidemBeam::memory_usage()
 {
   double bytes = Bond::memory_usage();
-  bytes += static_cast<double>(maxlist) * sizeof(int);
+  bytes += static_cast<double>(maxlist) * sizeof(unsigned char);
   return bytes;
 }

@@ -59,11 +59,12 @@ class BondHidemBeam : public Bond {
 
   FixHidemBeamStore *store;
   // for every bondlist entry, its bond slot in the owner's (i1's) slots of
-  // the store (-1: broken), checked against the atom's bond list at each
+  // the store (NOSLOT: broken), checked against the atom's bond list at each
   // use; the kernel reads the references of a block gathered from the
   // slots into bref (component c of block bond k at bref[c][k])
   static constexpr int LR0 = 0, LQLO = 1, LQHI = 5, LDATA = 9;
-  int *listslot;
+  static constexpr unsigned char NOSLOT = 255;
+  unsigned char *listslot;
   int maxlist;
   int last_nbondlist;
   int **last_bondlist;
@@ -73,6 +74,7 @@ class BondHidemBeam : public Bond {
   static constexpr int BLOCK = 128;
   int blo[BLOCK], bhi[BLOCK], btype[BLOCK];
   double bref[LDATA][BLOCK];
+  double bdrop[2][BLOCK];    // the packed store's dropped component of each end's frame
   const double
       *slotbase;    // reference component c of list entry n at slotbase[c * slotstride + n]
   int slotstride;
@@ -93,7 +95,6 @@ class BondHidemBeam : public Bond {
   void make_store();
   int find_slot(int i1, int i2, int type);
   void fill_list_entry(int n);
-  static void pack_list_entry(const double *slot, double *entry, int stride);
   void init_reference(double *s, int ilo, int ihi);
   void kernel(int nb, int base, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
               const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT qb, int damping);

@@ -16,6 +16,7 @@
 #include "force.h"
 #include "memory.h"
 #include "modify.h"
+#include "neighbor.h"
 #include "update.h"
 
 #include <algorithm>
@@ -32,13 +33,17 @@ static constexpr int RISE_MINCOUNT = 4;
 // beams shorter than this fraction of their particles' mean diameter are warned of
 static constexpr double CLOSE_RATIO = 0.5;
 static constexpr double BIG_RATIO = 1.0e300;
+// special_bonds lj 0 coul 0: a build is forced when a broken pair's gap is
+// under this many times the two largest steps a particle can take
+static constexpr double REACH_SAFETY = 2.0;
 
 /* ---------------------------------------------------------------------- */
 
 FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), nslot(0), nmax_alloc(0), ref(nullptr), logfp(nullptr), logevery(100),
-    last_flush(-1), overshoot(0.0), rise_sum(0.0), rise_step(0.0), rise_max(0.0), ndata_write(0),
-    ndata_header(-1), ndata_read(0), ndata_kept(0), special(nullptr), special_due(false)
+    Fix(lmp, narg, arg), nslot(0), nmax_alloc(0), ref(nullptr), key(nullptr), logfp(nullptr),
+    logevery(100), last_flush(-1), overshoot(0.0), rise_sum(0.0), rise_step(0.0), rise_max(0.0),
+    ndata_write(0), ndata_header(-1), ndata_read(0), ndata_kept(0), special(nullptr),
+    special_due(false), nseen(0)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix {} command: it takes no arguments", style);
   if (!atom->molecular) error->all(FLERR, "Fix {} requires an atom style with bonds", style);
@@ -58,8 +63,9 @@ FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
   for (int k = 0; k < NRISE; k++) rise_info[k] = 0.0;
   rise_info[5] = -1.0;
   nevery = 1;
-  // a neighbour-list build in the step after breaks, where the contact
-  // lists leave out 1-2 pairs altogether (special_bonds lj 0 coul 0)
+  // a neighbour-list build in the step before a broken beam's particles may
+  // touch, where the contact lists leave out 1-2 pairs altogether
+  // (special_bonds lj 0 coul 0)
   force_reneighbor = 1;
   next_reneighbor = -1;
   // data files: two header lines (the beam count, the break counts), one section
@@ -74,7 +80,7 @@ FixHidemBeamStore::FixHidemBeamStore(LAMMPS *lmp, int narg, char **arg) :
   close_min = BIG_RATIO;
 
   nslot = atom->bond_per_atom;
-  maxexchange = 1 + nslot * NDATA;    // Comm sizes its exchange buffers from this
+  maxexchange = 1 + nslot * NWIRE;    // Comm sizes its exchange buffers from this
   grow_arrays(atom->nmax);
   special = new HidemSpecial(lmp);
   atom->add_callback(Atom::GROW);
@@ -90,6 +96,7 @@ FixHidemBeamStore::~FixHidemBeamStore()
     atom->delete_callback(id, Atom::RESTART);
   }
   memory->destroy(ref);
+  memory->destroy(key);
   delete special;
   delete[] extlist;
   if (logfp) fclose(logfp);
@@ -134,6 +141,7 @@ void FixHidemBeamStore::setup_pre_exchange()
 {
   special->setup();
   special_due = false;
+  nseen = 0;
 }
 
 void FixHidemBeamStore::note_break(tagint a, tagint b)
@@ -195,16 +203,22 @@ void FixHidemBeamStore::resize_slots(int newslot)
     error->all(FLERR, "Fix {}: bonds per atom decreased from {} to {}", style, nslot, newslot);
   const int nmax = atom->nmax;
   double **old = ref;
+  unsigned int **oldkey = key;
   ref = nullptr;
-  memory->create(ref, nmax, newslot * NDATA, "hidem/beam:ref");
+  key = nullptr;
+  memory->create(ref, nmax, newslot * NPACK, "hidem/beam:ref");
+  memory->create(key, nmax, newslot, "hidem/beam:key");
   for (int i = 0; i < nmax; i++) {
-    std::fill(ref[i], ref[i] + newslot * NDATA, 0.0);
-    if (old) std::memcpy(ref[i], old[i], sizeof(double) * nslot * NDATA);
+    std::fill(ref[i], ref[i] + newslot * NPACK, 0.0);
+    std::fill(key[i], key[i] + newslot, 0u);
+    if (old) std::memcpy(ref[i], old[i], sizeof(double) * nslot * NPACK);
+    if (oldkey) std::memcpy(key[i], oldkey[i], sizeof(unsigned int) * nslot);
   }
   memory->destroy(old);
+  memory->destroy(oldkey);
   nslot = newslot;
   nmax_alloc = nmax;
-  maxexchange = 1 + nslot * NDATA;
+  maxexchange = 1 + nslot * NWIRE;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -243,10 +257,7 @@ void FixHidemBeamStore::sync_counts()
     nlocal_new[k] = 0;
   }
   nstep_breaks = all[0];
-  if (all[0] > 0 && special->mode() != HidemSpecial::NONE) {
-    special_due = true;
-    if (special->mode() == HidemSpecial::REBUILD) next_reneighbor = update->ntimestep + 1;
-  }
+  if (all[0] > 0 && special->mode() != HidemSpecial::NONE) special_due = true;
 
   // the mean criterion rise of the step's breaks, fewer than RISE_MINCOUNT
   // counted as that many: a lone beam hit hard in a resolved run does not
@@ -304,7 +315,53 @@ void FixHidemBeamStore::stop_overshoot(bigint nbreaks)
 void FixHidemBeamStore::end_of_step()
 {
   sync_counts();
+  schedule_rebuild();
   if (!logfile.empty() && update->ntimestep - last_flush >= logevery) flush_log();
+}
+
+/* ----------------------------------------------------------------------
+   special_bonds lj 0 coul 0: broken beams wait outside the contact lists
+   until the next neighbour-list build (their special lists are updated just
+   before it). A build is forced in the next step if one of them may then be
+   within its pair cutoff: its gap now is under REACH_SAFETY times the two
+   largest steps any particle can take, dt |v| + dt^2 |f| / 2m (velocity
+   Verlet; the safety covers fixes that move particles otherwise). Checked
+   too: no pair that broke before this step touched in it (its contact would
+   have been missed; an error, never expected)
+------------------------------------------------------------------------- */
+
+void FixHidemBeamStore::schedule_rebuild()
+{
+  if (neighbor->ago == 0) nseen = 0;    // this step's build took the earlier breaks in
+  const size_t npending = special->npending();
+  if (!special_due || special->mode() != HidemSpecial::REBUILD) {
+    nseen = npending;
+    return;
+  }
+  double **v = atom->v;
+  double **f = atom->f;
+  const double dt = update->dt;
+  double stepmax = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    const double m = atom->rmass ? atom->rmass[i] : atom->mass[atom->type[i]];
+    const double vv = std::sqrt(v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+    const double ff = std::sqrt(f[i][0] * f[i][0] + f[i][1] * f[i][1] + f[i][2] * f[i][2]);
+    stepmax = std::fmax(stepmax, dt * vv + 0.5 * dt * dt * ff / m);
+  }
+  double reach_old, touch_old, reach_new, touch_new;
+  special->gaps(0, nseen, reach_old, touch_old);
+  special->gaps(nseen, npending, reach_new, touch_new);
+  nseen = npending;
+  const double local[3] = {stepmax, -std::fmin(reach_old, reach_new), -touch_old};
+  double all[3];
+  MPI_Allreduce(local, all, 3, MPI_DOUBLE, MPI_MAX, world);
+  if (-all[2] < 0.0)
+    error->all(FLERR,
+               "Bond hidem/beam: the particles of a beam broken before step {} touched in it "
+               "before their contact was in the neighbour list (gap {:.3g} m; a bug of the "
+               "rebuild schedule of special_bonds lj 0 coul 0: use coul 1 1 1)",
+               update->ntimestep, -all[2]);
+  if (-all[1] < REACH_SAFETY * 2.0 * all[0]) next_reneighbor = update->ntimestep + 1;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -424,8 +481,9 @@ void FixHidemBeamStore::grow_arrays(int nmax)
 {
   // new rows start zeroed: a zero rest length marks a bond without reference yet
   const int old = ref ? nmax_alloc : 0;
-  memory->grow(ref, nmax, nslot * NDATA, "hidem/beam:ref");
-  for (int i = old; i < nmax; i++) std::fill(ref[i], ref[i] + nslot * NDATA, 0.0);
+  memory->grow(ref, nmax, nslot * NPACK, "hidem/beam:ref");
+  memory->grow(key, nmax, nslot, "hidem/beam:key");
+  for (int i = old; i < nmax; i++) clear_row(i);
   nmax_alloc = nmax;
 }
 
@@ -433,14 +491,82 @@ void FixHidemBeamStore::grow_arrays(int nmax)
 
 void FixHidemBeamStore::copy_arrays(int i, int j, int /*delflag*/)
 {
-  std::memcpy(ref[j], ref[i], sizeof(double) * nslot * NDATA);
+  std::memcpy(ref[j], ref[i], sizeof(double) * nslot * NPACK);
+  std::memcpy(key[j], key[i], sizeof(unsigned int) * nslot);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixHidemBeamStore::clear_row(int i)
+{
+  std::fill(ref[i], ref[i] + nslot * NPACK, 0.0);
+  std::fill(key[i], key[i] + nslot, 0u);
+}
+
+/* ----------------------------------------------------------------------
+   the three components of unit quaternion q other than its largest, signed
+   to make that one positive, into c; returns which one was left out
+------------------------------------------------------------------------- */
+
+static unsigned int pack_quat(const double *q, double *c)
+{
+  int k = 0;
+  for (int d = 1; d < 4; d++)
+    if (std::fabs(q[d]) > std::fabs(q[k])) k = d;
+  const double sign = (q[k] < 0.0) ? -1.0 : 1.0;
+  for (int d = 0, n = 0; d < 4; d++)
+    if (d != k) c[n++] = sign * q[d];
+  return static_cast<unsigned int>(k);
+}
+
+/* ----------------------------------------------------------------------
+   slot m of atom i from and into its users' layout (NDATA values); the
+   partner comes back as its key bits (see TAGBITS)
+------------------------------------------------------------------------- */
+
+void FixHidemBeamStore::get_slot(int i, int m, double *s) const
+{
+  double r0;
+  read_ref(i, m, r0, s + QLO, s + QHI, 1);
+  s[R0] = r0;
+  s[PARTNER] = static_cast<double>(key[i][m] >> 4);
+}
+
+void FixHidemBeamStore::put_slot(int i, int m, const double *s)
+{
+  double *p = &ref[i][m * NPACK];
+  if (!(s[R0] > 0.0)) {    // not formed: a zero slot
+    std::fill(p, p + NPACK, 0.0);
+    key[i][m] = 0u;
+    return;
+  }
+  double q[4];
+  unsigned int drop[2];
+  for (int e = 0; e < 2; e++) {
+    std::copy(s + (e ? QHI : QLO), s + (e ? QHI : QLO) + 4, q);
+    qnormalize(q);
+    drop[e] = pack_quat(q, p + (e ? PHI : PLO));
+  }
+  p[0] = s[R0];
+  const auto partner = static_cast<unsigned int>(static_cast<tagint>(s[PARTNER])) & TAGBITS;
+  key[i][m] = (partner << 4) | (drop[1] << 2) | drop[0];
+}
+
+/* ----------------------------------------------------------------------
+   slot m of atom i from its restart and exchange values (NWIRE)
+------------------------------------------------------------------------- */
+
+void FixHidemBeamStore::put_wire(int i, int m, const double *w)
+{
+  std::copy(w, w + NPACK, &ref[i][m * NPACK]);
+  key[i][m] = static_cast<unsigned int>(w[NPACK]);
 }
 
 /* ---------------------------------------------------------------------- */
 
 void FixHidemBeamStore::set_arrays(int i)
 {
-  std::fill(ref[i], ref[i] + nslot * NDATA, 0.0);
+  clear_row(i);
   // read_data calls this for every atom it made, once their bonds are in
   if (!pending.empty()) apply_pending(i);
 }
@@ -451,8 +577,11 @@ int FixHidemBeamStore::pack_exchange(int i, double *buf)
 {
   const int nb = atom->num_bond[i];
   buf[0] = nb;
-  std::memcpy(&buf[1], ref[i], sizeof(double) * nb * NDATA);
-  return 1 + nb * NDATA;
+  for (int m = 0; m < nb; m++) {
+    std::copy(&ref[i][m * NPACK], &ref[i][m * NPACK] + NPACK, &buf[1 + m * NWIRE]);
+    buf[1 + m * NWIRE + NPACK] = static_cast<double>(key[i][m]);
+  }
+  return 1 + nb * NWIRE;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -461,8 +590,8 @@ int FixHidemBeamStore::unpack_exchange(int nlocal, double *buf)
 {
   const int nb = static_cast<int>(buf[0]);
   set_arrays(nlocal);
-  std::memcpy(ref[nlocal], &buf[1], sizeof(double) * std::min(nb, nslot) * NDATA);
-  return 1 + nb * NDATA;
+  for (int m = 0; m < std::min(nb, nslot); m++) put_wire(nlocal, m, &buf[1 + m * NWIRE]);
+  return 1 + nb * NWIRE;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -471,10 +600,13 @@ int FixHidemBeamStore::pack_restart(int i, double *buf)
 {
   const int nb = atom->num_bond[i];
   // LAMMPS convention: first value is the length of this fix's chunk
-  buf[0] = 2 + nb * NDATA;
+  buf[0] = 2 + nb * NWIRE;
   buf[1] = nb;
-  std::memcpy(&buf[2], ref[i], sizeof(double) * nb * NDATA);
-  return 2 + nb * NDATA;
+  for (int m = 0; m < nb; m++) {
+    std::copy(&ref[i][m * NPACK], &ref[i][m * NPACK] + NPACK, &buf[2 + m * NWIRE]);
+    buf[2 + m * NWIRE + NPACK] = static_cast<double>(key[i][m]);
+  }
+  return 2 + nb * NWIRE;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -488,15 +620,20 @@ void FixHidemBeamStore::unpack_restart(int nlocal, int nth)
   const int nb = static_cast<int>(extra[nlocal][m + 1]);
   const double *in = &extra[nlocal][m + 2];
   set_arrays(nlocal);
-  const int per = (nb > 0) ? (len - 2) / nb : NDATA;
-  if (per == NDATA) {
-    std::memcpy(ref[nlocal], in, sizeof(double) * std::min(nb, nslot) * NDATA);
-  } else if (per == NDATA_AXES && len - 2 == nb * NDATA_AXES) {
+  int per = (nb > 0) ? (len - 2) / nb : NWIRE;
+  const int nk = std::min(nb, nslot);
+  if (len - 2 != nb * per) per = -1;
+  if (per == NWIRE) {
+    for (int k = 0; k < nk; k++) put_wire(nlocal, k, in + k * NWIRE);
+  } else if (per == NDATA) {
+    // the plugin's layout before packing: whole quaternions, partner as a double
+    for (int k = 0; k < nk; k++) put_slot(nlocal, k, in + k * NDATA);
+  } else if (per == NDATA_AXES) {
     // an earlier version's layout: each end's axes a, b become its quaternion
-    for (int k = 0; k < std::min(nb, nslot); k++) {
+    for (int k = 0; k < nk; k++) {
       const double *o = in + k * NDATA_AXES;
-      double *s = &ref[nlocal][k * NDATA];
       if (!(o[R0] > 0.0)) continue;    // not formed yet: stays zero
+      double s[NDATA];
       s[R0] = o[R0];
       s[PARTNER] = o[PARTNER];
       for (int e = 0; e < 2; e++) {
@@ -505,6 +642,7 @@ void FixHidemBeamStore::unpack_restart(int nlocal, int nth)
         cross3(a, b, c);
         qfromcolumns(a, b, c, s + (e ? QHI : QLO));
       }
+      put_slot(nlocal, k, s);
     }
   } else {
     error->one(FLERR,
@@ -518,14 +656,14 @@ void FixHidemBeamStore::unpack_restart(int nlocal, int nth)
 
 int FixHidemBeamStore::size_restart(int i)
 {
-  return 2 + atom->num_bond[i] * NDATA;
+  return 2 + atom->num_bond[i] * NWIRE;
 }
 
 /* ---------------------------------------------------------------------- */
 
 int FixHidemBeamStore::maxsize_restart()
 {
-  return 2 + nslot * NDATA;
+  return 2 + nslot * NWIRE;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -555,7 +693,7 @@ void FixHidemBeamStore::restart(char *buf)
 
 double FixHidemBeamStore::memory_usage()
 {
-  return static_cast<double>(atom->nmax) * nslot * NDATA * sizeof(double) +
+  return static_cast<double>(atom->nmax) * nslot * (NPACK * sizeof(double) + sizeof(unsigned int)) +
       records.capacity() * sizeof(double);
 }
 
@@ -594,14 +732,15 @@ int FixHidemBeamStore::data_record(int i, int m, double *row) const
   const tagint self = atom->tag[i], other = atom->bond_atom[i][m];
   if (!force->newton_bond && other < self) return 0;
   const int type = atom->bond_type[i][m];
-  const double *s = &ref[i][m * NDATA];
-  const bool formed = s[R0] > 0.0 && s[PARTNER] == static_cast<double>(other);
+  double s[NDATA];
+  get_slot(i, m, s);
+  const bool is_formed = formed(i, m, other);
   row[0] = static_cast<double>(self);
   row[1] = static_cast<double>(other);
   row[2] = type;
-  row[3] = formed ? s[R0] : 0.0;
+  row[3] = is_formed ? s[R0] : 0.0;
   for (int k = 4; k < NDATACOL; k++) row[k] = (k == 4 || k == 8) ? 1.0 : 0.0;
-  if (!formed || type == 0) return 1;
+  if (!is_formed || type == 0) return 1;
 
   const int j = atom->map(other);
   if (j < 0)
@@ -826,7 +965,7 @@ void FixHidemBeamStore::apply_pending(int i)
     if (type != 0) {
       for (int k = 0; k < num_bond[i] && m < 0; k++)
         if (atom->bond_atom[i][k] == other && std::abs(atom->bond_type[i][k]) == std::abs(type) &&
-            ref[i][k * NDATA + PARTNER] == 0.0)
+            key[i][k] == 0u)
           m = k;
       if (m < 0)
         error->one(FLERR,
@@ -846,8 +985,7 @@ void FixHidemBeamStore::apply_pending(int i)
       atom->bond_atom[i][m] = other;
       num_bond[i]++;
     }
-    double *s = &ref[i][m * NDATA];
-    std::fill(s, s + NDATA, 0.0);
+    double s[NDATA] = {0.0};
     const double L0 = rec[r + 2];
     if (L0 > 0.0) {
       s[R0] = L0;
@@ -860,6 +998,7 @@ void FixHidemBeamStore::apply_pending(int i)
         qnormalize(q);
       }
     }
+    put_slot(i, m, s);
   }
   pending.erase(it);
 }

@@ -17,6 +17,7 @@
 
 #include "fix.h"
 
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <unordered_map>
@@ -26,14 +27,26 @@ namespace LAMMPS_NS {
 
 class FixHidemBeamStore : public Fix {
  public:
-  // layout of one bond slot: rest length (0 = not initialised yet), partner
-  // tag, then for the lower-tag and the higher-tag end the bond frame (chord
-  // a, perpendicular b, c = a x b) in that particle's body frame, as the unit
-  // quaternion (w x y z) whose rotation matrix has the columns a, b, c
+  // a bond slot as its users see it (get_slot/put_slot): rest length (0 = not
+  // initialised yet), partner tag, then for the lower-tag and the higher-tag
+  // end the bond frame (chord a, perpendicular b, c = a x b) in that
+  // particle's body frame, as the unit quaternion (w x y z) whose rotation
+  // matrix has the columns a, b, c
   static constexpr int NDATA = 10;
   static constexpr int R0 = 0, PARTNER = 1, QLO = 2, QHI = 6;
-  // restart files of earlier plugin versions hold axes a and b of each end
-  // instead (14 values per slot): still read
+  // as it is kept (48 + 4 bytes instead of 80): NPACK doubles, the rest length
+  // and each end's quaternion as its three components other than its largest
+  // one, the quaternion's sign chosen to make that one positive (q and -q are
+  // the same rotation); the dropped one is sqrt(1 - the others' squares), at
+  // least 1/2, so it comes back to rounding (1e-16). Plus one key: bits 0-1
+  // and 2-3 which component each end dropped, bits 4-31 the partner's tag
+  // (its low 28 bits: exact up to 268,435,455 atoms, a check beyond)
+  static constexpr int NPACK = 7, PLO = 1, PHI = 4;
+  static constexpr unsigned int TAGBITS = 0x0FFFFFFFu;
+  // restart and exchange values per slot: NPACK and the key
+  static constexpr int NWIRE = NPACK + 1;
+  // restart files of earlier plugin versions: the unpacked slot (NDATA values
+  // a slot), or axes a and b of each end (14 values a slot): both still read
   static constexpr int NDATA_AXES = 14, ALO_AXES = 2, AHI_AXES = 8;
   // one break record: step, tag_lo, tag_hi, x, y, z, strain, dtheta,
   // tension term / (eps_c L0), rotation term / (eps_c L0), bond type
@@ -83,9 +96,65 @@ class FixHidemBeamStore : public Fix {
   double memory_usage() override;
 
   // used by BondHidemBeam
-  double *slot(int i, int m) { return &ref[i][m * NDATA]; }
-  const double *base() const { return ref ? ref[0] : nullptr; }    // rows are contiguous
-  int nslot_per_atom() const { return nslot; }
+  void get_slot(int i, int m, double *s) const;
+  void put_slot(int i, int m, const double *s);
+  // slot m of local atom i holds a formed beam to the atom with this tag
+  bool formed(int i, int m, tagint partner) const
+  {
+    return ref[i][m * NPACK] > 0.0 &&
+        (key[i][m] >> 4) == (static_cast<unsigned int>(partner) & TAGBITS);
+  }
+  // the kernel's gather: rest length and both end frames of slot m of atom i
+  // (component c of qlo at qlo[c * stride])
+  void read_ref(int i, int m, double &r0, double *qlo, double *qhi, int stride) const
+  {
+    const double *p = &ref[i][m * NPACK];
+    const unsigned int k = key[i][m];
+    r0 = p[0];
+    unpack_quat(p + PLO, k & 3u, qlo, stride);
+    unpack_quat(p + PHI, (k >> 2) & 3u, qhi, stride);
+  }
+  static void unpack_quat(const double *c, unsigned int drop, double *q, int stride)
+  {
+    const double d = std::sqrt(std::fmax(0.0, 1.0 - c[0] * c[0] - c[1] * c[1] - c[2] * c[2]));
+    q[0] = (drop == 0) ? d : c[0];
+    q[stride] = (drop == 0) ? c[0] : ((drop == 1) ? d : c[1]);
+    q[2 * stride] = (drop <= 1) ? c[1] : ((drop == 2) ? d : c[2]);
+    q[3 * stride] = (drop == 3) ? d : c[2];
+  }
+  // the same for a block: first the packed values of slot m of atom i (the
+  // three kept components of each end at rows 0-2 of qlo/qhi, component c of
+  // entry k at q[c * stride + k], and which one each dropped), then
+  // unpack_block over the block's n entries (a loop the compiler vectorises)
+  void read_packed(int i, int m, double &r0, double *qlo, double *qhi, int stride, double &droplo,
+                   double &drophi) const
+  {
+    const double *p = &ref[i][m * NPACK];
+    const unsigned int k = key[i][m];
+    r0 = p[0];
+    for (int c = 0; c < 3; c++) {
+      qlo[c * stride] = p[PLO + c];
+      qhi[c * stride] = p[PHI + c];
+    }
+    droplo = static_cast<double>(k & 3u);
+    drophi = static_cast<double>((k >> 2) & 3u);
+  }
+  static void unpack_block(double *q, const double *drop, int n, int stride)
+  {
+    double *q0 = q, *q1 = q + stride, *q2 = q + 2 * stride, *q3 = q + 3 * stride;
+#if defined(_OPENMP) || defined(HIDEM_OMP_SIMD)
+#pragma omp simd
+#endif
+    for (int k = 0; k < n; k++) {
+      const double c0 = q0[k], c1 = q1[k], c2 = q2[k], dr = drop[k];
+      const double dd = 1.0 - c0 * c0 - c1 * c1 - c2 * c2;
+      const double d = std::sqrt(dd > 0.0 ? dd : 0.0);
+      q0[k] = (dr == 0.0) ? d : c0;
+      q1[k] = (dr == 0.0) ? c0 : ((dr == 1.0) ? d : c1);
+      q2[k] = (dr <= 1.0) ? c1 : ((dr == 2.0) ? d : c2);
+      q3[k] = (dr == 3.0) ? d : c2;
+    }
+  }
   void record_break(const double *rec, int tension_dominated);
   void open_log(const std::string &file, int every);
   void note_rise(double rise, const double *info);
@@ -97,7 +166,8 @@ class FixHidemBeamStore : public Fix {
  private:
   int nslot;                      // bond slots per atom (atom->bond_per_atom)
   int nmax_alloc;                 // rows allocated in ref
-  double **ref;                   // per-atom reference data, nslot * NDATA per atom
+  double **ref;                   // per-atom reference data, nslot * NPACK per atom
+  unsigned int **key;             // per-atom slot keys (partner and dropped components)
   bigint nbreak[3];               // global: all, tension-dominated, rotation-dominated
   bigint nlocal_new[3];           // local breaks not yet summed into nbreak
   bigint nstep_breaks;            // global breaks in the last completed step
@@ -140,12 +210,16 @@ class FixHidemBeamStore : public Fix {
   // the 1-2 special lists without the broken beams (contacts of intact beams
   // censored by special_bonds lj 0): updated in the step after breaks
   class HidemSpecial *special;
-  bool special_due;    // breaks in the last step, not yet in the special lists
+  bool special_due;    // breaks since the last update, not yet in the special lists
+  size_t nseen;        // pending breaks of earlier steps (the rest are this step's)
+  void schedule_rebuild();
 
   void sync_counts();
   void stop_overshoot(bigint nbreaks);
   void flush_log();
   void resize_slots(int);
+  void clear_row(int i);
+  void put_wire(int i, int m, const double *w);
 };
 
 }    // namespace LAMMPS_NS

@@ -8,10 +8,14 @@
 
 #include "atom.h"
 #include "comm.h"
+#include "domain.h"
 #include "error.h"
 #include "force.h"
 #include "neigh_list.h"
 #include "neighbor.h"
+#include "pair.h"
+
+#include <cmath>
 
 using namespace LAMMPS_NS;
 
@@ -85,6 +89,35 @@ void HidemSpecial::update(bool flags)
       if (i < 0 || i >= nlocal) continue;
       if (drop(i, partner) && flags) unflag(i, partner);
     }
+}
+
+/* ----------------------------------------------------------------------
+   how close this rank's broken pairs (not in the contact lists yet) are to
+   their pair cutoff and to touching (see hidem_special.h)
+------------------------------------------------------------------------- */
+
+void HidemSpecial::gaps(size_t from, size_t to, double &reach, double &touch) const
+{
+  reach = touch = HUGE_VAL;
+  double **x = atom->x;
+  double *radius = atom->radius;
+  int *type = atom->type;
+  double **cutsq = force->pair->cutsq;
+  for (size_t k = from; k < to; k++) {
+    const int i = atom->map(pending[2 * k]);
+    int j = atom->map(pending[2 * k + 1]);
+    if (i < 0 || j < 0) {    // cannot tell how close: rebuild
+      reach = -HUGE_VAL;
+      continue;
+    }
+    j = domain->closest_image(i, j);
+    const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+    const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const double cut = cutsq ? std::sqrt(cutsq[type[i]][type[j]]) : force->pair->cutforce;
+    const double contact = radius ? std::fmin(cut, radius[i] + radius[j]) : cut;
+    reach = std::fmin(reach, r - cut);
+    touch = std::fmin(touch, r - contact);
+  }
 }
 
 /* ----------------------------------------------------------------------

@@ -9,8 +9,12 @@
    pair into the contact neighbour list for the next step:
      - weights lj 0 coul 1 (pairs in the list, flagged as 1-2): the flag of
        the pair's entry is cleared in the lists (no rebuild);
-     - weights lj 0 coul 0 (pairs not in the list): a neighbour-list build is
-       forced in the next step, after the special lists are updated.
+     - weights lj 0 coul 0 (pairs not in the list): the special lists are
+       updated before the next neighbour-list build, and a build is forced
+       in the next step only if a broken pair may come within its pair
+       cutoff by then (min_gap against the largest step of any particle);
+       until the build no broken pair can touch, so the contacts are the
+       same as if the pair had been in the list all along.
    Broken beams that a restart or data file brings back (type 0, which
    LAMMPS's special build counts as bonds) are taken out at each run's setup.
    Nothing is done without a pair style or with a 1-2 lj weight of 1; the
@@ -49,6 +53,13 @@ class HidemSpecial : protected Pointers {
   // caller knows from its step sums that there were some): special lists,
   // and with `flags` the entries of the built neighbour lists
   void update(bool flags);
+  // REBUILD mode, this rank's broken pairs not in the contact lists yet,
+  // pending[2 from .. 2 to): the smallest centre distance less the pair
+  // cutoff of their types (reach), and less the distance at which they
+  // touch, the smaller of that cutoff and their two radii (touch);
+  // +HUGE_VAL if there is none; reach -HUGE_VAL if a pair's atom is not here
+  void gaps(size_t from, size_t to, double &reach, double &touch) const;
+  size_t npending() const { return pending.size() / 2; }
   // pairs taken out of special lists by this rank in this run (diagnostics)
   bigint removed() const { return nremoved; }
 
