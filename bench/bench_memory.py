@@ -100,7 +100,8 @@ def main() -> int:
         "## Memory per particle: where it goes",
         "",
         f"{cpu_model()}, 1 rank; LAMMPS's count after setting up the settling run of the sea-ice scene at L x L "
-        "(bytes per particle). Contacts = the deck less no pair style; references = no pair style less "
+        "(bytes per particle). The decks' special_bonds lj 0 1 1 coul 0 1 1 (bonded pairs out of the contact "
+        "list). Contacts = the deck less no pair style; references = no pair style less "
         "bond_style zero; the rest = LAMMPS's per-atom arrays, the bond list and the bins.",
         "",
         "| L (m) | particles | deck | contacts | beam references | the rest | with coul 1 1 1 "

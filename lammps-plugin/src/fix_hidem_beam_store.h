@@ -208,7 +208,8 @@ class FixHidemBeamStore : public Fix {
   void check_data_read();
 
   // the 1-2 special lists without the broken beams (contacts of intact beams
-  // censored by special_bonds lj 0): updated in the step after breaks
+  // censored by special_bonds lj 0): updated in the step after breaks (coul 1)
+  // or just before the next neighbour-list build (coul 0; see schedule_rebuild)
   class HidemSpecial *special;
   bool special_due;    // breaks since the last update, not yet in the special lists
   size_t nseen;        // pending breaks of earlier steps (the rest are this step's)
