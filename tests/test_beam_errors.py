@@ -62,6 +62,17 @@ def test_bad_bond_style_args(tmp_path, args, needle):
     assert err is not None and needle in err
 
 
+def test_too_many_bond_slots_per_atom_are_refused(tmp_path):
+    """The bond list's slot index is one byte: 255 slots a particle (bonds per atom
+    with extra/bond/per/atom) are refused by name, 254 run."""
+    for extra, ok in ((254, True), (255, False)):
+        deck = pair_commands((0, 0, 0), (1, 0, 0)).replace("extra/bond/per/atom 4", f"extra/bond/per/atom {extra}")
+        proc = run_lmp(deck + "run 0\n", tmp_path, check=False)
+        assert (proc.returncode == 0) == ok, (extra, lammps_error(proc.stdout))
+        if not ok:
+            assert "255 bond slots per atom" in lammps_error(proc.stdout) and "at most 254" in lammps_error(proc.stdout)
+
+
 def test_missing_comm_modify_vel(tmp_path):
     deck = _coeff_deck("1 1e9 0.3 0.6 2e-4 0.35").replace("comm_modify vel yes", "")
     proc = run_lmp(deck, tmp_path, check=False)
