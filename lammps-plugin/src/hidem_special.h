@@ -6,13 +6,14 @@
    pair style leaves a beam's two particles out while the beam holds. When a
    beam breaks, this class takes each end out of the other's special list
    (collectively: the other end may live on another MPI rank) and brings the
-   pair into the contact neighbour list for the next step:
+   pair into the contact neighbour list by the step its particles may touch:
      - weights lj 0 coul 1 (pairs in the list, flagged as 1-2): the flag of
        the pair's entry is cleared in the lists (no rebuild);
      - weights lj 0 coul 0 (pairs not in the list): the special lists are
        updated before the next neighbour-list build, and a build is forced
        in the next step only if a broken pair may come within its pair
-       cutoff by then (min_gap against the largest step of any particle);
+       cutoff by then (gaps, against the largest step of any particle, in
+       FixHidemBeamStore::schedule_rebuild);
        until the build no broken pair can touch, so the contacts are the
        same as if the pair had been in the list all along.
    Broken beams that a restart or data file brings back (type 0, which
