@@ -104,25 +104,16 @@ class FixHidemBeamStore : public Fix {
     return ref[i][m * NPACK] > 0.0 &&
         (key[i][m] >> 4) == (static_cast<unsigned int>(partner) & TAGBITS);
   }
-  // the kernel's gather: rest length and both end frames of slot m of atom i
-  // (component c of qlo at qlo[c * stride])
+  // rest length and both end frames of slot m of atom i, unpacked (one entry:
+  // single() and the data files; component c of qlo at qlo[c * stride])
   void read_ref(int i, int m, double &r0, double *qlo, double *qhi, int stride) const
   {
-    const double *p = &ref[i][m * NPACK];
-    const unsigned int k = key[i][m];
-    r0 = p[0];
-    unpack_quat(p + PLO, k & 3u, qlo, stride);
-    unpack_quat(p + PHI, (k >> 2) & 3u, qhi, stride);
+    double drop[2];
+    read_packed(i, m, r0, qlo, qhi, stride, drop[0], drop[1]);
+    unpack_block(qlo, &drop[0], 1, stride);
+    unpack_block(qhi, &drop[1], 1, stride);
   }
-  static void unpack_quat(const double *c, unsigned int drop, double *q, int stride)
-  {
-    const double d = std::sqrt(std::fmax(0.0, 1.0 - c[0] * c[0] - c[1] * c[1] - c[2] * c[2]));
-    q[0] = (drop == 0) ? d : c[0];
-    q[stride] = (drop == 0) ? c[0] : ((drop == 1) ? d : c[1]);
-    q[2 * stride] = (drop <= 1) ? c[1] : ((drop == 2) ? d : c[2]);
-    q[3 * stride] = (drop == 3) ? d : c[2];
-  }
-  // the same for a block: first the packed values of slot m of atom i (the
+  // read_ref for a block: first the packed values of slot m of atom i (the
   // three kept components of each end at rows 0-2 of qlo/qhi, component c of
   // entry k at q[c * stride + k], and which one each dropped), then
   // unpack_block over the block's n entries (a loop the compiler vectorises)
