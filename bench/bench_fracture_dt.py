@@ -30,6 +30,8 @@ values is a result only where it exceeds both standard errors.
         --values 2e-4 5e-5 --set floating=false --strain-max 0.004 --out bench/fracture_rate_dry.md
     python bench/bench_fracture_dt.py --size demo --seeds 1 2 --vary lattice_orientation \
         --values cube diagonal --strain-max 0.008 --out bench/fracture_orientation_demo.md
+    python bench/bench_fracture_dt.py --size demo --seeds 1 2 --vary L \
+        --values 50 100 200 --strain-max 0.006 --out bench/fracture_size_demo.md
 
 (35 minutes on 2 cores for the first; its table is kept in
 bench/fracture_dt_demo.md). ``make bench`` runs the tiny scene to its first
@@ -99,12 +101,17 @@ def _reference(values: list) -> float | str:
     return min(values) if all(isinstance(v, float) for v in values) else values[0]
 
 
+def _settings(vary: str, value: float | str) -> list[str]:
+    """The ``name=value`` settings of one value of the swept parameter (``L``: both lx and ly)."""
+    text = repr(value) if isinstance(value, float) else value
+    return [f"lx={text}", f"ly={text}"] if vary == "L" else [f"{vary}={text}"]
+
+
 def run_one(args, value: float | str, seed: int) -> dict:
     """Run (or read back) one member of the sweep; its metrics."""
     folder = Path(args.work) / f"{args.preset}-{args.size}{_tag(args)}-{args.vary}{_name(value)}-seed{seed}"
     scene = preset(args.preset, args.size, seed=seed, strain_max=args.strain_max, checkpoints=(0.01,))
-    setting = f"{args.vary}={value!r}" if isinstance(value, float) else f"{args.vary}={value}"
-    scene = scene.with_settings([*args.set, setting])
+    scene = scene.with_settings([*args.set, *_settings(args.vary, value)])
     log = folder / "log.lammps"
     if not (args.resume and log.exists() and "\nDONE step" in log.read_text()):
         info = write_scene(scene, folder, replace=True)
@@ -203,6 +210,7 @@ def _fmt(v: float | str, se: float | None = None) -> str:
 MEANING = {
     "safety": "the time step over the beams' Verlet bound (pyhidem's default 0.7)",
     "strain_rate": "the loading rate (1/s)",
+    "L": "the slab's footprint L x L (m; lx = ly = L, the thickness and d0 the preset's)",
     "lattice_orientation": "the FCC lattice's axes (cube: along x, y, z; diagonal: turned 45 degrees about z)",
 }
 
@@ -251,7 +259,9 @@ def main(argv=None) -> int:
     ap.add_argument("--size", default="demo")
     ap.add_argument("--strain-max", type=float, default=0.004)
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
-    ap.add_argument("--vary", default="safety", help="the scene parameter swept (a field of Scene)")
+    ap.add_argument(
+        "--vary", default="safety", help="the scene parameter swept (a field of Scene, or L: the footprint L x L)"
+    )
     ap.add_argument(
         "--values", type=_value, nargs="+", default=[0.7, 0.35, 0.175], help="numbers, or words (cube diagonal)"
     )
