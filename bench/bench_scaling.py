@@ -75,22 +75,54 @@ def _loop_run(folder: Path, ranks: int) -> tuple[float, int, int, float]:
     return float(t), int(procs), int(steps), mem
 
 
-def measure(L: float, ranks: int, tmp: Path, settle: int = 20, steps: int = 300) -> dict:
-    info = write_scene(_scene(L, 1e-6), tmp / f"L{L:g}_{ranks}")
+def measure(L: float, ranks: list[int], tmp: Path, settle: int = 20, steps: int = 300, rounds: int = 1) -> list[dict]:
+    """One row per rank count for the L x L scene: its ranks run in turn, ``rounds``
+    times (1, 2, 1, 2, ... on one data file), each row from its fastest round; every
+    round's loop core-seconds kept (``rounds_core_s``), so that a speedup can be read
+    pairwise, round by round, on this shared machine."""
+    info = write_scene(_scene(L, 1e-6), tmp / f"L{L:g}")
     deck = (info.folder / "in.lammps").read_text()
     (info.folder / "in.bench").write_text(timed_deck(deck, settle, steps))
-    t, procs, n_steps, mb = _loop_run(info.folder, ranks)
+    runs = {r: [] for r in ranks}
+    for _ in range(rounds):
+        for r in ranks:
+            runs[r].append(_loop_run(info.folder, r))
+            print(f"L = {L:g} m, {r} rank(s): loop {runs[r][-1][0]:.2f} s", flush=True)
     (info.folder / "ice.data").unlink()  # the data files of 1e6 particles are 200 MB each
     n = info.n_atoms
-    return {
-        "L_m": L,
-        "particles": n,
-        "ranks": ranks,
-        "steps": n_steps,
-        "loop_core_s": t * procs,
-        "atom_steps_per_core_s": n * n_steps / (t * procs),
-        "bytes_per_particle": mb * ranks * 1048576 / n,  # LAMMPS prints Mbytes of 2^20
-    }
+    rows = []
+    for r in ranks:
+        t, procs, n_steps, mb = min(runs[r])
+        rows.append(
+            {
+                "L_m": L,
+                "particles": n,
+                "ranks": r,
+                "steps": n_steps,
+                "loop_core_s": t * procs,
+                "atom_steps_per_core_s": n * n_steps / (t * procs),
+                "bytes_per_particle": mb * r * 1048576 / n,  # LAMMPS prints Mbytes of 2^20
+                "rounds_core_s": [run[0] * run[1] for run in runs[r]],
+            }
+        )
+    return rows
+
+
+def speedups(rows: list[dict]) -> list[str]:
+    """Per size, the speedup of each rank count over 1 rank in each round (loop time
+    of 1 rank over that of n ranks, the runs of one round being neighbours in time)."""
+    out = []
+    for L in sorted({r["L_m"] for r in rows}):
+        one = [r for r in rows if r["L_m"] == L and r["ranks"] == 1 and r.get("rounds_core_s")]
+        for r in rows:
+            if not one or r["L_m"] != L or r["ranks"] == 1 or not r.get("rounds_core_s"):
+                continue
+            pairs = zip(one[0]["rounds_core_s"], r["rounds_core_s"])
+            ratios = ", ".join(f"{a / (b / r['ranks']):.2f}x" for a, b in pairs)
+            out.append(
+                f"L = {L:g} m ({r['particles']:,} particles), {r['ranks']} ranks against 1, round by round: {ratios}"
+            )
+    return out
 
 
 def main(argv=None) -> int:
@@ -99,6 +131,7 @@ def main(argv=None) -> int:
     ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--steps", type=int, default=300, help="steps of the loading run that is timed")
     ap.add_argument("--settle", type=int, default=20, help="steps of the settling run before it (not timed)")
+    ap.add_argument("--rounds", type=int, default=1, help="runs of each rank count, interleaved (the fastest is kept)")
     ap.add_argument(
         "--merge", action="store_true", help="add the rows to pyhidem/cost_model.json's (same sizes replaced)"
     )
@@ -107,9 +140,7 @@ def main(argv=None) -> int:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for L in args.sizes:
-            for r in args.ranks:
-                rows.append(measure(L, r, Path(tmp), args.settle, args.steps))
-                print(rows[-1], flush=True)
+            rows += measure(L, args.ranks, Path(tmp), args.settle, args.steps, args.rounds)
     when = datetime.date.today().isoformat()
     if args.merge and COST_MODEL.is_file():
         new = {(r["particles"], r["ranks"]) for r in rows}
@@ -120,7 +151,8 @@ def main(argv=None) -> int:
         "",
         f"{when}, {cpu_model()}. The sea-ice compression scene (d0 = 2 m, 10 m thick, the study's rate) at L x L; "
         f"throughput = the first {args.steps} steps of the loading (fracture on) times the particles over LAMMPS's "
-        "loop time times the ranks (set-up, data file and settling outside it).",
+        "loop time times the ranks (set-up, data file and settling outside it); "
+        f"the rank counts of a size run in turn, {args.rounds} round(s), the fastest kept.",
         "",
         "| L (m) | particles | ranks | atom-steps per core-second | memory per particle (bytes) |",
         "|---|---|---|---|---|",
@@ -130,6 +162,7 @@ def main(argv=None) -> int:
         f"{r['bytes_per_particle']:.0f} |"
         for r in rows
     ]
+    lines += ["", *(f"- {line}" for line in speedups(rows))]
     write_report(HERE / "out" / "scaling.md", "\n".join(lines))
     if not args.no_model:
         COST_MODEL.write_text(json.dumps({"measured": f"{when}, {cpu_model()}", "rows": rows}, indent=1) + "\n")
