@@ -192,3 +192,55 @@ run 0 post no
     ka = E_ICE * W**2 / 1.0
     assert abs(fax) == pytest.approx(ka * 2e-4, rel=1e-6)
     assert fsh < 1e-6 * abs(fax)
+
+
+TALLY_COLS = ["c_pb"] + [f"c_pg[{k}]" for k in range(1, 7)]
+
+
+@pytest.mark.parametrize("ranks,newton", [(1, "on"), (2, "on"), (2, "off")])
+def test_global_tallies_match_the_per_atom_ones(tmp_path, ranks, newton):
+    """The bond style sums the global energy and virial itself when no
+    per-atom tally is asked for (ev_tally_xyz otherwise): on a deformed FCC
+    block (every particle moved up to 2 cm and turned at random after its
+    beams formed), compute pe bond and compute pressure NULL bond agree to
+    1e-12 between a step without per-atom computes and one with them, and
+    there the per-atom sums (pe/atom, stress/atom) give the same energy and
+    virial; with beams shared across 2 ranks and newton_bond off, each rank
+    counts half of a shared beam."""
+    from beamutil import fcc_commands
+    from conftest import read_thermo, run_lmp
+
+    cols = " ".join(TALLY_COLS)
+    sums = " ".join(f"c_ss[{k}]" for k in range(1, 7))
+    deck = (
+        fcc_commands(4, 3, 2, newton=newton)
+        + f"""
+run 0 post no
+displace_atoms all random 0.02 0.02 0.02 4711 units box
+set group all quat/random 1234
+compute pb all pe bond
+compute pg all pressure NULL bond
+thermo_style custom step {cols} vol
+thermo_modify format float %.17g
+run 0 post no
+compute sa all stress/atom NULL bond
+compute ea all pe/atom bond
+compute ss all reduce sum c_sa[1] c_sa[2] c_sa[3] c_sa[4] c_sa[5] c_sa[6]
+compute es all reduce sum c_ea
+thermo_style custom step {cols} c_es {sums} vol
+thermo_modify format float %.17g
+run 0 post no
+"""
+    )
+    run_lmp(deck, tmp_path, np_=ranks)
+    blocks = read_thermo((tmp_path / "log.lammps").read_text())
+    glob, peratom = blocks[-2], blocks[-1]
+    assert abs(glob["c_pb"][0]) > 1.0  # the block is deformed: J of bond energy
+    scale = max(abs(glob[c][0]) for c in TALLY_COLS[1:])  # Pa: the largest virial pressure
+    assert glob["c_pb"][0] == pytest.approx(peratom["c_pb"][0], rel=1e-12)
+    for c in TALLY_COLS[1:]:
+        assert glob[c][0] == pytest.approx(peratom[c][0], rel=1e-12, abs=1e-12 * scale)
+    assert peratom["c_es"][0] == pytest.approx(peratom["c_pb"][0], rel=1e-12)
+    vol = peratom["Volume"][0]
+    for k in range(1, 7):  # stress/atom is minus the virial per atom (pressure x volume)
+        assert -peratom[f"c_ss[{k}]"][0] / vol == pytest.approx(peratom[f"c_pg[{k}]"][0], rel=1e-10, abs=1e-12 * scale)

@@ -408,9 +408,16 @@ void BondHidemBeam::kernel_t(int nb, int base, const double *HIDEM_RESTRICT xb,
     // mode: the signed term dL is never larger, so this flags every bond that
     // can break under either rule (a superset, no per-type branch)
     const double crit = (dL > 0.0 ? dL : 0.0) + al_[t] * ths - ec_[t] * L0;
-    o.brk[k] = (brk_[t] != 0) & ((crit > 0.0) | (cs <= 0.99));
-    // any NaN or Inf in the bond's output makes this non-finite
-    o.chk[k] = fhx + fhy + fhz + tlx + tly + tlz + thx + thy + thz + en;
+    const int brk = (brk_[t] != 0) & ((crit > 0.0) | (cs <= 0.99));
+    o.brk[k] = brk;
+    // any NaN or Inf in the bond's output makes chk non-finite (chk - chk is
+    // then NaN, never 0); a beam stretched to 3x or squeezed to 1/3 of its
+    // rest length is not ice any more. Either sends the bond to the scatter's
+    // checks, which name it: the common bond takes no branch there
+    const double chk = fhx + fhy + fhz + tlx + tly + tlz + thx + thy + thz + en;
+    o.chk[k] = chk;
+    const int bad = !(chk - chk == 0.0) | (L > 3.0 * L0) | (3.0 * L < L0);
+    o.att[k] = brk | bad;
   }
 }
 
@@ -576,6 +583,9 @@ void BondHidemBeam::compute(int eflag, int vflag)
   const double *vb = damping ? atom->v[0] : xb;
   const double *wb = damping ? atom->omega[0] : xb;
   const double *qbase = quat[0];
+  // per-atom tallies go through ev_tally_xyz, the global ones are summed here
+  const int peratom = eflag_atom || vflag_atom;
+  double esum = 0.0, vsum[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
 
   for (int n0 = 0; n0 < nbondlist; n0 += BLOCK) {
     const int n1 = (n0 + BLOCK < nbondlist) ? n0 + BLOCK : nbondlist;
@@ -620,97 +630,132 @@ void BondHidemBeam::compute(int eflag, int vflag)
     FixHidemBeamStore::unpack_block(&bref[LQHI][0], bdrop[1], nb, BLOCK);
     kernel(nb, 0, xb, vb, wb, qbase, damping);
 
-    // scatter: fracture, checks, forces, tallies
+    // scatter: forces and tallies; fracture and checks only for the bonds
+    // the kernel sent there (att)
     for (int k = 0; k < nb; k++) {
       const int n = n0 + k;
       const int type = bondlist[n][2];
       if (type <= 0) continue;
+      if (out.att[k] && attend(k, n, type, can_break, qbase)) continue;    // it broke
       const int ilo = blo[k], ihi = bhi[k];
-      const int i1 = bondlist[n][0], i2 = bondlist[n][1];
-      const double L0 = out.l0[k];
-
-      // fracture: dL + alpha |dtheta| > eps_c L0 (tension signed; max(dL,0)
-      // with tension positive), in the step it happens
-      if (can_break && out.brk[k]) {
-        const double dtheta = block_dtheta(k, 0, type, qbase);
-        const double tension = (tensmode[type] == TENSION_POSITIVE && out.dl[k] < 0.0) ? 0.0
-                                                                                       : out.dl[k];
-        const double limit = eps_crit[type] * L0;
-        const double rot_term = alpha[type] * dtheta;
-        if (tension + rot_term > limit) {
-          bondlist[n][2] = 0;
-          const int m1 = find_slot(i1, i2, type);    // rare: look the slot up afresh
-          if (m1 >= 0) bond_type[i1][m1] = 0;
-          if (i2 < nlocal) {
-            const int m2 = find_slot(i2, i1, type);
-            if (m2 >= 0) bond_type[i2][m2] = 0;
-          }
-          // count once: the owner with newton_bond on, the lower tag without
-          if (newton_bond || i2 < nlocal || tag[i1] < tag[i2]) {
-            const double rec[FixHidemBeamStore::NRECORD] = {static_cast<double>(update->ntimestep),
-                                                            static_cast<double>(tag[ilo]),
-                                                            static_cast<double>(tag[ihi]),
-                                                            x[ilo][0] + 0.5 * out.r[0][k],
-                                                            x[ilo][1] + 0.5 * out.r[1][k],
-                                                            x[ilo][2] + 0.5 * out.r[2][k],
-                                                            out.dl[k] / L0,
-                                                            dtheta,
-                                                            tension / limit,
-                                                            rot_term / limit,
-                                                            static_cast<double>(type)};
-            store->record_break(rec, tension >= rot_term);
-            store->note_break(tag[ilo], tag[ihi]);
-            // how far the criterion rose in this one step: the time-step check
-            const double info[FixHidemBeamStore::NRISE - 1] = {
-                static_cast<double>(tag[ilo]), static_cast<double>(tag[ihi]),
-                static_cast<double>(type), (tension + rot_term) / limit,
-                verlet_bound(type, L0, ilo, ihi)};
-            store->note_rise(step_rise(k, type) / limit, info);
-          }
-          continue;
-        }
-      }
-
-      // an intact beam stretched to 3x or squeezed to 1/3 of its rest length
-      // is not ice any more: the integration has gone unstable
-      const double L = L0 + out.dl[k];
-      if (L > 3.0 * L0 || L < L0 / 3.0)
-        error->one(FLERR,
-                   "Bond hidem/beam: bond {}-{} (type {}) at {} of its rest length {} at step {}: "
-                   "the run is unstable (time step too large for the stiffness, or overlapping "
-                   "particles)",
-                   tag[ilo], tag[ihi], type, L / L0, L0, update->ntimestep);
-      if (!std::isfinite(out.chk[k]))
-        error->one(FLERR,
-                   "Bond hidem/beam: non-finite force on bond {}-{} (type {}) at step {}: "
-                   "length {} m, rest length {}; the time step is likely too large",
-                   tag[ilo], tag[ihi], type, update->ntimestep, L0 + out.dl[k], L0);
-
+      const double fx = out.fh[0][k], fy = out.fh[1][k], fz = out.fh[2][k];
       if (newton_bond || ilo < nlocal) {
-        f[ilo][0] -= out.fh[0][k];
-        f[ilo][1] -= out.fh[1][k];
-        f[ilo][2] -= out.fh[2][k];
+        f[ilo][0] -= fx;
+        f[ilo][1] -= fy;
+        f[ilo][2] -= fz;
         torque[ilo][0] += out.tl[0][k];
         torque[ilo][1] += out.tl[1][k];
         torque[ilo][2] += out.tl[2][k];
       }
       if (newton_bond || ihi < nlocal) {
-        f[ihi][0] += out.fh[0][k];
-        f[ihi][1] += out.fh[1][k];
-        f[ihi][2] += out.fh[2][k];
+        f[ihi][0] += fx;
+        f[ihi][1] += fy;
+        f[ihi][2] += fz;
         torque[ihi][0] += out.th[0][k];
         torque[ihi][1] += out.th[1][k];
         torque[ihi][2] += out.th[2][k];
       }
-
-      if (evflag) {
+      if (!evflag) continue;
+      const double rx = out.r[0][k], ry = out.r[1][k], rz = out.r[2][k];
+      if (peratom) {
         // force on i1 and del = x_i1 - x_i2, as ev_tally_xyz expects
+        const int i1 = bondlist[n][0], i2 = bondlist[n][1];
         const double sgn = (i1 == ilo) ? -1.0 : 1.0;
-        ev_tally_xyz(i1, i2, nlocal, newton_bond, out.en[k], sgn * out.fh[0][k], sgn * out.fh[1][k],
-                     sgn * out.fh[2][k], sgn * out.r[0][k], sgn * out.r[1][k], sgn * out.r[2][k]);
+        ev_tally_xyz(i1, i2, nlocal, newton_bond, out.en[k], sgn * fx, sgn * fy, sgn * fz, sgn * rx,
+                     sgn * ry, sgn * rz);
+      } else {
+        // the global sums ev_tally_xyz would make (the signs cancel in the
+        // virial), kept here: one call per beam was 2 % of the step
+        const double w =
+            newton_bond ? 1.0 : 0.5 * ((ilo < nlocal ? 1.0 : 0.0) + (ihi < nlocal ? 1.0 : 0.0));
+        esum += w * out.en[k];
+        vsum[0] += w * rx * fx;
+        vsum[1] += w * ry * fy;
+        vsum[2] += w * rz * fz;
+        vsum[3] += w * rx * fy;
+        vsum[4] += w * rx * fz;
+        vsum[5] += w * ry * fz;
       }
     }
   }
+  if (eflag_global) energy += esum;
+  if (vflag_global)
+    for (int c = 0; c < 6; c++) virial[c] += vsum[c];
+}
+
+/* ----------------------------------------------------------------------
+   the slow path of bond k of the block (bond-list entry n) that the kernel
+   flagged: its fracture (in the step it happens: dL + alpha |dtheta| >
+   eps_c L0, the tension signed, or max(dL, 0) with tension positive) and
+   its checks (unstable length, non-finite force: an error naming it).
+   Returns 1 if it broke (its entry and slots are type 0 from now on)
+------------------------------------------------------------------------- */
+
+int BondHidemBeam::attend(int k, int n, int type, int can_break, const double *qbase)
+{
+  int **bondlist = neighbor->bondlist;
+  int **bond_type = atom->bond_type;
+  tagint *tag = atom->tag;
+  double **x = atom->x;
+  const int nlocal = atom->nlocal;
+  const int ilo = blo[k], ihi = bhi[k];
+  const int i1 = bondlist[n][0], i2 = bondlist[n][1];
+  const double L0 = out.l0[k];
+
+  if (can_break && out.brk[k]) {
+    const double dtheta = block_dtheta(k, 0, type, qbase);
+    const double tension = (tensmode[type] == TENSION_POSITIVE && out.dl[k] < 0.0) ? 0.0
+                                                                                   : out.dl[k];
+    const double limit = eps_crit[type] * L0;
+    const double rot_term = alpha[type] * dtheta;
+    if (tension + rot_term > limit) {
+      bondlist[n][2] = 0;
+      const int m1 = find_slot(i1, i2, type);    // rare: look the slot up afresh
+      if (m1 >= 0) bond_type[i1][m1] = 0;
+      if (i2 < nlocal) {
+        const int m2 = find_slot(i2, i1, type);
+        if (m2 >= 0) bond_type[i2][m2] = 0;
+      }
+      // count once: the owner with newton_bond on, the lower tag without
+      if (force->newton_bond || i2 < nlocal || tag[i1] < tag[i2]) {
+        const double rec[FixHidemBeamStore::NRECORD] = {static_cast<double>(update->ntimestep),
+                                                        static_cast<double>(tag[ilo]),
+                                                        static_cast<double>(tag[ihi]),
+                                                        x[ilo][0] + 0.5 * out.r[0][k],
+                                                        x[ilo][1] + 0.5 * out.r[1][k],
+                                                        x[ilo][2] + 0.5 * out.r[2][k],
+                                                        out.dl[k] / L0,
+                                                        dtheta,
+                                                        tension / limit,
+                                                        rot_term / limit,
+                                                        static_cast<double>(type)};
+        store->record_break(rec, tension >= rot_term);
+        store->note_break(tag[ilo], tag[ihi]);
+        // how far the criterion rose in this one step: the time-step check
+        const double info[FixHidemBeamStore::NRISE - 1] = {
+            static_cast<double>(tag[ilo]), static_cast<double>(tag[ihi]), static_cast<double>(type),
+            (tension + rot_term) / limit, verlet_bound(type, L0, ilo, ihi)};
+        store->note_rise(step_rise(k, type) / limit, info);
+      }
+      return 1;
+    }
+  }
+
+  // an intact beam stretched to 3x or squeezed to 1/3 of its rest length
+  // is not ice any more: the integration has gone unstable
+  const double L = L0 + out.dl[k];
+  if (L > 3.0 * L0 || L < L0 / 3.0)
+    error->one(FLERR,
+               "Bond hidem/beam: bond {}-{} (type {}) at {} of its rest length {} at step {}: "
+               "the run is unstable (time step too large for the stiffness, or overlapping "
+               "particles)",
+               tag[ilo], tag[ihi], type, L / L0, L0, update->ntimestep);
+  if (!std::isfinite(out.chk[k]))
+    error->one(FLERR,
+               "Bond hidem/beam: non-finite force on bond {}-{} (type {}) at step {}: "
+               "length {} m, rest length {}; the time step is likely too large",
+               tag[ilo], tag[ihi], type, update->ntimestep, L0 + out.dl[k], L0);
+  return 0;
 }
 
 /* ----------------------------------------------------------------------

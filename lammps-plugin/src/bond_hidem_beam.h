@@ -82,7 +82,8 @@ class BondHidemBeam : public Bond {
     double fh[3][BLOCK], tl[3][BLOCK], th[3][BLOCK], r[3][BLOCK];
     double en[BLOCK], dl[BLOCK], l0[BLOCK], sn[BLOCK], cs[BLOCK], ths[BLOCK];
     double s1[BLOCK], s2[BLOCK], s3[BLOCK], chk[BLOCK];
-    int brk[BLOCK];
+    int brk[BLOCK];    // the fracture criterion may be crossed: the scatter decides exactly
+    int att[BLOCK];    // brk, or the bond fails a check: the scatter's slow path
   } out;
 
   std::string logfile;    // break log, "" = none; settings keyword "log"
@@ -101,6 +102,7 @@ class BondHidemBeam : public Bond {
   template <int DAMPING, int UNIFORM>
   void kernel_t(int nb, int base, const double *HIDEM_RESTRICT xb, const double *HIDEM_RESTRICT vb,
                 const double *HIDEM_RESTRICT wb, const double *HIDEM_RESTRICT qb);
+  int attend(int k, int n, int type, int can_break, const double *qbase);
   double block_dtheta(int k, int base, int type, const double *qb);
   double step_rise(int k, int type) const;
   double verlet_bound(int type, double L0, int i, int j) const;
