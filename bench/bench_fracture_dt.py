@@ -253,6 +253,45 @@ def report(args, rows: list[dict], summary: list[dict]) -> str:
     return head + "\n".join(lines) + "\n"
 
 
+#: the study's footprint (m), where the size trend is extrapolated to
+PAPER_L = 10_000.0
+
+
+def size_trend(rows: list[dict], to: float = PAPER_L) -> str:
+    """For a sweep of ``L``: power laws of the peak stress and of B against L
+    (least squares in log-log over every run, each seed a point), each with
+    its slope's standard error and its value extrapolated to ``to`` m (an
+    extrapolation over decades from a few sizes: its 1-sigma range is given,
+    and it is no measurement). d_peak is not extrapolated: it is bounded by
+    the lattice (2/3 of the intact beams once the family of beams with no y
+    component has broken, bench/FINDINGS.md), not a power of L."""
+    L = np.array([r["value"] for r in rows], float)
+    lines = [
+        "",
+        f"Size trend (every run a point; slope ± standard error; extrapolated to L = {to:g} m, "
+        "1-sigma range from the slope's and intercept's covariance):",
+        "",
+        f"| quantity | law | slope | at L = {to:g} m | 1-sigma range |",
+        "|---|---|---|---|---|",
+    ]
+    for name in ("peak_Pa", "B"):
+        y = np.array([r[name] for r in rows], float)
+        ok = np.isfinite(y) & (y > 0)
+        if ok.sum() < 4 or len(set(L[ok])) < 2:
+            lines.append(f"| {name} | {name} ~ L^b | too few points ({ok.sum()}) | - | - |")
+            continue
+        x = np.log(L[ok])
+        (b, a), cov = np.polyfit(x, np.log(y[ok]), 1, cov=True)
+        xt = np.log(to)
+        mean = a + b * xt
+        sd = float(np.sqrt(cov[1, 1] + xt * xt * cov[0, 0] + 2 * xt * cov[0, 1]))
+        lines.append(
+            f"| {name} | {name} ~ L^b | {b:.3g} ± {np.sqrt(cov[0, 0]):.2g} | {np.exp(mean):.3g} | "
+            f"{np.exp(mean - sd):.3g} - {np.exp(mean + sd):.3g} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default="sea-ice")
@@ -276,7 +315,10 @@ def main(argv=None) -> int:
         rows = list(pool.map(lambda job: run_one(args, *job), todo))
     numeric = all(isinstance(v, float) for v in args.values)
     summary = summarise(rows, sorted(args.values, reverse=True) if numeric else list(args.values))
-    write_report(args.out, report(args, rows, summary))
+    text = report(args, rows, summary)
+    if args.vary == "L":
+        text += size_trend(rows)
+    write_report(args.out, text)
     Path(args.out).with_suffix(".json").write_text(json.dumps(dict(rows=rows, summary=summary), indent=1))
     return 0
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCH = Path(__file__).resolve().parent.parent / "bench"
 sys.path.insert(0, str(BENCH))
 import run_all  # noqa: E402
@@ -78,3 +80,30 @@ def test_the_beams_held_by_compression_are_those_whose_rotation_term_alone_break
     clipped = np.array([[1, -5 * e, 0.0, 1.5], [1, -5 * e, 0.0, 0.4], [1, 0.5 * e, 0.0, 0.5 + 0.6]])
     s = hb.held_shares(scene.replace(tension="positive"), clipped)
     assert s["held"] == 1 / 3 and s["held_half"] == 2 / 3
+
+
+def test_the_size_trend_recovers_a_power_law_and_refuses_too_few_points():
+    """bench_fracture_dt's size trend: runs whose peak falls exactly as L^-0.4
+    and whose B falls as L^-0.8 give those slopes and the law's value at 10 km
+    (to 1e-9), with a 1-sigma range that shrinks to the value; fewer than four
+    runs give no fit."""
+    import bench_fracture_dt
+
+    rows = [
+        {"value": L, "seed": s, "peak_Pa": 2e6 * (L / 50) ** -0.4, "B": 90.0 * (L / 50) ** -0.8}
+        for L in (50.0, 100.0, 200.0)
+        for s in (1, 2)
+    ]
+    text = bench_fracture_dt.size_trend(rows)
+    cells = {
+        line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]]
+        for line in text.splitlines()
+        if line.startswith("| peak") or line.startswith("| B ")
+    }
+    slope, at, span = cells["peak_Pa"][1], cells["peak_Pa"][2], cells["peak_Pa"][3]
+    assert float(slope.split("±")[0]) == pytest.approx(-0.4, rel=1e-9)
+    assert float(at) == pytest.approx(2e6 * 200.0**-0.4, rel=1e-3)  # printed to 3 digits
+    lo, hi = (float(v) for v in span.split(" - "))
+    assert lo == pytest.approx(float(at), rel=1e-3) and hi == pytest.approx(float(at), rel=1e-3)
+    assert float(cells["B"][1].split("±")[0]) == pytest.approx(-0.8, rel=1e-9)
+    assert "too few points (3)" in bench_fracture_dt.size_trend(rows[:3])
