@@ -10,12 +10,14 @@ it was measured) are left out. Runs nothing (seconds).
     python bench/bench_collapse_energy.py bench/fracture_*_demo.json --out bench/collapse_energy_demo.md
 
 The sweeps must be of the sea-ice ``demo`` scene (B takes its particle and beam
-counts from the preset's lattice; porosity does not change them).
+counts from the preset's lattice, at the row's L x L in a sweep of L; porosity
+does not change them).
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import re
@@ -43,11 +45,19 @@ def sweep_settings(md: Path) -> tuple[str, str]:
     return m.group(1), fixed[1] if len(fixed) > 1 else ""
 
 
-def collapses(paths: list[Path]) -> list[dict]:
-    """One row per collapse in the sweeps' JSON files, with B."""
+@functools.lru_cache(maxsize=None)
+def _scene(L: float | None = None):
+    """(scene, particles, lattice beams) of the sea-ice demo scene, widened to L x L if given."""
     scene = preset("sea-ice", "demo")
+    if L is not None:
+        scene = scene.replace(lx=float(L), ly=float(L))
     body = _build_body(scene).body
-    n_atoms, n_lattice = body.n_particles, body.n_bonds_full
+    return scene, body.n_particles, body.n_bonds_full
+
+
+def collapses(paths: list[Path]) -> list[dict]:
+    """One row per collapse in the sweeps' JSON files, with B (a sweep of L,
+    ``bench_fracture_dt.py --vary L``, at each row's own footprint)."""
     out = []
     for path in paths:
         vary, fixed = sweep_settings(path.with_suffix(".md"))
@@ -55,6 +65,7 @@ def collapses(paths: list[Path]) -> list[dict]:
         for r in rows["rows"] if isinstance(rows, dict) else rows:
             if not math.isfinite(r.get("eps_avalanche", float("nan"))) or not math.isfinite(r.get("E_y", float("nan"))):
                 continue
+            scene, n_atoms, n_lattice = _scene(r["value"] if vary == "L" else None)
             b = collapse_energy_ratio(scene, r["peak_Pa"], r["E_y"], r["d_peak"], n_atoms, n_lattice)
             left = r["d_end"] / r["d_peak"]
             out.append(
