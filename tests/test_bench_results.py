@@ -84,9 +84,9 @@ def test_the_beams_held_by_compression_are_those_whose_rotation_term_alone_break
 
 def test_the_size_trend_recovers_a_power_law_and_refuses_too_few_points():
     """bench_fracture_dt's size trend: runs whose peak falls exactly as L^-0.4
-    and whose B falls as L^-0.8 give those slopes and the law's value at 10 km
-    (to 1e-9), with a 1-sigma range that shrinks to the value; fewer than four
-    runs give no fit."""
+    and whose B falls as L^-0.8 give those slopes (as printed, 3 digits) and the
+    law's value at 10 km (to its printed 3 digits), with a 1-sigma range that
+    shrinks to the value; fewer than four runs give no fit."""
     import bench_fracture_dt
 
     rows = [
