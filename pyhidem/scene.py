@@ -63,12 +63,13 @@ QUASI_STATIC_STRAIN_PER_CROSSING = 0.048
 ADDED_LATER = {"lattice_orientation": "cube", "tension": "signed"}
 
 #: the peak stress against the beams' damping ratio (``beam_damping``): sea-ice demo scene,
-#: seed 1, 2e-4 1/s, peak sigma_y (Pa) at each ratio (bench/fracture_damping_demo.md). The
-#: first break and the diffuse damage (d 0.57-0.59 at the peak) did not move; the collapse
+#: seed 1, 2e-4 1/s, peak sigma_y (Pa) at each ratio (bench/fracture_damping_demo.md; 0.01
+#: and 0.03, HiDEM's 1e4 scale^3 N s/m at this scale, from bench/fracture_damping_low_demo.md).
+#: The first break and the diffuse damage (d 0.57-0.60 at the peak) did not move; the collapse
 #: from there to rubble came later the more the beams were damped, and pulverised the slab at
 #: every ratio. Realisations of one scene scatter by about 0.15 MPa. The beams' damping has no
 #: measured value for ice, so a peak stress is this model's at its damping, not the ice's.
-PEAK_AGAINST_BEAM_DAMPING = {0.1: 1.303e6, 0.3: 2.981e6, 1.0: 4.102e6}
+PEAK_AGAINST_BEAM_DAMPING = {0.01: 7.506e5, 0.03: 9.307e5, 0.1: 1.303e6, 0.3: 2.981e6, 1.0: 4.102e6}
 
 #: the collapse against ``porosity`` (the beams removed at random, the lattice's flaws):
 #: sea-ice demo scene, 2e-4 1/s, seeds 1 and 2 (bench/fracture_porosity_demo.md and
