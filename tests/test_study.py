@@ -160,8 +160,8 @@ def test_a_member_loaded_faster_than_fracture_was_measured_rate_independent_is_s
 
 
 def test_the_peak_stress_is_reported_as_the_beams_damping_s():
-    """The peak stress moved 3.1x between beam damping ratios 0.1 and 1.0 in the demo
-    scene (bench/fracture_damping_demo.md): the member's section and the differences say
+    """The peak stress moved 5.5x between beam damping ratios 0.01 and 1.0 in the demo
+    scene (bench/fracture_damping_demo.md, fracture_damping_low_demo.md): the member's section and the differences say
     it is a result at the member's damping, with the ratios measured; a summary written
     before the caveat existed prints the peak without it."""
     from pathlib import Path
@@ -173,7 +173,7 @@ def test_the_peak_stress_is_reported_as_the_beams_damping_s():
     m = dict(m, peak_caveat=scene.peak_caveat())
     section = " ".join(S._member_section(m, S.PAPER))
     assert f"beam_damping = {scene.beam_damping:g}, porosity = {scene.porosity:g} and tension = signed only" in section
-    assert "1.30, 2.98, 4.10 MPa at beam_damping 0.1, 0.3, 1" in section
+    assert "0.75, 0.93, 1.30, 2.98, 4.10 MPa at beam_damping 0.01, 0.03, 0.1, 0.3, 1" in section
     assert "2 of 2 seeds collapsed at 1.265 MPa on average with porosity 0.1, 1 of 2 with 0.05" in section
     assert "beam_damping" in " ".join(S._differences([m]))
     old = dict(m)
