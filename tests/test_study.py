@@ -161,9 +161,10 @@ def test_a_member_loaded_faster_than_fracture_was_measured_rate_independent_is_s
 
 def test_the_peak_stress_is_reported_as_the_beams_damping_s():
     """The peak stress moved 5.5x between beam damping ratios 0.01 and 1.0 in the demo
-    scene (bench/fracture_damping_demo.md, fracture_damping_low_demo.md): the member's section and the differences say
-    it is a result at the member's damping, with the ratios measured; a summary written
-    before the caveat existed prints the peak without it."""
+    scene (bench/fracture_damping_demo.md, fracture_damping_low_demo.md): the member's
+    section and the differences say it is a result at the member's damping, with the
+    ratios measured; a summary written before the caveat existed prints the peak without
+    it."""
     from pathlib import Path
 
     (m,) = json.loads((Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate/summary.json").read_text())[
