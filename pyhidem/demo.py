@@ -19,6 +19,7 @@ from pathlib import Path
 from .dumps import read_break_log
 from .folder import RunFolder
 from .launch import run_deck
+from .progress import LINE_INTERVAL_S
 from .rheology import format_table, transition_summary
 from .validation import Cantilever, PullTest
 
@@ -43,6 +44,11 @@ def validation(out: Path) -> bool:
     return abs(rows[0][3] / rows[0][2] - 1) < 5e-3 and p.eps_c < strain <= p.eps_c + p.strain_per_step * (1 + 1e-9)
 
 
+def _flush_print(line: str) -> None:
+    """A progress line on stderr, where the run's own progress goes."""
+    print(line, file=sys.stderr, flush=True)
+
+
 def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
     from .deck import write_scene
     from .rheology import analyze, run_probes
@@ -60,7 +66,8 @@ def pipeline(out: Path, size: str, np: int, settings: list[str]) -> int:
     )
     res = run(out, np=np, progress=True)
     t_run = time.perf_counter() - t0
-    logs = run_probes(out, np=1, jobs=np, progress=None)  # small scenes: one rank per probe, np at once
+    # small scenes: one rank per probe, np at once; a line at most every 30 s
+    logs = run_probes(out, np=1, jobs=np, progress=_flush_print, report_every=LINE_INTERVAL_S)
     t_probe = time.perf_counter() - t0 - t_run
     rows = analyze(out)
     n_kinds = len(RunFolder(out).require_run()["probes"])

@@ -519,6 +519,7 @@ def run_probes(
     source: str = "restart",
     lmp=None,
     launcher: str = "mpiexec",
+    report_every: float = 0.0,
 ) -> list[Path]:
     """Run every probe of run.json from every checkpoint of the run in
     ``folder`` (or the checkpoints named in ``levels``, e.g. ``["d0.9"]``);
@@ -534,11 +535,18 @@ def run_probes(
     written as ``<name>.part`` and moved into place once LAMMPS printed its end
     line, so a failed probe never replaces an earlier good log. A failed probe
     raises :class:`~pyhidem.launch.LammpsError` after the others have finished;
-    a folder with no checkpoints, or a level it does not have, is an error."""
+    a folder with no checkpoints, or a level it does not have, is an error.
+
+    ``progress`` (a callable taking a line, or None): with ``report_every``
+    0 it gets a line as each probe starts and one as each ends (``probes:
+    k/n done ..., elapsed, ETA``); with ``report_every`` > 0 s only the ends'
+    lines, at most that often (the first and the last always), for long
+    batches in a log (:class:`pyhidem.progress.BatchLines`)."""
     from concurrent.futures import ThreadPoolExecutor
 
     from .folder import RunFolder
     from .launch import run_deck
+    from .progress import BatchLines
 
     rf = RunFolder(folder)
     folder = rf.path
@@ -566,12 +574,13 @@ def run_probes(
     found = select_levels(found, levels, folder)
     rf.probe_dir.mkdir(exist_ok=True)
     tasks = [(kind, tag, ckpt) for tag, ckpt in found for kind in kinds]
+    batch = BatchLines(len(tasks), progress, interval=report_every) if progress else None
 
     def one(task):
         kind, tag, ckpt = task
         final = log_path(folder, kind, tag)
         part = final.with_name(final.name + ".part")
-        if progress:
+        if progress and not report_every:
             progress(f"probe {kind} from {ckpt.name}")
         run_deck(
             None,
@@ -586,6 +595,8 @@ def run_probes(
         if not is_complete(part, kind):
             raise RuntimeError(f"{part}: the probe ended without its end line (log kept as .part)")
         os.replace(part, final)
+        if batch is not None:
+            batch.done(f"{kind} from {tag}")
         return final
 
     if int(jobs) == 1:

@@ -2,17 +2,19 @@
 terminal, plain lines elsewhere (logs, CI, ``nohup``), or nothing.
 
 :func:`make_progress` picks the display; :func:`pyhidem.runner.run` feeds it
-the rows of :class:`pyhidem.dumps.ThermoParser`.
+the rows of :class:`pyhidem.dumps.ThermoParser`. :class:`BatchLines` counts
+the jobs of a batch (the probes of :func:`pyhidem.probes.run_probes`).
 """
 
 from __future__ import annotations
 
 import math
 import sys
+import threading
 import time as _time
-from typing import IO, Mapping
+from typing import IO, Callable, Mapping
 
-__all__ = ["Progress", "make_progress", "LINE_INTERVAL_S"]
+__all__ = ["Progress", "make_progress", "BatchLines", "LINE_INTERVAL_S"]
 
 #: Seconds between two plain progress lines (the first and last always show).
 LINE_INTERVAL_S = 30.0
@@ -207,3 +209,43 @@ def make_progress(progress, total: int | None, dt_s: float | None, columns: Mapp
         raise ValueError(f"progress must be True, False, None, 'auto', 'bar', 'lines' or 'none', got {progress!r}")
     cls = {"bar": _Bar, "lines": _Lines, "none": _Silent}[kind]
     return cls(total, dt_s, columns)
+
+
+class BatchLines:
+    """Lines such as ``probes: 12/60 done (last: eta from d0.9), elapsed
+    0:02:10, ETA 0:09:50`` for a batch of ``total`` jobs, passed to ``emit``
+    at most every ``interval`` seconds (the first job's and the last one's
+    always). Thread-safe: the jobs may end in any thread. The ETA assumes the
+    jobs left take as long on average as the ones done."""
+
+    def __init__(
+        self,
+        total: int,
+        emit: Callable[[str], None],
+        label: str = "probes",
+        interval: float = LINE_INTERVAL_S,
+        clock: Callable[[], float] = _time.monotonic,
+    ):
+        self.total, self.emit, self.label, self.interval, self.clock = int(total), emit, label, interval, clock
+        self.t0 = clock()
+        self.n_done = 0
+        self.last_shown: float | None = None
+        self._lock = threading.Lock()
+
+    def line(self, what: str) -> str:
+        elapsed = self.clock() - self.t0
+        left = (self.total - self.n_done) * elapsed / self.n_done if self.n_done else None
+        return (
+            f"{self.label}: {self.n_done}/{self.total} done (last: {what}), "
+            f"elapsed {_fmt_hms(elapsed)}, ETA {_fmt_hms(left)}"
+        )
+
+    def done(self, what: str) -> None:
+        """One job ended; ``what`` names it."""
+        with self._lock:
+            self.n_done += 1
+            now = self.clock()
+            due = self.last_shown is None or now - self.last_shown >= self.interval
+            if due or self.n_done >= self.total:
+                self.last_shown = now
+                self.emit(self.line(what))

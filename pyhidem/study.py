@@ -305,6 +305,7 @@ def _run_member(m: Member, folder: Path, np_: int, jobs: int, log) -> None:
     """Run, probe and analyse one member, skipping the stages it has finished."""
     from .folder import RunFolder
     from .probes import checkpoints, is_complete, log_path, run_probes
+    from .progress import LINE_INTERVAL_S
     from .rheology import analyze, figures
 
     rf = RunFolder(folder)
@@ -316,7 +317,14 @@ def _run_member(m: Member, folder: Path, np_: int, jobs: int, log) -> None:
         log(f"{m.name}: {len(todo)} checkpoint(s) to probe, {jobs} at a time")
         t0 = time.perf_counter()
         if todo:
-            run_probes(folder, np=1, levels=todo, progress=None, jobs=jobs)
+            run_probes(
+                folder,
+                np=1,
+                levels=todo,
+                jobs=jobs,
+                progress=lambda msg: log(f"{m.name}: {msg}"),
+                report_every=LINE_INTERVAL_S,
+            )
         _record(
             folder,
             probe_done=True,

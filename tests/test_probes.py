@@ -75,7 +75,10 @@ def _probe_one_state(folder, scene, np_=1):
     shutil.copy(folder / "checkpoints" / "final.restart", folder / "checkpoints" / "ckpt.d1.restart")
     for p in (folder / "checkpoints").glob("ckpt.[de]0*.restart"):
         p.unlink()
-    run_probes(folder, np=np_, progress=None)
+    lines = []
+    logs = run_probes(folder, np=np_, progress=lines.append, report_every=1e9)
+    # progress: the first probe's end and the last one's, counted
+    assert len(lines) == min(2, len(logs)) and lines[-1].startswith(f"probes: {len(logs)}/{len(logs)} done")
     (row,) = analyze(folder, fit=False)
     return row
 

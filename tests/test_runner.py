@@ -205,6 +205,35 @@ def test_progress_none_is_silent(tmp_path, capsys):
     assert cap.err == "" and cap.out == ""
 
 
+def test_batch_lines_throttle_and_eta():
+    """A batch of 5 jobs ending at t = 2, 4, 20, 21, 30 s with lines at most
+    every 10 s: the first, the first due (t = 20) and the last are shown; the
+    ETA is the jobs left at the mean time per job done."""
+    clock = iter([0.0, 2.0, 2.0, 4.0, 20.0, 20.0, 21.0, 30.0, 30.0])
+    lines = []
+    b = progress.BatchLines(5, lines.append, interval=10.0, clock=lambda: next(clock))
+    for name in "abcde":
+        b.done(name)
+    assert lines == [
+        "probes: 1/5 done (last: a), elapsed 0:00:02, ETA 0:00:08",
+        "probes: 3/5 done (last: c), elapsed 0:00:20, ETA 0:00:13",
+        "probes: 5/5 done (last: e), elapsed 0:00:30, ETA 0:00:00",
+    ]
+
+
+def test_batch_lines_count_jobs_from_threads():
+    """Jobs ending in 8 threads are all counted once, and the last line says so."""
+    lines = []
+    b = progress.BatchLines(64, lines.append, interval=1e9)
+    workers = [threading.Thread(target=lambda: [b.done("x") for _ in range(8)]) for _ in range(8)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    assert b.n_done == 64
+    assert len(lines) == 2 and lines[-1].startswith("probes: 64/64 done")
+
+
 def test_thermo_parser_skips_warnings_and_ends_at_loop_time():
     p = ThermoParser()
     lines = [
