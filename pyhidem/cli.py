@@ -488,7 +488,9 @@ def _cmd_presets(args) -> int:
 def _add_study_parser(sub) -> None:
     """``pyhidem study NAME``: a named series of scenes (pyhidem.study)."""
     s = sub.add_parser("study", help="run a named series of scenes end to end and report it against the paper")
-    s.add_argument("name", help="sea-ice-rate, sea-ice-size, ice-shelf-rate, tiny (pyhidem.study.STUDIES)")
+    s.add_argument(
+        "name", help="sea-ice-rate, sea-ice-size, sea-ice-size-demo-rate, ice-shelf-rate, tiny (pyhidem.study.STUDIES)"
+    )
     s.add_argument("--out", help="folder of the study (default runs/NAME); a member per subfolder")
     s.add_argument("--np", type=int, default=2, help="MPI ranks of a run, and cores the cost is counted on")
     s.add_argument("--jobs", type=int, default=2, help="probes run at the same time (one rank each)")

@@ -106,6 +106,14 @@ def _sea_ice(L: float) -> Member:
     )
 
 
+def _sea_ice_demo_rate(L: float) -> Member:
+    # the demo scene as `make demo` runs it (2e-4 1/s to 1 %, 7x the study's rate; its
+    # fracture measured rate-independent down to 5e-5 1/s at 50 m, bench/FINDINGS.md),
+    # widened to L x L: the size series with probes at a cost the study's rate does not
+    # allow here (L050 is the demo scene itself); atom dumps every 4,000 steps as the demo's
+    return Member(f"L{int(L):03d}", "sea-ice", "demo", {"lx": float(L), "ly": float(L), "dump_every": 4000})
+
+
 STUDIES = {
     "tiny": Study(
         "tiny",
@@ -121,6 +129,12 @@ STUDIES = {
         "sea-ice-size",
         "the sea-ice-rate scene at L = 50, 100 and 200 m: the finite-size trend",
         (_sea_ice(50), _sea_ice(100), _sea_ice(200)),
+    ),
+    "sea-ice-size-demo-rate": Study(
+        "sea-ice-size-demo-rate",
+        "the demo scene (sea ice, 10 m thick, d0 = 2 m) at its own rate (2e-4 1/s, 7x the study's) to 1 % "
+        "strain, at L = 50, 100 and 200 m: the finite-size trend with probes",
+        (_sea_ice_demo_rate(50), _sea_ice_demo_rate(100), _sea_ice_demo_rate(200)),
     ),
     # the ice-shelf demo scene (1 km, d0 = 20 m) at the study's rate: the cost model gives
     # it 1.0 core-hour against sea-ice-rate's 1.6 (3.0 measured), the largest of the sizes
@@ -648,6 +662,7 @@ def _member_summary(m: Member, folder: Path) -> dict:
     s = {
         "member": m.name,
         "L_m": scene.lx,
+        "strain_rate_per_s": scene.strain_rate,
         **_scene_caveats(scene),
         "particles": run["n_atoms"],
         "d_init": d_init,
@@ -837,7 +852,15 @@ def _after_rows(m: dict, P: dict) -> list[tuple]:
         "lower_bound": f">= {_fmt(tv)} (bound, {tau.get('n')} levels)",
     }.get(tau.get("status"), tau.get("reason", "-"))
     tverd, tp = "not measured", P.get("tau_after_s")
-    if tau.get("status") == "resolved":
+    # the paper's tau is at its rate; a member loaded k x faster is compared with tau / k
+    # (tau ~ sigma_flow / (G rate) for a rate-independent flow stress), and says so
+    k = m.get("strain_rate_per_s", STUDY_RATE) / STUDY_RATE
+    if tau.get("status") == "resolved" and tp is not None and abs(k - 1) > 0.01:
+        tverd = (
+            f"at {k:.2g}x the study's rate: {_verdict_close(tv, tp / k, factor=3)} with the paper's value "
+            f"over {k:.2g} ({_fmt(tp / k)} s; tau ~ 1/rate for a rate-independent flow stress)"
+        )
+    elif tau.get("status") == "resolved":
         tverd = _verdict_close(tv, tp, factor=3)
     elif tau.get("status") == "lower_bound" and tp is not None:
         tverd = "bound consistent" if tv <= 3 * tp else "bound above 3 x the paper"

@@ -141,6 +141,33 @@ def test_ice_shelf_rate_is_the_shelf_demo_scene_at_the_study_rate(tmp_path):
     assert S.STUDIES["ice-shelf-rate"].paper is S.PAPER_ICE_SHELF
 
 
+def test_the_demo_rate_size_series_starts_at_the_demo_scene():
+    """sea-ice-size-demo-rate's L050 is the scene `make demo` runs (so its report can be
+    checked against the README's table), and its other members differ from it in the
+    footprint alone."""
+    from pyhidem.scene import preset
+
+    demo = preset("sea-ice", "demo", dump_every=4000)
+    members = S.STUDIES["sea-ice-size-demo-rate"].members
+    assert [m.name for m in members] == ["L050", "L100", "L200"]
+    assert members[0].scene() == demo
+    for m in members[1:]:
+        L = float(m.name[1:])
+        assert m.scene() == demo.replace(lx=L, ly=L)
+
+
+def test_tau_of_a_member_loaded_faster_is_compared_with_the_papers_over_the_rate_ratio():
+    """tau ~ sigma_flow / (G rate): a member at 2e-4 1/s (7.2x the study's rate) with
+    tau = 2 s is compared with 10 s / 7.2 = 1.39 s (within 3x: agrees), not with 10 s; one at
+    the study's rate, or a summary without its rate, with 10 s."""
+    m = {"after": {"tau": {"status": "resolved", "value": 2.0, "n": 3}}}
+    P = {k: v[0] for k, v in S.PAPER.items()}
+    fast = S._after_rows(dict(m, strain_rate_per_s=2e-4), P)[0][-1]
+    assert fast.startswith("at 7.2x the study's rate: agrees (within a factor 3)") and "1.39 s" in fast
+    assert S._after_rows(dict(m, strain_rate_per_s=S.STUDY_RATE), P)[0][-1] == "differs (not within a factor 3)"
+    assert S._after_rows(m, P)[0][-1] == "differs (not within a factor 3)"
+
+
 def test_a_member_loaded_faster_than_fracture_was_measured_rate_independent_is_said_to_be_dynamic():
     """The report's differences name a loading faster than the rates at which
     fracture was measured to be rate-independent (the ice shelf's at the study's
