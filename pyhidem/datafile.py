@@ -214,6 +214,8 @@ def _title(body: IceBody, title: str | None) -> str:
         "porosity": _fmt_float(body.info.get("porosity", 0.0)),
         "perturbation": _fmt_float(body.info.get("perturbation", 0.0)),
         "seed": body.info.get("seed", 0),
+        # particles the porosity cut loose from the body, left out (pyhidem.lattice)
+        "particles_detached": body.info.get("particles_detached", 0),
     }
     head = title.replace("\n", " ").strip() if title else f"pyhidem {__version__} FCC ice, atom_style bpm/sphere"
     return head + " | " + " ".join(f"{k}={v}" for k, v in meta.items())

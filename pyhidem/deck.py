@@ -274,7 +274,14 @@ def _stops_block(scene, P: float, stops: tuple, area_x: float, n_elo: int, n_ehi
     text, left, right = "", [], []
 
     def wall(fix: str, group: str, face: str, x: float) -> str:
+        # a particle already half the wall's reach inside it when the wall is made (moved that
+        # far before the stops exist) would meet a force of order k rc at once: an error instead
+        inside = x - 0.5 * rc if face == "xhi" else x + 0.5 * rc
+        bound, op = ("xmax", ">") if face == "xhi" else ("xmin", "<")
         return (
+            f'if              "$(bound({group},{bound})) {op} {_fmt(inside)}" then &\n'
+            f"                \"print 'ERROR: a particle of {group} is at x = $(bound({group},{bound})) m, half the "
+            f'reach of its stop {fix} inside it (x {op} {_fmt(inside)} m), as the stop is made\'" "quit 1"\n'
             f"fix             {fix} {group} wall/harmonic {face} {_fmt(x)} {_fmt(0.5 * k)} 1.0 {_fmt(rc)} units box\n"
         )
 
@@ -605,7 +612,11 @@ def _build_body(scene) -> _Body:
             seed=scene.seed,
             orientation=scene.lattice_orientation,
         )
-        body = slab.build()
+        # a particle the porosity cut loose from the body is not part of the ice: on its
+        # edges it took the confinement or a plate's force and passed none of it on (a
+        # corner particle with no beam left, porosity 0.3, was pushed in by the edge pressure
+        # through the settling and met its stop as the loading began with 1.4e9 N, measured)
+        body = slab.build().connected()
         # float at equilibrium: draft rho_i/rho_w of the thickness, then the spheres' own rest level
         body.positions[:, 2] -= frac * slab.thickness_eff
         _float_at_rest(body, scene)
@@ -626,7 +637,7 @@ def _build_body(scene) -> _Body:
         porosity=scene.porosity,
         seed=scene.seed,
     )
-    body = raster.build()
+    body = raster.build().connected()
     _float_at_rest(body, scene)
     h = raster.h
     lx_eff, ly_eff = (float(np.ptp(body.positions[:, a])) + h for a in (0, 1))

@@ -50,7 +50,7 @@ Example
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
@@ -69,6 +69,7 @@ __all__ = [
     "fcc_bonds",
     "perturb",
     "break_bonds",
+    "connected_body",
 ]
 
 SQRT2 = math.sqrt(2.0)
@@ -317,6 +318,41 @@ class IceBody:
         """Number of bonds of each particle (intact ones unless ``include_broken``)."""
         b = self.bonds if not include_broken else np.concatenate([self.bonds, self.broken_bonds])
         return np.bincount(b.ravel(), minlength=self.n_particles)
+
+    def connected(self) -> "IceBody":
+        """The body without the particles its porosity cut loose: the largest
+        set of particles its intact bonds hold together (:func:`connected_body`),
+        renumbered, with the bonds among them; ``info["particles_detached"]``
+        counts the particles left out."""
+        keep = connected_body(self.n_particles, self.bonds)
+        info = dict(self.info, particles_detached=int((~keep).sum()))
+        if keep.all():
+            return replace(self, info=info)
+        new = np.cumsum(keep) - 1
+
+        def among(b):
+            return new[b[keep[b[:, 0]] & keep[b[:, 1]]]].astype(np.int64)
+
+        return replace(
+            self,
+            positions=self.positions[keep],
+            bonds=among(self.bonds),
+            broken_bonds=among(self.broken_bonds),
+            info=info,
+        )
+
+
+def connected_body(n: int, bonds: np.ndarray) -> np.ndarray:
+    """The particles (a bool mask over ``n``) of the largest set that the
+    ``bonds`` hold together; the rest are loose grains or clusters."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    if len(bonds) == 0:
+        return np.ones(n, bool)  # nothing holds any particle to another: no body to keep
+    graph = coo_matrix((np.ones(len(bonds)), (bonds[:, 0], bonds[:, 1])), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    return label == np.bincount(label).argmax()
 
 
 def _finish(positions, d0, rho, perturbation, porosity, seed, bounds, info):

@@ -563,6 +563,42 @@ def test_edge_stops_hold_ice_that_gives_way_to_the_pressure(tmp_path):
     assert merge_thermo(blocks, list(blocks[0]))["v_epsx"].max() > 0.003
 
 
+def test_particles_the_porosity_cut_loose_are_not_in_the_body(tmp_path):
+    """The demo scene at porosity 0.3, seed 2, cut one corner particle loose (no
+    beam left); through the settling the edge pressure pushed it into its stop,
+    which threw it out with 1.4e9 N as the loading began (sigma_x -1.37 MPa,
+    measured). The deck leaves it out and the data file says so."""
+    from pyhidem.datafile import read_data
+
+    info = write_scene(preset("sea-ice", "demo", porosity=0.3, seed=2), tmp_path)
+    data = read_data(tmp_path / "ice.data")
+    assert info.n_atoms == 4287 and data.meta["particles_detached"] == 1
+    assert set(np.unique(data.bonds)) == set(data.ids)  # every particle keeps a beam
+
+
+def test_a_particle_past_its_stop_as_the_stop_is_made_is_an_error(tmp_path):
+    """A stop made while a particle of its column is already half the wall's reach
+    inside it would throw that particle out with a force of order k rc: the run stops
+    with an error naming the stop (here the low edge column moved 0.4 m in, in the data
+    file, before the run)."""
+    from pyhidem.launch import LammpsError
+
+    info = write_scene(preset("sea-ice", "tiny", strain_max=1e-4), tmp_path)
+    path = tmp_path / "ice.data"
+    lines = path.read_text().split("\n")
+    first = lines.index("Atoms # bpm/sphere") + 2
+    last = lines.index("", first)
+    xmin = min(float(line.split()[5]) for line in lines[first:last])
+    for i in range(first, last):
+        w = lines[i].split()
+        if float(w[5]) < xmin + 0.35:
+            w[5] = repr(float(w[5]) + 0.4)
+            lines[i] = " ".join(w)
+    path.write_text("\n".join(lines))
+    with pytest.raises(LammpsError, match="half the reach of its stop stopl inside it"):
+        run_deck(None, info.folder)
+
+
 def test_spread_stops_hold_ice_that_spreads_against_the_pressure(tmp_path):
     """confinement = edges with spread stops: a soft unbreakable slab loaded in
     y spreads in x (its Poisson ratio, ~0.2) against a pressure too small to

@@ -147,6 +147,46 @@ def test_porosity_breaks_the_requested_fraction(porosity):
     assert kept == pytest.approx(12 * (1 - porosity), rel=0.1)
 
 
+def _components(n: int, bonds: np.ndarray) -> np.ndarray:
+    """Component label of each particle by union-find (independent of scipy's)."""
+    parent = np.arange(n)
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i, j in bonds:
+        parent[root(i)] = root(j)
+    return np.array([root(i) for i in range(n)])
+
+
+def test_connected_leaves_out_what_the_porosity_cut_loose():
+    """At porosity 0.6 some particles keep no bond (or only bonds among a few): the
+    connected body is the largest bonded set, every particle of it bonded and all of it
+    one component, the rest counted; its bonds are the body's among those particles."""
+    b = Slab(lx=10.0, ly=10.0, thickness=4.0, d0=1.0, porosity=0.6, seed=1).build()
+    c = b.connected()
+    label = _components(b.n_particles, b.bonds)
+    sizes = np.bincount(label)
+    assert c.info["particles_detached"] == b.n_particles - sizes.max() > 0
+    assert c.n_particles == sizes.max()
+    assert np.unique(_components(c.n_particles, c.bonds)).size == 1
+    assert (c.bonds_per_particle() >= 1).all()
+    # the same particles and the same bonds between them (by position)
+    kept = label == np.argmax(sizes)
+    np.testing.assert_array_equal(c.positions, b.positions[kept])
+    for name in ("bonds", "broken_bonds"):
+        old = getattr(b, name)
+        among = old[kept[old[:, 0]] & kept[old[:, 1]]]
+        np.testing.assert_array_equal(c.positions[getattr(c, name)], b.positions[among])
+    # nothing is cut loose without porosity
+    whole = Slab(lx=10.0, ly=10.0, thickness=4.0, d0=1.0).build()
+    assert whole.connected().n_particles == whole.n_particles
+    assert whole.connected().info["particles_detached"] == 0
+
+
 def _raster(nan_corner=False):
     x = np.arange(9) * 5.0
     y = np.arange(7) * 5.0
