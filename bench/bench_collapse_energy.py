@@ -33,6 +33,17 @@ from pyhidem.scene import preset  # noqa: E402
 
 #: d_end / d_peak below which a collapse is called pulverised
 PULVERISED = 0.1
+#: the share of the footprint's cells kept (area_kept) below which a collapse that was not
+#: pulverised is called crushed (a few floes) rather than fragments
+CRUSHED = 0.1
+
+
+def verdict(left: float, area_kept: float) -> str:
+    """pulverised (d_end / d_peak < PULVERISED), crushed (more beams kept, but
+    under CRUSHED of the footprint) or fragments."""
+    if left < PULVERISED:
+        return "pulverised"
+    return "crushed" if area_kept < CRUSHED else "fragments"
 
 
 def sweep_settings(md: Path) -> tuple[str, str]:
@@ -77,7 +88,7 @@ def collapses(paths: list[Path]) -> list[dict]:
                     B=b,
                     left=left,
                     area_kept=r.get("area_kept", float("nan")),
-                    verdict="pulverised" if left < PULVERISED else "fragments",
+                    verdict=verdict(left, r.get("area_kept", float("nan"))),
                 )
             )
     return sorted(_same_runs_once(out), key=lambda r: r["B"])

@@ -379,10 +379,19 @@ def loading_modulus(eps_y, sigma_y, before: int | None = None) -> float:
 #: bench/FINDINGS.md, "The collapse's energy"): with B >= 15.5 (15.5-238, all under the signed
 #: criterion: alpha 0.35 m with edge pressure 4.7-100 kPa, porosity 0.05-0.1, either lattice
 #: orientation; alpha 0.7 m with x held) every collapse pulverised, d at the end 0.000-0.038 of
-#: d at the peak (9 runs); with B 0.19-4.05 (the clipped criterion, or alpha = 1.4 and 2.8 m
-#: with x held) it kept 0.32-0.53 of the beams and 0.18-0.54 of the footprint, in fragments
-#: (8 runs). No run had B < 0.19, none between 4.05 and 15.5; none formed a band
-COLLAPSE_AGAINST_ENERGY = {"pulverised_from": 15.5, "fragments_up_to": 4.05, "smallest_measured": 0.19}
+#: d at the peak (9 runs); with B 9.16-14.5 (porosity 0.2, the signed criterion, alpha 0.35 m)
+#: it kept 0.16-0.26 of the beams but only 0.04 of the footprint, crushed but for a few floes
+#: (2 runs); with B 0.19-4.05 (the clipped criterion, alpha = 1.4 and 2.8 m with x held, or
+#: porosity 0.3 with the study's criterion and alpha) it kept 0.32-0.53 of the beams and
+#: 0.17-0.54 of the footprint, in fragments (10 runs). No run had B < 0.19, none between 4.05
+#: and 9.16 or between 14.5 and 15.5; none formed a band
+COLLAPSE_AGAINST_ENERGY = {
+    "pulverised_from": 15.5,
+    "crushed_from": 9.16,
+    "crushed_up_to": 14.5,
+    "fragments_up_to": 4.05,
+    "smallest_measured": 0.19,
+}
 
 
 def beam_break_energy(scene) -> float:

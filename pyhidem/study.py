@@ -975,8 +975,18 @@ def _energy_words(b: float) -> str:
         said = f"no collapse was measured with B below {C['smallest_measured']:g}"
     elif b <= C["fragments_up_to"]:
         said = f"collapses measured with B {C['smallest_measured']:g}-{C['fragments_up_to']:g} left fragments"
+    elif C["crushed_from"] <= b <= C["crushed_up_to"]:
+        said = (
+            f"collapses measured with B {C['crushed_from']:g}-{C['crushed_up_to']:g} kept a sixth to a quarter "
+            "of their beams but crushed all but a few floes"
+        )
     else:
-        said = f"no collapse was measured between B {C['fragments_up_to']:g} and {C['pulverised_from']:g}"
+        lo, hi = (
+            (C["fragments_up_to"], C["crushed_from"])
+            if b < C["crushed_from"]
+            else (C["crushed_up_to"], C["pulverised_from"])
+        )
+        said = f"no collapse was measured between B {lo:g} and {hi:g}"
     return (
         f"At its peak the ice held B = {b:.3g} times the energy of breaking every intact beam (a lower "
         f"bound: sigma^2 / 2 E_y with E_y the loading's first slope); in the sea-ice demo scene {said}, "

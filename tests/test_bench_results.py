@@ -46,8 +46,9 @@ def test_the_collapse_energy_thresholds_are_those_of_the_committed_sweeps():
     """COLLAPSE_AGAINST_ENERGY (what `pyhidem study` says of a collapse's B) is the
     committed sweeps' own: bench/collapse_energy_demo.md is what
     bench_collapse_energy.py makes of their JSON files today, every collapse at or
-    above the pulverised threshold pulverised, every one at or below the fragments
-    one left fragments, and the smallest B is the one named."""
+    above the pulverised threshold pulverised, the crushed ones within their range,
+    every one at or below the fragments one left fragments, and the smallest B is the
+    one named."""
     import bench_collapse_energy as ce
 
     from pyhidem.rheology import COLLAPSE_AGAINST_ENERGY as C
@@ -55,9 +56,12 @@ def test_the_collapse_energy_thresholds_are_those_of_the_committed_sweeps():
     rows = ce.collapses(sorted(BENCH.glob("fracture_*_demo.json")))
     assert ce.table(rows) == (BENCH / "collapse_energy_demo.md").read_text()
     pulverised = [r["B"] for r in rows if r["verdict"] == "pulverised"]
+    crushed = [r["B"] for r in rows if r["verdict"] == "crushed"]
     fragments = [r["B"] for r in rows if r["verdict"] == "fragments"]
     assert round(min(pulverised), 1) == C["pulverised_from"] and round(max(fragments), 2) == C["fragments_up_to"]
-    assert max(fragments) < min(pulverised) and round(min(fragments), 2) == C["smallest_measured"]
+    assert (round(min(crushed), 2), round(max(crushed), 1)) == (C["crushed_from"], C["crushed_up_to"])
+    assert max(fragments) < min(crushed) <= max(crushed) < min(pulverised)
+    assert round(min(fragments), 2) == C["smallest_measured"]
 
 
 def test_the_beams_held_by_compression_are_those_whose_rotation_term_alone_breaks_them():

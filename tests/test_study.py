@@ -425,7 +425,8 @@ def test_the_collapse_s_energy_is_said_against_the_collapses_measured(tmp_path):
     """A member that collapsed carries B (the elastic energy at its peak over the
     energy of breaking its intact beams) from its own thermo, run.json and
     scene.json; the differences name it against the thresholds measured (above
-    15.5 every demo collapse pulverised, up to 4.05 they left fragments); a
+    15.5 every demo collapse pulverised, at 9.16-14.5 they crushed all but a few floes, up
+    to 4.05 they left fragments); a
     member without it (a summary written before, or one that never failed)
     says nothing of it."""
     from pyhidem.rheology import COLLAPSE_AGAINST_ENERGY as C
@@ -440,7 +441,9 @@ def test_the_collapse_s_energy_is_said_against_the_collapses_measured(tmp_path):
     assert f"every collapse measured with B >= {C['pulverised_from']:g} pulverised" in " ".join(
         S._differences([dict(m, collapse_energy_ratio=55.0)])
     )
-    assert "left fragments" in S._energy_words(2.0) and "no collapse was measured between" in S._energy_words(8.0)
+    assert "left fragments" in S._energy_words(2.0) and "crushed all but a few floes" in S._energy_words(12.0)
+    assert "no collapse was measured between B 4.05 and 9.16" in S._energy_words(8.0)
+    assert "no collapse was measured between B 14.5 and 15.5" in S._energy_words(15.0)
     assert "no collapse was measured with B below" in S._energy_words(0.1)
     # from a run folder's files: a linear loading to 1 MPa at E_y = 5e8, then a drop
     scene = preset("sea-ice", "tiny")
