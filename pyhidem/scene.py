@@ -75,9 +75,18 @@ PEAK_AGAINST_BEAM_DAMPING = {0.01: 7.506e5, 0.03: 9.307e5, 0.1: 1.303e6, 0.3: 2.
 #: sea-ice demo scene, 2e-4 1/s, seeds 1 and 2 (bench/fracture_porosity_demo.md and
 #: fracture_porosity_low_demo.md): porosity -> (seeds that collapsed, of 2; the peak
 #: sigma_y (Pa) of those that did, or the largest sigma_y of those that had not when the
-#: loading stopped). Every slab that collapsed pulverised (d at the end 0.0003-0.022); none
-#: that did not had lost more than the x-z family of beams (d 0.63-0.68 held).
-COLLAPSE_AGAINST_POROSITY = {0.0: (0, 3.73e6), 0.02: (0, 5.40e6), 0.05: (1, 2.92e6), 0.1: (2, 1.265e6)}
+#: loading stopped). Up to 0.1 every slab that collapsed pulverised (d at the end
+#: 0.0003-0.022); none that did not had lost more than the x-z family of beams (d 0.63-0.68
+#: held). With 0.2 and 0.3 (bench/fracture_porosity_high_demo.md) both seeds collapsed sooner
+#: and kept more: crushed but for a few floes (0.2), fragments (0.3).
+COLLAPSE_AGAINST_POROSITY = {
+    0.0: (0, 3.73e6),
+    0.02: (0, 5.40e6),
+    0.05: (1, 2.92e6),
+    0.1: (2, 1.265e6),
+    0.2: (2, 5.03e5),
+    0.3: (2, 2.43e5),
+}
 
 #: the peak stress against the fracture criterion's tension term (``tension``): sea-ice demo
 #: scene, 2e-4 1/s, mean of seeds 1 and 2 (bench/fracture_tension_demo.md): signed (the
@@ -669,7 +678,8 @@ class Scene(Settable):
             f"(the demo scene peaked at {measured} MPa at beam_damping {ratios}) and the fewer flaws the porosity "
             f"leaves (2 of 2 seeds collapsed at {p[0.1][1] / 1e6:.3f} MPa on average with porosity 0.1, "
             f"{p[0.05][0]} of 2 with 0.05, none with 0.02 by {p[0.02][1] / 1e6:.1f} MPa or with 0 by "
-            f"{p[0.0][1] / 1e6:.1f} MPa), and far sooner with the criterion's tension term clipped at zero "
+            f"{p[0.0][1] / 1e6:.1f} MPa, and 2 of 2 at {p[0.2][1] / 1e6:.2f} and {p[0.3][1] / 1e6:.2f} MPa with 0.2 "
+            "and 0.3, leaving floes), and far sooner with the criterion's tension term clipped at zero "
             f"({t['positive'] / 1e6:.3f} MPa against {t['signed'] / 1e6:.3f} signed); neither the beams' damping "
             "nor the flaws have a measured value for ice"
         )
