@@ -855,17 +855,19 @@ def _after_rows(m: dict, P: dict) -> list[tuple]:
     # the paper's tau is at its rate; a member loaded k x faster is compared with tau / k
     # (tau ~ sigma_flow / (G rate) for a rate-independent flow stress), and says so
     k = m.get("strain_rate_per_s", STUDY_RATE) / STUDY_RATE
-    if tau.get("status") == "resolved" and tp is not None and abs(k - 1) > 0.01:
-        tverd = (
-            f"at {k:.2g}x the study's rate: {_verdict_close(tv, tp / k, factor=3)} with the paper's value "
-            f"over {k:.2g} ({_fmt(tp / k)} s; tau ~ 1/rate for a rate-independent flow stress)"
-        )
-    elif tau.get("status") == "resolved":
-        tverd = _verdict_close(tv, tp, factor=3)
+    scaled = tp is not None and abs(k - 1) > 0.01
+    ref = tp / k if scaled else tp
+    if tau.get("status") == "resolved":
+        tverd = _verdict_close(tv, ref, factor=3)
     elif tau.get("status") == "lower_bound" and tp is not None:
-        tverd = "bound consistent" if tv <= 3 * tp else "bound above 3 x the paper"
+        tverd = "bound consistent" if tv <= 3 * ref else "bound above 3 x the paper"
     elif tau.get("status") == "lower_bound":
         tverd = "bounded (no paper value)"
+    if scaled and tau.get("status") in ("resolved", "lower_bound"):
+        tverd = (
+            f"at {k:.2g}x the study's rate: {tverd} with the paper's value over {k:.2g} "
+            f"({_fmt(ref)} s; tau ~ 1/rate for a rate-independent flow stress)"
+        )
     n_res, n_ub = a.get("G_resolved_levels", 0), a.get("G_upper_bound_levels", 0)
     return [
         (

@@ -166,6 +166,12 @@ def test_tau_of_a_member_loaded_faster_is_compared_with_the_papers_over_the_rate
     assert fast.startswith("at 7.2x the study's rate: agrees (within a factor 3)") and "1.39 s" in fast
     assert S._after_rows(dict(m, strain_rate_per_s=S.STUDY_RATE), P)[0][-1] == "differs (not within a factor 3)"
     assert S._after_rows(m, P)[0][-1] == "differs (not within a factor 3)"
+    # a lower bound of 5 s: consistent with 10 s, above 3 x 1.39 s
+    bound = {"after": {"tau": {"status": "lower_bound", "value": 5.0, "n": 2}}}
+    assert S._after_rows(bound, P)[0][-1] == "bound consistent"
+    assert S._after_rows(dict(bound, strain_rate_per_s=2e-4), P)[0][-1].startswith(
+        "at 7.2x the study's rate: bound above 3 x the paper"
+    )
 
 
 def test_a_member_loaded_faster_than_fracture_was_measured_rate_independent_is_said_to_be_dynamic():
