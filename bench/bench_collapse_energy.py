@@ -79,6 +79,7 @@ def collapses(paths: list[Path]) -> list[dict]:
             scene, n_atoms, n_lattice = _scene(r["value"] if vary == "L" else None)
             b = collapse_energy_ratio(scene, r["peak_Pa"], r["E_y"], r["d_peak"], n_atoms, n_lattice)
             left = r["d_end"] / r["d_peak"]
+            kept = r.get("area_kept", float("nan"))
             out.append(
                 dict(
                     sweep=f"{vary} = {r['value']}" + (f" ({fixed})" if fixed else ""),
@@ -87,8 +88,8 @@ def collapses(paths: list[Path]) -> list[dict]:
                     eps_peak=r["eps_peak"],
                     B=b,
                     left=left,
-                    area_kept=r.get("area_kept", float("nan")),
-                    verdict=verdict(left, r.get("area_kept", float("nan"))),
+                    area_kept=kept,
+                    verdict=verdict(left, kept),
                 )
             )
     return sorted(_same_runs_once(out), key=lambda r: r["B"])
