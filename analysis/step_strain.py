@@ -10,6 +10,10 @@ boundary's rest position moved with it, and the internal (virial) stress
 relaxation modulus is G(t) = delta(sigma_y - sigma_x)(t) / strain: G(0+) is
 the unrelaxed (affine) stiffness, its decay shows how fast the ice relaxes
 (a solid keeps a plateau; rubble that flows relaxes to zero in about eta/G).
+A bare ``displace_atoms`` does not load the contacts' friction springs (they
+live in LAMMPS's contact history, see :class:`pyhidem.probes.AffineStep`), so
+in rubble G(0+) here is short of the affine stiffness (0.70-0.80 of it in the
+demo's rubble); in intact ice the beams carry it and the two agree.
 
 Why: the boundary G probe (``pyhidem probe``) needs the stress to cross the
 domain and to hold for transits; fragmented ice relaxes faster than that (see

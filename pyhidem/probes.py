@@ -5,8 +5,9 @@ damage d first fell below a level) the probes continue the run
 (``decks/probe.lammps``, one deck per kind, written by :func:`write_probes`):
 
 * ``G`` -- first **G_affine**: the whole ice compressed along y by
-  +-``probe_instant_strain`` in one affine step each (no time passes) and
-  ``delta(sigma_y - sigma_x) / (2 strain)`` from the internal (virial) stress.
+  +-``probe_instant_strain`` in one affine step each (the boundary does not
+  move; the contacts' friction springs take the step up, :class:`AffineStep`)
+  and ``delta(sigma_y - sigma_x) / (2 strain)`` from the internal (virial) stress.
   Every particle displaced with the mean strain is the Voigt (affine) bound:
   an **upper bound** of the stiffness, proportional to d by construction (it
   cannot show a drop). Then **G**, the study's stiffness: the boundary
@@ -135,6 +136,7 @@ def write_probes(out: Path, ctx: ProbeContext) -> dict:
 
     scene, dt = ctx.scene, ctx.dt
     transit = max(scene.lx, scene.ly) / scene.wave_speed
+    affine = AffineStep.of(ctx)
     specs = {"G": _G_spec, "eta": _eta_spec, "eta2": _eta_spec, "creep": _creep_spec}
     probes = {}
     for kind in probe_kinds(scene):
@@ -158,10 +160,10 @@ def write_probes(out: Path, ctx: ProbeContext) -> dict:
             loading += _energy_block(scene, thermo, f"probes/energy.{kind}.${{tag}}.txt")
         name = f"probe_{kind}.lammps"
         probe_log = f" log probes/breaks.{kind}.${{tag}}.txt log/every {thermo}" if scene.break_log else ""
-        before = before(loading) if callable(before) else before
+        before = before(loading, affine) if callable(before) else before
         if scene.probe_x == "held":
             before = _hold_lines(kind, rest, tau, dt) + "\n" + before
-        after = after(loading, thermo) if callable(after) else after
+        after = after(loading, thermo, affine) if callable(after) else after
         (out / name).write_text(
             render(
                 "probe",
@@ -253,14 +255,16 @@ def _G_spec(scene, kind, dt, transit):
     )
     e, frac, cap = scene.probe_instant_strain, scene.probe_G_fraction, scene.probe_fast_strain
 
-    def before(loading):
+    def before(loading, affine):
         amp = f"(({frac!r})*(v_sigy-v_sigx)/v_gaff)"
         return (
-            _affine_block(loading, e) + "\n"
+            affine.block(loading, e) + "\n"
             "variable        gaff equal $((v_ginf_p-v_ginf_m)/(2*" + repr(float(e)) + "))\n"
             f"# unload by at most {cap:g}, and by at most {frac:g} of the elastic range (sigma_y - sigma_x)/G_affine\n"
             f"variable        gamp equal $(ternary(v_gaff>0&&(v_sigy-v_sigx)>0,ternary({amp}<{cap!r},{amp},{cap!r}),{cap!r}))\n"  # noqa: E501
-            'print           "PROBE G amplitude $(v_gamp:%.10g) ramp ' + repr(t_ramp) + ' s"'
+            'print           "PROBE G amplitude $(v_gamp:%.10g) ramp ' + repr(t_ramp) + ' s"\n'
+            "# the ramp's rows start here (G_affine's steps took time on the probe's clock)\n"
+            'print           "PROBE G ramp start step $(step) t $(v_simt:%.10g) s"'
         )
 
     purpose = (
@@ -320,7 +324,7 @@ def _eta_spec(scene, kind, dt, transit):
         + ("; then the boundary unloads (G of the flowing state)" if tail else "")
     )
 
-    def after(loading, thermo):
+    def after(loading, thermo, affine):
         lines = [
             'print           "PROBE eta window end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"',
             f"# flow extension to {t_flow:.4g} s (a strain of {rate * t_flow:.3g}), stopped once d falls past dstop",
@@ -330,7 +334,7 @@ def _eta_spec(scene, kind, dt, transit):
             'print           "PROBE eta flow end step $(step) t $(v_simt:%.10g) s damage $(v_damage:%.10g)"',
         ]
         if tail:
-            lines += _tail_lines(scene, loading, dt, tail_cap)
+            lines += _tail_lines(scene, loading, dt, tail_cap, affine)
         return "\n".join(lines)
 
     spec = {
@@ -351,7 +355,7 @@ def _eta_spec(scene, kind, dt, transit):
     return rest, before, steps, purpose, spec
 
 
-def _tail_lines(scene, loading: str, dt: float, cap_s: float) -> list[str]:
+def _tail_lines(scene, loading: str, dt: float, cap_s: float, affine: AffineStep) -> list[str]:
     """Deck lines of the eta probe's tail: where d held through the flow
     extension, G_affine of the flowing state, then the boundary unloads by
     ``probe_G_tail_fraction`` (sigma_y - sigma_x)/G_affine (at most
@@ -382,7 +386,7 @@ def _tail_lines(scene, loading: str, dt: float, cap_s: float) -> list[str]:
     return [
         'if              "$(v_damage) < ${dstop}" then "jump SELF tail_skip"',
         "# the tail: G of the flowing state (read by pyhidem.probes.measure_G_tail)",
-        _affine_block(loading, e),
+        affine.block(loading, e),
         "variable        gaff equal $((v_ginf_p-v_ginf_m)/(2*" + repr(float(e)) + "))",
         "variable        s1 equal $(v_sigy-v_sigx)",
         amplitude("gamp", frac, cap, "v_s1"),
@@ -424,43 +428,112 @@ def _creep_spec(scene, kind, dt, transit):
     return rest, "# (no step before the window)", steps, purpose, spec
 
 
-def _affine_block(ploading: str, strain: float) -> str:
-    """Deck lines of G_affine: the whole ice compressed along y by +strain and
-    -strain in one affine step each (``displace_atoms ... ramp``; no time
-    passes), the internal (virial) stress of all particles taken in each state
-    by a ``run 0``, over the loaded area times the plates' distance. The
-    positions are put back and the probe's own thermo lines restored."""
-    restore = "\n".join(ln for ln in ploading.splitlines() if ln.startswith(("thermo_style", "thermo_modify")))
-    e = repr(float(strain))
-    ramp = (
-        "displace_atoms  all ramp y $({k}*{e}*(v_ginf_yc-v_ginf_yl)) $(-{k}*{e}*(v_ginf_yh-v_ginf_yc)) "
-        "y ${{ginf_yl}} ${{ginf_yh}} units box"
-    )
-    return "\n".join(
-        [
-            f"# G_affine: the ice compressed along y by +-{strain:g} in one affine step each (no time",
-            "# passes; the Voigt upper bound); virial stress of all particles over the loaded area x plate distance",
-            "compute         ginf_sa all stress/atom NULL virial",
-            "compute         ginf_sr all reduce sum c_ginf_sa[1] c_ginf_sa[2]",
-            "variable        ginf_s equal (c_ginf_sr[1]-c_ginf_sr[2])/(v_area_y*v_Ly0)",
-            "thermo_style    custom step v_simt v_ginf_s",
-            "thermo_modify   format float %.15g",
-            "variable        ginf_yl equal $(xcm(plo,y))",
-            "variable        ginf_yh equal $(xcm(phi,y))",
-            "variable        ginf_yc equal $(0.5*(v_ginf_yl+v_ginf_yh))",
-            ramp.format(k="1", e=e),
-            "run             0 post no",
-            "variable        ginf_p equal $(v_ginf_s)",
-            ramp.format(k="-2", e=e),
-            "run             0 post no",
-            "variable        ginf_m equal $(v_ginf_s)",
-            ramp.format(k="1", e=e),
-            f'print           "PROBE G inst strain {e} splus $(v_ginf_p:%.15g) sminus $(v_ginf_m:%.15g)"',
-            "uncompute       ginf_sr",
-            "uncompute       ginf_sa",
-            restore,
-        ]
-    )
+#: steps over which each affine step of G_affine is passed to the contacts' history
+#: (measured on the demo's rubble: G_affine within 0.6 % of 1,000 steps' at 20)
+AFFINE_HISTORY_STEPS = 20
+
+
+@dataclass(frozen=True)
+class AffineStep:
+    """What G_affine's deck lines need from the main run: its ``bond_coeff``
+    lines (beams may not break while the contacts take up the step), its
+    integrator's ``fix`` line (given an empty group while the particles are
+    held in place, then restored) and the time step (s)."""
+
+    coeffs: str
+    nve: str
+    dt: float
+
+    @classmethod
+    def of(cls, ctx: ProbeContext) -> AffineStep:
+        nve = re.search(r"^fix\s+nve\s.*$", ctx.physics, re.M)
+        if nve is None:
+            raise ValueError("the run's physics has no 'fix nve ...' line for G_affine to turn off and on")
+        return cls(ctx.coeffs, nve.group(0), ctx.dt)
+
+    def block(self, ploading: str, strain: float) -> str:
+        """Deck lines of G_affine: the whole ice compressed along y by +strain
+        and -strain in one affine step each (``displace_atoms ... ramp``), the
+        internal (virial) stress of all particles taken in each state by a
+        ``run 0``, over the loaded area times the plates' distance.
+
+        A contact's tangential spring (Mindlin friction) lives in LAMMPS's
+        contact history, which moves only when a time step integrates the
+        pair's relative velocity: a bare ``displace_atoms`` leaves it where it
+        was, so in rubble held by friction that step reads 0.70-0.80 of the
+        affine stiffness (measured on the demo's rubble) and is no upper bound
+        of G. So each step is also passed to the history: the integrator over no
+        particle, beams unbreakable, every particle given the step's affine velocity for
+        :data:`AFFINE_HISTORY_STEPS` steps (positions held), then its own
+        velocities back before the stress is read. The positions are put back
+        (the contacts that slipped at their friction limit stay slipped), the
+        probe's clock ``tck`` moved on by the steps taken (no boundary moves
+        meanwhile) and the probe's own thermo lines restored."""
+        restore = "\n".join(ln for ln in ploading.splitlines() if ln.startswith(("thermo_style", "thermo_modify")))
+        e, n = repr(float(strain)), AFFINE_HISTORY_STEPS
+        ramp = (
+            "displace_atoms  all ramp y $({k}*{e}*(v_ginf_yc-v_ginf_yl)) $(-({k})*{e}*(v_ginf_yh-v_ginf_yc)) "
+            "y ${{ginf_yl}} ${{ginf_yh}} units box"
+        )
+        coeff_lines = [ln for ln in self.coeffs.splitlines() if ln.startswith("bond_coeff")]
+        unbreakable = [ln if re.search(r"\sbreak\s+no\b", ln) else ln + " break no" for ln in coeff_lines]
+
+        def step(k: str) -> list[str]:
+            return [
+                ramp.format(k=k, e=e),
+                f"variable        ginf_k equal {k}",
+                "velocity        all set 0.0 v_ginf_vy 0.0 units box",
+                "set             group all omega 0.0 0.0 0.0",
+                f"run             {n} post no",
+                "velocity        all set v_ginf_v1 v_ginf_v2 v_ginf_v3 units box",
+                "set             group all omega v_ginf_w1 v_ginf_w2 v_ginf_w3",
+            ]
+
+        return "\n".join(
+            [
+                f"# G_affine: the ice compressed along y by +-{strain:g} in one affine step each, which the",
+                f"# contacts' tangential springs take up over {n} steps with the particles held in place (no",
+                "# integrator, beams unbreakable); the Voigt upper bound; virial stress of all particles",
+                "# over the loaded area x plate distance",
+                "compute         ginf_sa all stress/atom NULL virial",
+                "compute         ginf_sr all reduce sum c_ginf_sa[1] c_ginf_sa[2]",
+                "variable        ginf_s equal (c_ginf_sr[1]-c_ginf_sr[2])/(v_area_y*v_Ly0)",
+                "thermo_style    custom step v_simt v_ginf_s",
+                "thermo_modify   format float %.15g",
+                "variable        ginf_yl equal $(xcm(plo,y))",
+                "variable        ginf_yh equal $(xcm(phi,y))",
+                "variable        ginf_yc equal $(0.5*(v_ginf_yl+v_ginf_yh))",
+                "fix             ginf_v all store/state 0 vx vy vz omegax omegay omegaz",
+                *(f"variable        ginf_v{c} atom f_ginf_v[{c}]" for c in (1, 2, 3)),
+                *(f"variable        ginf_w{c} atom f_ginf_v[{c + 3}]" for c in (1, 2, 3)),
+                f"variable        ginf_vy atom -v_ginf_k*{e}*(y-v_ginf_yc)/({n}*dt)",
+                "# the integrator over no particle (the positions are held; LAMMPS warns with none)",
+                "group           ginf_held empty",
+                "unfix           nve",
+                re.sub(r"^fix\s+nve\s+\S+", "fix             ginf_nve ginf_held", self.nve),
+                *unbreakable,
+                *step("1"),
+                "run             0 post no",
+                "variable        ginf_p equal $(v_ginf_s)",
+                *step("-2"),
+                "run             0 post no",
+                "variable        ginf_m equal $(v_ginf_s)",
+                *step("1"),
+                f'print           "PROBE G inst strain {e} splus $(v_ginf_p:%.15g) sminus $(v_ginf_m:%.15g)"',
+                *coeff_lines,
+                "unfix           ginf_nve",
+                self.nve,
+                "group           ginf_held delete",
+                "unfix           ginf_v",
+                "# the checkpoint's forces again (fix outputs such as sigma_x are read next)",
+                "run             0 post no",
+                "uncompute       ginf_sr",
+                "uncompute       ginf_sa",
+                f"# the probe's clock moves on by the {3 * n} steps the affine steps took",
+                f"variable        tck equal $(v_tck+{3 * n}*{self.dt!r})",
+                restore,
+            ]
+        )
 
 
 # ---------------------------------------------------------------------------- running
@@ -610,12 +683,14 @@ def run_probes(
 
 
 # ---------------------------------------------------------------------------- reading
-_HOLD_END = re.compile(r"^PROBE \S+ hold end step \S+ t (\S+) s", re.M)
+# where a probe's own rows start: the end of the x hold, and the G ramp's start (after G_affine)
+_HOLD_END = re.compile(r"^PROBE \S+ (?:hold end|ramp start) step \S+ t (\S+) s", re.M)
 
 
 def probe_table(log_path) -> dict[str, np.ndarray]:
     """Thermo rows of a probe log (columns ``Step`` and the loading's), runs
-    joined; with x held, from the ``hold end`` mark on (the probe proper)."""
+    joined; from the last ``hold end`` (x held) or ``ramp start`` (the G
+    probe's unloading) mark on: the probe proper."""
     from .dumps import merge_thermo, parse_thermo
 
     text = Path(log_path).read_text()

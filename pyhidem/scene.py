@@ -220,7 +220,8 @@ class Scene(Settable):
         if smaller), short enough to catch levels inside an avalanche.
     Probes (from each checkpoint, ``pyhidem probe``; :mod:`pyhidem.probes`)
         G_affine: the whole ice compressed along y by +-``probe_instant_strain``
-        in one affine step (the Voigt upper bound of the stiffness). G: the
+        in one affine step, which the contacts' friction springs take up too
+        (the Voigt upper bound of the stiffness). G: the
         boundary unloads by at most ``probe_fast_strain`` and at most
         ``probe_G_fraction`` of the elastic range (sigma_y - sigma_x)/G_affine
         over ``probe_G_transits`` elastic transit times; G = slope of

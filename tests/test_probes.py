@@ -413,3 +413,77 @@ def test_held_confinement_is_plane_strain_with_the_lattice_poisson_ratio(tmp_pat
     assert slope == pytest.approx(-S[0, 1] / S[1, 1], rel=0.10), slope
     assert row.G.status == RESOLVED, row.G.reason
     assert row.G.value == pytest.approx(affine_bond_sum(tmp_path, k_a, k_t), rel=0.03)
+
+
+def test_G_affine_moves_the_contacts_friction_springs(lmp_factory):
+    """G_affine's affine step through the probes' own deck lines
+    (:class:`pyhidem.probes.AffineStep`) on two spheres touching at 45 degrees
+    in the x-y plane, no beam: compressing along y turns the pair and slides it
+    tangentially, so delta(sigma_y - sigma_x)/strain = (k_t r^2/2 - F_n r)/V,
+    with k_t = 2 a E / ((2 - nu)(1 + nu)) the Mindlin stiffness of LAMMPS's
+    ``tangential mindlin NULL`` (a = sqrt(R delta) for R = r1 r2/(r1 + r2)) and
+    F_n the Hertz force read from LAMMPS. A bare ``displace_atoms`` leaves the
+    contact history alone and gives -F_n r / V (here -0.017 of the answer).
+    Within 1 % (measured +0.01 %); the particles' velocities and angular
+    velocities come back to what they were, their positions to strain^2 of the
+    pair's size, and the probe's clock moves on by the steps taken."""
+    from pyhidem.probes import AFFINE_HISTORY_STEPS, AffineStep
+
+    E, nu, R, overlap, dt = 1.0e9, 0.3, 1.0, 0.02, 1.0e-4
+    r = 2 * R - overlap
+    c = float(r / np.sqrt(2.0))
+    coeffs = "bond_coeff      1 1000000000.0 0.0 1.2 0.0002 0.35"
+    thermo = "thermo_style    custom step v_simt\nthermo_modify   format float %.10g"
+    lmp = lmp_factory(
+        f"""
+units si
+atom_style bpm/sphere
+boundary f f f
+newton on on
+region box block -10 10 -10 10 -10 10
+create_box 1 box bond/types 1 extra/bond/per/atom 4 extra/special/per/atom 8
+create_atoms 1 single 0 0 0
+create_atoms 1 single {c!r} {c!r} 0
+set type 1 diameter {2 * R}
+set type 1 density 917
+comm_modify vel yes
+special_bonds lj 0 1 1 coul 0 1 1
+bond_style hidem/beam
+{coeffs}
+pair_style granular
+pair_coeff * * hertz/material {E} 0.5 {nu} tangential mindlin NULL 1.0 0.4 damping tsuji
+timestep {dt}
+fix nve all nve/bpm/sphere
+group plo id 1
+group phi id 2
+variable area_y equal 1.0
+variable Ly0 equal 1.0
+variable simt equal step*dt
+variable tck equal 0.0
+velocity all set 0.01 -0.02 0.03 units box
+set atom 2 omega 0.004 -0.005 0.006
+{thermo}
+run 0 post no
+variable fn equal sqrt(fx[2]^2+fy[2]^2+fz[2]^2)
+variable fn0 equal $(v_fn)
+"""
+    )
+
+    def state():
+        order = np.argsort(lmp.numpy.extract_atom("id")[:2])
+        return np.hstack([np.array(lmp.numpy.extract_atom(q)[:2])[order] for q in ("x", "v", "omega")])
+
+    before = state()
+    block = AffineStep(coeffs, "fix             nve all nve/bpm/sphere", dt).block(thermo, 1e-5)
+    lmp.commands_string(block)
+    lmp.commands_string("variable gaff equal $((v_ginf_p-v_ginf_m)/(2*1e-05))")
+    G_aff = lmp.extract_variable("gaff", None, 0)
+    fn = lmp.extract_variable("fn0", None, 0)
+    a = np.sqrt(R / 2 * overlap)
+    k_t = 2 * a * E / ((2 - nu) * (1 + nu))
+    expected = k_t * r**2 / 2 - fn * r
+    assert G_aff == pytest.approx(expected, rel=0.01), (G_aff, expected, -fn * r)
+    # positions to strain^2 of the pair's size (the ramp's +1, -2, +1 steps), velocities exactly
+    moved = state() - before
+    assert np.abs(moved[:, :3]).max() < 2 * 1e-5**2 * r and np.abs(moved[:, 3:]).max() < 1e-15, moved
+    assert lmp.extract_variable("tck", None, 0) == pytest.approx(3 * AFFINE_HISTORY_STEPS * dt)
