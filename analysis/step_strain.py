@@ -12,7 +12,7 @@ the unrelaxed (affine) stiffness, its decay shows how fast the ice relaxes
 (a solid keeps a plateau; rubble that flows relaxes to zero in about eta/G).
 A bare ``displace_atoms`` does not load the contacts' friction springs (they
 live in LAMMPS's contact history, see :class:`pyhidem.probes.AffineStep`), so
-in rubble G(0+) here is short of the affine stiffness (0.70-0.80 of it in the
+in rubble G(0+) here is short of the affine stiffness (0.77-0.80 of it in the
 demo's rubble); in intact ice the beams carry it and the two agree.
 
 Why: the boundary G probe (``pyhidem probe``) needs the stress to cross the

@@ -69,6 +69,8 @@ __all__ = [
     "measure_G_affine",
     "measure_G_tail",
     "better_G",
+    "within_voigt",
+    "AffineStep",
     "measure_eta_rate",
     "measure_eta_creep",
     "RESOLVED",
@@ -460,7 +462,7 @@ class AffineStep:
         A contact's tangential spring (Mindlin friction) lives in LAMMPS's
         contact history, which moves only when a time step integrates the
         pair's relative velocity: a bare ``displace_atoms`` leaves it where it
-        was, so in rubble held by friction that step reads 0.70-0.80 of the
+        was, so in rubble held by friction that step reads 0.77-0.80 of the
         affine stiffness (measured on the demo's rubble) and is no upper bound
         of G. So each step is also passed to the history: the integrator over no
         particle, beams unbreakable, every particle given the step's affine velocity for
@@ -476,7 +478,10 @@ class AffineStep:
             "y ${{ginf_yl}} ${{ginf_yh}} units box"
         )
         coeff_lines = [ln for ln in self.coeffs.splitlines() if ln.startswith("bond_coeff")]
-        unbreakable = [ln if re.search(r"\sbreak\s+no\b", ln) else ln + " break no" for ln in coeff_lines]
+        unbreakable = [
+            re.sub(r"\sbreak\s+\S+", " break no", ln) if re.search(r"\sbreak\s", ln) else ln + " break no"
+            for ln in coeff_lines
+        ]
 
         def step(k: str) -> list[str]:
             return [
@@ -859,6 +864,26 @@ def measure_G_tail(log_path, spec: dict, d_tolerance: float = 0.0025, max_nonlin
         "a second, larger unloading after the slow loading",
     )
     return better_G(first, second, "the first unloading", "the second unloading")
+
+
+def within_voigt(G: Measurement, G_aff: Measurement, k_sigma: float = 3.0) -> Measurement:
+    """``G`` made unresolved where it is resolved but lies more than ``k_sigma``
+    uncertainties above ``G_aff``: with x held the affine step strains the ice
+    as the unloading does, so G_affine (the Voigt bound) is an upper bound of
+    the elastic G, and a G above it measured something else (the ice's
+    inertia, a window off the ramp), not the stiffness."""
+    if not (G.resolved and G_aff.status == UPPER_BOUND and math.isfinite(G_aff.value)):
+        return G
+    excess = G.value - G_aff.value
+    if not excess > k_sigma * G.uncertainty:
+        return G
+    return unresolved(
+        f"G = {G.value:.3g} +- {G.uncertainty:.2g} Pa lies {excess / G.uncertainty:.1f} sigma above "
+        f"G_affine = {G_aff.value:.3g} Pa, its upper bound with x held (the Voigt bound): the unloading "
+        "measured more than the ice's elastic response, not G",
+        G.value,
+        **G.info,
+    )
 
 
 def better_G(a: Measurement, b: Measurement, a_name: str, b_name: str) -> Measurement:

@@ -56,6 +56,7 @@ from .probes import (
     run_probes,
     unconfined,
     unresolved,
+    within_voigt,
 )
 
 __all__ = [
@@ -178,16 +179,21 @@ class ProbeResult:
 
 
 # ---------------------------------------------------------------------------- reading a folder
-def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResult:
-    """The measurements of one level (every probe log complete)."""
+def _read_level(folder: Path, tag: str, probes: dict, d_tol: float, x_held: bool) -> ProbeResult:
+    """The measurements of one level (every probe log complete); with x held
+    in the probes, a G above its Voigt bound is none (:func:`within_voigt`)."""
     g_log = log_path(folder, "G", tag)
     G = measure_G(g_log, probes["G"], d_tolerance=0.25 * d_tol)
     G_aff = measure_G_affine(g_log)
+    if x_held:
+        G = within_voigt(G, G_aff)
     d = G.info["d_start"]
     if not G.resolved and "tail_transits" in probes.get("eta", {}):
         # rubble: G of the state the slow loading reached, where the checkpoint's
         # own state (at rest under the run's confinement) gave none
         tail = measure_G_tail(log_path(folder, "eta", tag), probes["eta"], d_tolerance=0.25 * d_tol)
+        if x_held:  # against the Voigt bound of the state it unloaded (the tail's own G_affine)
+            tail = within_voigt(tail, measure_G_affine(log_path(folder, "eta", tag)))
         G = better_G(G, tail, "the G probe", "unloaded after the slow loading")
     G_ref = G.value if G.resolved else G_aff.value
     if "creep" in probes:
@@ -203,13 +209,14 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float) -> ProbeResu
     return ProbeResult(tag, d, G, G_aff, eta, eta2)
 
 
-def _scene_d_tolerance(folder: Path) -> float:
+def _scene_value(folder: Path, key: str, default):
+    """``key`` of the folder's scene.json, ``default`` where it has none."""
     try:
         from .folder import RunFolder
 
-        return float(json.loads(RunFolder(folder).scene_json.read_text())["probe_d_tolerance"])
+        return json.loads(RunFolder(folder).scene_json.read_text())[key]
     except (OSError, ValueError, KeyError):
-        return 0.01
+        return default
 
 
 def analyze(folder, fit: bool = True) -> list[ProbeResult]:
@@ -227,7 +234,8 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
     probes = run.get("probes", {})
     if "G" not in probes:
         raise ValueError(f"{folder}/run.json names no G probe (a deck from an older pyhidem: write it again)")
-    d_tol = _scene_d_tolerance(folder)
+    d_tol = float(_scene_value(folder, "probe_d_tolerance", 0.01))
+    x_held = _scene_value(folder, "probe_x", None) == "held"
     expected = checkpoints(folder, rf.checkpoint_glob(run))
     if not expected:
         raise FileNotFoundError(f"{folder}: no checkpoints (run `pyhidem run {folder}` first)")
@@ -242,7 +250,7 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
                 stacklevel=2,
             )
             continue
-        results.append(_read_level(folder, tag, probes, d_tol))
+        results.append(_read_level(folder, tag, probes, d_tol, x_held))
     results.sort(key=lambda r: -r.d)
     if not results:
         raise FileNotFoundError(

@@ -370,6 +370,23 @@ def test_G_of_an_elastic_unloading_and_of_rubble_that_rearranges(tmp_path):
     assert m4.status == RESOLVED and abs(m4.value - 3e6) < 3 * m4.uncertainty
 
 
+def test_a_G_above_its_voigt_bound_is_not_G():
+    """With x held G_affine bounds the elastic G from above: a resolved G more
+    than 3 of its uncertainties above it (the rubble's 2.56e7 +- 0.17e7 Pa
+    against the bare step's 1.85e7, measured) is unresolved with the reason;
+    within 3 (the tiny scene's 4.93e8 +- 0.17e8 against 4.65e8) it stands, and
+    bounds of G are left alone."""
+    from pyhidem.probes import Measurement, within_voigt
+
+    aff = Measurement(1.85e7, UPPER_BOUND, float("nan"), "affine", {})
+    m = within_voigt(Measurement(2.56e7, RESOLVED, 0.166e7, "ramp", {"d_start": 0.017}), aff)
+    assert m.status == UNRESOLVED and "4.3 sigma above G_affine" in m.reason and m.info["d_start"] == 0.017
+    ok = Measurement(4.93e8, RESOLVED, 0.173e8, "ramp", {})
+    assert within_voigt(ok, Measurement(4.65e8, UPPER_BOUND, float("nan"), "affine", {})) is ok
+    bound = Measurement(5e7, UPPER_BOUND, float("nan"), "fluctuations", {})
+    assert within_voigt(bound, aff) is bound
+
+
 def test_run_json_names_every_probe(tmp_path):
     """The default scene gets the G probe and the two rate probes (the second
     at 4 x the rate, both extended for the time the first needs to reach a
