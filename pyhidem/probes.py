@@ -1030,8 +1030,22 @@ def _rate_fit_rms(t: np.ndarray, eps: np.ndarray) -> tuple[float, float, float]:
     return float(coef[1]), se * _ar1_factor(resid), float(np.sqrt(ssr / n))
 
 
+#: a flow's stress over the extension may differ from the window's by this factor at most (the
+#: window's own flow test allows a change of half its mean stress)
+FLOW_LASTS_FACTOR = 1.5
+#: a solid's loading modulus may exceed G_affine (the Voigt bound, x held) by this factor at most:
+#: the solids measured loaded at 0.23-1.00 of it, the avalanche's ringing at 5.9x (bench/FINDINGS.md)
+VOIGT_SLACK = 1.5
+
+
 def measure_eta_rate(
-    log_path, spec: dict, G_ref: float, d_tolerance: float = 0.01, steady: float = 0.1, elastic: float = 0.5
+    log_path,
+    spec: dict,
+    G_ref: float,
+    d_tolerance: float = 0.01,
+    steady: float = 0.1,
+    elastic: float = 0.5,
+    G_upper: float = float("nan"),
 ) -> Measurement:
     """eta (Pa s) of a rate-controlled probe log (``eta``/``eta2``): over the
     window's second half, the ice's own strain rate (fitted through the
@@ -1046,7 +1060,10 @@ def measure_eta_rate(
       rate's and the stress's, plus half the stress change over the half window;
     * lower bound (a solid): M >= ``elastic`` G_ref, the stress rose
       elastically through the window; eta >= stress at the window's end /
-      strain rate;
+      strain rate; but no faster than :data:`VOIGT_SLACK` times ``G_upper``
+      (G_affine with x held, the Voigt bound: no elastic loading of this body
+      is stiffer; a stress rising faster is a transient, e.g. an avalanche's
+      ringing, and unresolved);
     * unresolved: d fell by more than ``d_tolerance`` (absolute), the probe
       stopped early (the strain ran to its stop), the ice did not strain or
       was not in compression, it strained at less than 0.2 or more than 5
@@ -1060,17 +1077,26 @@ def measure_eta_rate(
     last through the extension: where the ice broke on within it (d fell past
     the tolerance), the window caught the flat top of the stress before a
     failure (unresolved); where the stress then rose elastically, it is a
-    solid (the extension's lower bound)."""
+    solid (the extension's lower bound); where the extension flows at a
+    stress more than :data:`FLOW_LASTS_FACTOR` times off the window's, the
+    window caught a reloading on its way to the flow stress (unresolved)."""
     t = probe_table(log_path)
     marks = _marks(log_path)
     first_end = marks.get("window end", (np.inf,))[0]
     first = _eta_of_table(
-        _rows(t, t["v_simt"] <= first_end + 1e-12), spec, spec["window_s"], G_ref, d_tolerance, steady, elastic
+        _rows(t, t["v_simt"] <= first_end + 1e-12), spec, spec["window_s"], G_ref, d_tolerance, steady, elastic, G_upper
     )
     if first.status == LOWER_BOUND or "flow end" not in marks or not spec.get("flow_s", 0) > spec["window_s"]:
         return first
     flow = _eta_of_table(
-        _rows(t, t["v_simt"] <= marks["flow end"][0] + 1e-12), spec, spec["flow_s"], G_ref, d_tolerance, steady, elastic
+        _rows(t, t["v_simt"] <= marks["flow end"][0] + 1e-12),
+        spec,
+        spec["flow_s"],
+        G_ref,
+        d_tolerance,
+        steady,
+        elastic,
+        G_upper,
     )
     if first.status == RESOLVED:
         # a flow must last: steady over the window but broken on within the extension is the
@@ -1084,7 +1110,19 @@ def measure_eta_rate(
                 **first.info,
             )
         if flow.status == RESOLVED:
+            ratio = flow.value / first.value
+            if not 1.0 / FLOW_LASTS_FACTOR <= ratio <= FLOW_LASTS_FACTOR:
+                return unresolved(
+                    f"the stress was steady over the {spec['window_s']:.3g} s window (eta {first.value:.3g} Pa s), "
+                    f"but over the {spec['flow_s']:.3g} s extension it flowed at {ratio:.3g} x that "
+                    f"(eta {flow.value:.3g} Pa s; a flow lasts within {FLOW_LASTS_FACTOR:g}x): the window "
+                    "caught the stress on its way to the flow stress, not a steady flow",
+                    first.value,
+                    **first.info,
+                    extension_eta_Pa_s=flow.value,
+                )
             first.info["confirmed_over_s"] = spec["flow_s"]
+            first.info["extension_eta_Pa_s"] = flow.value
             return first
         if flow.status == LOWER_BOUND:
             flow.reason = (
@@ -1108,7 +1146,14 @@ def measure_eta_rate(
 
 
 def _eta_of_table(
-    t: dict, spec: dict, window_s: float, G_ref: float, d_tolerance: float, steady: float, elastic: float
+    t: dict,
+    spec: dict,
+    window_s: float,
+    G_ref: float,
+    d_tolerance: float,
+    steady: float,
+    elastic: float,
+    G_upper: float = float("nan"),
 ) -> Measurement:
     time = t["v_simt"]
     sig = t["v_sigy"] - t["v_sigx"]
@@ -1153,7 +1198,7 @@ def _eta_of_table(
             "loading",
             **info,
         )
-    return _eta_verdict(sig[half], th, rate, u_rate, s0, s_slope, window_s, G_ref, steady, elastic, info)
+    return _eta_verdict(sig[half], th, rate, u_rate, s0, s_slope, window_s, (G_ref, G_upper), steady, elastic, info)
 
 
 def _eta_precheck(span: float, n: int, window_s: float, d_tolerance: float, info: dict) -> Measurement | None:
@@ -1183,13 +1228,15 @@ def _eta_verdict(
     s0: float,
     s_slope: float,
     window_s: float,
-    G_ref: float,
+    stiffness: tuple[float, float],
     steady: float,
     elastic: float,
     info: dict,
 ) -> Measurement:
     """Flow (eta resolved), a solid (a lower bound) or a transient
-    (unresolved), from the second half's stress ``sig`` against time ``th``."""
+    (unresolved), from the second half's stress ``sig`` against time ``th``;
+    ``stiffness``: (G_ref, G_upper), see :func:`measure_eta_rate`."""
+    G_ref, G_upper = stiffness
     mean = info["stress_Pa"]
     change = info["stress_change_Pa"]
     M = info["loading_modulus_Pa"]
@@ -1215,6 +1262,13 @@ def _eta_verdict(
         return unresolved(
             f"the stress changed {change / mean:+.0%} over {th[-1]:.3g} s in a body with no "
             f"measured stiffness (G_ref {G_ref:.3g} Pa)",
+            **info,
+        )
+    if M >= elastic * G_ref and M > VOIGT_SLACK * G_upper:
+        return unresolved(
+            f"the stress rose at {M:.3g} Pa per unit strain, {M / G_upper:.2g} x G_affine = {G_upper:.3g} Pa "
+            "(the Voigt bound with x held): faster than any elastic loading of this body, a transient "
+            "(e.g. an avalanche's ringing), not a solid",
             **info,
         )
     if M >= elastic * G_ref:

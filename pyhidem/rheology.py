@@ -181,7 +181,8 @@ class ProbeResult:
 # ---------------------------------------------------------------------------- reading a folder
 def _read_level(folder: Path, tag: str, probes: dict, d_tol: float, x_held: bool) -> ProbeResult:
     """The measurements of one level (every probe log complete); with x held
-    in the probes, a G above its Voigt bound is none (:func:`within_voigt`)."""
+    in the probes, a G above its Voigt bound is none (:func:`within_voigt`),
+    and so is a solid's eta loaded faster than it (:func:`measure_eta_rate`)."""
     g_log = log_path(folder, "G", tag)
     G = measure_G(g_log, probes["G"], d_tolerance=0.25 * d_tol)
     G_aff = measure_G_affine(g_log)
@@ -200,8 +201,12 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float, x_held: bool
         eta = measure_eta_creep(log_path(folder, "creep", tag), probes["creep"], d_tolerance=d_tol)
         eta2 = None
     else:
-        eta = measure_eta_rate(log_path(folder, "eta", tag), probes["eta"], G_ref, d_tolerance=d_tol)
-        eta2 = measure_eta_rate(log_path(folder, "eta2", tag), probes["eta2"], G_ref, d_tolerance=d_tol)
+        # with x held no elastic loading is stiffer than G_affine (the Voigt bound)
+        upper = G_aff.value if x_held and G_aff.status == UPPER_BOUND else float("nan")
+        eta, eta2 = (
+            measure_eta_rate(log_path(folder, k, tag), probes[k], G_ref, d_tolerance=d_tol, G_upper=upper)
+            for k in ("eta", "eta2")
+        )
     eps_x = checkpoint_lateral_strain(g_log)
     if abs(eps_x) > LATERAL_STRAIN_MAX:
         G, eta = unconfined(G, eps_x), unconfined(eta, eps_x)
@@ -474,8 +479,10 @@ def transition(rows: list[ProbeResult]) -> dict:
             f"(resolved or a lower bound) ({n_res} resolved eta of {len(rows)})",
         }
     orders, a, b, skipped, j = best
-    # where G after the drop is unresolved, the nearest level below it with a resolved G
+    i = j - skipped - 1
+    # where G on either side of the drop is unresolved, the nearest level beyond it with a resolved G
     near = next((r for r in rows[j:] if r.G.resolved), None) if not b.G.resolved else None
+    above = a if a.G.resolved else next((r for r in reversed(rows[:i]) if r.G.resolved), None)
     out = {
         "found": orders > 0,
         "levels_between_unresolved": skipped,
@@ -494,14 +501,19 @@ def transition(rows: list[ProbeResult]) -> dict:
         "G_orders": (math.log10(a.G.value / b.G.value) if a.G.resolved and b.G.resolved else None),
         # G after unresolved but bounded above (its own bound or G_affine): G falls at least this far
         "G_orders_at_least": (
-            math.log10(a.G.value / b.G_upper_bound[0])
-            if a.G.resolved and not b.G.resolved and b.G_upper_bound[0] > 0
+            math.log10(above.G.value / b.G_upper_bound[0])
+            if above is not None and not b.G.resolved and b.G_upper_bound[0] > 0
             else None
         ),
         "G_after_upper_bound": (b.G_upper_bound[1] or None) if not b.G.resolved else None,
+        "G_before_nearest": (
+            None if above is None or above is a else {"level": above.level, "d": above.d, "G": above.G.value}
+        ),
         "G_after_nearest": None if near is None else {"level": near.level, "d": near.d, "G": near.G.value},
         "G_orders_nearest": (
-            math.log10(a.G.value / near.G.value) if near is not None and a.G.resolved and near.G.value > 0 else None
+            math.log10(above.G.value / near.G.value)
+            if near is not None and above is not None and near.G.value > 0
+            else None
         ),
     }
     if orders <= 0:
@@ -531,11 +543,15 @@ def transition_summary(rows: list[ProbeResult]) -> str:
         )
     else:
         text += f"; G not resolved on both sides ({tr['G_before_status']}, {tr['G_after_status']})"
+        up = tr.get("G_before_nearest")
+        G_before = up["G"] if up else tr["G_before"]
+        if up:
+            text += f"; the nearest resolved G above it: {up['G']:.3g} Pa at d = {up['d']:.4f} (level {up['level']})"
         if tr.get("G_orders_at_least") is not None:
             text += (
                 f", but G after is at most {tr['G_after_upper_bound']}, so G falls at least "
                 f"{tr['G_orders_at_least']:.2f} "
-                f"orders ({tr['G_before']:.3g} Pa -> <= {10 ** -tr['G_orders_at_least'] * tr['G_before']:.3g} Pa)"
+                f"orders ({G_before:.3g} Pa -> <= {10 ** -tr['G_orders_at_least'] * G_before:.3g} Pa)"
             )
         if tr.get("G_orders_nearest") is not None:
             n = tr["G_after_nearest"]

@@ -691,6 +691,7 @@ def _member_summary(m: Member, folder: Path) -> dict:
                 "orders_is_lower_bound",
                 "G_orders",
                 "G_orders_at_least",
+                "G_before_nearest",
                 "G_after_nearest",
                 "G_orders_nearest",
             )
@@ -819,27 +820,33 @@ def _transition_rows(m: dict, P: dict) -> list[tuple]:
         )
     )
     go, gl = tr.get("G_orders"), tr.get("G_orders_at_least")
+    if go is not None:
+        text = f"{go:.2f}"
+    else:
+        up = tr.get("G_before_nearest")
+        before = f"; G before at d = {up['d']:.3g}, the nearest resolved above it" if up else ""
+        text = (f">= {gl:.2f} (G after only bounded above{before})" if gl else "") + _nearest_G_text(tr)
+        text = text.removeprefix("; ") or "not measured: G is resolved neither beside the drop nor beyond it"
     rows.append(
         (
             "G drop at the transition (orders)",
             "no large drop",
-            f"{go:.2f}"
-            if go is not None
-            else (f">= {gl:.2f} (G after only bounded above)" if gl else "-") + _nearest_G_text(tr),
+            text,
             "-",
-            "agrees" if go is not None and go < 1 else ("differs" if (go or gl or 0) >= 1 else "-"),
+            "agrees" if go is not None and go < 1 else ("differs" if (go or gl or 0) >= 1 else "not measured"),
         )
     )
     return rows
 
 
 def _nearest_G_text(tr: dict) -> str:
-    """Where G after the transition is not resolved: the drop to the nearest
-    level below it with a resolved G, as the transition line names it."""
-    near, on = tr.get("G_after_nearest"), tr.get("G_orders_nearest")
+    """Where G beside the transition is not resolved: the drop between the
+    nearest levels beyond it with a resolved G, as the transition line names it."""
+    up, near, on = tr.get("G_before_nearest"), tr.get("G_after_nearest"), tr.get("G_orders_nearest")
     if tr.get("G_orders") is not None or not near or on is None:
         return ""
-    return f"; {on:.2f} to the nearest resolved G below it ({_fmt(near['G'])} Pa at d = {near['d']:.3g})"
+    above = f" from the nearest resolved G above it ({_fmt(up['G'])} Pa at d = {up['d']:.3g})" if up else ""
+    return f"; {on:.2f}{above} to the nearest resolved G below it ({_fmt(near['G'])} Pa at d = {near['d']:.3g})"
 
 
 def _after_rows(m: dict, P: dict) -> list[tuple]:

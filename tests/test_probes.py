@@ -313,13 +313,17 @@ def test_eta_of_rubble_over_the_flow_extension(tmp_path, rubble):
     assert plain.status == m.status
 
 
-@pytest.mark.parametrize("then", ["flows_on", "loads_elastically", "breaks"])
+@pytest.mark.parametrize("then", ["flows_on", "loads_elastically", "breaks", "climbs_to_its_flow"])
 def test_a_flow_in_the_window_must_last_through_the_extension(tmp_path, then):
     """A stress flat over the 0.2 s window (1 MPa at 1e-3 1/s): resolved where
     it stays flat through the 1 s extension; where the stress then rises
     elastically (at G_ref) the ice is a solid, a lower bound over the
     extension; where d falls by 0.02 in the extension it was the flat top
-    before a failure, unresolved."""
+    before a failure, unresolved; where it climbs on to flow at 6.7x the
+    window's stress (rubble reloaded from near rest, as measured in
+    sea-ice-rate at eps_y 4e-3: the window's 145 Pa against the extension's
+    1.3 kPa), the window caught it on its way there: unresolved, with both
+    values, never the window's eta."""
     spec = {"rate_1_per_s": 1e-3, "window_s": 0.2, "flow_s": 1.0}
     t = np.linspace(0.0, 1.0, 801)
     eps = 1e-3 * t
@@ -330,8 +334,16 @@ def test_a_flow_in_the_window_must_last_through_the_extension(tmp_path, then):
         sig = 1e6 + G_ref * np.maximum(eps - 2e-4, 0.0)
     if then == "breaks":
         damage = 0.6 - 0.02 * np.maximum(t - 0.2, 0.0) / 0.8
+    if then == "climbs_to_its_flow":
+        G_ref = 1e7
+        sig = np.interp(t, [0.0, 0.25, 0.5, 1.0], [150.0, 150.0, 1e3, 1e3])
     path = _with_marks(_log(tmp_path / "w.log", t, eps, sig, damage), {"window end": 0.2, "flow end": 1.0})
     m = measure_eta_rate(path, spec, G_ref=G_ref)
+    if then == "climbs_to_its_flow":
+        assert m.status == UNRESOLVED and "on its way to the flow stress" in m.reason, m.reason
+        assert m.value == pytest.approx(1.5e5, rel=1e-3)  # the window's, kept for the record
+        assert m.info["extension_eta_Pa_s"] == pytest.approx(1e6, rel=1e-3)
+        return
     if then == "flows_on":
         assert m.status == RESOLVED and m.value == pytest.approx(1e9, rel=1e-3)
         assert m.info["confirmed_over_s"] == 1.0
@@ -340,6 +352,26 @@ def test_a_flow_in_the_window_must_last_through_the_extension(tmp_path, then):
         assert m.value == pytest.approx((1e6 + G_ref * 8e-4) / 1e-3, rel=0.01)
     else:
         assert m.status == UNRESOLVED and "peak before failure" in m.reason
+
+
+@pytest.mark.parametrize("G_upper", [float("nan"), 2.5e7, 1e7])
+def test_a_solid_loads_no_faster_than_its_voigt_bound(tmp_path, G_upper):
+    """A stress rising at 3e7 Pa per unit strain against G_ref 1e7 Pa: a solid
+    (a lower bound) where no Voigt bound is known or where it is 2.5e7 Pa
+    (1.2x, within :data:`VOIGT_SLACK`); above 1.5 x a G_affine of 1e7 Pa it
+    is faster than any elastic loading of the body (the avalanche's ringing
+    measured 5.9x in sea-ice-rate): unresolved, naming the bound."""
+    from pyhidem.probes import VOIGT_SLACK
+
+    t = np.linspace(0.0, 1.0, 401)
+    eps = 1e-3 * t
+    sig = 1e2 + 3e7 * eps
+    m = measure_eta_rate(_log(tmp_path / "v.log", t, eps, sig), SPEC, G_ref=1e7, G_upper=G_upper)
+    if np.isfinite(G_upper) and 3e7 > VOIGT_SLACK * G_upper:
+        assert m.status == UNRESOLVED and "Voigt bound" in m.reason and "3 x G_affine" in m.reason, m.reason
+    else:
+        assert m.status == LOWER_BOUND, m.reason
+        assert m.value == pytest.approx((1e2 + 3e4) / 1e-3, rel=1e-3)
 
 
 def test_G_of_an_elastic_unloading_and_of_rubble_that_rearranges(tmp_path):

@@ -138,6 +138,29 @@ def test_transition_names_the_nearest_resolved_G_below_an_unresolved_one():
     assert transition(rows)["G_after_nearest"] is None
 
 
+def test_transition_names_the_nearest_resolved_G_above_an_unresolved_one():
+    """G unresolved at the level above the drop (its unloading not linear, as
+    at sea-ice-rate's last intact level) but resolved one level higher: G
+    before is taken there, and the fall to G after's bound (1.1 x 2e7, the
+    rows' G_affine) and to the nearest resolved G below are both from it;
+    with no resolved G above, neither is claimed."""
+    rows = [
+        _row("d0.61", 0.61, 3.4e8, 1e9, eta_status=LOWER_BOUND),
+        _row("d0.6", 0.60, 6e8, 5e9, G_status=UNRESOLVED, eta_status=LOWER_BOUND),
+        _row("e0.003", 0.058, 2e7, 1e7, G_status=UNRESOLVED),
+        _row("e0.005", 0.057, 1e7, 1e7, eta_status=UNRESOLVED),
+    ]
+    tr = transition(rows)
+    assert tr["d_before"] == 0.60 and tr["G_before_nearest"] == {"level": "d0.61", "d": 0.61, "G": 3.4e8}
+    assert tr["G_orders_at_least"] == pytest.approx(math.log10(3.4e8 / 2.2e7))
+    assert tr["G_orders_nearest"] == pytest.approx(math.log10(34))
+    text = transition_summary(rows)
+    assert "nearest resolved G above it: 3.4e+08 Pa at d = 0.6100" in text and "1.53 orders below G before" in text
+    rows[0] = _row("d0.61", 0.61, 3.4e8, 1e9, G_status=UNRESOLVED, eta_status=LOWER_BOUND)
+    tr = transition(rows)
+    assert tr["G_before_nearest"] is None and tr["G_orders_at_least"] is None and tr["G_orders_nearest"] is None
+
+
 def test_transition_says_when_eta_rises_or_nothing_is_resolved():
     rising = [_row("a", 0.9, 9e8, 1e9), _row("b", 0.8, 8e8, 1e10)]
     tr = transition(rising)

@@ -312,11 +312,19 @@ def test_an_unresolved_G_after_the_drop_is_reported_with_the_nearest_resolved_on
     root = Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate"
     (m,) = json.loads((root / "summary.json").read_text())["members"]
     tr = json.loads((root / "L050/rheology.json").read_text())["transition"]
-    m = dict(m, transition=dict(m["transition"], **{k: tr[k] for k in ("G_after_nearest", "G_orders_nearest")}))
+    m = dict(
+        m,
+        transition=dict(
+            m["transition"], **{k: tr[k] for k in ("G_before_nearest", "G_after_nearest", "G_orders_nearest")}
+        ),
+    )
     row = {r[0]: r for r in S._rows_of(m, S.PAPER)}["G drop at the transition (orders)"]
     near = tr["G_after_nearest"]
     assert row[2].startswith(f">= {tr['G_orders_at_least']:.2f}")
-    assert f"{tr['G_orders_nearest']:.2f} to the nearest resolved G" in row[2] and f"d = {near['d']:.3g}" in row[2]
+    assert f"{tr['G_orders_nearest']:.2f} " in row[2] and "to the nearest resolved G below it" in row[2]
+    assert f"d = {near['d']:.3g}" in row[2]
+    up = tr.get("G_before_nearest")  # G unresolved at the level above the drop: the nearest resolved above it
+    assert (up is None) == ("nearest resolved G above it" not in row[2])
 
 
 def test_the_strain_windows_walk_back_through_the_fragmented_phase_only(monkeypatch, tmp_path):
@@ -442,7 +450,7 @@ def test_the_collapse_s_energy_is_said_against_the_collapses_measured(tmp_path):
     (m,) = json.loads((Path(__file__).parents[1] / "docs/reproduction/sea-ice-rate/summary.json").read_text())[
         "members"
     ]
-    assert "collapse_energy_ratio" not in m
+    m = {k: v for k, v in m.items() if k != "collapse_energy_ratio"}  # as a summary written before B
     assert "B = " not in " ".join(S._differences([m]))
     assert f"every collapse measured with B >= {C['pulverised_from']:g} pulverised" in " ".join(
         S._differences([dict(m, collapse_energy_ratio=55.0)])
