@@ -400,6 +400,7 @@ def _cmd_study(args) -> int:
             members=args.member,
             cost_only=args.cost,
             results=args.results,
+            reanalyze=args.reanalyze,
         )
     except PermissionError as exc:
         _err("study", exc)
@@ -497,6 +498,11 @@ def _add_study_parser(sub) -> None:
     s.add_argument("--member", action="append", help="only this member, e.g. L050 (repeatable)")
     s.add_argument("--yes", action="store_true", help="run even when it takes more than an hour")
     s.add_argument("--cost", action="store_true", help="print the cost and stop")
+    s.add_argument(
+        "--reanalyze",
+        action="store_true",
+        help="analyse the members already probed again (after an update of pyhidem's analysis; nothing is rerun)",
+    )
     s.add_argument(
         "--results",
         help="also copy the summary and result files here (e.g. docs/reproduction/NAME) "

@@ -229,7 +229,7 @@ def study_cost(study: Study, root, np_: int = 2, throughput: float | None = None
                 "wall_s": core_s / max(1, np_),
                 "wall_s_most": core_most / max(1, np_),
                 "throughput": rate,
-                "done": _stage_done(rf.path, "analyze"),
+                "done": _stage_done(rf.path, "probe"),  # what is left costs no simulation
             }
         )
     return out
@@ -315,8 +315,9 @@ def _last_thermo_step(folder: Path) -> int | None:
     return int(t["Step"][-1]) if len(t["Step"]) else None
 
 
-def _run_member(m: Member, folder: Path, np_: int, jobs: int, log) -> None:
-    """Run, probe and analyse one member, skipping the stages it has finished."""
+def _run_member(m: Member, folder: Path, np_: int, jobs: int, log, reanalyze: bool = False) -> None:
+    """Run, probe and analyse one member, skipping the stages it has finished
+    (but the analysis, with ``reanalyze``)."""
     from .folder import RunFolder
     from .probes import checkpoints, is_complete, log_path, run_probes
     from .progress import LINE_INTERVAL_S
@@ -344,7 +345,7 @@ def _run_member(m: Member, folder: Path, np_: int, jobs: int, log) -> None:
             probe_done=True,
             probe_wall_s=time.perf_counter() - t0 + _member_record(folder).get("probe_wall_s", 0.0),
         )
-    if not _stage_done(folder, "analyze"):
+    if reanalyze or not _stage_done(folder, "analyze"):
         rows = analyze(folder)
         figures(folder, rows, log=lambda msg: log(f"{m.name}: {msg}"))
         _record(folder, analyze_done=True)
@@ -360,6 +361,7 @@ def run_study(
     log=print,
     cost_only: bool = False,
     results=None,
+    reanalyze: bool = False,
 ) -> dict | None:
     """Run the study ``name`` in ``root`` (see the module) and return its summary.
 
@@ -368,7 +370,9 @@ def run_study(
     ``yes`` is not given. With ``results`` (a folder, e.g.
     ``docs/reproduction/sea-ice-rate``) the summary and the members' result
     files are copied there and the report is also written beside it
-    (``docs/reproduction/sea-ice-rate.md``)."""
+    (``docs/reproduction/sea-ice-rate.md``). With ``reanalyze`` the members
+    already probed are analysed again (after a change of pyhidem's analysis;
+    nothing is run or probed again)."""
     if name not in STUDIES:
         raise ValueError(f"unknown study {name!r}; known: {sorted(STUDIES)}")
     study = STUDIES[name]
@@ -399,7 +403,7 @@ def run_study(
     if most > CONFIRM_ABOVE_S and not yes:
         raise PermissionError(f"{name} may take up to {most / 3600.0:.2g} h here: run it with --yes")
     for m in chosen:
-        _run_member(m, root / m.name, np_, jobs, log)
+        _run_member(m, root / m.name, np_, jobs, log, reanalyze)
     from .rheology import json_default
 
     summary = summarize(study, root)

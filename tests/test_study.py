@@ -61,7 +61,9 @@ def test_unknown_study_or_member_is_an_error(tmp_path):
 def test_tiny_study_end_to_end_resumes_and_reports_its_own_numbers(tmp_path):
     """The tiny study runs, probes and analyses its member; a second call runs
     nothing again; summary.json holds what rheology.json and the thermo say;
-    the report has a row for every paper quantity, with this run's numbers."""
+    the report has a row for every paper quantity, with this run's numbers;
+    with ``reanalyze`` a third call analyses the member again (its
+    rheology.json overwritten beforehand comes back) and runs nothing."""
     lines: list[str] = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -106,6 +108,13 @@ def test_tiny_study_end_to_end_resumes_and_reports_its_own_numbers(tmp_path):
     assert kept == rj
     assert not any("run on" in ln or "to probe" in ln for ln in again)
     assert any("(done)" in ln for ln in again)
+    # after a change of the analysis: --reanalyze analyses the probed member again, runs nothing
+    (tmp_path / "tiny" / "rheology.json").write_text("{}")
+    third: list[str] = []
+    S.run_study("tiny", tmp_path, np_=1, jobs=2, log=third.append, reanalyze=True)
+    assert json.loads((tmp_path / "tiny" / "rheology.json").read_text()) == rj
+    assert not any("run on" in ln or "to probe" in ln for ln in third)
+    assert any("tiny: 0 member(s) to run" in ln for ln in third)
 
 
 def test_the_ice_shelf_is_compared_with_what_the_paper_says_of_it():
