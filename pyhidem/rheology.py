@@ -470,7 +470,7 @@ def transition(rows: list[ProbeResult]) -> dict:
         a = rows[i]
         orders = math.log10(a.eta.value / b.eta.value)
         if best is None or orders > best[0]:
-            best = (orders, a, b, j - i - 1, j)
+            best = (orders, i, j)
     if best is None:
         n_res = sum(r.eta.status == RESOLVED for r in rows)
         return {
@@ -478,8 +478,8 @@ def transition(rows: list[ProbeResult]) -> dict:
             "reason": f"no level with a resolved eta below a level with a value "
             f"(resolved or a lower bound) ({n_res} resolved eta of {len(rows)})",
         }
-    orders, a, b, skipped, j = best
-    i = j - skipped - 1
+    orders, i, j = best
+    a, b, skipped = rows[i], rows[j], j - i - 1
     # where G on either side of the drop is unresolved, the nearest level beyond it with a resolved G
     near = next((r for r in rows[j:] if r.G.resolved), None) if not b.G.resolved else None
     above = a if a.G.resolved else next((r for r in reversed(rows[:i]) if r.G.resolved), None)

@@ -824,22 +824,17 @@ def _transition_rows(m: dict, P: dict) -> list[tuple]:
         )
     )
     go, gl = tr.get("G_orders"), tr.get("G_orders_at_least")
+    verdict = "agrees" if go is not None and go < 1 else ("differs" if (go or gl or 0) >= 1 else "-")
     if go is not None:
         text = f"{go:.2f}"
     else:
         up = tr.get("G_before_nearest")
         before = f"; G before at d = {up['d']:.3g}, the nearest resolved above it" if up else ""
-        text = (f">= {gl:.2f} (G after only bounded above{before})" if gl else "") + _nearest_G_text(tr)
-        text = text.removeprefix("; ") or "not measured: G is resolved neither beside the drop nor beyond it"
-    rows.append(
-        (
-            "G drop at the transition (orders)",
-            "no large drop",
-            text,
-            "-",
-            "agrees" if go is not None and go < 1 else ("differs" if (go or gl or 0) >= 1 else "not measured"),
-        )
-    )
+        bound = f">= {gl:.2f} (G after only bounded above{before})" if gl else ""
+        text = (bound + _nearest_G_text(tr)).removeprefix("; ")
+        if not text:
+            text, verdict = "not measured: G is resolved neither beside the drop nor beyond it", "not measured"
+    rows.append(("G drop at the transition (orders)", "no large drop", text, "-", verdict))
     return rows
 
 
