@@ -1145,6 +1145,60 @@ def measure_eta_rate(
     return flow
 
 
+def eta_over_strain(
+    log_path,
+    spec: dict,
+    strain: float,
+    G_ref: float,
+    d_tolerance: float = 0.01,
+    G_upper: float = float("nan"),
+) -> Measurement:
+    """eta (Pa s) of a rate probe's log judged over the span in which the
+    boundary added ``strain`` (``strain`` / the probe's rate, from the probe's
+    start), as :func:`measure_eta_rate` judges its window; unresolved where the
+    log (window and flow extension) ends before that span, or where the span is
+    shorter than the probe's window (its fewest elastic transits)."""
+    span = strain / spec["rate_1_per_s"]
+    longest = max(spec["window_s"], spec.get("flow_s", 0.0))
+    if not spec["window_s"] * (1.0 - 1e-6) <= span <= longest * (1.0 + 1e-6):
+        return unresolved(
+            f"a strain of {strain:.3g} takes {span:.3g} s at {spec['rate_1_per_s']:.3g} 1/s, outside the "
+            f"probe's {spec['window_s']:.3g} s window to {longest:.3g} s"
+        )
+    t = probe_table(log_path)
+    end = t["v_simt"][0] + span
+    return _eta_of_table(_rows(t, t["v_simt"] <= end + 1e-12), spec, span, G_ref, d_tolerance, 0.1, 0.5, G_upper)
+
+
+def _strain_judged(m: Measurement) -> float:
+    """The strain the boundary added over the span a rate probe's eta was judged over."""
+    return m.info.get("rate_imposed_1_per_s", float("nan")) * m.info.get("window_s", float("nan"))
+
+
+def equal_strain_pair(logs, specs, pair, G_ref, d_tolerance=0.01, G_upper=float("nan")):
+    """The two rates' eta (``pair`` = (eta, eta2), their ``logs`` and
+    ``specs``) judged over the same added strain, for the rate exponent; or
+    None where no strain has both resolved.
+
+    A rubble's stress still rises slowly with strain while it flows (by 6-42 %
+    over an extension's second half in sea-ice-rate), and the extensions last the same
+    time at both rates, i.e. 4x the strain at the faster one: comparing one
+    rate's window with the other's extension confounds that hardening with the
+    rate. Both must be resolved on their own (every check of
+    :func:`measure_eta_rate`); then the strains of each probe's window and flow
+    extension are tried in turn, smallest first."""
+    if not all(m is not None and m.resolved for m in pair):
+        return None
+    if math.isclose(*map(_strain_judged, pair), rel_tol=0.01):
+        return pair
+    spans = {sp["rate_1_per_s"] * sp[k] for sp in specs for k in ("window_s", "flow_s") if k in sp}
+    for strain in sorted(spans):
+        again = tuple(eta_over_strain(lg, sp, strain, G_ref, d_tolerance, G_upper) for lg, sp in zip(logs, specs))
+        if all(m.resolved for m in again):
+            return again
+    return None
+
+
 def _eta_of_table(
     t: dict,
     spec: dict,

@@ -46,6 +46,7 @@ from .probes import (
     better_G,
     checkpoint_lateral_strain,
     checkpoints,
+    equal_strain_pair,
     is_complete,
     log_path,
     measure_eta_creep,
@@ -84,6 +85,9 @@ class ProbeResult:
     G_affine: Measurement
     eta: Measurement
     eta2: Measurement | None = None  # the second rate (rate probes)
+    #: eta and eta2 judged over the same added strain (:func:`~pyhidem.probes.equal_strain_pair`),
+    #: which the rate exponent compares; None where no strain has both resolved
+    rate_pair: tuple[Measurement, Measurement] | None = None
 
     @property
     def G_Pa(self) -> float:
@@ -146,12 +150,13 @@ class ProbeResult:
 
     @property
     def rate_exponent(self) -> float:
-        """n of sigma ~ eps_dot^n from the two rates (both resolved), else nan;
-        nan too when its uncertainty (from the two stresses') exceeds 0.5.
-        1: a Newtonian viscosity; 0: a rate-independent flow stress (eta ~ 1/eps_dot)."""
-        a, b = self.eta, self.eta2
-        if b is None or not (a.resolved and b.resolved):
+        """n of sigma ~ eps_dot^n from the two rates judged over the same added
+        strain (:attr:`rate_pair`), else nan; nan too when its uncertainty (from
+        the two stresses') exceeds 0.5. 1: a Newtonian viscosity; 0: a
+        rate-independent flow stress (eta ~ 1/eps_dot)."""
+        if self.rate_pair is None:
             return float("nan")
+        a, b = self.rate_pair
         r1, r2 = a.info["strain_rate_1_per_s"], b.info["strain_rate_1_per_s"]
         s1, s2 = a.info["stress_Pa"], b.info["stress_Pa"]
         if not (r1 > 0 and r2 > 0 and s1 > 0 and s2 > 0) or r1 == r2:
@@ -175,7 +180,25 @@ class ProbeResult:
         }
         if self.eta2 is not None:
             out["eta2"] = self.eta2.to_dict()
+        if self.rate_pair is not None:  # what the exponent compares: both rates over one added strain
+            out["eta_rate_pair"] = [m.to_dict() for m in self.rate_pair]
+        if self.eta2 is not None and not math.isfinite(self.rate_exponent):
+            out["eta_rate_exponent_reason"] = self.rate_exponent_reason
         return out
+
+    @property
+    def rate_exponent_reason(self) -> str:
+        """Why :attr:`rate_exponent` is nan ("" where it is not)."""
+        if math.isfinite(self.rate_exponent):
+            return ""
+        if self.eta2 is None or not (self.eta.resolved and self.eta2.resolved):
+            return "eta is not resolved at both rates"
+        if self.rate_pair is None:
+            return (
+                "no added strain at which both rates flowed (they are compared over one strain: a flowing "
+                "rubble's stress still rises with strain)"
+            )
+        return "its uncertainty exceeds 0.5"
 
 
 # ---------------------------------------------------------------------------- reading a folder
@@ -199,19 +222,22 @@ def _read_level(folder: Path, tag: str, probes: dict, d_tol: float, x_held: bool
     G_ref = G.value if G.resolved else G_aff.value
     if "creep" in probes:
         eta = measure_eta_creep(log_path(folder, "creep", tag), probes["creep"], d_tolerance=d_tol)
-        eta2 = None
+        eta2 = pair = None
     else:
         # with x held no elastic loading is stiffer than G_affine (the Voigt bound)
         upper = G_aff.value if x_held and G_aff.status == UPPER_BOUND else float("nan")
+        logs = [log_path(folder, k, tag) for k in ("eta", "eta2")]
         eta, eta2 = (
-            measure_eta_rate(log_path(folder, k, tag), probes[k], G_ref, d_tolerance=d_tol, G_upper=upper)
-            for k in ("eta", "eta2")
+            measure_eta_rate(lg, probes[k], G_ref, d_tolerance=d_tol, G_upper=upper)
+            for lg, k in zip(logs, ("eta", "eta2"))
         )
+        pair = equal_strain_pair(logs, (probes["eta"], probes["eta2"]), (eta, eta2), G_ref, d_tol, upper)
     eps_x = checkpoint_lateral_strain(g_log)
     if abs(eps_x) > LATERAL_STRAIN_MAX:
         G, eta = unconfined(G, eps_x), unconfined(eta, eps_x)
         eta2 = unconfined(eta2, eps_x) if eta2 is not None else None
-    return ProbeResult(tag, d, G, G_aff, eta, eta2)
+        pair = None
+    return ProbeResult(tag, d, G, G_aff, eta, eta2, pair)
 
 
 def _scene_value(folder: Path, key: str, default):

@@ -374,6 +374,49 @@ def test_a_solid_loads_no_faster_than_its_voigt_bound(tmp_path, G_upper):
         assert m.value == pytest.approx((1e2 + 3e4) / 1e-3, rel=1e-3)
 
 
+def test_the_rate_exponent_compares_both_rates_over_one_strain(tmp_path):
+    """A rate-independent rubble (n = 0 exactly) whose flow stress hardens
+    slowly with strain, 1 kPa (1 + 300 eps), reached over its first 0.1 s
+    (settling, a time, as in the probes), loaded at 1e-3 and 4e-3 1/s for 1 s
+    each: the slow rate flows in its 0.2 s window, the fast one's 0.05 s
+    window is a transient, and its extension (4x the strain) flows at a
+    higher stress. Compared as they were measured the hardening reads as
+    n = 0.43; over one added strain (1e-3) n = 0 within 0.02."""
+    from pyhidem.probes import equal_strain_pair
+    from pyhidem.rheology import ProbeResult
+
+    G_ref = 1e7
+    specs, logs = [], []
+    for k, rate in enumerate((1e-3, 4e-3)):
+        spec = {"rate_1_per_s": rate, "window_s": 2e-4 / rate, "flow_s": 1.0}
+        t = np.linspace(0.0, 1.0, 4001)
+        eps = rate * t
+        sig = 1e3 * (1 + 300 * eps) * np.minimum(t / 0.1, 1.0)
+        marks = {"window end": spec["window_s"], "flow end": 1.0}
+        logs.append(_with_marks(_log(tmp_path / f"e{k}.log", t, eps, sig), marks))
+        specs.append(spec)
+    pair = tuple(measure_eta_rate(lg, sp, G_ref=G_ref) for lg, sp in zip(logs, specs))
+    assert [m.status for m in pair] == [RESOLVED, RESOLVED], [m.reason for m in pair]
+    assert pair[0].info["window_s"] == pytest.approx(0.2) and pair[1].info["window_s"] == 1.0
+    gauge = _m_affine = pair[0]  # any Measurement: G is not what is tested here
+    as_measured = ProbeResult("e", 0.1, gauge, _m_affine, *pair, rate_pair=pair)
+    assert as_measured.rate_exponent == pytest.approx(0.43, abs=0.02)
+    same = equal_strain_pair(logs, specs, pair, G_ref)
+    assert same is not None
+    assert [m.info["window_s"] for m in same] == [pytest.approx(1.0), pytest.approx(0.25)]
+    row = ProbeResult("e", 0.1, gauge, _m_affine, *pair, rate_pair=same)
+    assert row.rate_exponent == pytest.approx(0.0, abs=0.02)
+    # a fast rate that settles over 0.5 s flows only over its extension (4e-3), which the
+    # slow rate's 1 s never reaches: no strain at which both flow, no exponent
+    slow = 1e3 * (1 + 300 * 4e-3 * t) * np.minimum(t / 0.5, 1.0)
+    late = _with_marks(_log(tmp_path / "t.log", t, 4e-3 * t, slow), marks)
+    fast = measure_eta_rate(late, specs[1], G_ref=G_ref)
+    assert fast.status == RESOLVED and fast.info["window_s"] == 1.0, fast.reason
+    assert equal_strain_pair([logs[0], late], specs, (pair[0], fast), G_ref) is None
+    none = ProbeResult("e", 0.1, gauge, _m_affine, pair[0], fast, rate_pair=None).to_dict()
+    assert np.isnan(none["eta_rate_exponent"]) and "no added strain" in none["eta_rate_exponent_reason"]
+
+
 def test_G_of_an_elastic_unloading_and_of_rubble_that_rearranges(tmp_path):
     """An unloading ramp on a linear solid gives its slope (resolved, 1e-6);
     one whose slope doubles along the ramp is not linear (unresolved); one
