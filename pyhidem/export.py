@@ -200,7 +200,7 @@ def _relaxation_time(rj: dict, E0: Parameter, d_min: float) -> Parameter:
         "lower_bound",
         eta0 / E0.value,
         None,
-        f"eta of the intact ice is a lower bound (a solid through the probe's window); "
+        f"eta of the intact ice is a lower bound (a solid through the probe's window or its extension); "
         f"eta0 >= {eta0:.3g} Pa s at level {best['level']} (eta/d), over E0",
         (best["d"], best["d"]),
         [best["level"]],

@@ -1079,14 +1079,17 @@ def measure_eta_rate(
     failure (unresolved); where the stress then rose elastically, it is a
     solid (the extension's lower bound); where the extension flows at a
     stress more than :data:`FLOW_LASTS_FACTOR` times off the window's, the
-    window caught a reloading on its way to the flow stress (unresolved)."""
+    window caught a reloading on its way to the flow stress (unresolved). A
+    solid in the window is judged over the extension too
+    (:func:`_solid_then`): a flow there is eta, a solid there the tighter
+    bound, anything else leaves the window's bound."""
     t = probe_table(log_path)
     marks = _marks(log_path)
     first_end = marks.get("window end", (np.inf,))[0]
     first = _eta_of_table(
         _rows(t, t["v_simt"] <= first_end + 1e-12), spec, spec["window_s"], G_ref, d_tolerance, steady, elastic, G_upper
     )
-    if first.status == LOWER_BOUND or "flow end" not in marks or not spec.get("flow_s", 0) > spec["window_s"]:
+    if "flow end" not in marks or not spec.get("flow_s", 0) > spec["window_s"]:
         return first
     flow = _eta_of_table(
         _rows(t, t["v_simt"] <= marks["flow end"][0] + 1e-12),
@@ -1098,6 +1101,8 @@ def measure_eta_rate(
         elastic,
         G_upper,
     )
+    if first.status == LOWER_BOUND:
+        return _solid_then(first, flow, spec)
     if first.status == RESOLVED:
         # a flow must last: steady over the window but broken on within the extension is the
         # peak before a failure (the stress is momentarily flat there), not a steady flow
@@ -1142,6 +1147,26 @@ def measure_eta_rate(
             f"{first.reason}; over the {spec['flow_s']:.3g} s extension: {flow.reason}", flow.value, **flow.info
         )
     flow.reason += f" (over the {spec['flow_s']:.3g} s extension; the {spec['window_s']:.3g} s window: {first.reason})"
+    return flow
+
+
+def _solid_then(first: Measurement, flow: Measurement, spec: dict) -> Measurement:
+    """A solid over the window (``first``, a lower bound), then the extension
+    (``flow``): where the ice went on to flow steadily (d held: a reloading
+    reached its flow stress) that flow is eta; where it went on loading
+    elastically, the extension's end gives the tighter bound; otherwise (it
+    broke on, or a transient) the window's bound stands, as measured over the
+    window at one damage."""
+    if flow.status == UNRESOLVED:
+        first.info["extension_unresolved_because"] = flow.reason
+        first.reason += f" (the {spec['flow_s']:.3g} s extension gives no tighter bound: {flow.reason})"
+        return first
+    what = "a reloading that reached its flow stress" if flow.status == RESOLVED else "a tighter bound"
+    flow.reason += (
+        f" (over the {spec['flow_s']:.3g} s extension; the {spec['window_s']:.3g} s window loaded elastically "
+        f"to eta >= {first.value:.3g} Pa s: {what})"
+    )
+    flow.info["window_lower_bound_Pa_s"] = first.value
     return flow
 
 

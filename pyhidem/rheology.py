@@ -679,7 +679,7 @@ def format_table(rows: list[ProbeResult]) -> str:
             f"{(f'{n:.2f}' if math.isfinite(n) else '?'):>16s}"
         )
     lines.append(
-        ">= lower bound (eta of a solid: the stress rose elastically through the probe's window; tau "
+        ">= lower bound (eta of a solid: the stress rose elastically through the probe's window or its extension; tau "
         "of such an eta, or eta / G_affine where G is unresolved); "
         "<= upper bound (G_affine: every particle moved with the mean strain, the Voigt bound, not G; "
         "G where an unloading changed the stress by less than its fluctuations); "

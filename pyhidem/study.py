@@ -1153,7 +1153,7 @@ def _differences(members: list[dict]) -> list[str]:
         if tr.get("orders_is_lower_bound"):
             bits.append(
                 f"The drop of eta is a lower bound ({tr['orders']:.2f} orders): eta before the transition is "
-                "itself a lower bound (the ice loads elastically through the probe's window: an "
+                "itself a lower bound (the ice loads elastically through the probe's window or its extension: an "
                 "elastic-brittle model has no creep)."
             )
         tau = a.get("tau", {})

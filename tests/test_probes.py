@@ -354,6 +354,40 @@ def test_a_flow_in_the_window_must_last_through_the_extension(tmp_path, then):
         assert m.status == UNRESOLVED and "peak before failure" in m.reason
 
 
+@pytest.mark.parametrize("then", ["flows", "loads_on", "breaks"])
+def test_a_solid_in_the_window_is_judged_over_the_extension_too(tmp_path, then):
+    """Rubble reloading elastically (at G_ref = 1e7 Pa) through the 0.2 s
+    window at 1e-3 1/s: where it then flows at 3 kPa over the 1 s extension
+    (d held; sea-ice-rate's rubble at eps_y 1.6e-2: a bound of 1.71e8 Pa s in
+    the window, a flow at 1.85e8 over the extension) eta is that flow,
+    resolved; where it loads on elastically the extension's end gives the
+    tighter bound; where d falls by 0.02 in the extension the window's bound
+    stands."""
+    spec = {"rate_1_per_s": 1e-3, "window_s": 0.2, "flow_s": 1.0}
+    t = np.linspace(0.0, 1.0, 801)
+    eps = 1e-3 * t
+    G_ref = 1e7
+    sig = 1e2 + G_ref * eps
+    damage = None
+    if then == "flows":
+        sig = np.minimum(sig, 3e3)
+    if then == "breaks":
+        damage = 0.3 - 0.02 * np.maximum(t - 0.2, 0.0) / 0.8
+    path = _with_marks(_log(tmp_path / "s.log", t, eps, sig, damage), {"window end": 0.2, "flow end": 1.0})
+    m = measure_eta_rate(path, spec, G_ref=G_ref)
+    window_bound = (1e2 + G_ref * 2e-4) / 1e-3
+    if then == "flows":
+        assert m.status == RESOLVED and m.value == pytest.approx(3e6, rel=1e-3), m.reason
+        assert "reached its flow stress" in m.reason
+        assert m.info["window_lower_bound_Pa_s"] == pytest.approx(window_bound, rel=0.01)
+    elif then == "loads_on":
+        assert m.status == LOWER_BOUND and m.value == pytest.approx((1e2 + G_ref * 1e-3) / 1e-3, rel=0.01)
+        assert "tighter bound" in m.reason
+    else:
+        assert m.status == LOWER_BOUND and m.value == pytest.approx(window_bound, rel=0.01)
+        assert "d fell" in m.info["extension_unresolved_because"]
+
+
 @pytest.mark.parametrize("G_upper", [float("nan"), 2.5e7, 1e7])
 def test_a_solid_loads_no_faster_than_its_voigt_bound(tmp_path, G_upper):
     """A stress rising at 3e7 Pa per unit strain against G_ref 1e7 Pa: a solid
