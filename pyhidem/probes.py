@@ -1033,6 +1033,12 @@ def _rate_fit_rms(t: np.ndarray, eps: np.ndarray) -> tuple[float, float, float]:
 #: a flow's stress over the extension may differ from the window's by this factor at most (the
 #: window's own flow test allows a change of half its mean stress)
 FLOW_LASTS_FACTOR = 1.5
+#: the most a flow over the extension may change its stress over its second half (a fraction
+#: of the mean) to be taken where the window's steady stress was a pause on the way to it:
+#: half the flow test's 50 % (measured: the demo's rubble at eps_y 6e-3 held its 3.7 kPa within
+#: 3 % after a 1.4 kPa pause; sea-ice-rate's at 4e-3 still rose 38 %, at 1.3 kPa against the
+#: 2.3 kPa the same rubble flowed at one level later)
+PAUSED_FLOW_STEADY = 0.25
 #: a solid's loading modulus may exceed G_affine (the Voigt bound, x held) by this factor at most:
 #: the solids measured loaded at 0.23-1.00 of it, the avalanche's ringing at 5.9x (bench/FINDINGS.md)
 VOIGT_SLACK = 1.5
@@ -1079,7 +1085,9 @@ def measure_eta_rate(
     failure (unresolved); where the stress then rose elastically, it is a
     solid (the extension's lower bound); where the extension flows at a
     stress more than :data:`FLOW_LASTS_FACTOR` times off the window's, the
-    window caught a reloading on its way to the flow stress (unresolved). A
+    window caught a pause of a reloading on its way to the flow stress: the
+    extension's flow where it held its stress within
+    :data:`PAUSED_FLOW_STEADY`, else unresolved (:func:`_paused_then`). A
     solid in the window is judged over the extension too
     (:func:`_solid_then`): a flow there is eta, a solid there the tighter
     bound, anything else leaves the window's bound."""
@@ -1117,15 +1125,7 @@ def measure_eta_rate(
         if flow.status == RESOLVED:
             ratio = flow.value / first.value
             if not 1.0 / FLOW_LASTS_FACTOR <= ratio <= FLOW_LASTS_FACTOR:
-                return unresolved(
-                    f"the stress was steady over the {spec['window_s']:.3g} s window (eta {first.value:.3g} Pa s), "
-                    f"but over the {spec['flow_s']:.3g} s extension it flowed at {ratio:.3g} x that "
-                    f"(eta {flow.value:.3g} Pa s; a flow lasts within {FLOW_LASTS_FACTOR:g}x): the window "
-                    "caught the stress on its way to the flow stress, not a steady flow",
-                    first.value,
-                    **first.info,
-                    extension_eta_Pa_s=flow.value,
-                )
+                return _paused_then(first, flow, ratio, spec)
             first.info["confirmed_over_s"] = spec["flow_s"]
             first.info["extension_eta_Pa_s"] = flow.value
             return first
@@ -1148,6 +1148,36 @@ def measure_eta_rate(
         )
     flow.reason += f" (over the {spec['flow_s']:.3g} s extension; the {spec['window_s']:.3g} s window: {first.reason})"
     return flow
+
+
+def _paused_then(first: Measurement, flow: Measurement, ratio: float, spec: dict) -> Measurement:
+    """A stress steady over the window (``first``) whose extension flows at
+    ``ratio`` times its eta, outside :data:`FLOW_LASTS_FACTOR`: the window
+    caught a pause on the way (a rubble reloading from rest). The
+    extension's flow is eta where its own second half held its stress within
+    :data:`PAUSED_FLOW_STEADY` (a probe that showed one false plateau must
+    show its flow twice as steady as the flow test asks); otherwise
+    unresolved, with both values."""
+    change = flow.info["stress_change_Pa"] / flow.info["stress_Pa"]
+    if abs(change) <= PAUSED_FLOW_STEADY:
+        flow.reason = (
+            f"{flow.reason} (over the {spec['flow_s']:.3g} s extension; the {spec['window_s']:.3g} s window's "
+            f"steady stress, eta {first.value:.3g} Pa s, {1 / ratio:.2g} x this, was a pause on the way to "
+            f"this flow, which held within {PAUSED_FLOW_STEADY:.0%})"
+        )
+        flow.info["window_pause_eta_Pa_s"] = first.value
+        return flow
+    return unresolved(
+        f"the stress was steady over the {spec['window_s']:.3g} s window (eta {first.value:.3g} Pa s), "
+        f"but over the {spec['flow_s']:.3g} s extension it flowed at {ratio:.3g} x that "
+        f"(eta {flow.value:.3g} Pa s; a flow lasts within {FLOW_LASTS_FACTOR:g}x), and its stress still "
+        f"changed {change:+.0%} over its second half (a flow after a false plateau must hold within "
+        f"{PAUSED_FLOW_STEADY:.0%}): the window caught the stress on its way to the flow stress, not a "
+        "steady flow",
+        first.value,
+        **first.info,
+        extension_eta_Pa_s=flow.value,
+    )
 
 
 def _solid_then(first: Measurement, flow: Measurement, spec: dict) -> Measurement:

@@ -313,17 +313,19 @@ def test_eta_of_rubble_over_the_flow_extension(tmp_path, rubble):
     assert plain.status == m.status
 
 
-@pytest.mark.parametrize("then", ["flows_on", "loads_elastically", "breaks", "climbs_to_its_flow"])
+@pytest.mark.parametrize("then", ["flows_on", "loads_elastically", "breaks", "climbs_to_its_flow", "climbs_on"])
 def test_a_flow_in_the_window_must_last_through_the_extension(tmp_path, then):
     """A stress flat over the 0.2 s window (1 MPa at 1e-3 1/s): resolved where
     it stays flat through the 1 s extension; where the stress then rises
     elastically (at G_ref) the ice is a solid, a lower bound over the
     extension; where d falls by 0.02 in the extension it was the flat top
     before a failure, unresolved; where it climbs on to flow at 6.7x the
-    window's stress (rubble reloaded from near rest, as measured in
-    sea-ice-rate at eps_y 4e-3: the window's 145 Pa against the extension's
-    1.3 kPa), the window caught it on its way there: unresolved, with both
-    values, never the window's eta."""
+    window's stress (rubble reloaded from near rest: the demo's at eps_y 6e-3
+    paused at 1.4 kPa, then flowed at 3.7 kPa), the window caught a pause on
+    the way, never the window's eta: the extension's flow, held flat over its
+    second half, is eta; one still climbing 35 % over it (sea-ice-rate's at
+    4e-3: 145 Pa in the window, 1.3 kPa rising 38 % in the extension) is
+    unresolved, with both values."""
     spec = {"rate_1_per_s": 1e-3, "window_s": 0.2, "flow_s": 1.0}
     t = np.linspace(0.0, 1.0, 801)
     eps = 1e-3 * t
@@ -334,15 +336,21 @@ def test_a_flow_in_the_window_must_last_through_the_extension(tmp_path, then):
         sig = 1e6 + G_ref * np.maximum(eps - 2e-4, 0.0)
     if then == "breaks":
         damage = 0.6 - 0.02 * np.maximum(t - 0.2, 0.0) / 0.8
-    if then == "climbs_to_its_flow":
+    if then in ("climbs_to_its_flow", "climbs_on"):
         G_ref = 1e7
-        sig = np.interp(t, [0.0, 0.25, 0.5, 1.0], [150.0, 150.0, 1e3, 1e3])
+        top = [1e3, 1e3] if then == "climbs_to_its_flow" else [700.0, 1e3]
+        sig = np.interp(t, [0.0, 0.25, 0.5, 1.0], [150.0, 150.0, *top])
     path = _with_marks(_log(tmp_path / "w.log", t, eps, sig, damage), {"window end": 0.2, "flow end": 1.0})
     m = measure_eta_rate(path, spec, G_ref=G_ref)
     if then == "climbs_to_its_flow":
+        assert m.status == RESOLVED and "a pause on the way" in m.reason, m.reason
+        assert m.value == pytest.approx(1e6, rel=1e-3)
+        assert m.info["window_pause_eta_Pa_s"] == pytest.approx(1.5e5, rel=1e-3)  # kept for the record
+        return
+    if then == "climbs_on":
         assert m.status == UNRESOLVED and "on its way to the flow stress" in m.reason, m.reason
         assert m.value == pytest.approx(1.5e5, rel=1e-3)  # the window's, kept for the record
-        assert m.info["extension_eta_Pa_s"] == pytest.approx(1e6, rel=1e-3)
+        assert m.info["extension_eta_Pa_s"] == pytest.approx(8.5e5, rel=0.01)
         return
     if then == "flows_on":
         assert m.status == RESOLVED and m.value == pytest.approx(1e9, rel=1e-3)
