@@ -1187,6 +1187,8 @@ def _solid_then(first: Measurement, flow: Measurement, spec: dict) -> Measuremen
     elastically, the extension's end gives the tighter bound; otherwise (it
     broke on, or a transient) the window's bound stands, as measured over the
     window at one damage."""
+    if flow.status == LOWER_BOUND and flow.value <= first.value:  # no tighter: the window's stands
+        return first
     if flow.status == UNRESOLVED:
         first.info["extension_unresolved_because"] = flow.reason
         first.reason += f" (the {spec['flow_s']:.3g} s extension gives no tighter bound: {flow.reason})"
