@@ -1110,7 +1110,7 @@ def measure_eta_rate(
         G_upper,
     )
     if first.status == LOWER_BOUND:
-        return _solid_then(first, flow, spec)
+        return _solid_then(first, flow, spec, d_tolerance)
     if first.status == RESOLVED:
         # a flow must last: steady over the window but broken on within the extension is the
         # peak before a failure (the stress is momentarily flat there), not a steady flow
@@ -1180,15 +1180,24 @@ def _paused_then(first: Measurement, flow: Measurement, ratio: float, spec: dict
     )
 
 
-def _solid_then(first: Measurement, flow: Measurement, spec: dict) -> Measurement:
+def _solid_then(first: Measurement, flow: Measurement, spec: dict, d_tolerance: float) -> Measurement:
     """A solid over the window (``first``, a lower bound), then the extension
-    (``flow``): where the ice went on to flow steadily (d held: a reloading
-    reached its flow stress) that flow is eta; where it went on loading
-    elastically, the extension's end gives the tighter bound; otherwise (it
-    broke on, or a transient) the window's bound stands, as measured over the
-    window at one damage."""
+    (``flow``): where the ice went on to flow steadily with its beams intact
+    (d fell by at most a quarter of ``d_tolerance``, the G probe's: a
+    reloading reached its flow stress) that flow is eta; where it went on
+    loading elastically, the extension's end gives the tighter bound;
+    otherwise (it broke on, a solid's plateau while its beams break, or a
+    transient) the window's bound stands, as measured over the window at one
+    damage."""
     if flow.status == LOWER_BOUND and flow.value <= first.value:  # no tighter: the window's stands
         return first
+    if flow.status == RESOLVED and flow.info["d_change"] > 0.25 * d_tolerance:
+        flow = unresolved(
+            f"the stress levelled off over the extension while d fell by {flow.info['d_change']:.4f} (more "
+            f"than {0.25 * d_tolerance:g}): a solid's plateau as its beams break, not a flow",
+            flow.value,
+            **flow.info,
+        )
     if flow.status == UNRESOLVED:
         first.info["extension_unresolved_because"] = flow.reason
         first.reason += f" (the {spec['flow_s']:.3g} s extension gives no tighter bound: {flow.reason})"

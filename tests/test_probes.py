@@ -362,7 +362,7 @@ def test_a_flow_in_the_window_must_last_through_the_extension(tmp_path, then):
         assert m.status == UNRESOLVED and "peak before failure" in m.reason
 
 
-@pytest.mark.parametrize("then", ["flows", "loads_on", "breaks"])
+@pytest.mark.parametrize("then", ["flows", "loads_on", "breaks", "plateaus_breaking"])
 def test_a_solid_in_the_window_is_judged_over_the_extension_too(tmp_path, then):
     """Rubble reloading elastically (at G_ref = 1e7 Pa) through the 0.2 s
     window at 1e-3 1/s: where it then flows at 3 kPa over the 1 s extension
@@ -370,17 +370,20 @@ def test_a_solid_in_the_window_is_judged_over_the_extension_too(tmp_path, then):
     the window, a flow at 1.85e8 over the extension) eta is that flow,
     resolved; where it loads on elastically the extension's end gives the
     tighter bound; where d falls by 0.02 in the extension the window's bound
-    stands."""
+    stands, and so it does where the stress levels off while d falls by
+    0.005, within the probe's tolerance but past the G probe's quarter of it
+    (intact ice at its peak: sea-ice-rate's intact levels lost 0.003-0.006
+    over their extensions, its rubble 0)."""
     spec = {"rate_1_per_s": 1e-3, "window_s": 0.2, "flow_s": 1.0}
     t = np.linspace(0.0, 1.0, 801)
     eps = 1e-3 * t
     G_ref = 1e7
     sig = 1e2 + G_ref * eps
     damage = None
-    if then == "flows":
+    if then in ("flows", "plateaus_breaking"):
         sig = np.minimum(sig, 3e3)
-    if then == "breaks":
-        damage = 0.3 - 0.02 * np.maximum(t - 0.2, 0.0) / 0.8
+    if then in ("breaks", "plateaus_breaking"):
+        damage = 0.3 - (0.02 if then == "breaks" else 0.005) * np.maximum(t - 0.2, 0.0) / 0.8
     path = _with_marks(_log(tmp_path / "s.log", t, eps, sig, damage), {"window end": 0.2, "flow end": 1.0})
     m = measure_eta_rate(path, spec, G_ref=G_ref)
     window_bound = (1e2 + G_ref * 2e-4) / 1e-3
@@ -393,7 +396,8 @@ def test_a_solid_in_the_window_is_judged_over_the_extension_too(tmp_path, then):
         assert "tighter bound" in m.reason
     else:
         assert m.status == LOWER_BOUND and m.value == pytest.approx(window_bound, rel=0.01)
-        assert "d fell" in m.info["extension_unresolved_because"]
+        why = {"breaks": "d fell", "plateaus_breaking": "a solid's plateau"}[then]
+        assert why in m.info["extension_unresolved_because"], m.reason
 
 
 @pytest.mark.parametrize("G_upper", [float("nan"), 2.5e7, 1e7])
