@@ -50,6 +50,7 @@ name and moved into place when LAMMPS printed its end line.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import re
@@ -660,6 +661,8 @@ def run_probes(
         part = final.with_name(final.name + ".part")
         if progress and not report_every:
             progress(f"probe {kind} from {ckpt.name}")
+        if batch is not None:
+            batch.started(f"{kind} from {tag}")
         run_deck(
             None,
             folder,
@@ -677,11 +680,13 @@ def run_probes(
             batch.done(f"{kind} from {tag}")
         return final
 
-    if int(jobs) == 1:
-        return [one(t) for t in tasks]
-    with ThreadPoolExecutor(max_workers=int(jobs)) as pool:
-        futures = [pool.submit(one, t) for t in tasks]
-        errors = [f.exception() for f in futures if f.exception() is not None]
+    beating = batch.heartbeat() if batch is not None and report_every > 0 else contextlib.nullcontext()
+    with beating:
+        if int(jobs) == 1:
+            return [one(t) for t in tasks]
+        with ThreadPoolExecutor(max_workers=int(jobs)) as pool:
+            futures = [pool.submit(one, t) for t in tasks]
+            errors = [f.exception() for f in futures if f.exception() is not None]
     if errors:
         raise errors[0]
     return [f.result() for f in futures]

@@ -8,6 +8,7 @@ the jobs of a batch (the probes of :func:`pyhidem.probes.run_probes`).
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 import threading
@@ -215,8 +216,11 @@ class BatchLines:
     """Lines such as ``probes: 12/60 done (last: eta from d0.9), elapsed
     0:02:10, ETA 0:09:50`` for a batch of ``total`` jobs, passed to ``emit``
     at most every ``interval`` seconds (the first job's and the last one's
-    always). Thread-safe: the jobs may end in any thread. The ETA assumes the
-    jobs left take as long on average as the ones done."""
+    always); while jobs run longer than that, :meth:`beat` (every few seconds
+    from :meth:`heartbeat`'s thread) says which, so that a line comes at
+    least every ``interval``. Thread-safe: the jobs may start and end in any
+    thread. The ETA assumes the jobs left take as long on average as the ones
+    done."""
 
     def __init__(
         self,
@@ -230,7 +234,46 @@ class BatchLines:
         self.t0 = clock()
         self.n_done = 0
         self.last_shown: float | None = None
+        self.running: set[str] = set()
         self._lock = threading.Lock()
+
+    def started(self, what: str) -> None:
+        """A job began; ``what`` names it (as :meth:`done` will)."""
+        with self._lock:
+            self.running.add(what)
+
+    def beat(self) -> None:
+        """A line naming the jobs running, where none was shown for ``interval`` s."""
+        with self._lock:
+            now = self.clock()
+            quiet = now - (self.t0 if self.last_shown is None else self.last_shown)
+            if self.interval <= 0 or quiet < self.interval or self.n_done >= self.total:
+                return
+            self.last_shown = now
+            elapsed = now - self.t0
+            left = (self.total - self.n_done) * elapsed / self.n_done if self.n_done else None
+            self.emit(
+                f"{self.label}: {self.n_done}/{self.total} done (running: {', '.join(sorted(self.running)) or '-'}), "
+                f"elapsed {_fmt_hms(elapsed)}, ETA {_fmt_hms(left)}"
+            )
+
+    @contextlib.contextmanager
+    def heartbeat(self, every: float = 5.0):
+        """Calls :meth:`beat` every ``every`` seconds of wall time in a
+        background thread while the ``with`` block runs."""
+        stop = threading.Event()
+
+        def loop():
+            while not stop.wait(every):
+                self.beat()
+
+        thread = threading.Thread(target=loop, name="batch-heartbeat", daemon=True)
+        thread.start()
+        try:
+            yield self
+        finally:
+            stop.set()
+            thread.join()
 
     def line(self, what: str) -> str:
         elapsed = self.clock() - self.t0
@@ -243,6 +286,7 @@ class BatchLines:
     def done(self, what: str) -> None:
         """One job ended; ``what`` names it."""
         with self._lock:
+            self.running.discard(what)
             self.n_done += 1
             now = self.clock()
             due = self.last_shown is None or now - self.last_shown >= self.interval

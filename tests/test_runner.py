@@ -221,6 +221,43 @@ def test_batch_lines_throttle_and_eta():
     ]
 
 
+def test_batch_lines_beat_while_long_jobs_run():
+    """Two probes running from t = 0 with lines due every 30 s: a beat at
+    t = 20 s says nothing, one at 31 s names both running jobs, one at 40 s
+    (9 s after it) nothing; the first ends at 65 s (shown: 34 s since the
+    last line), a beat at 80 s says nothing and one at 96 s names the job
+    left. So a line comes at least every interval (plus the beat's period)
+    however long the jobs run."""
+    clock = iter([0.0, 20.0, 31.0, 40.0, 65.0, 65.0, 80.0, 96.0])
+    lines = []
+    b = progress.BatchLines(2, lines.append, interval=30.0, clock=lambda: next(clock))
+    b.started("eta from e0.004")
+    b.started("eta2 from e0.004")
+    b.beat()
+    b.beat()
+    b.beat()
+    b.done("eta from e0.004")
+    b.beat()
+    b.beat()
+    assert lines == [
+        "probes: 0/2 done (running: eta from e0.004, eta2 from e0.004), elapsed 0:00:31, ETA ?",
+        "probes: 1/2 done (last: eta from e0.004), elapsed 0:01:05, ETA 0:01:05",
+        "probes: 1/2 done (running: eta2 from e0.004), elapsed 0:01:36, ETA 0:01:36",
+    ]
+
+
+def test_batch_heartbeat_thread_beats_and_stops():
+    """The heartbeat thread calls beat() while the block runs and stops with it."""
+    lines = []
+    b = progress.BatchLines(1, lines.append, interval=1e-3)
+    b.started("G from d0.9")
+    with b.heartbeat(every=0.01):
+        time.sleep(0.2)
+    n = len(lines)
+    time.sleep(0.05)
+    assert n >= 3 and len(lines) == n and "running: G from d0.9" in lines[0]
+
+
 def test_batch_lines_count_jobs_from_threads():
     """Jobs ending in 8 threads are all counted once, and the last line says so."""
     lines = []
