@@ -313,10 +313,13 @@ def test_tension_bar_validation_scene(tmp_path):
 def test_ice_shelf_preset_is_a_raster_body_of_varying_thickness(tmp_path):
     """ice-shelf: thickness growing along x from `thickness` to `thickness_max`
     (as the demo and paper presets have it; the tiny preset is uniform, see
-    scene.py), floating in hydrostatic balance; the run fractures end to end."""
+    scene.py), floating in hydrostatic balance; the run fractures end to end.
+    A tiny body's columns are a few particles thick, so it floats tilted at
+    rest, and the deck says so."""
     s = preset("ice-shelf", "tiny", thickness_max=140.0)
     assert preset("ice-shelf", "demo").thickness_max > preset("ice-shelf", "demo").thickness
-    info = write_scene(s, tmp_path)
+    with pytest.warns(UserWarning, match="floats tilted at rest"):
+        info = write_scene(s, tmp_path)
     from pyhidem.datafile import read_data
 
     data = read_data(info.data_file)
