@@ -126,7 +126,9 @@ def study_section() -> list[str]:
     docs/reproduction/ (``pyhidem study NAME --results ...``), from their summaries."""
     import json
 
-    rows = []
+    from pyhidem.study import timing_caveat
+
+    rows, shared = [], []
     for path in sorted((HERE.parent / "docs" / "reproduction").glob("*/summary.json")):
         s = json.loads(path.read_text())
         for m in s["members"]:
@@ -134,8 +136,12 @@ def study_section() -> list[str]:
                 continue
             run, probe = m.get("run_wall_s") or 0.0, m.get("probe_wall_s") or 0.0
             rate = m.get("throughput_atom_steps_per_core_s")  # None: a resumed run's last start only
+            name = m["member"]
+            if timing_caveat(m):
+                shared.append(f"{s['study']} {name}: {timing_caveat(m)}.")
+                name += " (shared)"
             rows.append(
-                f"| {s['study']} | {m['member']} | {m['particles']:,} | {m['simulated_s']:.4g} | {run:.0f} "
+                f"| {s['study']} | {name} | {m['particles']:,} | {m['simulated_s']:.4g} | {run:.0f} "
                 f"({m['run_np']} ranks) | {probe:.0f} | {(run * m['run_np'] + 2 * probe) / 3600:.2f} | "
                 f"{'-' if rate is None else f'{rate:.3g}'} |"
             )
@@ -152,6 +158,8 @@ def study_section() -> list[str]:
         "|---|---|---|---|---|---|---|---|",
         *rows,
         "",
+        *[f"- {line}" for line in shared],
+        *([""] if shared else []),
     ]
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -258,6 +259,33 @@ def _record(folder: Path, **items) -> None:
     (Path(folder) / "study.json").write_text(json.dumps(rec, indent=1) + "\n")
 
 
+def _load() -> float:
+    """The machine's 1-minute load average (nan where the OS does not say)."""
+    try:
+        return os.getloadavg()[0]
+    except OSError:
+        return float("nan")
+
+
+def _busiest(folder: Path, *loads: float) -> float:
+    """The highest load average seen over a member's stages so far, ``loads`` included."""
+    seen = [x for x in (*loads, _member_record(folder).get("load_max")) if x is not None and math.isfinite(x)]
+    return max(seen) if seen else float("nan")
+
+
+def timing_caveat(m: dict) -> str:
+    """Why a member's wall times are not its cost (``""`` where nothing says
+    so): the machine's 1-minute load average, sampled at the start and end of
+    the run and of the probes, exceeded its cores (other jobs shared them)."""
+    load, cores = m.get("load_max"), m.get("cores")
+    if load is None or not cores or not load > cores:
+        return ""
+    return (
+        f"shared machine: the 1-minute load average reached {load:.1f} on {cores} cores during the run "
+        "or the probes, so these wall times are not the cost"
+    )
+
+
 def _stage_done(folder: Path, stage: str) -> bool:
     return bool(_member_record(folder).get(f"{stage}_done"))
 
@@ -274,7 +302,7 @@ def _run_stage(m: Member, folder: Path, np_: int, log) -> None:
 
     rf = RunFolder(folder)
     log(f"{m.name}: run on {np_} rank(s)")
-    t0 = time.perf_counter()
+    t0, load0 = time.perf_counter(), _load()
     try:
         res = run(folder, np=np_, progress="lines", log=log)
     except LammpsError as exc:
@@ -282,7 +310,15 @@ def _run_stage(m: Member, folder: Path, np_: int, log) -> None:
             raise
         first = next((ln for ln in str(exc).splitlines() if ln.strip()), str(exc))
         step = _last_thermo_step(folder)
-        _record(folder, run_stopped=first[:600], run_stopped_step=step, run_wall_s=time.perf_counter() - t0, run_np=np_)
+        _record(
+            folder,
+            run_stopped=first[:600],
+            run_stopped_step=step,
+            run_wall_s=time.perf_counter() - t0,
+            run_np=np_,
+            load_max=_busiest(folder, load0, _load()),
+            cores=os.cpu_count(),
+        )
         log(f"{m.name}: the run STOPPED at step {step} ({first[:200]}); probing the checkpoints it wrote")
         return
     wall = time.perf_counter() - t0
@@ -294,6 +330,8 @@ def _run_stage(m: Member, folder: Path, np_: int, log) -> None:
         run_wall_s=wall,
         run_np=np_,
         throughput_atom_steps_per_core_s=info["n_atoms"] * steps / (wall * np_),
+        load_max=_busiest(folder, load0, _load()),
+        cores=os.cpu_count(),
     )
 
 
@@ -330,7 +368,7 @@ def _run_member(m: Member, folder: Path, np_: int, jobs: int, log, reanalyze: bo
         kinds = list(rf.require_run()["probes"])
         todo = [t for t, _ in checkpoints(folder) if not all(is_complete(log_path(folder, k, t), k) for k in kinds)]
         log(f"{m.name}: {len(todo)} checkpoint(s) to probe, {jobs} at a time")
-        t0 = time.perf_counter()
+        t0, load0 = time.perf_counter(), _load()
         if todo:
             run_probes(
                 folder,
@@ -344,6 +382,8 @@ def _run_member(m: Member, folder: Path, np_: int, jobs: int, log, reanalyze: bo
             folder,
             probe_done=True,
             probe_wall_s=time.perf_counter() - t0 + _member_record(folder).get("probe_wall_s", 0.0),
+            load_max=_busiest(folder, load0, _load()),
+            cores=os.cpu_count(),
         )
     if reanalyze or not _stage_done(folder, "analyze"):
         rows = analyze(folder)
@@ -674,6 +714,8 @@ def _member_summary(m: Member, folder: Path) -> dict:
         "probe_wall_s": rec.get("probe_wall_s"),
         "run_np": rec.get("run_np"),
         "throughput_atom_steps_per_core_s": rec.get("throughput_atom_steps_per_core_s"),
+        "load_max": rec.get("load_max"),
+        "cores": rec.get("cores"),
         "simulated_s": run["total_steps"] * run["dt_s"],
         "total_steps": run["total_steps"],
         "run_stopped": rec.get("run_stopped"),
@@ -1010,7 +1052,8 @@ def _member_section(m: dict, paper: dict) -> list[str]:
         "",
         f"Run {_fmt(m['simulated_s'], 's')} simulated in {_fmt(m['run_wall_s'], 's')} wall on {m['run_np']} rank(s) "
         f"({_fmt(m['throughput_atom_steps_per_core_s'])} atom-steps per core-second); probes "
-        f"{_fmt(m['probe_wall_s'], 's')} wall; {m['levels']} probed levels. {_peak_words(m)}; "
+        f"{_fmt(m['probe_wall_s'], 's')} wall"
+        f"{' (' + timing_caveat(m) + ')' if timing_caveat(m) else ''}; {m['levels']} probed levels. {_peak_words(m)}; "
         f"at the end d = {m['d_final']:.4f} (eps_y {m['eps_y_final']:.3g}).",
         "",
         "| quantity | paper | this run | ratio | verdict |",

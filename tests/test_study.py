@@ -78,6 +78,7 @@ def test_tiny_study_end_to_end_resumes_and_reports_its_own_numbers(tmp_path):
     assert rec["throughput_atom_steps_per_core_s"] == pytest.approx(
         run["n_atoms"] * run["total_steps"] / rec["run_wall_s"], rel=1e-9
     )
+    assert m["load_max"] >= 0.0 and m["cores"] >= 1  # how busy the machine was, for the timings
     assert 0.0 <= m["d_final"] <= m["d_at_peak"] <= 1.0
     tr = rj["transition"]
     if tr.get("found"):
@@ -115,6 +116,18 @@ def test_tiny_study_end_to_end_resumes_and_reports_its_own_numbers(tmp_path):
     assert json.loads((tmp_path / "tiny" / "rheology.json").read_text()) == rj
     assert not any("run on" in ln or "to probe" in ln for ln in third)
     assert any("tiny: 0 member(s) to run" in ln for ln in third)
+
+
+def test_timings_on_a_shared_machine_are_said_not_to_be_the_cost():
+    """A member whose run or probes saw the 1-minute load average above the
+    cores (sea-ice-size-demo-rate's rerun of 2026-12-25 shared 2 cores with a
+    CI run and a demo: L100 took 1,650 s + 2,390 s against 520 s + 1,540 s
+    alone) is flagged, in the report's line and bench/RESULTS.md's table; one
+    at or below them, or with no load recorded (older summaries), is not."""
+    assert "4.2 on 2 cores" in S.timing_caveat({"load_max": 4.2, "cores": 2})
+    assert "not the cost" in S.timing_caveat({"load_max": 4.2, "cores": 2})
+    assert S.timing_caveat({"load_max": 2.0, "cores": 2}) == ""
+    assert S.timing_caveat({}) == S.timing_caveat({"load_max": float("nan"), "cores": 2}) == ""
 
 
 def test_the_ice_shelf_is_compared_with_what_the_paper_says_of_it():
