@@ -267,18 +267,25 @@ def _load() -> float:
         return float("nan")
 
 
-def _busiest(folder: Path, *loads: float) -> float:
-    """The highest load average seen over a member's stages so far, ``loads`` included."""
+def _busiest(folder: Path, *loads: float) -> float | None:
+    """The highest load average seen over a member's stages so far, ``loads``
+    included (None where none was known)."""
     seen = [x for x in (*loads, _member_record(folder).get("load_max")) if x is not None and math.isfinite(x)]
-    return max(seen) if seen else float("nan")
+    return max(seen) if seen else None
+
+
+#: a member's timings are flagged where the load average exceeded its cores by this factor (the
+#: run's own ranks or probes load them fully, so a load just above the cores is not yet another job)
+SHARED_LOAD_FACTOR = 1.25
 
 
 def timing_caveat(m: dict) -> str:
     """Why a member's wall times are not its cost (``""`` where nothing says
     so): the machine's 1-minute load average, sampled at the start and end of
-    the run and of the probes, exceeded its cores (other jobs shared them)."""
+    the run and of the probes, exceeded its cores by :data:`SHARED_LOAD_FACTOR`
+    (other jobs shared them)."""
     load, cores = m.get("load_max"), m.get("cores")
-    if load is None or not cores or not load > cores:
+    if load is None or not cores or not load > SHARED_LOAD_FACTOR * cores:
         return ""
     return (
         f"shared machine: the 1-minute load average reached {load:.1f} on {cores} cores during the run "

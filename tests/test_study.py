@@ -126,7 +126,7 @@ def test_timings_on_a_shared_machine_are_said_not_to_be_the_cost():
     at or below them, or with no load recorded (older summaries), is not."""
     assert "4.2 on 2 cores" in S.timing_caveat({"load_max": 4.2, "cores": 2})
     assert "not the cost" in S.timing_caveat({"load_max": 4.2, "cores": 2})
-    assert S.timing_caveat({"load_max": 2.0, "cores": 2}) == ""
+    assert S.timing_caveat({"load_max": 2.4, "cores": 2}) == ""  # the member's own 2 ranks and a little more
     assert S.timing_caveat({}) == S.timing_caveat({"load_max": float("nan"), "cores": 2}) == ""
 
 
