@@ -1035,6 +1035,9 @@ def _rate_fit_rms(t: np.ndarray, eps: np.ndarray) -> tuple[float, float, float]:
     return float(coef[1]), se * _ar1_factor(resid), float(np.sqrt(ssr / n))
 
 
+#: the eta probe's verdicts: a flow loads at most STEADY x G_ref per unit strain, a solid at least
+#: ELASTIC x G_ref (between them a transient); see :func:`measure_eta_rate`
+STEADY, ELASTIC = 0.1, 0.5
 #: a flow's stress over the extension may differ from the window's by this factor at most (the
 #: window's own flow test allows a change of half its mean stress)
 FLOW_LASTS_FACTOR = 1.5
@@ -1054,8 +1057,8 @@ def measure_eta_rate(
     spec: dict,
     G_ref: float,
     d_tolerance: float = 0.01,
-    steady: float = 0.1,
-    elastic: float = 0.5,
+    steady: float = STEADY,
+    elastic: float = ELASTIC,
     G_upper: float = float("nan"),
 ) -> Measurement:
     """eta (Pa s) of a rate-controlled probe log (``eta``/``eta2``): over the
@@ -1238,7 +1241,7 @@ def eta_over_strain(
         )
     t = probe_table(log_path)
     end = t["v_simt"][0] + span
-    return _eta_of_table(_rows(t, t["v_simt"] <= end + 1e-12), spec, span, G_ref, d_tolerance, 0.1, 0.5, G_upper)
+    return _eta_of_table(_rows(t, t["v_simt"] <= end + 1e-12), spec, span, G_ref, d_tolerance, STEADY, ELASTIC, G_upper)
 
 
 def _strain_judged(m: Measurement) -> float:

@@ -267,11 +267,12 @@ def _load() -> float:
         return float("nan")
 
 
-def _busiest(folder: Path, *loads: float) -> float | None:
-    """The highest load average seen over a member's stages so far, ``loads``
-    included (None where none was known)."""
-    seen = [x for x in (*loads, _member_record(folder).get("load_max")) if x is not None and math.isfinite(x)]
-    return max(seen) if seen else None
+def _load_record(folder: Path, load0: float) -> dict:
+    """``load_max`` (the highest load average seen over a member's stages so
+    far: ``load0`` at this stage's start, now, and before; None where none was
+    known) and ``cores``, for :func:`timing_caveat`."""
+    seen = [x for x in (load0, _load(), _member_record(folder).get("load_max")) if x is not None and math.isfinite(x)]
+    return {"load_max": max(seen) if seen else None, "cores": os.cpu_count()}
 
 
 #: a member's timings are flagged where the load average exceeded its cores by this factor (the
@@ -323,8 +324,7 @@ def _run_stage(m: Member, folder: Path, np_: int, log) -> None:
             run_stopped_step=step,
             run_wall_s=time.perf_counter() - t0,
             run_np=np_,
-            load_max=_busiest(folder, load0, _load()),
-            cores=os.cpu_count(),
+            **_load_record(folder, load0),
         )
         log(f"{m.name}: the run STOPPED at step {step} ({first[:200]}); probing the checkpoints it wrote")
         return
@@ -337,8 +337,7 @@ def _run_stage(m: Member, folder: Path, np_: int, log) -> None:
         run_wall_s=wall,
         run_np=np_,
         throughput_atom_steps_per_core_s=info["n_atoms"] * steps / (wall * np_),
-        load_max=_busiest(folder, load0, _load()),
-        cores=os.cpu_count(),
+        **_load_record(folder, load0),
     )
 
 
@@ -389,8 +388,7 @@ def _run_member(m: Member, folder: Path, np_: int, jobs: int, log, reanalyze: bo
             folder,
             probe_done=True,
             probe_wall_s=time.perf_counter() - t0 + _member_record(folder).get("probe_wall_s", 0.0),
-            load_max=_busiest(folder, load0, _load()),
-            cores=os.cpu_count(),
+            **_load_record(folder, load0),
         )
     if reanalyze or not _stage_done(folder, "analyze"):
         rows = analyze(folder)
