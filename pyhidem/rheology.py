@@ -5,10 +5,11 @@ run; :func:`analyze` reads their logs and writes
 
 * ``rheology.csv``: one row per probed damage level, d descending: ``d``,
   ``G_Pa``, ``G_err_Pa``, ``G_status``, ``eta_Pa_s``, ``eta_err_Pa_s``,
-  ``eta_status``, ``tau_s``, ``tau_status``, ``G_affine_Pa`` (the Voigt upper
-  bound), ``eta_rate_exponent``. A value is written where it was resolved or
-  is a bound (``lower_bound``: eta of a solid, set by the probe's window);
-  ``nan`` where it is ``unresolved``;
+  ``eta_status``, ``tau_s``, ``tau_err_s``, ``tau_status``, ``G_affine_Pa``
+  (the Voigt upper bound), ``eta_rate_exponent``, ``eta_rate_exponent_err``
+  (``*_err``: one sigma, where resolved). A value is written where it was
+  resolved or is a bound (``lower_bound``: eta of a solid, set by the probe's
+  window); ``nan`` where it is ``unresolved``;
 * ``rheology.json``: every measurement with its status, the reason for it,
   its uncertainty and the probe's own numbers; the levels expected and those
   missing or incomplete; the ``transition`` (or ``null`` with the reason); the
@@ -154,18 +155,29 @@ class ProbeResult:
         strain (:attr:`rate_pair`), else nan; nan too when its uncertainty (from
         the two stresses') exceeds 0.5. 1: a Newtonian viscosity; 0: a
         rate-independent flow stress (eta ~ 1/eps_dot)."""
+        return self._rate_exponent()[0]
+
+    @property
+    def rate_exponent_uncertainty(self) -> float:
+        """One sigma of :attr:`rate_exponent` (the two stresses' relative
+        uncertainties in quadrature over the log of the rates' ratio); nan
+        where the exponent is."""
+        return self._rate_exponent()[1]
+
+    def _rate_exponent(self) -> tuple[float, float]:
+        nan = float("nan")
         if self.rate_pair is None:
-            return float("nan")
+            return nan, nan
         a, b = self.rate_pair
         r1, r2 = a.info["strain_rate_1_per_s"], b.info["strain_rate_1_per_s"]
         s1, s2 = a.info["stress_Pa"], b.info["stress_Pa"]
         if not (r1 > 0 and r2 > 0 and s1 > 0 and s2 > 0) or r1 == r2:
-            return float("nan")
+            return nan, nan
         span = abs(math.log(r2 / r1))
         unc = math.hypot(a.uncertainty / a.value, b.uncertainty / b.value) / span
         if not unc <= 0.5:
-            return float("nan")
-        return math.log(s2 / s1) / math.log(r2 / r1)
+            return nan, nan
+        return math.log(s2 / s1) / math.log(r2 / r1), unc
 
     def to_dict(self) -> dict:
         out = {
@@ -177,6 +189,7 @@ class ProbeResult:
             "eta": self.eta.to_dict(),
             "tau": self.tau.to_dict(),
             "eta_rate_exponent": self.rate_exponent,
+            "eta_rate_exponent_err": self.rate_exponent_uncertainty,
         }
         if self.eta2 is not None:
             out["eta2"] = self.eta2.to_dict()
@@ -297,6 +310,7 @@ def analyze(folder, fit: bool = True) -> list[ProbeResult]:
             "tau_s": "s",
             "G_affine_Pa": "Pa",
             "eta_rate_exponent": "1 (sigma ~ eps_dot^n)",
+            "G_err_Pa, eta_err_Pa_s, tau_err_s, eta_rate_exponent_err": "one sigma, in the unit of the value",
         },
         "statuses": {
             "resolved": "measured, with its one-sigma uncertainty",
@@ -344,9 +358,11 @@ def _write_csv(path: Path, results: list[ProbeResult]) -> None:
                 "eta_err_Pa_s",
                 "eta_status",
                 "tau_s",
+                "tau_err_s",
                 "tau_status",
                 "G_affine_Pa",
                 "eta_rate_exponent",
+                "eta_rate_exponent_err",
             ]
         )
         for r in results:
@@ -361,9 +377,11 @@ def _write_csv(path: Path, results: list[ProbeResult]) -> None:
                     f"{r.eta.uncertainty:.3g}",
                     r.eta.status,
                     val(tau),
+                    f"{tau.uncertainty:.3g}",
                     tau.status,
                     f"{r.G_affine.value:.6g}",
                     f"{r.rate_exponent:.3g}",
+                    f"{r.rate_exponent_uncertainty:.2g}",
                 ]
             )
 
@@ -660,25 +678,34 @@ def fit_theory(rows: list[ProbeResult]) -> dict:
 # ---------------------------------------------------------------------------- output
 def format_table(rows: list[ProbeResult]) -> str:
     """The rheology table as text (SI units), every value with its status:
-    ``>=`` a lower bound, ``?`` unresolved (the reason is in rheology.json)."""
+    ``>=`` a lower bound, ``<=`` an upper bound, ``?`` unresolved (the reason
+    is in rheology.json); a resolved value with its one-sigma uncertainty,
+    relative (``± 1.2%``), the exponent n with its absolute one."""
 
-    def cell(m: Measurement, width: int = 11) -> str:
+    def rel(m: Measurement) -> str:
+        u = m.uncertainty / abs(m.value) if m.status == RESOLVED and m.value else float("nan")
+        return f"±{100 * u:.2g}%" if math.isfinite(u) else ""
+
+    def cell(m: Measurement, width: int = 11, err: bool = True) -> str:
         if m.status == UNRESOLVED:
-            return f"{'?':>{width + 2}s}"
-        mark = ">=" if m.status == LOWER_BOUND else ("<=" if m.status == "upper_bound" else "  ")
-        return f"{mark}{m.value:{width}.4g}"
+            return f"{'?':>{width + 2}s}" + (f" {'':7s}" if err else "")
+        mark = ">=" if m.status == LOWER_BOUND else ("<=" if m.status == UPPER_BOUND else "  ")
+        return f"{mark}{m.value:{width}.4g}" + (f" {rel(m):7s}" if err else "")
+
+    def exponent(r: ProbeResult) -> str:
+        n, u = r.rate_exponent, r.rate_exponent_uncertainty
+        return f"{n + 0.0:.2f} ± {u:.2f}".replace("-0.00 ", "0.00 ") if math.isfinite(n) else "?"
 
     lines = [
-        f"{'d':>7s} {'G (Pa)':>13s} {'eta (Pa s)':>13s} {'tau (s)':>13s} {'G_affine (Pa)':>14s} "
-        f"{'n (sigma~rate^n)':>16s}"
+        f"{'d':>7s} {'G (Pa)':>13s} {'':7s} {'eta (Pa s)':>13s} {'':7s} {'tau (s)':>13s} {'':7s} "
+        f"{'G_affine (Pa)':>14s} {'n (sigma~rate^n)':>16s}"
     ]
     for r in rows:
-        n = r.rate_exponent
         lines.append(
-            f"{r.d:7.4f} {cell(r.G)} {cell(r.eta)} {cell(r.tau)} {cell(r.G_affine, 12)} "
-            f"{(f'{n:.2f}' if math.isfinite(n) else '?'):>16s}"
+            f"{r.d:7.4f} {cell(r.G)} {cell(r.eta)} {cell(r.tau)} {cell(r.G_affine, 12, err=False)} {exponent(r):>16s}"
         )
     lines.append(
+        "± one sigma, relative (n: absolute); "
         ">= lower bound (eta of a solid: the stress rose elastically through the probe's window or its extension; tau "
         "of such an eta, or eta / G_affine where G is unresolved); "
         "<= upper bound (G_affine: every particle moved with the mean strain, the Voigt bound, not G; "

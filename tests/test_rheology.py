@@ -219,6 +219,27 @@ def test_tau_status_follows_G_and_eta():
     assert nothing.tau.status == UNRESOLVED
 
 
+def test_the_table_and_the_csv_give_each_resolved_value_its_uncertainty(tmp_path):
+    """A resolved value is printed with its one-sigma uncertainty (relative),
+    a bound and an unresolved value with none; rheology.csv has the same
+    uncertainties, tau's propagated from eta's and G's in quadrature."""
+    from pyhidem.rheology import _write_csv
+
+    rows = [
+        ProbeResult("a", 0.9, _m(4e8, unc=8e6), _m(4.4e8, UPPER_BOUND), _m(2e12, LOWER_BOUND)),
+        ProbeResult("b", 0.5, _m(2e8, unc=2e7), _m(2.2e8, UPPER_BOUND), _m(2e9, unc=6e7)),
+    ]
+    lines = format_table(rows).splitlines()
+    assert "±2%" in lines[1] and lines[1].count("±") == 1  # G only: eta and tau are bounds
+    # G 10 %, eta 3 %, tau = eta / G with hypot(0.1, 0.03) = 10.4 %
+    assert "±10%" in lines[2] and "±3%" in lines[2] and "±10%" in lines[2].split("±3%")[1]
+    _write_csv(tmp_path / "rheology.csv", rows)
+    table = read_rheology(tmp_path)
+    assert table["G_err_Pa"] == pytest.approx([8e6, 2e7], rel=1e-3)
+    assert math.isnan(table["tau_err_s"][0]) and math.isnan(table["eta_rate_exponent_err"][1])
+    assert table["tau_err_s"][1] == pytest.approx(10.0 * math.hypot(0.1, 0.03), rel=5e-3)  # 3 digits
+
+
 def test_G_affine_reads_the_central_difference(tmp_path):
     log = tmp_path / "G.log"
     log.write_text("x\nPROBE G inst strain 1e-05 splus 5000 sminus -3000\ny\n")
