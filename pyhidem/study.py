@@ -509,15 +509,19 @@ RESULT_FILES = (
 
 
 def keep_results(study: Study, root, dest) -> Path:
-    """Copy the study's summary and each member's result files (:data:`RESULT_FILES`)
-    to ``dest`` (e.g. ``docs/reproduction/sea-ice-rate``), so that the report
-    can be checked against them."""
+    """Copy the study's summary and each analysed member's result files
+    (:data:`RESULT_FILES`) to ``dest`` (e.g. ``docs/reproduction/sea-ice-rate``),
+    so that the report can be checked against them. A member not analysed
+    (the summary lists it as not run) leaves nothing there: its decks alone
+    would read as a member that ran."""
     import shutil
 
     root, dest = Path(root), Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     shutil.copy2(root / "summary.json", dest / "summary.json")
     for m in study.members:
+        if not _stage_done(root / m.name, "analyze"):
+            continue
         for name in RESULT_FILES:
             src = root / m.name / name
             if src.is_file():

@@ -118,6 +118,29 @@ def test_tiny_study_end_to_end_resumes_and_reports_its_own_numbers(tmp_path):
     assert any("tiny: 0 member(s) to run" in ln for ln in third)
 
 
+def test_kept_results_leave_out_a_member_not_analysed(tmp_path):
+    """--results copies the files of the members analysed, and nothing of one
+    whose decks alone were written (sea-ice-size-demo-rate's L200): its
+    scene.json and run.json would read as a member that ran."""
+    study = S.STUDIES["sea-ice-size-demo-rate"]
+    root, dest = tmp_path / "runs", tmp_path / "kept"
+    for m in study.members:
+        (root / m.name).mkdir(parents=True)
+        (root / m.name / "scene.json").write_text("{}")
+        (root / m.name / "run.json").write_text("{}")
+    (root / "L050" / "rheology.json").write_text("{}")
+    (root / "L050" / "study.json").write_text(json.dumps({"analyze_done": True}))
+    (root / "summary.json").write_text("{}")
+    S.keep_results(study, root, dest)
+    assert sorted(p.name for p in dest.iterdir()) == ["L050", "summary.json"]
+    assert sorted(p.name for p in (dest / "L050").iterdir()) == [
+        "rheology.json",
+        "run.json",
+        "scene.json",
+        "study.json",
+    ]
+
+
 def test_timings_on_a_shared_machine_are_said_not_to_be_the_cost():
     """A member whose run or probes saw the 1-minute load average above the
     cores (sea-ice-size-demo-rate's rerun of 2026-12-25 shared 2 cores with a
