@@ -414,6 +414,49 @@ def loading_peak(sigma_y) -> tuple[int, bool]:
     return k, bool(s[-1] >= PEAK_CENSORED_SHARE * s[k])
 
 
+#: a run's collapse is over once sigma_y has fallen below this share of its peak
+COLLAPSED_SHARE = 0.1
+
+
+def rubble_stress(sigma_y, sigma_x, peak: int) -> dict | None:
+    """The run's own deviatoric stress sigma_y - sigma_x (Pa) after its collapse:
+    over the thermo rows from the first one after the peak (row ``peak``) where
+    sigma_y has fallen below :data:`COLLAPSED_SHARE` of it, to the end; its
+    median, 5 and 95 % points and the rows; None where it never fell that far.
+
+    Not a probe's measurement: it is the rubble's stress under the run's own
+    loading (x under its pressure and stops). What it is for: at one loading
+    rate the bound of eta before the transition is about sigma_peak / rate (a
+    solid bounded by what it carried) and the rubble's eta about its flow
+    stress over the rate, so the drop one rate can show is about
+    log10(sigma_peak / sigma_flow): ``drop_estimate_orders`` with the median,
+    ``drop_estimate_range`` over the 5 and 95 % points (None at an end whose
+    stress is not positive). An estimate, not a bound: the probes' rubble may
+    flow below or above the run's median (sea-ice-rate: 2.27 kPa at its first
+    resolved level against a 3.56 kPa median)."""
+    sy, sx = np.asarray(sigma_y, float), np.asarray(sigma_x, float)
+    after = np.flatnonzero((np.arange(sy.size) > peak) & (sy < COLLAPSED_SHARE * sy[peak]))
+    if after.size == 0:
+        return None
+    dev = (sy - sx)[after[0] :]
+    dev = dev[np.isfinite(dev)]
+    if dev.size == 0:
+        return None
+    p05, med, p95 = (float(v) for v in np.percentile(dev, [5, 50, 95]))
+
+    def orders(flow: float) -> float | None:
+        return math.log10(sy[peak] / flow) if flow > 0 and sy[peak] > 0 else None
+
+    return {
+        "median_Pa": med,
+        "p05_Pa": p05,
+        "p95_Pa": p95,
+        "rows": int(dev.size),
+        "drop_estimate_orders": orders(med),
+        "drop_estimate_range": [orders(p95), orders(p05)],
+    }
+
+
 #: the strain window (eps_y) over which :func:`loading_modulus` takes the loading's
 #: first slope: past the settling's last ringing, before the first beams break
 #: (eps_y 4.6e-4 in the sea-ice demo scene)

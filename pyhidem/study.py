@@ -538,9 +538,9 @@ def _val(v) -> float:
 def _thermo_summary(folder: Path) -> dict:
     """Peak sigma_y (a lower bound where it was still rising at the end), the strain
     at it and the final damage, from the run's thermo."""
-    from .rheology import loading_peak
+    from .rheology import loading_peak, rubble_stress
 
-    cols = ["v_sigy", "v_epsy", "v_damage"]
+    cols = ["v_sigy", "v_sigx", "v_epsy", "v_damage"]
     t = _run_thermo(folder, cols)
     k, censored = loading_peak(t["v_sigy"])
     out = {
@@ -553,6 +553,7 @@ def _thermo_summary(folder: Path) -> dict:
     }
     if not censored:
         out["collapse_energy_ratio"] = run_energy_ratio(folder, t, k)
+        out["rubble_stress"] = rubble_stress(t["v_sigy"], t["v_sigx"], k)
     return out
 
 
@@ -1002,7 +1003,37 @@ def _rows_of(m: dict, paper: dict) -> list[tuple[str, str, str, str, str]]:
     """(quantity, paper, this run, ratio, verdict) of one member against ``paper``
     (a study's: name -> (value or None, unit))."""
     P = {k: v[0] for k, v in paper.items()}
-    return _transition_rows(m, P) + _after_rows(m, P) + _fit_rows(m, P) + _fragment_rows(m, P)
+    rows = _transition_rows(m, P)
+    k = next(i for i, r in enumerate(rows) if r[0].startswith("eta drop"))
+    rows.insert(k + 1, _drop_estimate_row(m))
+    return rows + _after_rows(m, P) + _fit_rows(m, P) + _fragment_rows(m, P)
+
+
+def _drop_estimate_row(m: dict) -> tuple[str, str, str, str, str]:
+    """The drop of eta one loading rate can show here, estimated: log10 of the
+    peak over the rubble's own sigma_y - sigma_x after the collapse
+    (:func:`pyhidem.rheology.rubble_stress`), with its range over that stress's
+    5-95 %. An estimate from the run's thermo, not a measurement."""
+    q = "eta drop one rate can show, log10(sigma_peak / sigma_flow) (orders)"
+    rs = m.get("rubble_stress")
+    if not rs:
+        if m.get("peak_is_lower_bound"):
+            why = "no peak"
+        elif "rubble_stress" not in m:
+            why = "this summary predates it (pyhidem study --reanalyze adds it)"
+        else:
+            why = "sigma_y never fell below 10 % of its peak"
+        return (q, "-", f"not estimated: {why}", "-", "not measured")
+    flow = (
+        f"sigma_flow = the run's sigma_y - sigma_x after the collapse, median {_fmt(rs['median_Pa'], 'Pa')} "
+        f"(5-95 %: {_fmt(rs['p05_Pa'])} to {_fmt(rs['p95_Pa'])}, {rs['rows']} thermo rows)"
+    )
+    b = rs.get("drop_estimate_orders")
+    if b is None:
+        return (q, "-", f"not estimated: {flow}, not positive", "-", "not measured")
+    lo, hi = rs["drop_estimate_range"]
+    span = f"{_fmt(lo)}-{_fmt(hi)}" if hi is not None else f">= {_fmt(lo)}"
+    return (q, "-", f"{b:.2f} ({span} over its 5-95 %; {flow})", "-", "an estimate from the run, not a probe")
 
 
 def _peak_words(m: dict) -> str:
@@ -1139,13 +1170,17 @@ def _size_trend(members: list[dict], trends: dict | None = None) -> list[str]:
     lines = ["## Finite-size trend", ""]
     if len(done) < 2:
         return lines + [f"{len(done)} member(s) analysed with a transition: no trend (needs two sizes or more).", ""]
-    lines += ["| L (m) | d_frac | eta drop (orders) | d at the end | peak sigma_y (Pa) |", "|---|---|---|---|---|"]
+    lines += [
+        "| L (m) | d_frac | eta drop (orders) | d at the end | peak sigma_y (Pa) | sigma_flow, the run's (Pa) "
+        "| drop one rate can show (orders) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for m in done:
-        tr = m["transition"]
+        tr, rs = m["transition"], m.get("rubble_stress") or {}
         lines.append(
             f"| {m['L_m']:g} | {m['d_frac_rel']:.3g} | {'>= ' if tr['orders_is_lower_bound'] else ''}"
             f"{tr['orders']:.2f} | {m['d_final']:.3g} | {'>= ' if m.get('peak_is_lower_bound') else ''}"
-            f"{m['peak_sigma_y_Pa']:.3g} |"
+            f"{m['peak_sigma_y_Pa']:.3g} | {_fmt(rs.get('median_Pa'))} | {_fmt(rs.get('drop_estimate_orders'))} |"
         )
     lines += [
         "",
@@ -1207,6 +1242,19 @@ def _differences(members: list[dict]) -> list[str]:
                 f"The drop of eta is a lower bound ({tr['orders']:.2f} orders): eta before the transition is "
                 "itself a lower bound (the ice loads elastically through the probe's window or its extension: an "
                 "elastic-brittle model has no creep)."
+            )
+        rs = m.get("rubble_stress") or {}
+        if rs.get("drop_estimate_orders") is not None and m.get("peak_sigma_y_Pa"):
+            est = rs["drop_estimate_orders"]
+            need = (
+                f"; 3 orders would need a flow stress below {_fmt(m['peak_sigma_y_Pa'] / 1e3, 'Pa')}" if est < 3 else ""
+            )
+            bits.append(
+                "At one loading rate the bound of eta before the transition is about the peak stress over the "
+                "rate, and the rubble's eta about its flow stress over the rate, so the drop one rate can show is "
+                f"about log10(sigma_peak / sigma_flow): {est:.2f} orders here, with the run's own sigma_y - sigma_x "
+                f"after the collapse ({_fmt(rs['median_Pa'], 'Pa')}, median) as sigma_flow (an estimate, not a "
+                f"probe's measurement){need}."
             )
         tau = a.get("tau", {})
         if tau.get("status") == "lower_bound":

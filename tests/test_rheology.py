@@ -240,6 +240,36 @@ def test_the_table_and_the_csv_give_each_resolved_value_its_uncertainty(tmp_path
     assert table["tau_err_s"][1] == pytest.approx(10.0 * math.hypot(0.1, 0.03), rel=5e-3)  # 3 digits
 
 
+def test_the_rubble_stress_after_the_collapse_and_the_drop_it_allows():
+    """The run's sigma_y - sigma_x from the first row after the peak below 10 %
+    of it, to the end: a load to 1 MPa, a collapse, then rubble at 2 kPa
+    against sigma_x 1.5 kPa (+-100 Pa) gives a median of 500 Pa and
+    log10(1e6 / 500) = 3.30 orders; the rows of the collapse above 10 % of
+    the peak are not counted; no collapse, no estimate."""
+    from pyhidem.rheology import rubble_stress
+
+    rng = np.random.default_rng(1)
+    load = np.linspace(0.0, 1e6, 50)
+    fall = np.array([6e5, 3e5, 1.2e5])  # the avalanche, still above 10 % of the peak
+    rubble = 2000.0 + rng.uniform(-100.0, 100.0, 201)
+    sy = np.r_[load, fall, rubble]
+    sx = np.r_[np.full(load.size + fall.size, 1500.0), np.full(rubble.size, 1500.0)]
+    rs = rubble_stress(sy, sx, 49)
+    assert rs["rows"] == 201
+    assert rs["median_Pa"] == pytest.approx(500.0, abs=20.0)
+    assert rs["p05_Pa"] < rs["median_Pa"] < rs["p95_Pa"] and rs["p95_Pa"] - rs["p05_Pa"] < 200.0
+    assert rs["drop_estimate_orders"] == pytest.approx(math.log10(1e6 / rs["median_Pa"]), rel=1e-12)
+    lo, hi = rs["drop_estimate_range"]
+    assert lo < rs["drop_estimate_orders"] < hi
+    # a rubble whose stress turns negative at times: no upper end of the range
+    sx2 = sx.copy()
+    sx2[-100:] = 2600.0
+    assert rubble_stress(sy, sx2, 49)["drop_estimate_range"][1] is None
+    # still rising, or levelled off above 10 % of the peak: no collapse, no estimate
+    assert rubble_stress(load, np.zeros_like(load), 49) is None
+    assert rubble_stress(np.r_[load, fall], np.zeros(53), 49) is None
+
+
 def test_G_affine_reads_the_central_difference(tmp_path):
     log = tmp_path / "G.log"
     log.write_text("x\nPROBE G inst strain 1e-05 splus 5000 sminus -3000\ny\n")

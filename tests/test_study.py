@@ -90,6 +90,7 @@ def test_tiny_study_end_to_end_resumes_and_reports_its_own_numbers(tmp_path):
         "d_frac",
         "intact G/d",
         "eta drop",
+        "eta drop one rate can show",
         "eta/G after fragmentation",
         "critical exponent",
         "l/L",
@@ -139,6 +140,19 @@ def test_kept_results_leave_out_a_member_not_analysed(tmp_path):
         "scene.json",
         "study.json",
     ]
+
+
+def test_the_drop_one_rate_can_show_is_an_estimate_from_the_run():
+    """The report's row: log10(sigma_peak / sigma_flow) with the run's rubble
+    stress, labelled an estimate; a summary written before it says so instead
+    of claiming the stress never fell; no peak, no estimate."""
+    rs = {"median_Pa": 500.0, "p05_Pa": 300.0, "p95_Pa": 800.0, "rows": 40}
+    rs |= {"drop_estimate_orders": math.log10(1e6 / 500.0), "drop_estimate_range": [math.log10(1e6 / 800.0), None]}
+    q, paper, text, ratio, verdict = S._drop_estimate_row({"peak_sigma_y_Pa": 1e6, "rubble_stress": rs})
+    assert text.startswith("3.30 (>= 3.1 over its 5-95 %") and "500 Pa" in text and "estimate" in verdict
+    assert "predates" in S._drop_estimate_row({"peak_sigma_y_Pa": 1e6})[2]
+    assert "never fell" in S._drop_estimate_row({"peak_sigma_y_Pa": 1e6, "rubble_stress": None})[2]
+    assert "no peak" in S._drop_estimate_row({"peak_is_lower_bound": True, "rubble_stress": None})[2]
 
 
 def test_timings_on_a_shared_machine_are_said_not_to_be_the_cost():
