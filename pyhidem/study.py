@@ -1052,6 +1052,13 @@ def loading_words(folder: Path, scene) -> str:
     text = f"loading: {_peak_words(m)}."
     if m.get("collapse_energy_ratio") is not None:
         text += " " + _energy_words(m["collapse_energy_ratio"])
+    rs = m.get("rubble_stress") or {}
+    if rs.get("drop_estimate_orders") is not None:
+        text += (
+            f" After the collapse the run's sigma_y - sigma_x had a median of {_fmt(rs['median_Pa'], 'Pa')} "
+            f"(5-95 %: {_fmt(rs['p05_Pa'])} to {_fmt(rs['p95_Pa'])} Pa): at this one rate eta can drop by about "
+            f"log10(sigma_peak / that) = {rs['drop_estimate_orders']:.2f} orders (an estimate, not a probe's)."
+        )
     return text
 
 

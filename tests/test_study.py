@@ -101,6 +101,10 @@ def test_tiny_study_end_to_end_resumes_and_reports_its_own_numbers(tmp_path):
     ):
         assert f"| {name}" in report, name
     assert f"{m['particles']:,} particles" in report
+    # the demo's loading line says what the summary says of the rubble's stress after the collapse
+    words = S.loading_words(folder, S.STUDIES["tiny"].members[0].scene())
+    est = (m.get("rubble_stress") or {}).get("drop_estimate_orders")
+    assert (f"= {est:.2f} orders" in words) if est is not None else ("After the collapse" not in words)
     assert json.loads((tmp_path / "summary.json").read_text())["members"][0]["levels"] == m["levels"]
     # resumable: a second call finds every stage done and runs nothing; results kept on request
     again: list[str] = []
