@@ -1052,14 +1052,26 @@ def loading_words(folder: Path, scene) -> str:
     text = f"loading: {_peak_words(m)}."
     if m.get("collapse_energy_ratio") is not None:
         text += " " + _energy_words(m["collapse_energy_ratio"])
+    words = _drop_estimate_words(m)
+    return text + (" " + words if words else "")
+
+
+def _drop_estimate_words(m: dict) -> str:
+    """What the rubble's own stress after the collapse says of the drop one
+    loading rate can show (:func:`pyhidem.rheology.rubble_stress`); "" where it
+    was not estimated."""
     rs = m.get("rubble_stress") or {}
-    if rs.get("drop_estimate_orders") is not None:
-        text += (
-            f" After the collapse the run's sigma_y - sigma_x had a median of {_fmt(rs['median_Pa'], 'Pa')} "
-            f"(5-95 %: {_fmt(rs['p05_Pa'])} to {_fmt(rs['p95_Pa'])} Pa): at this one rate eta can drop by about "
-            f"log10(sigma_peak / that) = {rs['drop_estimate_orders']:.2f} orders (an estimate, not a probe's)."
-        )
-    return text
+    est = rs.get("drop_estimate_orders")
+    if est is None or not m.get("peak_sigma_y_Pa"):
+        return ""
+    need = f"; 3 orders would need a flow stress below {_fmt(m['peak_sigma_y_Pa'] / 1e3, 'Pa')}" if est < 3 else ""
+    return (
+        f"After the collapse the run's own sigma_y - sigma_x had a median of {_fmt(rs['median_Pa'], 'Pa')} "
+        f"(5-95 %: {_fmt(rs['p05_Pa'])} to {_fmt(rs['p95_Pa'])} Pa). At one loading rate the bound of eta before "
+        "the transition is about the peak stress over the rate and the rubble's eta about its flow stress over "
+        f"the rate, so the drop one rate can show is about log10(sigma_peak / sigma_flow) = {est:.2f} orders here "
+        f"with that median as sigma_flow (an estimate, not a probe's measurement){need}."
+    )
 
 
 def _energy_words(b: float) -> str:
@@ -1250,19 +1262,8 @@ def _differences(members: list[dict]) -> list[str]:
                 "itself a lower bound (the ice loads elastically through the probe's window or its extension: an "
                 "elastic-brittle model has no creep)."
             )
-        rs = m.get("rubble_stress") or {}
-        if rs.get("drop_estimate_orders") is not None and m.get("peak_sigma_y_Pa"):
-            est = rs["drop_estimate_orders"]
-            need = (
-                f"; 3 orders would need a flow stress below {_fmt(m['peak_sigma_y_Pa'] / 1e3, 'Pa')}" if est < 3 else ""
-            )
-            bits.append(
-                "At one loading rate the bound of eta before the transition is about the peak stress over the "
-                "rate, and the rubble's eta about its flow stress over the rate, so the drop one rate can show is "
-                f"about log10(sigma_peak / sigma_flow): {est:.2f} orders here, with the run's own sigma_y - sigma_x "
-                f"after the collapse ({_fmt(rs['median_Pa'], 'Pa')}, median) as sigma_flow (an estimate, not a "
-                f"probe's measurement){need}."
-            )
+        if _drop_estimate_words(m):
+            bits.append(_drop_estimate_words(m))
         tau = a.get("tau", {})
         if tau.get("status") == "lower_bound":
             bits.append(
