@@ -26,6 +26,7 @@ import argparse
 import os
 import sys
 import warnings
+from pathlib import Path
 
 from . import __version__
 
@@ -359,6 +360,18 @@ def _main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
+def _loading_line(folder: Path) -> str:
+    """The run's loading line, as `pyhidem demo` prints it (the peak, the
+    collapse's energy ratio, the rubble's stress after it), or why not."""
+    from .folder import read_scene_json
+    from .study import loading_words
+
+    try:
+        return loading_words(folder, read_scene_json(folder / "scene.json"))
+    except (OSError, KeyError, ValueError) as exc:
+        return f"loading: not read from the run's thermo ({type(exc).__name__}: {exc})"
+
+
 def _cmd_analyze(args) -> int:
     from .rheology import analyze, figures, format_table, transition_summary
 
@@ -369,6 +382,7 @@ def _cmd_analyze(args) -> int:
         return 1
     print(format_table(rows))
     print(transition_summary(rows))
+    print(_loading_line(Path(args.dir)))
     print(f"wrote {args.dir}/rheology.csv and rheology.json")
     if not args.no_figures:
         for path in figures(args.dir, rows, log=lambda m: print(m)):

@@ -313,6 +313,8 @@ def test_ice_shelf_tiny_end_to_end_on_two_ranks(tmp_path):
     ):
         proc = subprocess.run([str(BIN / "pyhidem")] + cmd, capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr
+    # analyze ends with the run's loading line, read from its thermo
+    assert "\nloading: Peak sigma_y " in proc.stdout or "\nloading: No peak" in proc.stdout, proc.stdout
     table = read_rheology(tmp_path)
     res_G = table["G_status"] == RESOLVED
     assert res_G.sum() >= 3
