@@ -737,7 +737,7 @@ def format_table(rows: list[ProbeResult]) -> str:
 
     def exponent(r: ProbeResult) -> str:
         n, u = r.rate_exponent, r.rate_exponent_uncertainty
-        return f"{n + 0.0:.2f} ± {u:.2f}".replace("-0.00 ", "0.00 ") if math.isfinite(n) else "?"
+        return f"{n:.2f} ± {u:.2f}".replace("-0.00 ", "0.00 ") if math.isfinite(n) else "?"
 
     lines = [
         f"{'d':>7s} {'G (Pa)':>13s} {'':7s} {'eta (Pa s)':>13s} {'':7s} {'tau (s)':>13s} {'':7s} "

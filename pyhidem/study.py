@@ -839,7 +839,7 @@ def _est(fit: dict, *keys) -> tuple[float, float] | None:
 
 
 def _transition_rows(m: dict, P: dict) -> list[tuple]:
-    """d_frac, intact G/d, the drop of eta and of G."""
+    """d_frac, intact G/d, the drop of eta (and the drop one rate can show) and of G."""
     tr = m.get("transition", {})
     d = m.get("d_frac_rel")
     g = m.get("G_intact_over_d", {})
@@ -862,7 +862,8 @@ def _transition_rows(m: dict, P: dict) -> list[tuple]:
                 tr.get("reason", "no transition"),
                 "-",
                 "not measured",
-            )
+            ),
+            _drop_estimate_row(m),
         ]
     o, lb = tr["orders"], tr["orders_is_lower_bound"]
     verdict = "at least 3 orders" if o >= 3 else ("a bound below 3 orders" if lb else "below 3 orders")
@@ -875,6 +876,7 @@ def _transition_rows(m: dict, P: dict) -> list[tuple]:
             verdict,
         )
     )
+    rows.append(_drop_estimate_row(m))
     go, gl = tr.get("G_orders"), tr.get("G_orders_at_least")
     verdict = "agrees" if go is not None and go < 1 else ("differs" if (go or gl or 0) >= 1 else "-")
     if go is not None:
@@ -1003,10 +1005,7 @@ def _rows_of(m: dict, paper: dict) -> list[tuple[str, str, str, str, str]]:
     """(quantity, paper, this run, ratio, verdict) of one member against ``paper``
     (a study's: name -> (value or None, unit))."""
     P = {k: v[0] for k, v in paper.items()}
-    rows = _transition_rows(m, P)
-    k = next(i for i, r in enumerate(rows) if r[0].startswith("eta drop"))
-    rows.insert(k + 1, _drop_estimate_row(m))
-    return rows + _after_rows(m, P) + _fit_rows(m, P) + _fragment_rows(m, P)
+    return _transition_rows(m, P) + _after_rows(m, P) + _fit_rows(m, P) + _fragment_rows(m, P)
 
 
 def _drop_estimate_row(m: dict) -> tuple[str, str, str, str, str]:
@@ -1024,10 +1023,7 @@ def _drop_estimate_row(m: dict) -> tuple[str, str, str, str, str]:
         else:
             why = "sigma_y never fell below 10 % of its peak"
         return (q, "-", f"not estimated: {why}", "-", "not measured")
-    flow = (
-        f"sigma_flow = the run's sigma_y - sigma_x after the collapse, median {_fmt(rs['median_Pa'], 'Pa')} "
-        f"(5-95 %: {_fmt(rs['p05_Pa'])} to {_fmt(rs['p95_Pa'])}, {rs['rows']} thermo rows)"
-    )
+    flow = f"sigma_flow = {_rubble_stress_text(rs)}, {rs['rows']} thermo rows"
     b = rs.get("drop_estimate_orders")
     if b is None:
         return (q, "-", f"not estimated: {flow}, not positive", "-", "not measured")
@@ -1056,18 +1052,25 @@ def loading_words(folder: Path, scene) -> str:
     return text + (" " + words if words else "")
 
 
+def _rubble_stress_text(rs: dict) -> str:
+    """The run's rubble stress after the collapse (:func:`pyhidem.rheology.rubble_stress`) in words."""
+    return (
+        f"the run's own sigma_y - sigma_x after the collapse, median {_fmt(rs['median_Pa'], 'Pa')} "
+        f"(5-95 %: {_fmt(rs['p05_Pa'])} to {_fmt(rs['p95_Pa'])} Pa)"
+    )
+
+
 def _drop_estimate_words(m: dict) -> str:
     """What the rubble's own stress after the collapse says of the drop one
     loading rate can show (:func:`pyhidem.rheology.rubble_stress`); "" where it
     was not estimated."""
     rs = m.get("rubble_stress") or {}
     est = rs.get("drop_estimate_orders")
-    if est is None or not m.get("peak_sigma_y_Pa"):
+    if est is None:
         return ""
     need = f"; 3 orders would need a flow stress below {_fmt(m['peak_sigma_y_Pa'] / 1e3, 'Pa')}" if est < 3 else ""
     return (
-        f"After the collapse the run's own sigma_y - sigma_x had a median of {_fmt(rs['median_Pa'], 'Pa')} "
-        f"(5-95 %: {_fmt(rs['p05_Pa'])} to {_fmt(rs['p95_Pa'])} Pa). At one loading rate the bound of eta before "
+        f"Sigma_flow, {_rubble_stress_text(rs)}: at one loading rate the bound of eta before "
         "the transition is about the peak stress over the rate and the rubble's eta about its flow stress over "
         f"the rate, so the drop one rate can show is about log10(sigma_peak / sigma_flow) = {est:.2f} orders here "
         f"with that median as sigma_flow (an estimate, not a probe's measurement){need}."
@@ -1262,8 +1265,8 @@ def _differences(members: list[dict]) -> list[str]:
                 "itself a lower bound (the ice loads elastically through the probe's window or its extension: an "
                 "elastic-brittle model has no creep)."
             )
-        if _drop_estimate_words(m):
-            bits.append(_drop_estimate_words(m))
+        if words := _drop_estimate_words(m):
+            bits.append(words)
         tau = a.get("tau", {})
         if tau.get("status") == "lower_bound":
             bits.append(
